@@ -1,0 +1,59 @@
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+
+#include "app/commands.hpp"
+#include "core/pipeline.hpp"
+#include "core/scene/particles.hpp"
+#include "core/scene/scene_loader.hpp"
+
+namespace pec::app {
+
+int cmd_check(const std::string& arg) {
+  Scene scene;
+  ParticleState s;
+  SamplingReport rep;
+  try {
+    scene = resolve_scene(arg);
+    s = build_particles(scene, &rep);
+  } catch (const SceneError& e) {
+    std::cerr << "pec check: error in scene '" << arg << "': " << e.what() << "\n";
+    return kExitBadInput;
+  }
+  const std::size_t nf = s.count(Kind::Fluid), nb = s.count(Kind::Boundary);
+  std::printf("scene %s (%s): valid\n", scene.name.c_str(), scene.source.c_str());
+  std::printf("  spacing %g m, support radius %g m, domain [%g %g %g] - [%g %g %g]\n", scene.spacing,
+              scene.support_radius(), scene.domain_min.x, scene.domain_min.y, scene.domain_min.z,
+              scene.domain_max.x, scene.domain_max.y, scene.domain_max.z);
+  for (std::size_t i = 0; i < scene.fluids.size(); ++i)
+    std::printf("  fluid    %-16s %-14s %9zu particles  rho0 %g kg/m^3, mu %g Pa s\n",
+                scene.fluids[i].name.c_str(), shape_type_name(scene.fluids[i].shape.type),
+                rep.fluid_counts[i], scene.fluids[i].density, scene.fluids[i].viscosity);
+  for (std::size_t i = 0; i < scene.boundaries.size(); ++i)
+    std::printf("  boundary %-16s %-14s %9zu particles  %d layers%s\n", scene.boundaries[i].name.c_str(),
+                shape_type_name(scene.boundaries[i].shape.type), rep.boundary_counts[i],
+                scene.boundaries[i].layers, scene.boundaries[i].motion.active ? ", kinematic" : "");
+  std::printf("  total %zu particles (%zu fluid, %zu boundary); removed: %zu outside the domain, "
+              "%zu fluid overlapping a wall\n",
+              s.size(), nf, nb, rep.removed_outside, rep.removed_overlap);
+
+  // Bytes per particle: the host state, plus the CPU backend's arrays and neighbour lists
+  // (about (4/3) pi (h/dx)^3 neighbours per fluid particle, 4 bytes each).
+  const double host = 3 * 24 + 2 * 8 + 1 + 4 + 8 + 5 * 8 + 4;
+  const double ratio = scene.support_factor;
+  const double nbrs = 4.0 / 3.0 * kPi * ratio * ratio * ratio;
+  const double cpu_double = host + 2 * 8 + 24 + 4 + nbrs * 4 * (double(nf) / double(s.size()));
+  std::printf("  memory (estimate): host state %.1f MiB, cpu backend (double) %.1f MiB\n",
+              host * double(s.size()) / 1048576.0, cpu_double * double(s.size()) / 1048576.0);
+  std::printf("  time: end %g s, frame every %g s, dt %s\n", scene.time.end, scene.time.frame_dt,
+              scene.time.dt > 0 ? std::to_string(scene.time.dt).c_str() : "CFL-adaptive");
+
+  auto backend = make_backend("cpu", Precision::Double);
+  Pipeline pipe(*backend, scene);
+  std::printf("  passes:");
+  for (const auto& n : pipe.pass_names()) std::printf(" %s", n.c_str());
+  std::printf("\n");
+  return kExitOk;
+}
+
+}  // namespace pec::app

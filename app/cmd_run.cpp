@@ -1,0 +1,120 @@
+#include <omp.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+
+#include <nlohmann/json.hpp>
+
+#include "app/commands.hpp"
+#include "core/io/atomic_file.hpp"
+#include "core/io/stats_csv.hpp"
+#include "core/io/vtu_writer.hpp"
+#include "core/scene/particles.hpp"
+#include "core/scene/scene_loader.hpp"
+#include "core/simulation.hpp"
+
+namespace pec::app {
+
+namespace fs = std::filesystem;
+
+namespace {
+nlohmann::json summary_json(const Scene& scene, const Backend& b, const ParticleState& s,
+                            const RunTotals& tot, const Pipeline& pipe, const std::string& status) {
+  nlohmann::json j;
+  j["scene"] = scene.name;
+  j["source"] = scene.source;
+  j["backend"] = b.name();
+  j["precision"] = precision_name(b.precision());
+  j["device"] = b.device();
+  j["status"] = status;
+  j["particles"] = {{"total", s.size()}, {"fluid", s.count(Kind::Fluid)}, {"boundary", s.count(Kind::Boundary)}};
+  j["steps"] = tot.steps;
+  j["frames"] = tot.frames;
+  j["simulated_time_s"] = tot.sim_time;
+  j["wall_s"] = tot.wall_s;
+  double pass_total = 0;
+  for (const PassTimer& t : pipe.timers()) pass_total += t.total_s;
+  j["steps_per_s"] = tot.wall_s > 0 ? double(tot.steps) / tot.wall_s : 0.0;
+  j["particle_steps_per_s"] = pass_total > 0 ? double(tot.steps) * double(s.size()) / pass_total : 0.0;
+  j["passes"] = nlohmann::json::object();
+  for (const PassTimer& t : pipe.timers())
+    j["passes"][t.name] = {{"total_s", t.total_s},
+                           {"calls", t.calls},
+                           {"mean_ms", t.calls ? 1e3 * t.total_s / double(t.calls) : 0.0},
+                           {"fraction", pass_total > 0 ? t.total_s / pass_total : 0.0}};
+  return j;
+}
+}  // namespace
+
+int cmd_run(const RunArgs& a) {
+  if (a.threads > 0) omp_set_num_threads(a.threads);
+  // Everything that can be wrong with the input is checked before the output directory
+  // exists, so a bad scene never leaves something that looks like a result.
+  Scene scene;
+  ParticleState initial;
+  std::unique_ptr<Backend> backend;
+  try {
+    scene = resolve_scene(a.scene);
+    initial = build_particles(scene);
+    backend = make_backend(a.backend, a.precision == "float" ? Precision::Float : Precision::Double);
+  } catch (const SceneError& e) {
+    std::cerr << "pec run: error in scene '" << a.scene << "': " << e.what() << "\n";
+    return kExitBadInput;
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "pec run: " << e.what() << "\n";
+    return kExitBadInput;
+  }
+
+  const fs::path out = a.out.empty() ? fs::path("out") / scene.name : fs::path(a.out);
+  try {
+    fs::create_directories(out / "frames");
+  } catch (const fs::filesystem_error& e) {
+    std::cerr << "pec run: cannot create output directory '" << out.string() << "': " << e.code().message() << "\n";
+    return kExitRunError;
+  }
+
+  Simulation sim(scene, *backend, initial);
+  RunOptions opt;
+  opt.frames = a.frames;
+  opt.steps = a.steps;
+  opt.progress = !a.quiet;
+  if (!a.quiet)
+    std::fprintf(stderr, "pec run: %s, %zu particles (%zu fluid), backend %s/%s, output %s\n",
+                 scene.name.c_str(), initial.size(), initial.count(Kind::Fluid), backend->name().c_str(),
+                 a.precision.c_str(), out.string().c_str());
+  RunTotals tot;
+  std::string status = "completed";
+  int code = kExitOk;
+  try {
+    StatsCsv stats((out / "stats.csv").string());
+    tot = sim.run(opt, [&](const ParticleState& s, const FrameInfo& f) {
+      char name[32];
+      std::snprintf(name, sizeof name, "frame_%04d.vtu", f.frame);
+      write_vtu(out / "frames" / name, s, f.time);
+      stats.row(f, s.size());
+    });
+  } catch (const NonFiniteError& e) {
+    std::cerr << "pec run: stopped: " << e.what() << "\n"
+              << "pec run: the frames written so far in " << out.string() << " are all good\n";
+    status = "non-finite in " + e.pass;
+    code = kExitRunError;
+  } catch (const IoError& e) {
+    std::cerr << "pec run: " << e.what() << "\n";
+    status = "io error";
+    code = kExitRunError;
+  }
+  try {
+    write_file_atomic(out / "summary.json", summary_json(scene, *backend, initial, tot, sim.pipeline(), status).dump(2) + "\n");
+  } catch (const IoError& e) {
+    std::cerr << "pec run: " << e.what() << "\n";
+    return kExitRunError;
+  }
+  if (code == kExitOk) {
+    std::printf("pec run: %lld steps, %d frames, %.2f s wall; output in %s\n",
+                static_cast<long long>(tot.steps), tot.frames, tot.wall_s, out.string().c_str());
+  }
+  return code;
+}
+
+}  // namespace pec::app

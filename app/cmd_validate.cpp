@@ -1,0 +1,77 @@
+#include <omp.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+
+#include "app/commands.hpp"
+#include "core/io/atomic_file.hpp"
+#include "validation/report.hpp"
+
+namespace pec::app {
+
+int cmd_validate(const ValidateArgs& a) {
+  if (a.threads > 0) omp_set_num_threads(a.threads);
+  validation::CaseOptions opt;
+  opt.backend = a.backend;
+  opt.precision = a.precision == "float" ? Precision::Float : Precision::Double;
+  opt.quick = a.quick;
+  opt.out_dir = a.out;
+  opt.threads = a.threads;
+
+  std::vector<const validation::CaseInfo*> todo;
+  for (const auto& c : validation::cases())
+    if (a.name == "all" || a.name == c.name) todo.push_back(&c);
+  if (todo.empty()) {
+    std::cerr << "pec validate: unknown case '" << a.name << "' (cases: all";
+    for (const auto& c : validation::cases()) std::cerr << ", " << c.name;
+    std::cerr << ")\n";
+    return kExitBadInput;
+  }
+  try {
+    make_backend(opt.backend, opt.precision);
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "pec validate: " << e.what() << "\n";
+    return kExitBadInput;
+  }
+
+  std::vector<validation::CaseResult> results;
+  for (const auto* c : todo) {
+    std::fprintf(stderr, "pec validate: %s (%s)...\n", c->name.c_str(), a.quick ? "quick" : "full");
+    validation::CaseResult r;
+    try {
+      r = c->run(opt);
+    } catch (const std::exception& e) {
+      r.name = c->name;
+      r.passed = false;
+      r.note = std::string("the case failed to run: ") + e.what();
+    }
+    std::printf("%-12s %s  (%.1f s)%s%s\n", r.name.c_str(), r.passed ? "PASS" : "FAIL", r.wall_s,
+                r.note.empty() ? "" : "  ", r.note.c_str());
+    for (const auto& [k, v] : r.metrics) {
+      const auto lim = r.limits.find(k);
+      if (lim != r.limits.end())
+        std::printf("    %-24s %-12.5g < %g\n", k.c_str(), v, lim->second);
+      else
+        std::printf("    %-24s %-12.5g\n", k.c_str(), v);
+    }
+    results.push_back(r);
+  }
+  bool all = true;
+  for (const auto& r : results) all = all && r.passed;
+  try {
+    std::filesystem::create_directories(a.out);
+    write_file_atomic(std::filesystem::path(a.out) / "report.json",
+                      validation::report_json(results, opt).dump(2) + "\n");
+  } catch (const std::exception& e) {
+    std::cerr << "pec validate: " << e.what() << "\n";
+    return kExitRunError;
+  }
+  std::printf("%zu passed, %zu failed; report in %s/report.json\n",
+              static_cast<std::size_t>(std::count_if(results.begin(), results.end(), [](auto& r) { return r.passed; })),
+              static_cast<std::size_t>(std::count_if(results.begin(), results.end(), [](auto& r) { return !r.passed; })),
+              a.out.c_str());
+  return all ? kExitOk : kExitFailed;
+}
+
+}  // namespace pec::app

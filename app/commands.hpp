@@ -1,0 +1,38 @@
+#pragma once
+// The `pec` subcommands. Exit codes: 0 success, 1 a validation case failed, 2 bad input (scene
+// or command line), 3 the run failed (non-finite state, I/O error).
+
+#include <cstdint>
+#include <string>
+
+namespace pec::app {
+
+constexpr int kExitOk = 0, kExitFailed = 1, kExitBadInput = 2, kExitRunError = 3;
+
+struct RunArgs {
+  std::string scene;
+  std::string backend = "cpu";
+  std::string precision = "double";
+  std::string out;
+  int frames = 0;
+  std::int64_t steps = -1;
+  int threads = 0;
+  bool quiet = false;
+};
+
+struct ValidateArgs {
+  std::string name;
+  std::string backend = "cpu";
+  std::string precision = "double";
+  std::string out = "out/validate";
+  bool quick = false;
+  int threads = 0;
+};
+
+int cmd_run(const RunArgs& a);
+int cmd_check(const std::string& scene);
+int cmd_validate(const ValidateArgs& a);
+int cmd_scenes();
+std::string version_text();
+
+}  // namespace pec::app

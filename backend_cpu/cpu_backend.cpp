@@ -1,0 +1,243 @@
+// CpuBackend: state transfer, neighbour search, integration and reductions. The solver passes
+// are in dfsph.cpp, the non-pressure forces in fluid_forces.cpp.
+
+#include "backend_cpu/cpu_backend.hpp"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/physics/dfsph.hpp"
+
+namespace pec::cpu {
+
+namespace {
+
+template <typename T>
+void permute(std::vector<T>& a, const std::vector<std::uint32_t>& order) {
+  std::vector<T> out(a.size());
+  const std::int64_t n = static_cast<std::int64_t>(order.size());
+#pragma omp parallel for schedule(static)
+  for (std::int64_t k = 0; k < n; ++k) out[k] = a[order[k]];
+  a.swap(out);
+}
+
+template <typename Dst, typename Src>
+void convert(std::vector<Dst>& dst, const std::vector<Src>& src) {
+  dst.resize(src.size());
+  for (std::size_t i = 0; i < src.size(); ++i) dst[i] = static_cast<Dst>(src[i]);
+}
+
+template <typename Dst, typename Src>
+void convert_vec(std::vector<Vec3<Dst>>& dst, const std::vector<Vec3<Src>>& src) {
+  dst.resize(src.size());
+  for (std::size_t i = 0; i < src.size(); ++i) dst[i] = Vec3<Dst>(src[i]);
+}
+
+}  // namespace
+
+template <typename Real>
+Precision CpuBackend<Real>::precision() const {
+  return sizeof(Real) == sizeof(float) ? Precision::Float : Precision::Double;
+}
+
+template <typename Real>
+std::string CpuBackend<Real>::device() const {
+  return "CPU, OpenMP, " + std::to_string(omp_get_max_threads()) + " threads";
+}
+
+template <typename Real>
+void CpuBackend<Real>::upload(const ParticleState& s, const SimParams& p) {
+  params_ = p;
+  h_ = static_cast<Real>(p.support_radius);
+  free_surface_threshold_ = free_surface_neighbor_threshold(p.support_radius / p.spacing);
+  fluid_rho0_.clear();
+  fluid_mu_.clear();
+  for (const auto& f : p.fluids) {
+    fluid_rho0_.push_back(static_cast<Real>(f.density));
+    fluid_mu_.push_back(static_cast<Real>(f.viscosity));
+  }
+  wall_mu_.clear();
+  motions_.clear();
+  moving_.clear();
+  for (const auto& b : p.boundaries) {
+    wall_mu_.push_back(static_cast<Real>(b.viscosity));
+    const Motion& m = b.motion;
+    motions_.push_back({V3(m.velocity), V3(m.axis), V3(m.center), static_cast<Real>(m.angular_velocity),
+                        static_cast<Real>(m.start), static_cast<Real>(std::min(m.end, 1e30))});
+    moving_.push_back(m.active ? 1 : 0);
+  }
+
+  convert_vec(x_, s.x);
+  convert_vec(v_, s.v);
+  convert_vec(x_rest_, s.x_rest);
+  convert(mass_, s.mass);
+  convert(volume_, s.rest_volume);
+  kind_ = s.kind;
+  material_ = s.material;
+  id_ = s.id;
+  convert(gamma_, s.density);
+  convert(alpha_, s.factor);
+  convert(kappa_, s.kappa);
+  convert(kappa_v_, s.kappa_v);
+  convert(pressure_, s.pressure);
+  neighbor_count_ = s.neighbor_count;
+  const std::size_t n = x_.size();
+  dgamma_.assign(n, 0);
+  dkappa_.assign(n, 0);
+  acc_.assign(n, V3());
+  builds_ = 0;
+  time_ = 0;
+  set_boundary_kinematics(time_);
+}
+
+template <typename Real>
+void CpuBackend<Real>::download(ParticleState& s) {
+  const std::size_t n = x_.size();
+  s.resize(n);
+  convert_vec(s.x, x_);
+  convert_vec(s.v, v_);
+  convert_vec(s.x_rest, x_rest_);
+  convert(s.mass, mass_);
+  convert(s.rest_volume, volume_);
+  s.kind = kind_;
+  s.material = material_;
+  s.id = id_;
+  convert(s.density, gamma_);
+  convert(s.factor, alpha_);
+  convert(s.kappa, kappa_);
+  convert(s.kappa_v, kappa_v_);
+  convert(s.pressure, pressure_);
+  s.neighbor_count = neighbor_count_;
+}
+
+template <typename Real>
+void CpuBackend<Real>::reorder_by_cell() {
+  const auto& order = grid_.sorted();
+  permute(x_, order);
+  permute(v_, order);
+  permute(x_rest_, order);
+  permute(mass_, order);
+  permute(volume_, order);
+  permute(kind_, order);
+  permute(material_, order);
+  permute(id_, order);
+  permute(gamma_, order);
+  permute(alpha_, order);
+  permute(kappa_, order);
+  permute(kappa_v_, order);
+  permute(pressure_, order);
+  permute(neighbor_count_, order);
+}
+
+template <typename Real>
+void CpuBackend<Real>::build_neighbors() {
+  const double h = params_.support_radius;
+  grid_.build(x_, params_.domain_min, params_.domain_max, h);
+  if (reorder_interval_ > 0 && builds_ % reorder_interval_ == 0) {
+    reorder_by_cell();
+    grid_.build(x_, params_.domain_min, params_.domain_max, h);
+  }
+  ++builds_;
+
+  const std::int64_t n = static_cast<std::int64_t>(x_.size());
+  const Real h2 = h_ * h_;
+  // Two passes, count then fill, so the lists are one contiguous array (CSR).
+  nb_offset_.assign(n + 1, 0);
+#pragma omp parallel for schedule(static)
+  for (std::int64_t i = 0; i < n; ++i) {
+    if (!is_fluid(i)) continue;
+    std::uint32_t c = 0;
+    grid_.for_each_candidate(x_[i], [&](std::uint32_t j) {
+      if (j != i && norm2(x_[i] - x_[j]) < h2) ++c;
+    });
+    nb_offset_[i + 1] = c;
+  }
+  for (std::int64_t i = 0; i < n; ++i) nb_offset_[i + 1] += nb_offset_[i];
+  nb_index_.resize(nb_offset_[n]);
+#pragma omp parallel for schedule(static)
+  for (std::int64_t i = 0; i < n; ++i) {
+    if (!is_fluid(i)) continue;
+    std::uint32_t a = nb_offset_[i];
+    grid_.for_each_candidate(x_[i], [&](std::uint32_t j) {
+      if (j != i && norm2(x_[i] - x_[j]) < h2) nb_index_[a++] = j;
+    });
+    neighbor_count_[i] = static_cast<std::int32_t>(nb_offset_[i + 1] - nb_offset_[i]);
+  }
+}
+
+template <typename Real>
+void CpuBackend<Real>::set_boundary_kinematics(Real t) {
+  const std::int64_t n = static_cast<std::int64_t>(x_.size());
+#pragma omp parallel for schedule(static)
+  for (std::int64_t i = 0; i < n; ++i) {
+    if (kind_[i] != static_cast<std::uint8_t>(Kind::Boundary) || !moving_[material_[i]]) continue;
+    rigid_motion_pose(motions_[material_[i]], x_rest_[i], t, x_[i], v_[i]);
+  }
+}
+
+template <typename Real>
+void CpuBackend<Real>::integrate(double dt, double t_new) {
+  const std::int64_t n = static_cast<std::int64_t>(x_.size());
+  const Real d = static_cast<Real>(dt);
+#pragma omp parallel for schedule(static)
+  for (std::int64_t i = 0; i < n; ++i)
+    if (is_fluid(i)) x_[i] += d * v_[i];
+  time_ = static_cast<Real>(t_new);
+  set_boundary_kinematics(time_);
+}
+
+template <typename Real>
+Reductions CpuBackend<Real>::reduce() {
+  Reductions r;
+  double mass = 0, ke = 0, px = 0, py = 0, pz = 0, vmax2 = 0, emax = -1e300, comp = 0;
+  std::size_t nf = 0;
+  const std::int64_t n = static_cast<std::int64_t>(x_.size());
+#pragma omp parallel for schedule(static) reduction(+ : mass, ke, px, py, pz, comp, nf) \
+    reduction(max : vmax2, emax)
+  for (std::int64_t i = 0; i < n; ++i) {
+    if (!is_fluid(i)) continue;
+    const double m = mass_[i];
+    const Vec3d v(v_[i]);
+    ++nf;
+    mass += m;
+    ke += 0.5 * m * norm2(v);
+    px += m * v.x;
+    py += m * v.y;
+    pz += m * v.z;
+    vmax2 = std::max(vmax2, norm2(v));
+    const double e = static_cast<double>(gamma_[i]) - 1.0;
+    emax = std::max(emax, e);
+    comp += std::max(e, 0.0);
+  }
+  r.n_fluid = nf;
+  r.fluid_mass = mass;
+  r.kinetic_energy = ke;
+  r.momentum = Vec3d(px, py, pz);
+  r.max_speed = std::sqrt(vmax2);
+  r.max_density_error = nf ? emax : 0.0;
+  r.avg_compression = nf ? comp / static_cast<double>(nf) : 0.0;
+  return r;
+}
+
+template <typename Real>
+NonFinite CpuBackend<Real>::find_non_finite() {
+  const Real vmax2 = static_cast<Real>(params_.max_speed * params_.max_speed);
+  for (std::size_t i = 0; i < x_.size(); ++i) {
+    if (!is_finite(x_[i])) return {static_cast<std::int64_t>(i), "position"};
+    if (!is_finite(v_[i])) return {static_cast<std::int64_t>(i), "velocity"};
+    if (!is_fluid(i)) continue;
+    if (!std::isfinite(gamma_[i])) return {static_cast<std::int64_t>(i), "density"};
+    if (!std::isfinite(alpha_[i])) return {static_cast<std::int64_t>(i), "factor"};
+    if (!std::isfinite(kappa_[i])) return {static_cast<std::int64_t>(i), "kappa"};
+    if (!std::isfinite(kappa_v_[i])) return {static_cast<std::int64_t>(i), "kappa_v"};
+    if (norm2(v_[i]) > vmax2) return {static_cast<std::int64_t>(i), "speed above max_speed"};
+  }
+  return {};
+}
+
+template class CpuBackend<float>;
+template class CpuBackend<double>;
+
+}  // namespace pec::cpu

@@ -1,0 +1,85 @@
+#pragma once
+// CpuBackend<Real>: the readable OpenMP reference of every pass. Each pass is a plain loop
+// over particles that a reader can check against the equation it cites; the pointwise
+// formulas come from core/physics and core/kernels.hpp.
+
+#include <cstdint>
+#include <vector>
+
+#include "backend_cpu/neighbor_grid.hpp"
+#include "core/backend.hpp"
+#include "core/physics/motion.hpp"
+
+namespace pec::cpu {
+
+template <typename Real>
+class CpuBackend final : public Backend {
+ public:
+  using V3 = Vec3<Real>;
+
+  std::string name() const override { return "cpu"; }
+  Precision precision() const override;
+  std::string device() const override;
+
+  void upload(const ParticleState& s, const SimParams& p) override;
+  void download(ParticleState& s) override;
+
+  void build_neighbors() override;
+  void compute_density() override;
+  SolveInfo divergence_solve(double dt) override;
+  void fluid_non_pressure(double dt) override;
+  SolveInfo density_solve(double dt) override;
+  void integrate(double dt, double t_new) override;
+
+  Reductions reduce() override;
+  NonFinite find_non_finite() override;
+
+  // Neighbour lists of the last build_neighbors (tests compare them with brute force).
+  const std::vector<std::uint32_t>& neighbor_offsets() const { return nb_offset_; }
+  const std::vector<std::uint32_t>& neighbor_indices() const { return nb_index_; }
+
+  // Particles are reordered by cell every `interval` neighbour builds (0: never).
+  void set_reorder_interval(int interval) { reorder_interval_ = interval; }
+
+ private:
+  bool is_fluid(std::size_t i) const { return kind_[i] == static_cast<std::uint8_t>(Kind::Fluid); }
+  void reorder_by_cell();
+  void set_boundary_kinematics(Real t);
+  // dgamma_i/dt = sum_j V_j (v_i - v_j) . gradW_ij for every fluid particle, into dgamma_.
+  void compute_compression_rate();
+  // v_i += -dt sum_j (V_j / rho0_i)(kappa_i + kappa_j) gradW_ij (walls: kappa_i alone), for
+  // the stiffness field k.
+  void apply_pressure_velocity(const std::vector<Real>& k, Real dt);
+  template <typename F>
+  void for_each_neighbor(std::size_t i, F&& f) const {
+    for (std::uint32_t a = nb_offset_[i]; a < nb_offset_[i + 1]; ++a) f(nb_index_[a]);
+  }
+
+  SimParams params_;
+  std::vector<RigidMotion<Real>> motions_;  // per boundary body
+  std::vector<std::uint8_t> moving_;        // per boundary body
+  std::vector<Real> fluid_rho0_, fluid_mu_, wall_mu_;
+  Real h_ = 0;
+  int free_surface_threshold_ = 20;
+  Real time_ = 0;
+
+  // particle arrays (structure of arrays)
+  std::vector<V3> x_, v_, x_rest_;
+  std::vector<Real> mass_, volume_;
+  std::vector<std::uint8_t> kind_;
+  std::vector<std::int32_t> material_;
+  std::vector<std::int64_t> id_;
+  std::vector<Real> gamma_, alpha_, kappa_, kappa_v_, pressure_;
+  std::vector<std::int32_t> neighbor_count_;
+
+  // scratch
+  std::vector<Real> dgamma_, dkappa_;
+  std::vector<V3> acc_;
+
+  UniformGrid<Real> grid_;
+  std::vector<std::uint32_t> nb_offset_, nb_index_;
+  int reorder_interval_ = 16;
+  long builds_ = 0;
+};
+
+}  // namespace pec::cpu

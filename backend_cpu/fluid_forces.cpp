@@ -1,0 +1,43 @@
+// Non-pressure forces on fluid (seed Alg. 1, lines 1-2): gravity and the Laplacian viscosity
+// of core/physics/viscosity.hpp, fluid-fluid and fluid-wall (wall friction, Akinci et al. 2012).
+
+#include "backend_cpu/cpu_backend.hpp"
+#include "core/kernels.hpp"
+#include "core/physics/viscosity.hpp"
+
+namespace pec::cpu {
+
+template <typename Real>
+void CpuBackend<Real>::fluid_non_pressure(double dt_d) {
+  const Real dt = static_cast<Real>(dt_d);
+  const CubicSpline<Real> k(h_);
+  const V3 g(params_.gravity);
+  const std::int64_t n = static_cast<std::int64_t>(x_.size());
+#pragma omp parallel for schedule(static)
+  for (std::int64_t i = 0; i < n; ++i) {
+    if (!is_fluid(i)) continue;
+    const Real mu_i = fluid_mu_[material_[i]];
+    const Real vol_i = volume_[i] / gamma_[i];
+    V3 force;
+    for_each_neighbor(i, [&](std::uint32_t j) {
+      const V3 r = x_[i] - x_[j];
+      const V3 gw = k.gradW(r);
+      if (is_fluid(j)) {
+        const Real mu = Real(0.5) * (mu_i + fluid_mu_[material_[j]]);
+        if (mu > 0) force += viscous_pair_force(mu, vol_i, volume_[j] / gamma_[j], r, v_[i] - v_[j], gw, h_);
+      } else {
+        const Real mu = wall_mu_[material_[j]];
+        if (mu > 0) force += viscous_pair_force(mu, vol_i, volume_[j], r, v_[i] - v_[j], gw, h_);
+      }
+    });
+    acc_[i] = g + force / mass_[i];
+  }
+#pragma omp parallel for schedule(static)
+  for (std::int64_t i = 0; i < n; ++i)
+    if (is_fluid(i)) v_[i] += dt * acc_[i];
+}
+
+template void CpuBackend<float>::fluid_non_pressure(double);
+template void CpuBackend<double>::fluid_non_pressure(double);
+
+}  // namespace pec::cpu

@@ -1,0 +1,98 @@
+#pragma once
+// The abstract Backend: one virtual per pass of the seed paper's Algorithm 1 (DESIGN.md §3).
+// The CPU backend (backend_cpu/) is the readable reference, the CUDA backend (backend_cuda/)
+// the production path; the Pipeline calls passes only through this interface.
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/scene/scene.hpp"
+#include "core/state.hpp"
+
+namespace pec {
+
+enum class Precision { Float, Double };
+const char* precision_name(Precision p);
+
+// What the passes need from the scene, in plain numbers.
+struct SimParams {
+  struct FluidMaterial {
+    double density;    // rho_0 [kg/m^3]
+    double viscosity;  // mu [Pa s]
+  };
+  struct BoundaryBody {
+    double viscosity;  // fluid-wall friction mu [Pa s]
+    Motion motion;
+  };
+  double spacing = 0;
+  double support_radius = 0;
+  Vec3d gravity;
+  Vec3d domain_min, domain_max;
+  double max_speed = 100;
+  SolverSettings solver;
+  std::vector<FluidMaterial> fluids;
+  std::vector<BoundaryBody> boundaries;
+
+  static SimParams from_scene(const Scene& s);
+};
+
+struct SolveInfo {
+  int iterations = 0;
+  double error = 0;  // the solve's mean error when it stopped
+};
+
+// Sums over fluid particles, for stats.csv, the time step and the validation cases.
+struct Reductions {
+  std::size_t n_fluid = 0;
+  double fluid_mass = 0;
+  double kinetic_energy = 0;
+  Vec3d momentum;
+  double max_speed = 0;
+  double max_density_error = 0;  // max (gamma - 1)
+  double avg_compression = 0;    // mean max(gamma - 1, 0)
+};
+
+// The first particle with a non-finite field or a speed above SimParams::max_speed.
+struct NonFinite {
+  std::int64_t index = -1;  // position in the backend's current order; -1: none
+  std::string field;
+};
+
+class Backend {
+ public:
+  virtual ~Backend() = default;
+  virtual std::string name() const = 0;
+  virtual Precision precision() const = 0;
+  virtual std::string device() const = 0;
+
+  // Copies a state in (in any order) and prepares the passes for it.
+  virtual void upload(const ParticleState& s, const SimParams& p) = 0;
+  // Copies every field out, in the backend's current particle order (see ParticleState::id).
+  virtual void download(ParticleState& s) = 0;
+  // Waits for queued work (a no-op on the CPU), so pass timers measure the pass.
+  virtual void synchronize() {}
+
+  // Uniform grid with cell size h, counting sort by cell, neighbour lists; particles are
+  // reordered by cell every few calls for locality.
+  virtual void build_neighbors() = 0;
+  // Compression ratio gamma_i = sum_j V_j^0 W_ij (seed Sec. 4.2) and the DFSPH factor.
+  virtual void compute_density() = 0;
+  // DFSPH divergence-free solve on the current velocities (Bender & Koschier 2017, Alg. 2).
+  virtual SolveInfo divergence_solve(double dt) = 0;
+  // Gravity and viscosity on fluid (Alg. 1, lines 1-2).
+  virtual void fluid_non_pressure(double dt) = 0;
+  // DFSPH constant-density solve on the predicted velocities (Bender & Koschier 2017, Alg. 3).
+  virtual SolveInfo density_solve(double dt) = 0;
+  // x += v dt for fluid; kinematic boundaries moved to their scripted pose at t_new.
+  virtual void integrate(double dt, double t_new) = 0;
+
+  virtual Reductions reduce() = 0;
+  virtual NonFinite find_non_finite() = 0;
+};
+
+// "cpu" or "cuda"; throws std::invalid_argument for an unknown or unavailable backend.
+std::unique_ptr<Backend> make_backend(const std::string& name, Precision p);
+
+}  // namespace pec

@@ -1,0 +1,38 @@
+#pragma once
+// Pointwise formulas of the volume-based DFSPH of pecsph (docs/physics.md, "Pressure solve").
+// The pressure force on i from a fluid neighbour j is
+//   F_ij = -V_i^0 V_j^0 (kappa_i + kappa_j) gradW_ij,           kappa = p / gamma^2,
+// (seed Eq. 17 for dry fluid, V_R = V^0, with Y = gamma^2), and from a wall particle b
+//   F_ib = -V_i^0 V_b kappa_i gradW_ib                            (Akinci et al. 2012).
+// The DFSPH factor follows from asking one Jacobi update of kappa_i to remove the error of i:
+//   alpha_i = 1 / ( |sum_j V_j gradW_ij|^2 / rho0_i + sum_{j fluid} V_i V_j / rho0_j |gradW_ij|^2 ).
+
+#include "core/math.hpp"
+
+namespace pec {
+
+template <typename T>
+PEC_HD inline T dfsph_factor(const Vec3<T>& sum_grad, T sum_grad2_over_rho, T rho0_i) {
+  const T denom = norm2(sum_grad) / rho0_i + sum_grad2_over_rho;
+  return denom > T(1e-12) * sum_grad2_over_rho && denom > T(0) ? T(1) / denom : T(0);
+}
+
+// Stiffness that removes a compression error `err` (gamma* - 1) over one step dt.
+template <typename T>
+PEC_HD inline T density_kappa(T err, T alpha, T dt) {
+  return err * alpha / (dt * dt);
+}
+
+// Stiffness that removes a compression rate `dgamma` (dgamma/dt) over one step dt.
+template <typename T>
+PEC_HD inline T divergence_kappa(T dgamma, T alpha, T dt) {
+  return dgamma * alpha / dt;
+}
+
+// Fewer neighbours than this: a free-surface particle, whose divergence is not corrected
+// (Bender & Koschier 2017 use 20 for h = 2 spacing; scaled here with the support volume).
+inline int free_surface_neighbor_threshold(double support_factor) {
+  return static_cast<int>(0.6 * 4.0 / 3.0 * kPi * support_factor * support_factor * support_factor);
+}
+
+}  // namespace pec

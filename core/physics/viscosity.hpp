@@ -1,0 +1,20 @@
+#pragma once
+// Laplacian viscosity of Monaghan (2005, Eq. 6.x) / Morris et al. (1997) as written by
+// Ihmsen et al. (2014, "SPH Fluids in Computer Graphics", Eq. 12), in pairwise form:
+//   F_ij = 2 (d + 2) mu_ij V_i V_j (v_ij . x_ij) / (|x_ij|^2 + 0.01 h^2) gradW_ij,
+// antisymmetric in i and j, so fluid-fluid viscosity conserves linear momentum exactly.
+// V are current volumes V^0 / gamma, mu_ij the mean of the two dynamic viscosities.
+
+#include "core/math.hpp"
+
+namespace pec {
+
+template <typename T>
+PEC_HD inline Vec3<T> viscous_pair_force(T mu_ij, T vol_i, T vol_j, const Vec3<T>& x_ij,
+                                         const Vec3<T>& v_ij, const Vec3<T>& gradW_ij, T h) {
+  constexpr T kDim = 3;
+  const T s = dot(v_ij, x_ij) / (norm2(x_ij) + T(0.01) * h * h);
+  return (T(2) * (kDim + T(2)) * mu_ij * vol_i * vol_j * s) * gradW_ij;
+}
+
+}  // namespace pec

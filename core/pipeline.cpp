@@ -1,0 +1,59 @@
+#include "core/pipeline.hpp"
+
+#include <chrono>
+#include <sstream>
+
+namespace pec {
+
+Pipeline::Pipeline(Backend& backend, const Scene& scene) : backend_(backend) {
+  Backend& b = backend_;
+  passes_.push_back({"build_neighbors", [&b](double, double, StepInfo&) { b.build_neighbors(); }});
+  passes_.push_back({"compute_density", [&b](double, double, StepInfo&) { b.compute_density(); }});
+  if (scene.solver.divergence_solve)
+    passes_.push_back({"divergence_solve", [&b](double, double dt, StepInfo& s) {
+                         s.divergence = b.divergence_solve(dt);
+                       }});
+  passes_.push_back({"fluid_non_pressure", [&b](double, double dt, StepInfo&) { b.fluid_non_pressure(dt); }});
+  passes_.push_back(
+      {"density_solve", [&b](double, double dt, StepInfo& s) { s.density = b.density_solve(dt); }});
+  passes_.push_back({"integrate", [&b](double t, double dt, StepInfo&) { b.integrate(dt, t + dt); }});
+  for (const Pass& p : passes_) timers_.push_back({p.name, 0.0, 0});
+}
+
+std::vector<std::string> Pipeline::pass_names() const {
+  std::vector<std::string> names;
+  for (const Pass& p : passes_) names.push_back(p.name);
+  return names;
+}
+
+void Pipeline::check(const std::string& pass) {
+  const NonFinite bad = backend_.find_non_finite();
+  if (bad.index < 0) return;
+  ParticleState s;
+  backend_.download(s);
+  const std::size_t i = static_cast<std::size_t>(bad.index);
+  std::ostringstream m;
+  m.precision(9);
+  m << "pass '" << pass << "' produced a bad " << bad.field << " at particle id " << s.id[i]
+    << " (" << (s.kind[i] == static_cast<std::uint8_t>(Kind::Fluid) ? "fluid" : "boundary")
+    << ", material " << s.material[i] << "): x = (" << s.x[i].x << ", " << s.x[i].y << ", "
+    << s.x[i].z << "), v = (" << s.v[i].x << ", " << s.v[i].y << ", " << s.v[i].z
+    << "), density = " << s.density[i] << ", kappa = " << s.kappa[i]
+    << ", neighbours = " << s.neighbor_count[i];
+  throw NonFiniteError(m.str(), pass, s.id[i]);
+}
+
+StepInfo Pipeline::step(double t, double dt) {
+  StepInfo info;
+  for (std::size_t k = 0; k < passes_.size(); ++k) {
+    const auto t0 = std::chrono::steady_clock::now();
+    passes_[k].run(t, dt, info);
+    backend_.synchronize();
+    timers_[k].total_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    ++timers_[k].calls;
+    if (check_finite_) check(passes_[k].name);
+  }
+  return info;
+}
+
+}  // namespace pec

@@ -1,0 +1,62 @@
+#pragma once
+// Algorithm 1 of the seed paper as an ordered list of the passes a scene needs, each timed.
+// DFSPH splits the paper's single "pressure force" step in two: the divergence solve runs
+// right after the neighbour search on the velocities of the last step, the density solve
+// after all non-pressure forces (Bender & Koschier 2017, Alg. 1).
+
+#include <cstdint>
+#include <functional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "core/backend.hpp"
+#include "core/scene/scene.hpp"
+
+namespace pec {
+
+// A pass produced a non-finite value or a speed above the scene's limit.
+struct NonFiniteError : std::runtime_error {
+  std::string pass;
+  std::int64_t particle_id;
+  NonFiniteError(const std::string& what, std::string pass_name, std::int64_t id)
+      : std::runtime_error(what), pass(std::move(pass_name)), particle_id(id) {}
+};
+
+struct PassTimer {
+  std::string name;
+  double total_s = 0;
+  std::int64_t calls = 0;
+};
+
+struct StepInfo {
+  SolveInfo divergence;
+  SolveInfo density;
+};
+
+class Pipeline {
+ public:
+  Pipeline(Backend& backend, const Scene& scene);
+
+  // One time step from t to t + dt. Throws NonFiniteError naming the pass and the particle.
+  StepInfo step(double t, double dt);
+
+  std::vector<std::string> pass_names() const;
+  const std::vector<PassTimer>& timers() const { return timers_; }
+  // Check every pass's output for NaN/Inf and runaway speed (on by default).
+  void set_check_finite(bool on) { check_finite_ = on; }
+
+ private:
+  struct Pass {
+    std::string name;
+    std::function<void(double t, double dt, StepInfo&)> run;
+  };
+  void check(const std::string& pass);
+
+  Backend& backend_;
+  std::vector<Pass> passes_;
+  std::vector<PassTimer> timers_;
+  bool check_finite_ = true;
+};
+
+}  // namespace pec

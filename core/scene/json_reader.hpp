@@ -1,0 +1,50 @@
+#pragma once
+// Typed, range-checked reads from a JSON scene that name the key path in every error.
+
+#include <initializer_list>
+#include <limits>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "core/math.hpp"
+#include "core/scene/scene.hpp"
+
+namespace pec::json_read {
+
+using nlohmann::json;
+
+// An interval of allowed values, printed in errors as e.g. "(0, inf)" or "[0, 1]".
+struct Range {
+  double lo = -std::numeric_limits<double>::infinity();
+  double hi = std::numeric_limits<double>::infinity();
+  bool lo_open = true, hi_open = true;
+  bool contains(double v) const;
+  std::string text() const;
+};
+Range any();
+Range positive();      // (0, inf)
+Range non_negative();  // [0, inf)
+Range closed(double lo, double hi);
+Range open(double lo, double hi);
+Range open_closed(double lo, double hi);  // (lo, hi]
+
+std::string key_path(const std::string& parent, const std::string& key);
+std::string index_path(const std::string& parent, std::size_t i);
+std::string type_name(const json& j);
+
+// Throws SceneError unless j is an object whose keys are all in `allowed`.
+void expect_object(const json& j, const std::string& path, std::initializer_list<const char*> allowed);
+void require_key(const json& obj, const std::string& path, const char* key);
+
+double number(const json& obj, const std::string& path, const char* key, double fallback, Range r);
+double required_number(const json& obj, const std::string& path, const char* key, Range r);
+int integer(const json& obj, const std::string& path, const char* key, int fallback, Range r);
+bool boolean(const json& obj, const std::string& path, const char* key, bool fallback);
+std::string string(const json& obj, const std::string& path, const char* key,
+                   const std::string& fallback);
+std::string required_string(const json& obj, const std::string& path, const char* key);
+Vec3d vec3(const json& obj, const std::string& path, const char* key, const Vec3d& fallback);
+Vec3d required_vec3(const json& obj, const std::string& path, const char* key);
+
+}  // namespace pec::json_read

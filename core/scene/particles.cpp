@@ -1,0 +1,146 @@
+#include "core/scene/particles.hpp"
+
+#include <cmath>
+#include <array>
+#include <cstdint>
+#include <unordered_map>
+
+#include "core/kernels.hpp"
+#include "core/scene/json_reader.hpp"
+
+namespace pec {
+
+namespace {
+
+// A hash grid for the one-time set-up queries here (the backends have their own grids).
+class SetupGrid {
+ public:
+  SetupGrid(const std::vector<Vec3d>& pts, double cell) : pts_(pts), cell_(cell) {
+    for (std::size_t i = 0; i < pts.size(); ++i) cells_[key(cell_of(pts[i]))].push_back(i);
+  }
+  template <typename F>
+  void for_each_near(const Vec3d& p, double radius, F&& f) const {
+    const auto c = cell_of(p);
+    const double r2 = radius * radius;
+    for (int dx = -1; dx <= 1; ++dx)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dz = -1; dz <= 1; ++dz) {
+          auto it = cells_.find(key({c[0] + dx, c[1] + dy, c[2] + dz}));
+          if (it == cells_.end()) continue;
+          for (std::size_t j : it->second)
+            if (norm2(pts_[j] - p) < r2) f(j);
+        }
+  }
+
+ private:
+  using Cell = std::array<std::int64_t, 3>;
+  Cell cell_of(const Vec3d& p) const {
+    return {static_cast<std::int64_t>(std::floor(p.x / cell_)),
+            static_cast<std::int64_t>(std::floor(p.y / cell_)),
+            static_cast<std::int64_t>(std::floor(p.z / cell_))};
+  }
+  static std::uint64_t key(const Cell& c) {
+    return (static_cast<std::uint64_t>(c[0]) * 73856093ULL) ^
+           (static_cast<std::uint64_t>(c[1]) * 19349663ULL) ^
+           (static_cast<std::uint64_t>(c[2]) * 83492791ULL);
+  }
+  const std::vector<Vec3d>& pts_;
+  double cell_;
+  std::unordered_map<std::uint64_t, std::vector<std::size_t>> cells_;
+};
+
+bool in_domain(const Scene& s, const Vec3d& p) {
+  for (int k = 0; k < 3; ++k)
+    if (p[k] < s.domain_min[k] || p[k] > s.domain_max[k]) return false;
+  return true;
+}
+
+}  // namespace
+
+void compute_boundary_volumes(ParticleState& s, double support_radius) {
+  const CubicSpline<double> kernel(support_radius);
+  std::vector<Vec3d> wall;
+  std::vector<std::size_t> index;
+  for (std::size_t i = 0; i < s.size(); ++i)
+    if (s.kind[i] == static_cast<std::uint8_t>(Kind::Boundary)) {
+      wall.push_back(s.x[i]);
+      index.push_back(i);
+    }
+  const SetupGrid grid(wall, support_radius);
+#pragma omp parallel for schedule(static)
+  for (std::int64_t a = 0; a < static_cast<std::int64_t>(wall.size()); ++a) {
+    const std::size_t i = index[a];
+    double sum = 0;
+    grid.for_each_near(wall[a], support_radius, [&](std::size_t b) {
+      if (s.material[index[b]] == s.material[i]) sum += kernel.W(norm(wall[a] - wall[b]));
+    });
+    s.rest_volume[i] = sum > 0 ? 1.0 / sum : 0.0;
+  }
+}
+
+ParticleState build_particles(const Scene& scene, SamplingReport* report) {
+  SamplingReport rep;
+  const double dx = scene.spacing;
+  const double volume = dx * dx * dx;
+
+  std::vector<Vec3d> wall;
+  std::vector<std::int32_t> wall_body;
+  for (std::size_t b = 0; b < scene.boundaries.size(); ++b) {
+    const BoundaryBody& body = scene.boundaries[b];
+    const auto pts = sample_boundary(body.shape, dx, body.layers);
+    if (pts.empty())
+      throw SceneError(json_read::index_path("boundaries", b) + ".shape",
+                       "samples no particle at spacing " + std::to_string(dx) +
+                           " (make the shape larger than one spacing)");
+    std::size_t kept = 0;
+    for (const Vec3d& p : pts) {
+      if (!in_domain(scene, p)) {
+        ++rep.removed_outside;
+        continue;
+      }
+      wall.push_back(p);
+      wall_body.push_back(static_cast<std::int32_t>(b));
+      ++kept;
+    }
+    rep.boundary_counts.push_back(kept);
+  }
+
+  const SetupGrid wall_grid(wall, dx);
+  ParticleState s;
+  for (std::size_t f = 0; f < scene.fluids.size(); ++f) {
+    const FluidBody& body = scene.fluids[f];
+    const auto pts = sample_volume(body.shape, dx);
+    if (pts.empty())
+      throw SceneError(json_read::index_path("fluids", f) + ".shape",
+                       "samples no particle at spacing " + std::to_string(dx) +
+                           " (make the shape larger than one spacing)");
+    std::size_t kept = 0;
+    for (const Vec3d& p : pts) {
+      if (!in_domain(scene, p)) {
+        ++rep.removed_outside;
+        continue;
+      }
+      bool overlaps = false;
+      wall_grid.for_each_near(p, 0.5 * dx, [&](std::size_t) { overlaps = true; });
+      if (overlaps) {
+        ++rep.removed_overlap;
+        continue;
+      }
+      s.push_back(p, body.velocity, body.density * volume, volume, Kind::Fluid,
+                  static_cast<std::int32_t>(f));
+      ++kept;
+    }
+    rep.fluid_counts.push_back(kept);
+  }
+  if (s.size() == 0)
+    throw SceneError("domain", "excludes every fluid particle (domain min/max must contain the fluid "
+                               "bodies, and the fluid must not lie entirely inside a wall)");
+
+  for (std::size_t i = 0; i < wall.size(); ++i)
+    s.push_back(wall[i], Vec3d(), 0.0, 0.0, Kind::Boundary, wall_body[i]);
+  compute_boundary_volumes(s, scene.support_radius());
+  if (report) *report = rep;
+  return s;
+}
+
+}  // namespace pec

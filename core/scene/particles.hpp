@@ -1,0 +1,30 @@
+#pragma once
+// Scene -> particles: samples every body at the scene's spacing, crops to the domain, removes
+// fluid particles that overlap a wall, and gives each boundary particle its Akinci et al.
+// (2012) volume.
+
+#include <cstddef>
+#include <vector>
+
+#include "core/scene/scene.hpp"
+#include "core/state.hpp"
+
+namespace pec {
+
+struct SamplingReport {
+  std::vector<std::size_t> fluid_counts;     // per fluid body, after cropping and overlap removal
+  std::vector<std::size_t> boundary_counts;  // per boundary body, after cropping
+  std::size_t removed_outside = 0;           // particles outside the domain
+  std::size_t removed_overlap = 0;           // fluid particles closer than spacing/2 to a wall
+};
+
+// Throws SceneError for a body whose shape samples no particle at the scene's spacing, and
+// for a domain that excludes every fluid particle.
+ParticleState build_particles(const Scene& scene, SamplingReport* report = nullptr);
+
+// V_b = 1 / sum_{b'} W_bb' over the boundary particles of the same body (Akinci et al. 2012,
+// Eq. 4 divided by rho_0): boundary contributions to sums of V_j W_ij then stay right
+// however densely a wall is sampled. Fills rest_volume of every boundary particle.
+void compute_boundary_volumes(ParticleState& s, double support_radius);
+
+}  // namespace pec

@@ -1,0 +1,85 @@
+#pragma once
+// Scene: what a JSON scene file describes, validated. See docs/scene-format.md.
+
+#include <limits>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "core/math.hpp"
+#include "core/scene/shapes.hpp"
+
+namespace pec {
+
+// A scene that cannot be run. `path` is the JSON key path (e.g. "fluids[1].density") or the
+// file name; the message says what is allowed.
+struct SceneError : std::runtime_error {
+  std::string path;
+  SceneError(std::string key_path, const std::string& message)
+      : std::runtime_error(key_path.empty() ? message : key_path + ": " + message),
+        path(std::move(key_path)) {}
+};
+
+// A scripted rigid motion: x(t) = c + v tau + R(axis, omega tau) (x_rest - c),
+// tau = clamp(t - start, 0, end - start).
+struct Motion {
+  bool active = false;
+  Vec3d velocity;
+  Vec3d axis{0, 1, 0};
+  Vec3d center;
+  double angular_velocity = 0;  // [rad/s]
+  double start = 0;
+  double end = std::numeric_limits<double>::infinity();
+};
+
+struct FluidBody {
+  std::string name;
+  Shape shape;
+  double density = 1000;    // rest density rho_0 [kg/m^3]
+  double viscosity = 1e-3;  // dynamic viscosity mu [Pa s]
+  Vec3d velocity;           // initial velocity [m/s]
+};
+
+struct BoundaryBody {
+  std::string name;
+  Shape shape;
+  int layers = 2;
+  double viscosity = 0;  // dynamic viscosity of the fluid-wall friction [Pa s]
+  Motion motion;
+};
+
+struct TimeSettings {
+  double end = 1.0;        // simulated time [s]
+  double frame_dt = 0.04;  // time between frames [s]
+  double dt = 0;           // fixed step [s]; 0: CFL-adaptive within [dt_min, dt_max]
+  double cfl = 0.4;
+  double dt_min = 1e-6;
+  double dt_max = 5e-3;
+};
+
+struct SolverSettings {
+  double density_tolerance = 1e-4;     // mean (gamma - 1) at which the density solve stops
+  double divergence_tolerance = 1e-3;  // mean dgamma/dt * dt at which the divergence solve stops
+  int min_iterations = 2;
+  int max_iterations = 100;
+  bool warm_start = true;
+  bool divergence_solve = true;
+};
+
+struct Scene {
+  std::string name;
+  std::string source;  // file name or "builtin:NAME"
+  double spacing = 0.02;        // particle spacing [m]; V^0 = spacing^3
+  double support_factor = 2.0;  // h = support_factor * spacing
+  Vec3d gravity{0, -9.81, 0};
+  Vec3d domain_min, domain_max;
+  double max_speed = 100.0;  // a particle faster than this stops the run [m/s]
+  TimeSettings time;
+  SolverSettings solver;
+  std::vector<FluidBody> fluids;
+  std::vector<BoundaryBody> boundaries;
+
+  double support_radius() const { return support_factor * spacing; }
+};
+
+}  // namespace pec

@@ -1,0 +1,243 @@
+#include "core/scene/scene_loader.hpp"
+
+#include <cerrno>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "core/scene/json_reader.hpp"
+
+namespace pec {
+
+using nlohmann::json;
+using namespace json_read;
+
+namespace {
+
+Vec3d unit_axis(const json& o, const std::string& path, const char* key, const Vec3d& fallback) {
+  const Vec3d a = vec3(o, path, key, fallback);
+  const double n = norm(a);
+  if (!(n > 0)) throw SceneError(key_path(path, key), "must be a non-zero vector");
+  return a / n;
+}
+
+void expect_min_below_max(const Vec3d& lo, const Vec3d& hi, const std::string& path) {
+  for (int k = 0; k < 3; ++k)
+    if (!(lo[k] < hi[k]))
+      throw SceneError(key_path(path, "max"),
+                       "must exceed min on every axis (axis " + std::to_string(k) + ": min " +
+                           std::to_string(lo[k]) + ", max " + std::to_string(hi[k]) + ")");
+}
+
+Shape parse_shape(const json& j, const std::string& path) {
+  if (!j.is_object()) throw SceneError(path, "expected an object, got " + type_name(j));
+  const std::string type = required_string(j, path, "type");
+  Shape s;
+  if (type == "box" || type == "box_container") {
+    s.type = type == "box" ? ShapeType::Box : ShapeType::BoxContainer;
+    if (s.type == ShapeType::Box)
+      expect_object(j, path, {"type", "min", "max"});
+    else
+      expect_object(j, path, {"type", "min", "max", "open_top"});
+    s.min = required_vec3(j, path, "min");
+    s.max = required_vec3(j, path, "max");
+    expect_min_below_max(s.min, s.max, path);
+    s.open_top = boolean(j, path, "open_top", true);
+  } else if (type == "sphere" || type == "bowl") {
+    s.type = type == "sphere" ? ShapeType::Sphere : ShapeType::Bowl;
+    expect_object(j, path, {"type", "center", "radius"});
+    s.center = required_vec3(j, path, "center");
+    s.radius = required_number(j, path, "radius", positive());
+  } else if (type == "cylinder" || type == "cylinder_tank") {
+    s.type = type == "cylinder" ? ShapeType::Cylinder : ShapeType::CylinderTank;
+    if (s.type == ShapeType::Cylinder)
+      expect_object(j, path, {"type", "center", "axis", "radius", "height"});
+    else
+      expect_object(j, path, {"type", "center", "axis", "radius", "height", "open_top"});
+    s.center = required_vec3(j, path, "center");
+    s.axis = unit_axis(j, path, "axis", Vec3d(0, 1, 0));
+    s.radius = required_number(j, path, "radius", positive());
+    s.height = required_number(j, path, "height", positive());
+    s.open_top = boolean(j, path, "open_top", true);
+  } else if (type == "torus") {
+    s.type = ShapeType::Torus;
+    expect_object(j, path, {"type", "center", "axis", "major_radius", "minor_radius"});
+    s.center = required_vec3(j, path, "center");
+    s.axis = unit_axis(j, path, "axis", Vec3d(0, 1, 0));
+    s.major_radius = required_number(j, path, "major_radius", positive());
+    s.minor_radius = required_number(j, path, "minor_radius", open_closed(0, s.major_radius));
+  } else if (type == "capsule") {
+    s.type = ShapeType::Capsule;
+    expect_object(j, path, {"type", "p0", "p1", "radius"});
+    s.p0 = required_vec3(j, path, "p0");
+    s.p1 = required_vec3(j, path, "p1");
+    s.radius = required_number(j, path, "radius", positive());
+  } else if (type == "funnel") {
+    s.type = ShapeType::Funnel;
+    expect_object(j, path, {"type", "center", "axis", "height", "radius_bottom", "radius_top"});
+    s.center = required_vec3(j, path, "center");
+    s.axis = unit_axis(j, path, "axis", Vec3d(0, 1, 0));
+    s.height = required_number(j, path, "height", positive());
+    s.radius_bottom = required_number(j, path, "radius_bottom", positive());
+    s.radius_top = required_number(j, path, "radius_top", positive());
+  } else {
+    throw SceneError(key_path(path, "type"),
+                     "unknown shape '" + type +
+                         "' (allowed: box, sphere, cylinder, torus, capsule, box_container, "
+                         "cylinder_tank, funnel, bowl)");
+  }
+  return s;
+}
+
+Motion parse_motion(const json& j, const std::string& path) {
+  expect_object(j, path, {"velocity", "axis", "center", "angular_velocity", "start", "end"});
+  Motion m;
+  m.active = true;
+  m.velocity = vec3(j, path, "velocity", Vec3d());
+  m.axis = unit_axis(j, path, "axis", Vec3d(0, 1, 0));
+  m.center = vec3(j, path, "center", Vec3d());
+  m.angular_velocity = number(j, path, "angular_velocity", 0.0, any());
+  m.start = number(j, path, "start", 0.0, non_negative());
+  m.end = number(j, path, "end", 1e30, Range{m.start, 1e300, true, false});
+  return m;
+}
+
+const json& array_at(const json& j, const std::string& path, const char* key, bool required) {
+  static const json empty = json::array();
+  if (!j.contains(key)) {
+    if (required) throw SceneError(key_path(path, key), "required key is missing");
+    return empty;
+  }
+  const json& a = j.at(key);
+  if (!a.is_array()) throw SceneError(key_path(path, key), "expected an array, got " + type_name(a));
+  return a;
+}
+
+}  // namespace
+
+Scene load_scene(const json& j, const std::string& source) {
+  expect_object(j, "",
+                {"name", "description", "spacing", "support_factor", "gravity", "domain",
+                 "max_speed", "time", "solver", "fluids", "boundaries"});
+  Scene s;
+  s.source = source;
+  s.name = string(j, "", "name", std::filesystem::path(source).stem().string());
+  s.spacing = required_number(j, "", "spacing", positive());
+  s.support_factor = number(j, "", "support_factor", 2.0, closed(1.5, 4.0));
+  s.gravity = vec3(j, "", "gravity", Vec3d(0, -9.81, 0));
+  s.max_speed = number(j, "", "max_speed", 100.0, positive());
+
+  require_key(j, "", "domain");
+  const json& d = j.at("domain");
+  expect_object(d, "domain", {"min", "max"});
+  s.domain_min = required_vec3(d, "domain", "min");
+  s.domain_max = required_vec3(d, "domain", "max");
+  expect_min_below_max(s.domain_min, s.domain_max, "domain");
+
+  if (j.contains("time")) {
+    const json& t = j.at("time");
+    expect_object(t, "time", {"end", "frame_dt", "dt", "cfl", "dt_min", "dt_max"});
+    TimeSettings& ts = s.time;
+    ts.end = number(t, "time", "end", ts.end, positive());
+    ts.frame_dt = number(t, "time", "frame_dt", ts.frame_dt, positive());
+    ts.dt = number(t, "time", "dt", ts.dt, non_negative());
+    ts.cfl = number(t, "time", "cfl", ts.cfl, open_closed(0, 1));
+    ts.dt_min = number(t, "time", "dt_min", ts.dt_min, positive());
+    ts.dt_max = number(t, "time", "dt_max", ts.dt_max, Range{ts.dt_min, 1e300, false, true});
+    if (ts.dt > ts.frame_dt)
+      throw SceneError("time.dt", "must not exceed time.frame_dt (" + std::to_string(ts.frame_dt) + ")");
+  }
+  if (j.contains("solver")) {
+    const json& o = j.at("solver");
+    expect_object(o, "solver",
+                  {"density_tolerance", "divergence_tolerance", "min_iterations", "max_iterations",
+                   "warm_start", "divergence_solve"});
+    SolverSettings& ss = s.solver;
+    ss.density_tolerance = number(o, "solver", "density_tolerance", ss.density_tolerance, open_closed(0, 0.1));
+    ss.divergence_tolerance =
+        number(o, "solver", "divergence_tolerance", ss.divergence_tolerance, open_closed(0, 1));
+    ss.min_iterations = integer(o, "solver", "min_iterations", ss.min_iterations, closed(0, 1000));
+    ss.max_iterations =
+        integer(o, "solver", "max_iterations", ss.max_iterations, closed(std::max(1, ss.min_iterations), 100000));
+    ss.warm_start = boolean(o, "solver", "warm_start", ss.warm_start);
+    ss.divergence_solve = boolean(o, "solver", "divergence_solve", ss.divergence_solve);
+  }
+
+  const json& fluids = array_at(j, "", "fluids", true);
+  if (fluids.empty()) throw SceneError("fluids", "needs at least one fluid body");
+  for (std::size_t i = 0; i < fluids.size(); ++i) {
+    const std::string p = index_path("fluids", i);
+    const json& f = fluids[i];
+    expect_object(f, p, {"name", "shape", "density", "viscosity", "velocity"});
+    FluidBody b;
+    b.name = string(f, p, "name", "fluid" + std::to_string(i));
+    b.density = number(f, p, "density", b.density, positive());
+    b.viscosity = number(f, p, "viscosity", b.viscosity, non_negative());
+    b.velocity = vec3(f, p, "velocity", Vec3d());
+    require_key(f, p, "shape");
+    b.shape = parse_shape(f.at("shape"), key_path(p, "shape"));
+    if (is_container(b.shape.type))
+      throw SceneError(key_path(p, "shape.type"),
+                       "a fluid body needs a solid shape (box, sphere, cylinder, torus, capsule)");
+    s.fluids.push_back(b);
+  }
+
+  const json& bounds = array_at(j, "", "boundaries", false);
+  for (std::size_t i = 0; i < bounds.size(); ++i) {
+    const std::string p = index_path("boundaries", i);
+    const json& o = bounds[i];
+    expect_object(o, p, {"name", "shape", "layers", "viscosity", "motion"});
+    BoundaryBody b;
+    b.name = string(o, p, "name", "boundary" + std::to_string(i));
+    b.layers = integer(o, p, "layers", b.layers, closed(1, 8));
+    b.viscosity = number(o, p, "viscosity", b.viscosity, non_negative());
+    require_key(o, p, "shape");
+    b.shape = parse_shape(o.at("shape"), key_path(p, "shape"));
+    if (o.contains("motion")) b.motion = parse_motion(o.at("motion"), key_path(p, "motion"));
+    s.boundaries.push_back(b);
+  }
+  return s;
+}
+
+namespace {
+json parse_json_file(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw SceneError(path, std::string("cannot open scene file: ") + std::strerror(errno));
+  std::stringstream text;
+  text << in.rdbuf();
+  try {
+    return json::parse(text.str());
+  } catch (const json::parse_error& e) {
+    throw SceneError(path, std::string("not valid JSON: ") + e.what());
+  }
+}
+}  // namespace
+
+Scene load_scene_file(const std::string& path) { return load_scene(parse_json_file(path), path); }
+
+json resolve_scene_json(const std::string& arg, std::string& source) {
+  std::error_code ec;
+  const bool looks_like_file = arg.find('/') != std::string::npos ||
+                               (arg.size() > 5 && arg.substr(arg.size() - 5) == ".json");
+  if (looks_like_file || std::filesystem::is_regular_file(arg, ec)) {
+    source = arg;
+    return parse_json_file(arg);
+  }
+  if (const std::string* text = builtin_scene_text(arg)) {
+    source = "builtin:" + arg;
+    return json::parse(*text);
+  }
+  std::string names;
+  for (const auto& n : builtin_scene_names()) names += (names.empty() ? "" : ", ") + n;
+  throw SceneError(arg, "no such scene file, and no built-in scene of that name (built-in: " +
+                            names + ")");
+}
+
+Scene resolve_scene(const std::string& arg) {
+  std::string source;
+  const json j = resolve_scene_json(arg, source);
+  return load_scene(j, source);
+}
+
+}  // namespace pec

@@ -1,0 +1,25 @@
+#pragma once
+// JSON -> Scene, with every key validated (see docs/scene-format.md). Unknown keys, missing
+// required keys, wrong types and values out of range throw SceneError naming the key path.
+
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "core/scene/scene.hpp"
+
+namespace pec {
+
+Scene load_scene(const nlohmann::json& j, const std::string& source);
+// Parses a file; a missing file or text that is not JSON is a SceneError naming the file.
+Scene load_scene_file(const std::string& path);
+// SCENE of the command line: an existing file, else a built-in scene name.
+Scene resolve_scene(const std::string& name_or_path);
+nlohmann::json resolve_scene_json(const std::string& name_or_path, std::string& source);
+
+std::vector<std::string> builtin_scene_names();
+// nullptr if there is no built-in scene of that name.
+const std::string* builtin_scene_text(const std::string& name);
+
+}  // namespace pec

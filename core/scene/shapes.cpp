@@ -1,0 +1,367 @@
+#include "core/scene/shapes.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+namespace pec {
+
+namespace {
+
+// Relative tolerance (times the spacing) for every lattice comparison: lattice points often sit
+// exactly on a face or at exactly `layers` spacings from it (radius = 10 spacing, say), and
+// without it round-off would decide whether such a point is kept, differently on each platform.
+constexpr double kRelTol = 1e-9;
+
+// Largest lattice a sampler walks; beyond it the spacing is surely a unit mistake, and the loop
+// would run for hours or exhaust memory instead of failing with a message.
+constexpr double kMaxLatticeCells = 2147483647.0;
+
+// The axis is assumed unit, but a zero or non-finite one must not poison every distance with
+// NaN; such an axis is as good as invalid, so fall back to the world up axis.
+Vec3d unit_or_up(const Vec3d& a) {
+  const double n = norm(a);
+  if (!(n > 0) || !std::isfinite(n)) return {0, 1, 0};
+  return a / n;
+}
+
+struct Vec2 {
+  double x, y;
+};
+
+double length2(double x, double y) { return std::sqrt(x * x + y * y); }
+
+// Distance from q to the segment a-b in a meridian half-plane; a zero-length segment is a point.
+double segment_distance(Vec2 q, Vec2 a, Vec2 b) {
+  const double ex = b.x - a.x, ey = b.y - a.y;
+  const double l2 = ex * ex + ey * ey;
+  double t = 0;
+  if (l2 > 0) t = std::clamp(((q.x - a.x) * ex + (q.y - a.y) * ey) / l2, 0.0, 1.0);
+  return length2(q.x - (a.x + t * ex), q.y - (a.y + t * ey));
+}
+
+// (distance along the axis from c, distance from the axis line) of p.
+Vec2 axial_radial(const Vec3d& p, const Vec3d& c, const Vec3d& axis) {
+  const Vec3d d = p - c;
+  const double h = dot(d, axis);
+  return {h, norm(d - h * axis)};
+}
+
+double box_sdf(const Vec3d& mn, const Vec3d& mx, const Vec3d& p) {
+  double outside2 = 0, inside = -std::numeric_limits<double>::infinity();
+  for (int i = 0; i < 3; ++i) {
+    const double q = std::max(mn[i] - p[i], p[i] - mx[i]);
+    if (q > 0) outside2 += q * q;
+    inside = std::max(inside, q);
+  }
+  return outside2 > 0 ? std::sqrt(outside2) : inside;
+}
+
+// Chebyshev (max-norm) distance to the box: the wall shell it bounds is the full layered box,
+// edges and corners included, i.e. every lattice cell of the (n + 2 layers)^3 block that is not
+// a cavity cell. The Euclidean distance would leave the outer edge and corner cells out.
+double box_max_norm_distance(const Vec3d& mn, const Vec3d& mx, const Vec3d& p) {
+  double d = -std::numeric_limits<double>::infinity();
+  for (int i = 0; i < 3; ++i) d = std::max(d, std::max(mn[i] - p[i], p[i] - mx[i]));
+  return d;
+}
+
+// Cylinder of the given radius and total height whose axis midpoint is c.
+double cylinder_sdf(const Vec3d& c, const Vec3d& axis, double radius, double height,
+                    const Vec3d& p) {
+  const Vec2 hr = axial_radial(p, c, axis);
+  const double dr = hr.y - radius, dh = std::abs(hr.x) - 0.5 * height;
+  const double inside = std::min(std::max(dr, dh), 0.0);
+  return inside + length2(std::max(dr, 0.0), std::max(dh, 0.0));
+}
+
+// Frustum from the bottom disc (c, rb) to the top disc (c + height axis, rt). A solid of
+// revolution: the distance is the one, in the meridian half-plane (radial, axial), to its
+// profile (bottom cap, slanted side, top cap); the axis itself is no surface.
+double frustum_sdf(const Vec3d& c, const Vec3d& axis, double rb, double rt, double height,
+                   const Vec3d& p) {
+  const Vec2 hr = axial_radial(p, c, axis);
+  const Vec2 q{hr.y, hr.x};
+  const Vec2 b0{0, 0}, b1{rb, 0}, t1{rt, height}, t0{0, height};
+  const double d = std::min(
+      {segment_distance(q, b0, b1), segment_distance(q, b1, t1), segment_distance(q, t1, t0)});
+  const bool inside =
+      hr.x > 0 && hr.x < height && hr.y < rb + (rt - rb) * (hr.x / height);  // height > 0 here
+  return inside ? -d : d;
+}
+
+// Half-extent along world axis i of a disc of radius r perpendicular to the unit axis.
+double disc_extent(const Vec3d& axis, int i, double r) {
+  return r * std::sqrt(std::max(0.0, 1.0 - axis[i] * axis[i]));
+}
+
+// Bounds of the convex hull of two parallel discs (cylinder, frustum).
+void two_disc_bounds(const Vec3d& c0, double r0, const Vec3d& c1, double r1, const Vec3d& axis,
+                     Vec3d& lo, Vec3d& hi) {
+  for (int i = 0; i < 3; ++i) {
+    const double e0 = disc_extent(axis, i, r0), e1 = disc_extent(axis, i, r1);
+    lo[i] = std::min(c0[i] - e0, c1[i] - e1);
+    hi[i] = std::max(c0[i] + e0, c1[i] + e1);
+  }
+}
+
+void solid_bounds(const Shape& s, Vec3d& lo, Vec3d& hi) {
+  const Vec3d axis = unit_or_up(s.axis);
+  switch (s.type) {
+    case ShapeType::Box:
+    case ShapeType::BoxContainer:
+      lo = s.min;
+      hi = s.max;
+      return;
+    case ShapeType::Sphere:
+    case ShapeType::Bowl: {
+      const Vec3d r{s.radius, s.radius, s.radius};
+      lo = s.center - r;
+      hi = s.center + r;
+      return;
+    }
+    case ShapeType::Cylinder: {
+      const Vec3d half = (0.5 * s.height) * axis;
+      two_disc_bounds(s.center - half, s.radius, s.center + half, s.radius, axis, lo, hi);
+      return;
+    }
+    case ShapeType::CylinderTank:
+      two_disc_bounds(s.center, s.radius, s.center + s.height * axis, s.radius, axis, lo, hi);
+      return;
+    case ShapeType::Funnel:
+      two_disc_bounds(s.center, s.radius_bottom, s.center + s.height * axis, s.radius_top, axis, lo,
+                      hi);
+      return;
+    case ShapeType::Torus:
+      // The tube centre line is a circle of major_radius; the tube adds a ball of minor_radius.
+      for (int i = 0; i < 3; ++i) {
+        const double e = disc_extent(axis, i, s.major_radius) + s.minor_radius;
+        lo[i] = s.center[i] - e;
+        hi[i] = s.center[i] + e;
+      }
+      return;
+    case ShapeType::Capsule:
+      for (int i = 0; i < 3; ++i) {
+        lo[i] = std::min(s.p0[i], s.p1[i]) - s.radius;
+        hi[i] = std::max(s.p0[i], s.p1[i]) + s.radius;
+      }
+      return;
+  }
+  lo = hi = Vec3d{};
+}
+
+void check_spacing(double spacing) {
+  if (!(spacing > 0) || !std::isfinite(spacing))
+    throw std::invalid_argument("shape sampling: spacing must be positive and finite, got " +
+                                std::to_string(spacing));
+}
+
+// Visits the lattice points origin + i spacing (i integer per axis) inside [lo, hi] and keeps
+// those `keep` accepts. Each point is computed from its index, not accumulated, so a long row
+// does not drift off the lattice.
+template <typename Keep>
+std::vector<Vec3d> sample_lattice(const Vec3d& origin, double spacing, const Vec3d& lo,
+                                  const Vec3d& hi, Keep keep) {
+  long long first[3], count[3];
+  double cells = 1;
+  for (int i = 0; i < 3; ++i) {
+    const double a = std::ceil((lo[i] - origin[i]) / spacing - kRelTol);
+    const double b = std::floor((hi[i] - origin[i]) / spacing + kRelTol);
+    if (!std::isfinite(a) || !std::isfinite(b))
+      throw std::invalid_argument("shape sampling: the shape has non-finite coordinates");
+    const double n = std::max(0.0, b - a + 1);
+    cells *= n;
+    if (cells > kMaxLatticeCells)
+      throw std::invalid_argument("shape sampling: spacing " + std::to_string(spacing) +
+                                  " is too small for the shape (more than 2^31 lattice cells)");
+    first[i] = static_cast<long long>(a);
+    count[i] = static_cast<long long>(n);
+  }
+  std::vector<Vec3d> out;
+  for (long long k = 0; k < count[2]; ++k) {
+    const double z = origin.z + static_cast<double>(first[2] + k) * spacing;
+    for (long long j = 0; j < count[1]; ++j) {
+      const double y = origin.y + static_cast<double>(first[1] + j) * spacing;
+      for (long long i = 0; i < count[0]; ++i) {
+        const Vec3d p{origin.x + static_cast<double>(first[0] + i) * spacing, y, z};
+        if (keep(p)) out.push_back(p);
+      }
+    }
+  }
+  return out;
+}
+
+// Solid shapes: the box lattice starts half a spacing in from min, the others are centred.
+Vec3d solid_lattice_origin(const Shape& s, double spacing) {
+  switch (s.type) {
+    case ShapeType::Box:
+      return s.min + Vec3d{0.5 * spacing, 0.5 * spacing, 0.5 * spacing};
+    case ShapeType::Capsule:
+      return 0.5 * (s.p0 + s.p1);
+    default:
+      return s.center;
+  }
+}
+
+// Fills whole lattice cells only, so each particle's spacing^3 cell lies inside the box and a
+// box n spacings wide gets exactly n particles per axis (the tolerance keeps n when the width is
+// n spacings up to round-off).
+std::vector<Vec3d> sample_box_volume(const Shape& s, double spacing) {
+  const Vec3d origin = solid_lattice_origin(s, spacing);
+  Vec3d hi = origin;
+  for (int i = 0; i < 3; ++i) {
+    const double n = std::floor((s.max[i] - s.min[i]) / spacing + kRelTol);
+    if (!std::isfinite(n))
+      throw std::invalid_argument("shape sampling: the box has non-finite coordinates");
+    if (n < 1) return {};
+    hi[i] = origin[i] + (n - 1) * spacing;
+  }
+  return sample_lattice(origin, spacing, origin, hi, [](const Vec3d&) { return true; });
+}
+
+// Curved containers centre their lattice on `center` offset by half a spacing on every world
+// axis: with an upright axis the bottom of a tank or funnel is then at (k + 1/2) spacing below
+// the cavity, like the box_container walls, so a fluid box resting on the bottom (particles at
+// min + (i + 1/2) spacing) is one spacing from the first wall layer and `layers` planes of wall
+// lie under it. A lattice through `center` itself would put a plane on the cavity surface (not
+// a wall particle) and keep only layers - 1 planes below it.
+Vec3d container_lattice_origin(const Shape& s, double spacing) {
+  const Vec3d half{0.5 * spacing, 0.5 * spacing, 0.5 * spacing};
+  return (s.type == ShapeType::BoxContainer ? s.min : s.center) + half;
+}
+
+}  // namespace
+
+const char* shape_type_name(ShapeType t) {
+  switch (t) {
+    case ShapeType::Box:
+      return "box";
+    case ShapeType::Sphere:
+      return "sphere";
+    case ShapeType::Cylinder:
+      return "cylinder";
+    case ShapeType::Torus:
+      return "torus";
+    case ShapeType::Capsule:
+      return "capsule";
+    case ShapeType::BoxContainer:
+      return "box_container";
+    case ShapeType::CylinderTank:
+      return "cylinder_tank";
+    case ShapeType::Funnel:
+      return "funnel";
+    case ShapeType::Bowl:
+      return "bowl";
+  }
+  return "unknown";
+}
+
+bool is_container(ShapeType t) {
+  return t == ShapeType::BoxContainer || t == ShapeType::CylinderTank || t == ShapeType::Funnel ||
+         t == ShapeType::Bowl;
+}
+
+double signed_distance(const Shape& s, const Vec3d& p) {
+  const Vec3d axis = unit_or_up(s.axis);
+  switch (s.type) {
+    case ShapeType::Box:
+    case ShapeType::BoxContainer:
+      return box_sdf(s.min, s.max, p);
+    case ShapeType::Sphere:
+    case ShapeType::Bowl:
+      return norm(p - s.center) - s.radius;
+    case ShapeType::Cylinder:
+      return cylinder_sdf(s.center, axis, s.radius, s.height, p);
+    case ShapeType::CylinderTank:
+      return cylinder_sdf(s.center + (0.5 * s.height) * axis, axis, s.radius, s.height, p);
+    case ShapeType::Torus: {
+      const Vec2 hr = axial_radial(p, s.center, axis);
+      return length2(hr.y - s.major_radius, hr.x) - s.minor_radius;
+    }
+    case ShapeType::Capsule: {
+      const Vec3d e = s.p1 - s.p0;
+      const double l2 = dot(e, e);
+      const double t = l2 > 0 ? std::clamp(dot(p - s.p0, e) / l2, 0.0, 1.0) : 0.0;
+      return norm(p - (s.p0 + t * e)) - s.radius;
+    }
+    case ShapeType::Funnel:
+      return frustum_sdf(s.center, axis, s.radius_bottom, s.radius_top, s.height, p);
+  }
+  return std::numeric_limits<double>::infinity();
+}
+
+void shape_bounds(const Shape& s, double spacing, int layers, Vec3d& lo, Vec3d& hi) {
+  solid_bounds(s, lo, hi);
+  if (!is_container(s.type)) return;
+  // One spacing more than the wall thickness, so the outermost wall layer is inside the bounds
+  // whatever the lattice offset.
+  const double m = (std::max(layers, 0) + 1) * spacing;
+  const Vec3d margin{m, m, m};
+  lo -= margin;
+  hi += margin;
+}
+
+std::vector<Vec3d> sample_volume(const Shape& s, double spacing) {
+  if (is_container(s.type))
+    throw std::invalid_argument(std::string("sample_volume: ") + shape_type_name(s.type) +
+                                " is a container; it has walls (sample_boundary), no volume");
+  check_spacing(spacing);
+  if (s.type == ShapeType::Box) return sample_box_volume(s, spacing);
+  Vec3d lo, hi;
+  solid_bounds(s, lo, hi);
+  const double tol = kRelTol * spacing;
+  return sample_lattice(solid_lattice_origin(s, spacing), spacing, lo, hi,
+                        [&](const Vec3d& p) { return signed_distance(s, p) < -tol; });
+}
+
+std::vector<Vec3d> sample_boundary(const Shape& s, double spacing, int layers) {
+  check_spacing(spacing);
+  if (layers <= 0) return {};
+  const double tol = kRelTol * spacing;
+  const double thickness = layers * spacing;
+
+  if (!is_container(s.type)) {
+    std::vector<Vec3d> pts = sample_volume(s, spacing);
+    pts.erase(
+        std::remove_if(pts.begin(), pts.end(),
+                       [&](const Vec3d& p) { return !(signed_distance(s, p) > -thickness + tol); }),
+        pts.end());
+    return pts;
+  }
+
+  Vec3d lo, hi;
+  shape_bounds(s, spacing, layers, lo, hi);
+  const Vec3d origin = container_lattice_origin(s, spacing);
+  const auto in_wall = [&](double d) { return d > tol && d < thickness - tol; };
+  const Vec3d axis = unit_or_up(s.axis);
+
+  switch (s.type) {
+    case ShapeType::BoxContainer:
+      return sample_lattice(origin, spacing, lo, hi, [&](const Vec3d& p) {
+        if (s.open_top && p.y > s.max.y - tol) return false;
+        return in_wall(box_max_norm_distance(s.min, s.max, p));
+      });
+    case ShapeType::CylinderTank:
+      return sample_lattice(origin, spacing, lo, hi, [&](const Vec3d& p) {
+        if (s.open_top && dot(p - s.center, axis) > s.height - tol) return false;
+        return in_wall(signed_distance(s, p));
+      });
+    case ShapeType::Funnel:
+      return sample_lattice(origin, spacing, lo, hi, [&](const Vec3d& p) {
+        const double h = dot(p - s.center, axis);
+        if (!(h > tol && h < s.height - tol)) return false;
+        return in_wall(signed_distance(s, p));
+      });
+    case ShapeType::Bowl:
+      return sample_lattice(origin, spacing, lo, hi, [&](const Vec3d& p) {
+        if (p.y - s.center.y > tol) return false;
+        return in_wall(signed_distance(s, p));
+      });
+    default:
+      return {};
+  }
+}
+
+}  // namespace pec

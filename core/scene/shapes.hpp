@@ -1,0 +1,62 @@
+#pragma once
+// Shapes a scene fills with particles. Solid shapes (box, sphere, cylinder, torus, capsule)
+// are filled for fluid bodies, or sampled as a shell `layers` spacings thick for boundary
+// bodies. Containers (box_container, cylinder_tank, funnel, bowl) are walls around a cavity:
+// their particles sit at (k + 1/2) spacing outside the cavity, k = 0 .. layers-1, so a fluid
+// lattice aligned with the cavity keeps one spacing from the first wall layer.
+
+#include <string>
+#include <vector>
+
+#include "core/math.hpp"
+
+namespace pec {
+
+enum class ShapeType {
+  Box,
+  Sphere,
+  Cylinder,
+  Torus,
+  Capsule,
+  BoxContainer,
+  CylinderTank,
+  Funnel,
+  Bowl,
+};
+
+struct Shape {
+  ShapeType type = ShapeType::Box;
+  // box, box_container: axis-aligned [min, max] (the cavity for the container)
+  Vec3d min, max;
+  // sphere, cylinder, torus, bowl: centre; cylinder_tank, funnel: centre of the bottom
+  Vec3d center;
+  // cylinder, torus, cylinder_tank, funnel: unit axis (cylinder_tank, funnel: the "up" axis)
+  Vec3d axis{0, 1, 0};
+  double radius = 0;  // sphere, cylinder, capsule, cylinder_tank, bowl (cavity radius)
+  double height = 0;  // cylinder (total length along axis), cylinder_tank, funnel
+  double major_radius = 0, minor_radius = 0;  // torus
+  Vec3d p0, p1;                                // capsule segment ends
+  double radius_bottom = 0, radius_top = 0;    // funnel cavity radii at the bottom and top
+  bool open_top = true;                        // box_container, cylinder_tank
+};
+
+const char* shape_type_name(ShapeType t);
+bool is_container(ShapeType t);
+
+// Signed distance to the surface of a solid shape (negative inside). For containers: the
+// signed distance to the cavity (negative inside the cavity).
+double signed_distance(const Shape& s, const Vec3d& p);
+
+// Axis-aligned bounds of everything the shape can sample (containers include their walls).
+void shape_bounds(const Shape& s, double spacing, int layers, Vec3d& lo, Vec3d& hi);
+
+// Lattice points (spacing apart) strictly inside a solid shape. The lattice is aligned so a
+// box [min,max] gets points at min + (i + 1/2) spacing; other shapes centre it on the shape.
+std::vector<Vec3d> sample_volume(const Shape& s, double spacing);
+
+// Boundary particles: for a container, the wall layers around the cavity (open sides left
+// open); for a solid shape, the lattice points inside it within `layers` spacings of its
+// surface.
+std::vector<Vec3d> sample_boundary(const Shape& s, double spacing, int layers);
+
+}  // namespace pec

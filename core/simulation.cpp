@@ -1,0 +1,96 @@
+#include "core/simulation.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+
+namespace pec {
+
+Simulation::Simulation(const Scene& scene, Backend& backend, const ParticleState& initial)
+    : scene_(scene), backend_(backend), pipeline_(backend, scene), n_particles_(initial.size()) {
+  backend_.upload(initial, SimParams::from_scene(scene));
+}
+
+double Simulation::choose_dt(double max_speed) const {
+  const TimeSettings& t = scene_.time;
+  if (t.dt > 0) return t.dt;
+  const double dt = max_speed > 0 ? t.cfl * scene_.spacing / max_speed : t.dt_max;
+  return std::clamp(dt, t.dt_min, t.dt_max);
+}
+
+namespace {
+void print_progress(const FrameInfo& f, std::size_t n, double steps_per_s, double eta_s) {
+  std::fprintf(stderr, "frame %d/%d  t = %.4f s  step %lld  %.1f steps/s  %.3g particle-steps/s  ETA %.0f s\n",
+               f.frame, f.frames_total - 1, f.time, static_cast<long long>(f.step), steps_per_s,
+               steps_per_s * static_cast<double>(n), eta_s);
+}
+}  // namespace
+
+RunTotals Simulation::run(const RunOptions& opt, const FrameCallback& on_frame) {
+  const auto start = std::chrono::steady_clock::now();
+  auto wall = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
+  const double frame_dt = scene_.time.frame_dt;
+  const int frames =
+      opt.frames > 0 ? opt.frames : static_cast<int>(std::floor(scene_.time.end / frame_dt + 1e-9)) + 1;
+
+  RunTotals tot;
+  FrameInfo f;
+  f.frames_total = frames;
+  ParticleState snapshot;
+  auto emit = [&](int frame, double t) {
+    f.frame = frame;
+    f.time = t;
+    f.wall_s = wall();
+    f.red = backend_.reduce();
+    backend_.download(snapshot);
+    on_frame(snapshot, f);
+    ++tot.frames;
+  };
+
+  // Densities of the initial state, so frame 0 shows them too.
+  backend_.build_neighbors();
+  backend_.compute_density();
+  emit(0, 0.0);
+
+  double t = 0;
+  std::int64_t iters_p = 0, iters_v = 0, steps_in_frame = 0;
+  bool stop = false;
+  for (int frame = 1; frame < frames && !stop; ++frame) {
+    const double t_frame = frame * frame_dt;
+    while (t < t_frame - 1e-12 * frame_dt) {
+      double dt = choose_dt(backend_.reduce().max_speed);
+      // Equal steps that end exactly on the frame time.
+      const double remaining = t_frame - t;
+      const double n_sub = std::ceil(remaining / dt - 1e-9);
+      dt = remaining / n_sub;
+      const StepInfo info = pipeline_.step(t, dt);
+      t = n_sub <= 1 ? t_frame : t + dt;
+      ++tot.steps;
+      ++steps_in_frame;
+      iters_p += info.density.iterations;
+      iters_v += info.divergence.iterations;
+      f.dt = dt;
+      f.step = tot.steps;
+      if (opt.steps > 0 && tot.steps >= opt.steps) {
+        stop = true;
+        break;
+      }
+    }
+    f.pressure_iterations = steps_in_frame ? double(iters_p) / double(steps_in_frame) : 0.0;
+    f.divergence_iterations = steps_in_frame ? double(iters_v) / double(steps_in_frame) : 0.0;
+    iters_p = iters_v = steps_in_frame = 0;
+    emit(frame, t);
+    if (opt.progress) {
+      const double w = wall();
+      const double sps = w > 0 ? double(tot.steps) / w : 0.0;
+      const double eta = t > 0 ? w * (double(frames - 1) * frame_dt - t) / t : 0.0;
+      print_progress(f, n_particles_, sps, stop ? 0.0 : eta);
+    }
+  }
+  tot.sim_time = t;
+  tot.wall_s = wall();
+  return tot;
+}
+
+}  // namespace pec

@@ -1,0 +1,58 @@
+#pragma once
+// The time loop: CFL-adaptive (or fixed) steps that land exactly on frame times, a callback
+// per frame, the progress line.
+
+#include <cstdint>
+#include <functional>
+
+#include "core/backend.hpp"
+#include "core/pipeline.hpp"
+#include "core/scene/scene.hpp"
+#include "core/state.hpp"
+
+namespace pec {
+
+struct RunOptions {
+  int frames = 0;            // frames to produce, the initial state included; 0: from the scene
+  std::int64_t steps = -1;   // > 0: stop after this many steps (a last frame is written)
+  bool progress = false;     // a progress line on stderr after every frame
+};
+
+struct FrameInfo {
+  int frame = 0;
+  int frames_total = 0;
+  std::int64_t step = 0;
+  double time = 0;
+  double wall_s = 0;  // since the run started
+  double dt = 0;      // last step
+  Reductions red;
+  double pressure_iterations = 0;    // mean density-solve iterations per step since the last frame
+  double divergence_iterations = 0;  // mean divergence-solve iterations per step since the last frame
+};
+
+struct RunTotals {
+  std::int64_t steps = 0;
+  int frames = 0;
+  double sim_time = 0;
+  double wall_s = 0;
+};
+
+class Simulation {
+ public:
+  Simulation(const Scene& scene, Backend& backend, const ParticleState& initial);
+
+  using FrameCallback = std::function<void(const ParticleState&, const FrameInfo&)>;
+  RunTotals run(const RunOptions& opt, const FrameCallback& on_frame);
+
+  Pipeline& pipeline() { return pipeline_; }
+  // CFL step dt = cfl * spacing / v_max within [dt_min, dt_max], or the scene's fixed dt.
+  double choose_dt(double max_speed) const;
+
+ private:
+  const Scene& scene_;
+  Backend& backend_;
+  Pipeline pipeline_;
+  std::size_t n_particles_;
+};
+
+}  // namespace pec

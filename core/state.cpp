@@ -1,0 +1,62 @@
+#include "core/state.hpp"
+
+#include <algorithm>
+
+namespace pec {
+
+void ParticleState::resize(std::size_t n) {
+  x.resize(n);
+  v.resize(n);
+  x_rest.resize(n);
+  mass.resize(n, 0.0);
+  rest_volume.resize(n, 0.0);
+  kind.resize(n, 0);
+  material.resize(n, 0);
+  id.resize(n, 0);
+  density.resize(n, 1.0);
+  factor.resize(n, 0.0);
+  kappa.resize(n, 0.0);
+  kappa_v.resize(n, 0.0);
+  pressure.resize(n, 0.0);
+  neighbor_count.resize(n, 0);
+}
+
+std::size_t ParticleState::count(Kind k) const {
+  return static_cast<std::size_t>(
+      std::count(kind.begin(), kind.end(), static_cast<std::uint8_t>(k)));
+}
+
+void ParticleState::push_back(const Vec3d& pos, const Vec3d& vel, double m, double volume, Kind k,
+                              std::int32_t mat) {
+  const std::size_t i = size();
+  resize(i + 1);
+  x[i] = pos;
+  x_rest[i] = pos;
+  v[i] = vel;
+  mass[i] = m;
+  rest_volume[i] = volume;
+  kind[i] = static_cast<std::uint8_t>(k);
+  material[i] = mat;
+  id[i] = static_cast<std::int64_t>(i);
+}
+
+std::vector<FieldView> ParticleState::fields() const {
+  using T = FieldView::Type;
+  return {
+      {"velocity", T::Float64, 3, v.data()},
+      {"rest_position", T::Float64, 3, x_rest.data()},
+      {"mass", T::Float64, 1, mass.data()},
+      {"rest_volume", T::Float64, 1, rest_volume.data()},
+      {"kind", T::UInt8, 1, kind.data()},
+      {"material", T::Int32, 1, material.data()},
+      {"id", T::Int64, 1, id.data()},
+      {"density", T::Float64, 1, density.data()},
+      {"factor", T::Float64, 1, factor.data()},
+      {"kappa", T::Float64, 1, kappa.data()},
+      {"kappa_v", T::Float64, 1, kappa_v.data()},
+      {"pressure", T::Float64, 1, pressure.data()},
+      {"neighbor_count", T::Int32, 1, neighbor_count.data()},
+  };
+}
+
+}  // namespace pec

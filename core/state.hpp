@@ -1,0 +1,56 @@
+#pragma once
+// ParticleState: the host-side structure of arrays every backend uploads from and downloads
+// to. It is always double: the CPU reference in double is the truth, and backends in float
+// convert on upload/download. Particles of all kinds live in one set of arrays.
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "core/math.hpp"
+
+namespace pec {
+
+enum class Kind : std::uint8_t { Fluid = 0, Boundary = 1 };
+
+// A named per-particle array, for writers and comparisons that treat every field alike.
+struct FieldView {
+  enum class Type { Float64, Int32, Int64, UInt8 };
+  std::string name;
+  Type type;
+  int components;    // 1 or 3
+  const void* data;  // components * size() elements
+};
+
+struct ParticleState {
+  std::vector<Vec3d> x;       // position [m]
+  std::vector<Vec3d> v;       // velocity [m/s]
+  std::vector<Vec3d> x_rest;  // rest position (kinematic motion is evaluated from it)
+  std::vector<double> mass;         // [kg]; boundary: rho_0 of the fluid times rest_volume
+  std::vector<double> rest_volume;  // V^0 [m^3]; boundary: Akinci et al. 2012 volume
+  std::vector<std::uint8_t> kind;   // Kind
+  std::vector<std::int32_t> material;  // fluid: fluid body; boundary: boundary body
+  std::vector<std::int64_t> id;        // index at creation, stable under reordering
+
+  // DFSPH
+  std::vector<double> density;   // compression ratio gamma = sum_j V_j^0 W_ij
+  std::vector<double> factor;    // DFSPH factor alpha_i
+  std::vector<double> kappa;     // density-solve stiffness [Pa], kept for warm start
+  std::vector<double> kappa_v;   // divergence-solve stiffness [Pa], kept for warm start
+  std::vector<double> pressure;  // p = kappa * gamma^2 [Pa]
+  std::vector<std::int32_t> neighbor_count;
+
+  std::size_t size() const { return x.size(); }
+  void resize(std::size_t n);
+  std::size_t count(Kind k) const;
+
+  // Appends one particle with every per-particle field at its default.
+  void push_back(const Vec3d& pos, const Vec3d& vel, double m, double volume, Kind k,
+                 std::int32_t mat);
+
+  // Every per-particle array, in a fixed order (the VTU writer and the comparator use it).
+  std::vector<FieldView> fields() const;
+};
+
+}  // namespace pec

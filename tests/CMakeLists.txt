@@ -1,0 +1,27 @@
+include(GoogleTest)
+
+add_executable(pec_tests
+  test_kernels.cpp
+  test_neighbors.cpp
+  test_shapes.cpp
+  test_io.cpp
+  test_scene.cpp
+  test_dfsph.cpp
+  test_suitesparse.cpp
+  test_cuda_device.cpp)
+target_link_libraries(pec_tests PRIVATE pec_validation GTest::gtest_main
+  SuiteSparse::CHOLMOD Eigen3::Eigen)
+target_compile_definitions(pec_tests PRIVATE
+  PEC_BINARY="$<TARGET_FILE:pec>" PEC_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
+add_dependencies(pec_tests pec)
+gtest_discover_tests(pec_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+
+# The validation cases of the foundation issue, CI-sized (--quick) and full (label long).
+foreach(c hydrostatic dam_break)
+  add_test(NAME validate_${c}_quick
+           COMMAND pec validate ${c} --quick --out ${CMAKE_CURRENT_BINARY_DIR}/validate_${c}_quick)
+  set_tests_properties(validate_${c}_quick PROPERTIES LABELS "validation;quick" TIMEOUT 900)
+  add_test(NAME validate_${c}_full
+           COMMAND pec validate ${c} --out ${CMAKE_CURRENT_BINARY_DIR}/validate_${c}_full)
+  set_tests_properties(validate_${c}_full PROPERTIES LABELS "validation;long" TIMEOUT 7200)
+endforeach()

@@ -1,0 +1,30 @@
+// The CUDA part: without a device these tests skip (CI has none); on the device machine they
+// check the device query that `pec --version` prints.
+
+#include <gtest/gtest.h>
+
+#include "backend_cuda/device_query.hpp"
+#include "core/backend.hpp"
+
+TEST(CudaDevice, QueryNamesTheDeviceOrSkips) {
+  if (pec::cuda::device_count() == 0) GTEST_SKIP() << pec::cuda::device_summary();
+  const std::string s = pec::cuda::device_summary();
+  EXPECT_NE(s.find("sm_"), std::string::npos) << s;
+  EXPECT_EQ(s.find("no CUDA device"), std::string::npos) << s;
+}
+
+TEST(CudaDevice, SummarySaysNoDeviceWhenThereIsNone) {
+  if (pec::cuda::device_count() > 0) GTEST_SKIP() << "a device is present";
+  EXPECT_NE(pec::cuda::device_summary().find("no CUDA device"), std::string::npos);
+}
+
+TEST(CudaDevice, CudaBackendRequestIsAClearError) {
+  // Until the CUDA passes land, asking for them is an invalid_argument with a message, never
+  // a crash; with no device the message says so.
+  try {
+    pec::make_backend("cuda", pec::Precision::Float);
+    FAIL() << "make_backend(cuda) returned a backend";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("cuda"), std::string::npos) << e.what();
+  }
+}

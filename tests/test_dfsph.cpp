@@ -1,0 +1,217 @@
+// The fluid passes of the CPU reference against hand-computed values and conservation laws.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "backend_cpu/cpu_backend.hpp"
+#include "core/kernels.hpp"
+#include "core/physics/dfsph.hpp"
+#include "core/physics/motion.hpp"
+#include "core/pipeline.hpp"
+#include "core/scene/particles.hpp"
+#include "core/scene/scene_loader.hpp"
+
+namespace {
+
+using pec::Vec3d;
+
+pec::SimParams params_for(double dx, Vec3d lo, Vec3d hi) {
+  pec::SimParams p;
+  p.spacing = dx;
+  p.support_radius = 2 * dx;
+  p.domain_min = lo;
+  p.domain_max = hi;
+  p.gravity = Vec3d();
+  p.fluids.push_back({1000.0, 0.0});
+  return p;
+}
+
+pec::ParticleState lattice(int n, double dx, double scale = 1.0) {
+  pec::ParticleState s;
+  const double v = dx * dx * dx;
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j)
+      for (int k = 0; k < n; ++k)
+        s.push_back(Vec3d(i, j, k) * (dx * scale), Vec3d(), 1000.0 * v, v, pec::Kind::Fluid, 0);
+  return s;
+}
+
+std::size_t centre_index(const pec::ParticleState& s, const Vec3d& c) {
+  std::size_t best = 0;
+  for (std::size_t i = 0; i < s.size(); ++i)
+    if (norm2(s.x[i] - c) < norm2(s.x[best] - c)) best = i;
+  return best;
+}
+
+TEST(ComputeDensity, InteriorOfLatticeMatchesHandSum) {
+  const double dx = 0.01;
+  const int n = 9;
+  auto s = lattice(n, dx);
+  pec::cpu::CpuBackend<double> b;
+  b.upload(s, params_for(dx, Vec3d(-0.05, -0.05, -0.05), Vec3d(0.15, 0.15, 0.15)));
+  b.build_neighbors();
+  b.compute_density();
+  pec::ParticleState out;
+  b.download(out);
+  const Vec3d c(4 * dx, 4 * dx, 4 * dx);
+  const std::size_t i = centre_index(out, c);
+  ASSERT_LT(norm(out.x[i] - c), 1e-12);
+  EXPECT_NEAR(out.density[i], 1.0, 1e-3);
+
+  // alpha_i = 1 / (|sum V gradW|^2 / rho0 + sum V_i V_j / rho0 |gradW|^2); on a full
+  // symmetric lattice the first sum vanishes.
+  const pec::CubicSpline<double> k(2 * dx);
+  double sum2 = 0;
+  const double v = dx * dx * dx;
+  for (int a = -2; a <= 2; ++a)
+    for (int bb = -2; bb <= 2; ++bb)
+      for (int cc = -2; cc <= 2; ++cc) sum2 += v * v / 1000.0 * norm2(k.gradW(Vec3d(a, bb, cc) * dx));
+  EXPECT_NEAR(out.factor[i], 1.0 / sum2, 1e-9 / sum2);
+}
+
+TEST(DensitySolve, RemovesCompressionOfASqueezedBlock) {
+  const double dx = 0.01;
+  auto s = lattice(10, dx, 0.95);  // 16 % over-dense in the interior
+  auto p = params_for(dx, Vec3d(-0.05, -0.05, -0.05), Vec3d(0.15, 0.15, 0.15));
+  p.solver.density_tolerance = 1e-4;
+  pec::cpu::CpuBackend<double> b;
+  b.upload(s, p);
+  b.build_neighbors();
+  b.compute_density();
+  const double before = b.reduce().avg_compression;
+  EXPECT_GT(before, 0.01);
+  const pec::SolveInfo info = b.density_solve(1e-3);
+  EXPECT_LT(info.iterations, p.solver.max_iterations);
+  EXPECT_LE(info.error, 1e-4);
+  // The predicted state after the step is what the solve targets: move and recompute.
+  b.integrate(1e-3, 1e-3);
+  b.build_neighbors();
+  b.compute_density();
+  EXPECT_LT(b.reduce().avg_compression, 0.1 * before);
+}
+
+TEST(FluidPasses, ConserveLinearMomentumExactly) {
+  // A free blob with random velocities, no gravity, no walls: pressure and viscosity forces
+  // are pairwise antisymmetric, so total momentum stays at its initial value.
+  const double dx = 0.01;
+  auto s = lattice(8, dx, 0.97);
+  std::mt19937 rng(3);
+  std::normal_distribution<double> nd(0.0, 0.2);
+  for (auto& v : s.v) v = Vec3d(nd(rng), nd(rng), nd(rng));
+  auto p = params_for(dx, Vec3d(-0.5, -0.5, -0.5), Vec3d(0.6, 0.6, 0.6));
+  p.fluids[0].viscosity = 0.05;
+  pec::cpu::CpuBackend<double> b;
+  b.upload(s, p);
+  const Vec3d p0 = b.reduce().momentum;
+  double t = 0;
+  for (int step = 0; step < 20; ++step) {
+    b.build_neighbors();
+    b.compute_density();
+    b.divergence_solve(1e-3);
+    b.fluid_non_pressure(1e-3);
+    b.density_solve(1e-3);
+    b.integrate(1e-3, t += 1e-3);
+  }
+  const pec::Reductions r = b.reduce();
+  const double scale = r.fluid_mass * 0.2;
+  EXPECT_NEAR(r.momentum.x, p0.x, 1e-12 * scale);
+  EXPECT_NEAR(r.momentum.y, p0.y, 1e-12 * scale);
+  EXPECT_NEAR(r.momentum.z, p0.z, 1e-12 * scale);
+}
+
+TEST(FluidNonPressure, GravityOnlyForAFluidAtRest) {
+  const double dx = 0.01;
+  auto s = lattice(4, dx);
+  auto p = params_for(dx, Vec3d(-0.1, -0.1, -0.1), Vec3d(0.1, 0.1, 0.1));
+  p.gravity = Vec3d(0, -9.81, 0);
+  p.fluids[0].viscosity = 1.0;
+  pec::cpu::CpuBackend<double> b;
+  b.upload(s, p);
+  b.build_neighbors();
+  b.compute_density();
+  b.fluid_non_pressure(0.002);
+  pec::ParticleState out;
+  b.download(out);
+  for (const Vec3d& v : out.v) {
+    EXPECT_NEAR(v.y, -9.81 * 0.002, 1e-15);
+    EXPECT_EQ(v.x, 0.0);
+  }
+}
+
+TEST(KinematicMotion, TranslationAndRotationByHand) {
+  pec::RigidMotion<double> m{Vec3d(1, 0, 0), Vec3d(0, 0, 1), Vec3d(0, 0, 0), M_PI / 2, 1.0, 3.0};
+  Vec3d x, v;
+  pec::rigid_motion_pose(m, Vec3d(1, 0, 0), 0.5, x, v);  // before start: at rest
+  EXPECT_NEAR(x.x, 1.0, 1e-15);
+  EXPECT_EQ(v.x, 0.0);
+  pec::rigid_motion_pose(m, Vec3d(1, 0, 0), 2.0, x, v);  // tau = 1: quarter turn, moved 1
+  EXPECT_NEAR(x.x, 1.0, 1e-12);
+  EXPECT_NEAR(x.y, 1.0, 1e-12);
+  EXPECT_NEAR(v.x, 1.0 - M_PI / 2, 1e-12);  // v + omega z x (0, 1, 0)
+  EXPECT_NEAR(v.y, 0.0, 1e-12);
+  pec::rigid_motion_pose(m, Vec3d(1, 0, 0), 10.0, x, v);  // after end: held at tau = 2
+  EXPECT_NEAR(x.x, 2.0 - 1.0, 1e-12);
+  EXPECT_NEAR(x.y, 0.0, 1e-12);
+  EXPECT_EQ(v.x, 0.0);
+}
+
+TEST(Pipeline, SkipsDivergenceSolveWhenDisabledAndTimesEveryPass) {
+  auto j = nlohmann::json::parse(*pec::builtin_scene_text("hydrostatic_tank"));
+  j["spacing"] = 0.04;
+  j["solver"] = {{"divergence_solve", false}};
+  const pec::Scene scene = pec::load_scene(j, "test");
+  const auto state = pec::build_particles(scene);
+  pec::cpu::CpuBackend<double> b;
+  b.upload(state, pec::SimParams::from_scene(scene));
+  pec::Pipeline pipe(b, scene);
+  const auto names = pipe.pass_names();
+  EXPECT_EQ(std::find(names.begin(), names.end(), "divergence_solve"), names.end());
+  pipe.step(0.0, 1e-3);
+  for (const auto& t : pipe.timers()) EXPECT_EQ(t.calls, 1) << t.name;
+}
+
+TEST(Pipeline, StopsOnNonFiniteNamingPassAndParticle) {
+  auto j = nlohmann::json::parse(*pec::builtin_scene_text("hydrostatic_tank"));
+  j["spacing"] = 0.04;
+  const pec::Scene scene = pec::load_scene(j, "test");
+  auto state = pec::build_particles(scene);
+  state.v[5] = Vec3d(std::nan(""), 0, 0);
+  pec::cpu::CpuBackend<double> b;
+  b.upload(state, pec::SimParams::from_scene(scene));
+  pec::Pipeline pipe(b, scene);
+  try {
+    pipe.step(0.0, 1e-3);
+    FAIL() << "no NonFiniteError";
+  } catch (const pec::NonFiniteError& e) {
+    EXPECT_EQ(e.pass, "build_neighbors");
+    EXPECT_EQ(e.particle_id, 5);
+    EXPECT_NE(std::string(e.what()).find("velocity"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Precision, FloatBackendFollowsDoubleOverOneStep) {
+  auto j = nlohmann::json::parse(*pec::builtin_scene_text("dam_break"));
+  j["spacing"] = 0.04;
+  const pec::Scene scene = pec::load_scene(j, "test");
+  const auto state = pec::build_particles(scene);
+  pec::cpu::CpuBackend<double> bd;
+  pec::cpu::CpuBackend<float> bf;
+  bd.upload(state, pec::SimParams::from_scene(scene));
+  bf.upload(state, pec::SimParams::from_scene(scene));
+  pec::Pipeline pd(bd, scene), pf(bf, scene);
+  pd.step(0.0, 2e-3);
+  pf.step(0.0, 2e-3);
+  pec::ParticleState a, c;
+  bd.download(a);
+  bf.download(c);
+  ASSERT_EQ(a.size(), c.size());
+  ASSERT_EQ(a.id, c.id);
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_NEAR(a.density[i], c.density[i], 1e-4);
+    EXPECT_NEAR(a.v[i].y, c.v[i].y, 1e-4 * 9.81 * 2e-3 + 1e-6);
+  }
+}
+
+}  // namespace

@@ -1,0 +1,70 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "core/kernels.hpp"
+
+using pec::CubicSpline;
+using pec::Vec3d;
+
+// Partition of unity: sum_j V_j W_ij = 1 on a lattice of spacing dx with h = 2 dx.
+TEST(CubicSpline, LatticeSumIsOne) {
+  const double dx = 0.01;
+  const CubicSpline<double> k(2 * dx);
+  double sum = 0;
+  for (int i = -3; i <= 3; ++i)
+    for (int j = -3; j <= 3; ++j)
+      for (int l = -3; l <= 3; ++l) sum += dx * dx * dx * k.W(dx * std::sqrt(double(i * i + j * j + l * l)));
+  EXPECT_NEAR(sum, 1.0, 1e-3);
+}
+
+TEST(CubicSpline, HandComputedValues) {
+  const double h = 1.0;
+  const CubicSpline<double> k(h);
+  const double sigma = 8.0 / M_PI;
+  EXPECT_DOUBLE_EQ(k.W(0.0), sigma);
+  // q = 0.5: 6 q^3 - 6 q^2 + 1 = 0.25 and 2 (1 - q)^3 = 0.25 (continuous).
+  EXPECT_NEAR(k.W(0.5), 0.25 * sigma, 1e-14);
+  EXPECT_NEAR(k.W(0.75), 2 * 0.25 * 0.25 * 0.25 * sigma, 1e-14);
+  // dW/dq at q = 0.75: -6 (1 - q)^2 sigma; gradient along +x at x = 0.75.
+  const Vec3d g = k.gradW(Vec3d(0.75, 0, 0));
+  EXPECT_NEAR(g.x, -6 * 0.0625 * sigma, 1e-13);
+  EXPECT_EQ(g.y, 0.0);
+}
+
+TEST(CubicSpline, ZeroOutsideSupport) {
+  const CubicSpline<double> k(0.04);
+  EXPECT_EQ(k.W(0.04), 0.0);
+  EXPECT_EQ(k.W(0.05), 0.0);
+  const Vec3d g = k.gradW(Vec3d(0.04, 0, 0));
+  EXPECT_EQ(g.x, 0.0);
+  EXPECT_EQ(k.gradW(Vec3d(0.03, 0.03, 0.0)).x, 0.0);
+}
+
+TEST(CubicSpline, GradientAntisymmetricAndMatchesFiniteDifference) {
+  const CubicSpline<double> k(0.1);
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-0.07, 0.07);
+  for (int n = 0; n < 200; ++n) {
+    const Vec3d r(u(rng), u(rng), u(rng));
+    const Vec3d a = k.gradW(r), b = k.gradW(-r);
+    EXPECT_DOUBLE_EQ(a.x, -b.x);
+    EXPECT_DOUBLE_EQ(a.y, -b.y);
+    EXPECT_DOUBLE_EQ(a.z, -b.z);
+    const double e = 1e-7;
+    for (int c = 0; c < 3; ++c) {
+      Vec3d p = r, m = r;
+      p[c] += e;
+      m[c] -= e;
+      EXPECT_NEAR(a[c], (k.W(norm(p)) - k.W(norm(m))) / (2 * e), 1e-5 * std::abs(k.sigma / k.h) + 1e-6);
+    }
+  }
+}
+
+TEST(CubicSpline, FloatAgreesWithDouble) {
+  const CubicSpline<double> kd(0.04);
+  const CubicSpline<float> kf(0.04f);
+  for (double r = 0; r < 0.045; r += 0.001)
+    EXPECT_NEAR(kf.W(float(r)), kd.W(r), 1e-4 * kd.W(0));
+}

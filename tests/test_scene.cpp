@@ -1,0 +1,183 @@
+// Bad input: every scene error names the key path and the allowed range on stderr, exits
+// with code 2 and leaves no output directory. Run through the real `pec` binary.
+
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "core/scene/particles.hpp"
+#include "core/scene/scene_loader.hpp"
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+json valid_scene() {
+  return json::parse(R"({
+    "spacing": 0.02,
+    "domain": {"min": [-0.1, -0.1, -0.1], "max": [0.5, 0.5, 0.5]},
+    "time": {"end": 0.02, "frame_dt": 0.01},
+    "fluids": [
+      {"name": "a", "density": 1000, "shape": {"type": "box", "min": [0, 0, 0], "max": [0.1, 0.1, 0.1]}},
+      {"name": "b", "density": 800, "shape": {"type": "sphere", "center": [0.25, 0.25, 0.25], "radius": 0.06}}
+    ],
+    "boundaries": [
+      {"shape": {"type": "box_container", "min": [0, 0, 0], "max": [0.4, 0.4, 0.4]}}
+    ]
+  })");
+}
+
+struct Outcome {
+  int code;
+  std::string err;
+  bool out_exists;
+};
+
+class BadInput : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("pec_bad_input_" + std::to_string(::getpid()) + "_" +
+                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  Outcome run_file(const std::string& scene_path, const std::string& sub = "run") {
+    const fs::path out = dir_ / "out";
+    const fs::path err = dir_ / "stderr.txt";
+    std::string cmd = std::string(PEC_BINARY) + " " + sub + " '" + scene_path + "'";
+    if (sub == "run") cmd += " --quiet --out '" + out.string() + "'";
+    cmd += " > /dev/null 2> '" + err.string() + "'";
+    const int status = std::system(cmd.c_str());
+    std::ifstream in(err);
+    std::stringstream text;
+    text << in.rdbuf();
+    return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, text.str(), fs::exists(out)};
+  }
+  Outcome run_json(const json& j, const std::string& sub = "run") {
+    const fs::path p = dir_ / "scene.json";
+    std::ofstream(p) << j.dump(2);
+    return run_file(p.string(), sub);
+  }
+  void expect_rejected(const Outcome& o, const std::string& path, const std::string& range) {
+    EXPECT_EQ(o.code, 2) << o.err;
+    EXPECT_NE(o.err.find(path), std::string::npos) << "stderr lacks the key path '" << path << "': " << o.err;
+    EXPECT_NE(o.err.find(range), std::string::npos) << "stderr lacks '" << range << "': " << o.err;
+    EXPECT_FALSE(o.out_exists) << "a rejected scene left an output directory";
+  }
+  fs::path dir_;
+};
+
+TEST_F(BadInput, ValidSceneRuns) {
+  const Outcome o = run_json(valid_scene());
+  EXPECT_EQ(o.code, 0) << o.err;
+  EXPECT_TRUE(fs::exists(dir_ / "out" / "summary.json"));
+  EXPECT_TRUE(fs::exists(dir_ / "out" / "frames" / "frame_0002.vtu"));
+}
+
+TEST_F(BadInput, UnknownKey) {
+  json j = valid_scene();
+  j["fluids"][0]["densty"] = 1000;
+  expect_rejected(run_json(j), "fluids[0].densty", "allowed here: name, shape, density");
+}
+
+TEST_F(BadInput, MissingRequiredKey) {
+  json j = valid_scene();
+  j.erase("spacing");
+  expect_rejected(run_json(j), "spacing", "required key is missing");
+}
+
+TEST_F(BadInput, WrongType) {
+  json j = valid_scene();
+  j["fluids"][1]["shape"]["radius"] = "big";
+  expect_rejected(run_json(j), "fluids[1].shape.radius", "expected a number in (0, inf), got a string");
+}
+
+TEST_F(BadInput, DensityNotPositive) {
+  json j = valid_scene();
+  j["fluids"][1]["density"] = -5;
+  expect_rejected(run_json(j), "fluids[1].density", "must be in (0, inf), got -5");
+  j["fluids"][1]["density"] = 0;
+  expect_rejected(run_json(j), "fluids[1].density", "(0, inf)");
+}
+
+TEST_F(BadInput, NegativeViscosity) {
+  json j = valid_scene();
+  j["fluids"][0]["viscosity"] = -0.001;
+  expect_rejected(run_json(j), "fluids[0].viscosity", "must be in [0, inf)");
+}
+
+TEST_F(BadInput, SpacingNotPositive) {
+  json j = valid_scene();
+  j["spacing"] = 0;
+  expect_rejected(run_json(j), "spacing", "must be in (0, inf), got 0");
+}
+
+TEST_F(BadInput, ShapeSamplesNoParticle) {
+  json j = valid_scene();
+  j["fluids"][1]["shape"]["radius"] = 0.005;
+  expect_rejected(run_json(j), "fluids[1].shape", "samples no particle at spacing");
+}
+
+TEST_F(BadInput, DomainExcludesEveryParticle) {
+  json j = valid_scene();
+  j["domain"] = {{"min", {5, 5, 5}}, {"max", {6, 6, 6}}};
+  expect_rejected(run_json(j), "domain", "excludes every fluid particle");
+}
+
+TEST_F(BadInput, NotJson) {
+  const fs::path p = dir_ / "broken.json";
+  std::ofstream(p) << "{\"spacing\": 0.02,, }";
+  expect_rejected(run_file(p.string()), p.string(), "not valid JSON");
+}
+
+TEST_F(BadInput, MissingFile) {
+  const std::string p = (dir_ / "nowhere" / "scene.json").string();
+  expect_rejected(run_file(p), p, "cannot open scene file");
+}
+
+TEST_F(BadInput, CheckExplainsBadScene) {
+  json j = valid_scene();
+  j["fluids"][0]["density"] = -1;
+  const Outcome o = run_json(j, "check");
+  EXPECT_EQ(o.code, 2);
+  EXPECT_NE(o.err.find("fluids[0].density: must be in (0, inf), got -1"), std::string::npos) << o.err;
+}
+
+TEST(SceneLoader, DefaultsAndBuiltins) {
+  const pec::Scene s = pec::load_scene(valid_scene(), "test");
+  EXPECT_DOUBLE_EQ(s.support_radius(), 0.04);
+  EXPECT_EQ(s.fluids.size(), 2u);
+  EXPECT_DOUBLE_EQ(s.fluids[0].viscosity, 1e-3);
+  EXPECT_TRUE(s.boundaries[0].shape.open_top);
+  for (const auto& name : {"dam_break", "hydrostatic_tank"}) {
+    const pec::Scene b = pec::resolve_scene(name);
+    pec::SamplingReport rep;
+    const pec::ParticleState p = pec::build_particles(b, &rep);
+    EXPECT_GT(p.count(pec::Kind::Fluid), 1000u) << name;
+    EXPECT_GT(p.count(pec::Kind::Boundary), 1000u) << name;
+    EXPECT_EQ(rep.removed_overlap, 0u) << name;
+  }
+}
+
+TEST(SceneLoader, BoundaryVolumesOfAFlatWall) {
+  // A single infinite layer of spacing dx: V_b = 1 / sum_b' W_bb' is the volume per particle
+  // that makes the wall's kernel sum exact, bigger than dx^3 because one layer is thin.
+  const pec::Scene s = pec::load_scene(valid_scene(), "test");
+  const pec::ParticleState p = pec::build_particles(s);
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (p.kind[i] == static_cast<std::uint8_t>(pec::Kind::Boundary)) {
+      ASSERT_GT(p.rest_volume[i], 0.0);
+      ASSERT_LT(p.rest_volume[i], 8 * 0.02 * 0.02 * 0.02);
+    }
+}
+
+}  // namespace

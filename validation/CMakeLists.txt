@@ -1,0 +1,9 @@
+add_library(pec_validation STATIC
+  factory.cpp
+  report.cpp
+  cases/run_case.cpp
+  cases/hydrostatic.cpp
+  cases/dam_break.cpp)
+target_link_libraries(pec_validation
+  PUBLIC pec_core pec_cpu pec_cuda Eigen3::Eigen
+  PRIVATE pec_warnings)

@@ -1,0 +1,29 @@
+#include <filesystem>
+#include <memory>
+
+#include "core/io/stats_csv.hpp"
+#include "core/scene/particles.hpp"
+#include "core/scene/scene_loader.hpp"
+#include "validation/cases/cases.hpp"
+
+namespace pec::validation {
+
+RunTotals run_case_scene(const nlohmann::json& scene_json, const std::string& name,
+                         const CaseOptions& opt, const Simulation::FrameCallback& on_frame) {
+  const Scene scene = load_scene(scene_json, "validation:" + name);
+  const ParticleState initial = build_particles(scene);
+  auto backend = make_backend(opt.backend, opt.precision);
+  Simulation sim(scene, *backend, initial);
+  std::unique_ptr<StatsCsv> stats;
+  if (!opt.out_dir.empty()) {
+    const std::filesystem::path dir = std::filesystem::path(opt.out_dir) / name;
+    std::filesystem::create_directories(dir);
+    stats = std::make_unique<StatsCsv>((dir / "stats.csv").string());
+  }
+  return sim.run({}, [&](const ParticleState& s, const FrameInfo& f) {
+    if (stats) stats->row(f, s.size());
+    on_frame(s, f);
+  });
+}
+
+}  // namespace pec::validation

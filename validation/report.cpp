@@ -1,0 +1,57 @@
+#include "validation/report.hpp"
+
+#include <cmath>
+
+#include "validation/cases/cases.hpp"
+
+namespace pec::validation {
+
+void CaseResult::bound(const std::string& metric, double value, double max) {
+  metrics[metric] = value;
+  limits[metric] = max;
+}
+
+void CaseResult::decide() {
+  passed = true;
+  for (const auto& [k, lim] : limits) {
+    const auto it = metrics.find(k);
+    if (it == metrics.end() || !std::isfinite(it->second) || !(it->second < lim)) passed = false;
+  }
+}
+
+const std::vector<CaseInfo>& cases() {
+  static const std::vector<CaseInfo> list = {
+      {"hydrostatic", "tank at rest for 2 s: density error, bottom pressure against rho g H, residual speed",
+       run_hydrostatic},
+      {"dam_break", "collapse of a water column of width a, height 2a: front against Martin & Moyce (1952)",
+       run_dam_break},
+  };
+  return list;
+}
+
+nlohmann::json report_json(const std::vector<CaseResult>& results, const CaseOptions& opt) {
+  nlohmann::json j;
+  j["backend"] = opt.backend;
+  j["precision"] = precision_name(opt.precision);
+  j["quick"] = opt.quick;
+  bool all = true;
+  j["cases"] = nlohmann::json::array();
+  for (const CaseResult& r : results) {
+    nlohmann::json c;
+    c["name"] = r.name;
+    c["passed"] = r.passed;
+    c["metrics"] = nlohmann::json::object();
+    for (const auto& [k, v] : r.metrics) c["metrics"][k] = std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
+    c["limits"] = nlohmann::json::object();
+    for (const auto& [k, v] : r.limits) c["limits"][k] = {{"max", v}};
+    c["wall_s"] = r.wall_s;
+    if (!r.note.empty()) c["note"] = r.note;
+    if (!r.details.is_null()) c["details"] = r.details;
+    j["cases"].push_back(c);
+    all = all && r.passed;
+  }
+  j["passed"] = all;
+  return j;
+}
+
+}  // namespace pec::validation

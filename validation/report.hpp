@@ -1,0 +1,49 @@
+#pragma once
+// Validation cases and report.json (DESIGN.md §5):
+// {"cases": [{"name", "passed", "metrics", "limits", "wall_s"}], ...}
+
+#include <functional>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "core/backend.hpp"
+
+namespace pec::validation {
+
+struct CaseOptions {
+  std::string backend = "cpu";
+  Precision precision = Precision::Double;
+  bool quick = false;
+  std::string out_dir;  // per-case outputs (stats.csv) go to out_dir/NAME; empty: none
+  int threads = 0;
+};
+
+struct CaseResult {
+  std::string name;
+  bool passed = false;
+  std::map<std::string, double> metrics;
+  std::map<std::string, double> limits;  // metric -> upper bound (metric must be below it)
+  std::string note;                       // what was run, or why it failed to run
+  double wall_s = 0;
+  nlohmann::json details;                 // per-case series (e.g. the dam-break front)
+
+  // Records a metric with an upper bound.
+  void bound(const std::string& metric, double value, double max);
+  // passed = every bounded metric is finite and below its limit.
+  void decide();
+};
+
+struct CaseInfo {
+  std::string name;
+  std::string description;
+  std::function<CaseResult(const CaseOptions&)> run;
+};
+
+const std::vector<CaseInfo>& cases();
+
+nlohmann::json report_json(const std::vector<CaseResult>& results, const CaseOptions& opt);
+
+}  // namespace pec::validation
