@@ -50,6 +50,12 @@ class CpuBackend final : public Backend {
   // v_i += -dt sum_j (V_j / rho0_i)(kappa_i + kappa_j) gradW_ij (walls: kappa_i alone), for
   // the stiffness field k.
   void apply_pressure_velocity(const std::vector<Real>& k, Real dt);
+  // Residual of the density (predicted compression) or divergence solve, clamped at 0, into
+  // dgamma_.
+  void residual(Real dt, bool density);
+  // The DFSPH Jacobi iteration shared by the divergence (density = false) and the density
+  // solve; kappa holds the warm start on entry and this step's increments on exit.
+  SolveInfo jacobi_solve(std::vector<Real>& kappa, Real dt, bool density);
   template <typename F>
   void for_each_neighbor(std::size_t i, F&& f) const {
     for (std::uint32_t a = nb_offset_[i]; a < nb_offset_[i + 1]; ++a) f(nb_index_[a]);
@@ -73,7 +79,7 @@ class CpuBackend final : public Backend {
   std::vector<std::int32_t> neighbor_count_;
 
   // scratch
-  std::vector<Real> dgamma_, dkappa_;
+  std::vector<Real> dgamma_, dkappa_, dkappa_total_;
   std::vector<V3> acc_;
 
   UniformGrid<Real> grid_;

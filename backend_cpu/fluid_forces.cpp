@@ -32,9 +32,30 @@ void CpuBackend<Real>::fluid_non_pressure(double dt_d) {
     });
     acc_[i] = g + force / mass_[i];
   }
+  // XSPH velocity smoothing (Schechter & Bridson 2012, Eq. 8), on the velocities of the
+  // last step, so every particle sees the same field (Jacobi form). Wall particles take part
+  // with their own velocity: without them, a free-slip layer of fluid kept circulating along
+  // the walls of a tank at rest (max speed 0.07 m/s after 2 s).
+  const Real eps = static_cast<Real>(params_.solver.xsph);
+#pragma omp parallel for schedule(static)
+  for (std::int64_t i = 0; i < n; ++i) {
+    if (!is_fluid(i)) continue;
+    V3 smooth;
+    if (eps > 0)
+      for_each_neighbor(i, [&](std::uint32_t j) {
+        const Real w = k.W(norm(x_[i] - x_[j]));
+        if (is_fluid(j)) {
+          const Real vol_ij = Real(0.5) * (volume_[i] / gamma_[i] + volume_[j] / gamma_[j]);
+          smooth += xsph_pair_term(mass_[i], mass_[j], vol_ij, v_[j] - v_[i], w);
+        } else {
+          smooth += (volume_[j] * w) * (v_[j] - v_[i]);
+        }
+      });
+    acc_[i] = acc_[i] * dt + eps * smooth;
+  }
 #pragma omp parallel for schedule(static)
   for (std::int64_t i = 0; i < n; ++i)
-    if (is_fluid(i)) v_[i] += dt * acc_[i];
+    if (is_fluid(i)) v_[i] += acc_[i];
 }
 
 template void CpuBackend<float>::fluid_non_pressure(double);

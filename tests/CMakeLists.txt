@@ -16,7 +16,9 @@ target_compile_definitions(pec_tests PRIVATE
 add_dependencies(pec_tests pec)
 gtest_discover_tests(pec_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 
-# The validation cases of the foundation issue, CI-sized (--quick) and full (label long).
+# The validation cases of the foundation issue, CI-sized (--quick, label validation) and full
+# (label long). `ctest -L validation` runs the quick ones; see docs/validation.md for where
+# they stand against their limits.
 foreach(c hydrostatic dam_break)
   add_test(NAME validate_${c}_quick
            COMMAND pec validate ${c} --quick --out ${CMAKE_CURRENT_BINARY_DIR}/validate_${c}_quick)

@@ -123,8 +123,9 @@ TEST_F(BadInput, SpacingNotPositive) {
 
 TEST_F(BadInput, ShapeSamplesNoParticle) {
   json j = valid_scene();
-  j["fluids"][1]["shape"]["radius"] = 0.005;
-  expect_rejected(run_json(j), "fluids[1].shape", "samples no particle at spacing");
+  // Thinner than one spacing: no lattice cell fits.
+  j["fluids"][0]["shape"]["max"] = {0.01, 0.1, 0.1};
+  expect_rejected(run_json(j), "fluids[0].shape", "samples no particle at spacing");
 }
 
 TEST_F(BadInput, DomainExcludesEveryParticle) {

@@ -17,4 +17,13 @@ PEC_HD inline Vec3<T> viscous_pair_force(T mu_ij, T vol_i, T vol_j, const Vec3<T
   return (T(2) * (kDim + T(2)) * mu_ij * vol_i * vol_j * s) * gradW_ij;
 }
 
+// XSPH (Schechter & Bridson 2012, Eq. 8): v_i += eps sum_j V_ij (v_j - v_i) W_ij, a filter that
+// removes particle-scale velocity noise inviscid SPH cannot dissipate. Written with the pair
+// volume V_ij = (V_i + V_j)/2 and the mass weight 2 m_j / (m_i + m_j), so that
+// m_i dv_i = -m_j dv_j for every pair: it conserves momentum exactly.
+template <typename T>
+PEC_HD inline Vec3<T> xsph_pair_term(T m_i, T m_j, T vol_ij, const Vec3<T>& v_ji, T W_ij) {
+  return (T(2) * m_j / (m_i + m_j) * vol_ij * W_ij) * v_ji;
+}
+
 }  // namespace pec

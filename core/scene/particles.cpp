@@ -1,5 +1,6 @@
 #include "core/scene/particles.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <array>
 #include <cstdint>
@@ -57,7 +58,8 @@ bool in_domain(const Scene& s, const Vec3d& p) {
 
 }  // namespace
 
-void compute_boundary_volumes(ParticleState& s, double support_radius) {
+void compute_boundary_volumes(ParticleState& s, double support_radius, double spacing) {
+  const double cell = spacing * spacing * spacing;
   const CubicSpline<double> kernel(support_radius);
   std::vector<Vec3d> wall;
   std::vector<std::size_t> index;
@@ -74,7 +76,7 @@ void compute_boundary_volumes(ParticleState& s, double support_radius) {
     grid.for_each_near(wall[a], support_radius, [&](std::size_t b) {
       if (s.material[index[b]] == s.material[i]) sum += kernel.W(norm(wall[a] - wall[b]));
     });
-    s.rest_volume[i] = sum > 0 ? 1.0 / sum : 0.0;
+    s.rest_volume[i] = sum > 0 ? std::min(cell, 1.0 / sum) : cell;
   }
 }
 
@@ -138,7 +140,7 @@ ParticleState build_particles(const Scene& scene, SamplingReport* report) {
 
   for (std::size_t i = 0; i < wall.size(); ++i)
     s.push_back(wall[i], Vec3d(), 0.0, 0.0, Kind::Boundary, wall_body[i]);
-  compute_boundary_volumes(s, scene.support_radius());
+  compute_boundary_volumes(s, scene.support_radius(), dx);
   if (report) *report = rep;
   return s;
 }

@@ -22,9 +22,13 @@ struct SamplingReport {
 // for a domain that excludes every fluid particle.
 ParticleState build_particles(const Scene& scene, SamplingReport* report = nullptr);
 
-// V_b = 1 / sum_{b'} W_bb' over the boundary particles of the same body (Akinci et al. 2012,
-// Eq. 4 divided by rho_0): boundary contributions to sums of V_j W_ij then stay right
-// however densely a wall is sampled. Fills rest_volume of every boundary particle.
-void compute_boundary_volumes(ParticleState& s, double support_radius);
+// V_b = min(spacing^3, 1 / sum_{b'} W_bb') over the boundary particles of the same body
+// (Akinci et al. 2012, Eq. 4 divided by rho_0). Akinci's volume alone over-weights the layer
+// that faces the fluid, whose sum misses the fluid side: right for the single surface layer
+// it was made for, 18 % too heavy for our lattice walls, several layers deep, where each
+// particle is one lattice cell. The cap keeps the cell volume there and Akinci's
+// correction where walls are sampled more densely (overlaps, curved staircases).
+// See docs/physics.md, "Boundaries".
+void compute_boundary_volumes(ParticleState& s, double support_radius, double spacing);
 
 }  // namespace pec

@@ -64,6 +64,7 @@ struct SolverSettings {
   int max_iterations = 100;
   bool warm_start = true;
   bool divergence_solve = true;
+  double xsph = 0.05;  // XSPH smoothing coefficient in [0, 1] (0: off); docs/physics.md
 };
 
 struct Scene {

@@ -152,7 +152,7 @@ Scene load_scene(const json& j, const std::string& source) {
     const json& o = j.at("solver");
     expect_object(o, "solver",
                   {"density_tolerance", "divergence_tolerance", "min_iterations", "max_iterations",
-                   "warm_start", "divergence_solve"});
+                   "warm_start", "divergence_solve", "xsph"});
     SolverSettings& ss = s.solver;
     ss.density_tolerance = number(o, "solver", "density_tolerance", ss.density_tolerance, open_closed(0, 0.1));
     ss.divergence_tolerance =
@@ -162,6 +162,7 @@ Scene load_scene(const json& j, const std::string& source) {
         integer(o, "solver", "max_iterations", ss.max_iterations, closed(std::max(1, ss.min_iterations), 100000));
     ss.warm_start = boolean(o, "solver", "warm_start", ss.warm_start);
     ss.divergence_solve = boolean(o, "solver", "divergence_solve", ss.divergence_solve);
+    ss.xsph = number(o, "solver", "xsph", ss.xsph, closed(0, 1));
   }
 
   const json& fluids = array_at(j, "", "fluids", true);

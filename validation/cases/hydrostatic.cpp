@@ -42,7 +42,8 @@ CaseResult run_hydrostatic(const CaseOptions& opt) {
     density_error = f.red.avg_compression;
     max_speed = f.red.max_speed;
     // Free-surface height from the fluid volume, then a least-squares line p(y) through the
-    // particles away from the walls and the surface, extrapolated to the floor y = 0.
+    // particles at least h from every wall and 2h below the surface (where the SPH sums are
+    // complete), extrapolated to the floor y = 0.
     double volume = 0;
     for (std::size_t i = 0; i < s.size(); ++i)
       if (s.kind[i] == static_cast<std::uint8_t>(Kind::Fluid)) volume += s.rest_volume[i];
@@ -52,7 +53,7 @@ CaseResult run_hydrostatic(const CaseOptions& opt) {
     for (std::size_t i = 0; i < s.size(); ++i) {
       if (s.kind[i] != static_cast<std::uint8_t>(Kind::Fluid)) continue;
       const Vec3d& x = s.x[i];
-      if (x.x < h || x.x > w - h || x.z < h || x.z > w - h || x.y > height - 2 * h) continue;
+      if (x.x < h || x.x > w - h || x.z < h || x.z > w - h || x.y < h || x.y > height - 2 * h) continue;
       const Eigen::Vector2d row(1.0, x.y);
       A += row * row.transpose();
       b += row * s.pressure[i];
