@@ -53,7 +53,9 @@ class BadInput : public ::testing::Test {
   Outcome run_file(const std::string& scene_path, const std::string& sub = "run") {
     const fs::path out = dir_ / "out";
     const fs::path err = dir_ / "stderr.txt";
-    std::string cmd = std::string(PEC_BINARY) + " " + sub + " '" + scene_path + "'";
+    // PEC_BINARY in the environment overrides the build-time path (a bundle run elsewhere).
+    const char* env = std::getenv("PEC_BINARY");
+    std::string cmd = std::string(env ? env : PEC_BINARY) + " " + sub + " '" + scene_path + "'";
     if (sub == "run") cmd += " --quiet --out '" + out.string() + "'";
     cmd += " > /dev/null 2> '" + err.string() + "'";
     const int status = std::system(cmd.c_str());
