@@ -45,7 +45,8 @@ class Simulation {
   RunTotals run(const RunOptions& opt, const FrameCallback& on_frame);
 
   Pipeline& pipeline() { return pipeline_; }
-  // CFL step dt = cfl * spacing / v_max within [dt_min, dt_max], or the scene's fixed dt.
+  // CFL step dt = cfl * spacing / v_max, at most 0.1 sqrt(spacing / |g|), within
+  // [dt_min, dt_max]; or the scene's fixed dt.
   double choose_dt(double max_speed) const;
 
  private:

@@ -56,6 +56,13 @@ bool in_domain(const Scene& s, const Vec3d& p) {
   return true;
 }
 
+void expect_samples(const std::vector<Vec3d>& pts, const char* list, std::size_t i, double dx) {
+  if (pts.empty())
+    throw SceneError(json_read::index_path(list, i) + ".shape",
+                     "samples no particle at spacing " + std::to_string(dx) +
+                         " (make the shape larger than one spacing)");
+}
+
 }  // namespace
 
 void compute_boundary_volumes(ParticleState& s, double support_radius, double spacing) {
@@ -90,10 +97,7 @@ ParticleState build_particles(const Scene& scene, SamplingReport* report) {
   for (std::size_t b = 0; b < scene.boundaries.size(); ++b) {
     const BoundaryBody& body = scene.boundaries[b];
     const auto pts = sample_boundary(body.shape, dx, body.layers);
-    if (pts.empty())
-      throw SceneError(json_read::index_path("boundaries", b) + ".shape",
-                       "samples no particle at spacing " + std::to_string(dx) +
-                           " (make the shape larger than one spacing)");
+    expect_samples(pts, "boundaries", b, dx);
     std::size_t kept = 0;
     for (const Vec3d& p : pts) {
       if (!in_domain(scene, p)) {
@@ -112,10 +116,7 @@ ParticleState build_particles(const Scene& scene, SamplingReport* report) {
   for (std::size_t f = 0; f < scene.fluids.size(); ++f) {
     const FluidBody& body = scene.fluids[f];
     const auto pts = sample_volume(body.shape, dx);
-    if (pts.empty())
-      throw SceneError(json_read::index_path("fluids", f) + ".shape",
-                       "samples no particle at spacing " + std::to_string(dx) +
-                           " (make the shape larger than one spacing)");
+    expect_samples(pts, "fluids", f, dx);
     std::size_t kept = 0;
     for (const Vec3d& p : pts) {
       if (!in_domain(scene, p)) {
