@@ -22,20 +22,22 @@ int cmd_check(const std::string& arg) {
   }
   const std::size_t nf = s.count(Kind::Fluid), nb = s.count(Kind::Boundary);
   std::printf("scene %s (%s): valid\n", scene.name.c_str(), scene.source.c_str());
-  std::printf("  spacing %g m, support radius %g m, domain [%g %g %g] - [%g %g %g]\n", scene.spacing,
-              scene.support_radius(), scene.domain_min.x, scene.domain_min.y, scene.domain_min.z,
-              scene.domain_max.x, scene.domain_max.y, scene.domain_max.z);
+  std::printf("  spacing %g m, support radius %g m, domain [%g %g %g] - [%g %g %g]\n",
+              scene.spacing, scene.support_radius(), scene.domain_min.x, scene.domain_min.y,
+              scene.domain_min.z, scene.domain_max.x, scene.domain_max.y, scene.domain_max.z);
   for (std::size_t i = 0; i < scene.fluids.size(); ++i)
     std::printf("  fluid    %-16s %-14s %9zu particles  rho0 %g kg/m^3, mu %g Pa s\n",
                 scene.fluids[i].name.c_str(), shape_type_name(scene.fluids[i].shape.type),
                 rep.fluid_counts[i], scene.fluids[i].density, scene.fluids[i].viscosity);
   for (std::size_t i = 0; i < scene.boundaries.size(); ++i)
-    std::printf("  boundary %-16s %-14s %9zu particles  %d layers%s\n", scene.boundaries[i].name.c_str(),
-                shape_type_name(scene.boundaries[i].shape.type), rep.boundary_counts[i],
-                scene.boundaries[i].layers, scene.boundaries[i].motion.active ? ", kinematic" : "");
-  std::printf("  total %zu particles (%zu fluid, %zu boundary); removed: %zu outside the domain, "
-              "%zu fluid overlapping a wall\n",
-              s.size(), nf, nb, rep.removed_outside, rep.removed_overlap);
+    std::printf("  boundary %-16s %-14s %9zu particles  %d layers%s\n",
+                scene.boundaries[i].name.c_str(), shape_type_name(scene.boundaries[i].shape.type),
+                rep.boundary_counts[i], scene.boundaries[i].layers,
+                scene.boundaries[i].motion.active ? ", kinematic" : "");
+  std::printf(
+      "  total %zu particles (%zu fluid, %zu boundary); removed: %zu outside the domain, "
+      "%zu fluid overlapping a wall\n",
+      s.size(), nf, nb, rep.removed_outside, rep.removed_overlap);
 
   // Bytes per particle: the host state, plus the CPU backend's arrays and neighbour lists
   // (about (4/3) pi (h/dx)^3 neighbours per fluid particle, 4 bytes each).

@@ -3,7 +3,6 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
-
 #include <nlohmann/json.hpp>
 
 #include "app/commands.hpp"
@@ -28,7 +27,8 @@ nlohmann::json summary_json(const Scene& scene, const Backend& b, const Particle
   j["precision"] = precision_name(b.precision());
   j["device"] = b.device();
   j["status"] = status;
-  j["particles"] = {{"total", s.size()}, {"fluid", s.count(Kind::Fluid)}, {"boundary", s.count(Kind::Boundary)}};
+  j["particles"] = {
+      {"total", s.size()}, {"fluid", s.count(Kind::Fluid)}, {"boundary", s.count(Kind::Boundary)}};
   j["steps"] = tot.steps;
   j["frames"] = tot.frames;
   j["simulated_time_s"] = tot.sim_time;
@@ -36,7 +36,8 @@ nlohmann::json summary_json(const Scene& scene, const Backend& b, const Particle
   double pass_total = 0;
   for (const PassTimer& t : pipe.timers()) pass_total += t.total_s;
   j["steps_per_s"] = tot.wall_s > 0 ? double(tot.steps) / tot.wall_s : 0.0;
-  j["particle_steps_per_s"] = pass_total > 0 ? double(tot.steps) * double(s.size()) / pass_total : 0.0;
+  j["particle_steps_per_s"] =
+      pass_total > 0 ? double(tot.steps) * double(s.size()) / pass_total : 0.0;
   j["passes"] = nlohmann::json::object();
   for (const PassTimer& t : pipe.timers())
     j["passes"][t.name] = {{"total_s", t.total_s},
@@ -57,7 +58,8 @@ int cmd_run(const RunArgs& a) {
   try {
     scene = resolve_scene(a.scene);
     initial = build_particles(scene);
-    backend = make_backend(a.backend, a.precision == "float" ? Precision::Float : Precision::Double);
+    backend =
+        make_backend(a.backend, a.precision == "float" ? Precision::Float : Precision::Double);
   } catch (const SceneError& e) {
     std::cerr << "pec run: error in scene '" << a.scene << "': " << e.what() << "\n";
     return kExitBadInput;
@@ -70,7 +72,8 @@ int cmd_run(const RunArgs& a) {
   try {
     fs::create_directories(out / "frames");
   } catch (const fs::filesystem_error& e) {
-    std::cerr << "pec run: cannot create output directory '" << out.string() << "': " << e.code().message() << "\n";
+    std::cerr << "pec run: cannot create output directory '" << out.string()
+              << "': " << e.code().message() << "\n";
     return kExitRunError;
   }
 
@@ -81,8 +84,8 @@ int cmd_run(const RunArgs& a) {
   opt.progress = !a.quiet;
   if (!a.quiet)
     std::fprintf(stderr, "pec run: %s, %zu particles (%zu fluid), backend %s/%s, output %s\n",
-                 scene.name.c_str(), initial.size(), initial.count(Kind::Fluid), backend->name().c_str(),
-                 a.precision.c_str(), out.string().c_str());
+                 scene.name.c_str(), initial.size(), initial.count(Kind::Fluid),
+                 backend->name().c_str(), a.precision.c_str(), out.string().c_str());
   RunTotals tot;
   std::string status = "completed";
   int code = kExitOk;
@@ -105,7 +108,9 @@ int cmd_run(const RunArgs& a) {
     code = kExitRunError;
   }
   try {
-    write_file_atomic(out / "summary.json", summary_json(scene, *backend, initial, tot, sim.pipeline(), status).dump(2) + "\n");
+    write_file_atomic(
+        out / "summary.json",
+        summary_json(scene, *backend, initial, tot, sim.pipeline(), status).dump(2) + "\n");
   } catch (const IoError& e) {
     std::cerr << "pec run: " << e.what() << "\n";
     return kExitRunError;

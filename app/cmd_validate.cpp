@@ -68,8 +68,10 @@ int cmd_validate(const ValidateArgs& a) {
     return kExitRunError;
   }
   std::printf("%zu passed, %zu failed; report in %s/report.json\n",
-              static_cast<std::size_t>(std::count_if(results.begin(), results.end(), [](auto& r) { return r.passed; })),
-              static_cast<std::size_t>(std::count_if(results.begin(), results.end(), [](auto& r) { return !r.passed; })),
+              static_cast<std::size_t>(
+                  std::count_if(results.begin(), results.end(), [](auto& r) { return r.passed; })),
+              static_cast<std::size_t>(
+                  std::count_if(results.begin(), results.end(), [](auto& r) { return !r.passed; })),
               a.out.c_str());
   return all ? kExitOk : kExitFailed;
 }

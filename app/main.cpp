@@ -3,7 +3,6 @@
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <iostream>
-
 #include <nlohmann/json.hpp>
 
 #include "app/commands.hpp"
@@ -37,28 +36,34 @@ int main(int argc, char** argv) {
   app.add_flag("--version", version, "print the version and the CUDA device");
 
   RunArgs run;
-  auto* c_run = app.add_subcommand("run", "run a scene, writing frames, stats.csv and summary.json");
+  auto* c_run =
+      app.add_subcommand("run", "run a scene, writing frames, stats.csv and summary.json");
   c_run->add_option("scene", run.scene, "scene file or built-in scene name")->required();
   c_run->add_option("--backend", run.backend, "cpu or cuda")->check(CLI::IsMember({"cpu", "cuda"}));
-  c_run->add_option("--precision", run.precision, "double or float")->check(CLI::IsMember({"double", "float"}));
+  c_run->add_option("--precision", run.precision, "double or float")
+      ->check(CLI::IsMember({"double", "float"}));
   c_run->add_option("--out", run.out, "output directory (default out/SCENE)");
-  auto* o_frames = c_run->add_option("--frames", run.frames, "frames to write, the initial one included")
-                       ->check(CLI::Range(1, 10000000));
+  auto* o_frames =
+      c_run->add_option("--frames", run.frames, "frames to write, the initial one included")
+          ->check(CLI::Range(1, 10000000));
   c_run->add_option("--steps", run.steps, "stop after this many steps")
       ->check(CLI::Range(int64_t(1), int64_t(1) << 50))
       ->excludes(o_frames);
-  c_run->add_option("--threads", run.threads, "OpenMP threads (default: all cores)")->check(CLI::Range(1, 4096));
+  c_run->add_option("--threads", run.threads, "OpenMP threads (default: all cores)")
+      ->check(CLI::Range(1, 4096));
   c_run->add_flag("--quiet", run.quiet, "no progress line");
 
   std::string check_scene;
-  auto* c_check = app.add_subcommand("check", "validate a scene; print particle counts, memory, passes");
+  auto* c_check =
+      app.add_subcommand("check", "validate a scene; print particle counts, memory, passes");
   c_check->add_option("scene", check_scene, "scene file or built-in scene name")->required();
 
   ValidateArgs val;
   auto* c_val = app.add_subcommand("validate", "run validation cases and write report.json");
   c_val->add_option("case", val.name, "a case name or all")->required();
   c_val->add_option("--backend", val.backend, "cpu or cuda")->check(CLI::IsMember({"cpu", "cuda"}));
-  c_val->add_option("--precision", val.precision, "double or float")->check(CLI::IsMember({"double", "float"}));
+  c_val->add_option("--precision", val.precision, "double or float")
+      ->check(CLI::IsMember({"double", "float"}));
   c_val->add_option("--out", val.out, "output directory (default out/validate)");
   c_val->add_flag("--quick", val.quick, "the CI-sized version of each case");
   c_val->add_option("--threads", val.threads, "OpenMP threads")->check(CLI::Range(1, 4096));

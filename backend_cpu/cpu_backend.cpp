@@ -64,8 +64,9 @@ void CpuBackend<Real>::upload(const ParticleState& s, const SimParams& p) {
   for (const auto& b : p.boundaries) {
     wall_mu_.push_back(static_cast<Real>(b.viscosity));
     const Motion& m = b.motion;
-    motions_.push_back({V3(m.velocity), V3(m.axis), V3(m.center), static_cast<Real>(m.angular_velocity),
-                        static_cast<Real>(m.start), static_cast<Real>(std::min(m.end, 1e30))});
+    motions_.push_back({V3(m.velocity), V3(m.axis), V3(m.center),
+                        static_cast<Real>(m.angular_velocity), static_cast<Real>(m.start),
+                        static_cast<Real>(std::min(m.end, 1e30))});
     moving_.push_back(m.active ? 1 : 0);
   }
 

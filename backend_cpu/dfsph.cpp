@@ -2,14 +2,14 @@
 // Sec. 4.2, gamma_i = sum_j V_j^0 W_ij. Formulas: core/physics/dfsph.hpp; derivation and
 // choices: docs/physics.md, "Pressure solve".
 
+#include "core/physics/dfsph.hpp"
+
 #include <algorithm>
 
 #include "backend_cpu/cpu_backend.hpp"
 #include "core/kernels.hpp"
-#include "core/physics/dfsph.hpp"
 
 namespace pec::cpu {
-
 
 template <typename Real>
 void CpuBackend<Real>::compute_density() {
@@ -76,7 +76,8 @@ void CpuBackend<Real>::residual(Real dt, bool density) {
     if (density)  // the compression predicted at the end of the step
       dgamma_[i] = std::max(gamma_[i] + dt * dgamma_[i] - Real(1), Real(0));
     else  // a free-surface particle's expansion is physical: its divergence is not corrected
-      dgamma_[i] = neighbor_count_[i] < free_surface_threshold_ ? Real(0) : std::max(dgamma_[i], Real(0));
+      dgamma_[i] =
+          neighbor_count_[i] < free_surface_threshold_ ? Real(0) : std::max(dgamma_[i], Real(0));
   }
 }
 
@@ -125,7 +126,8 @@ SolveInfo CpuBackend<Real>::jacobi_solve(std::vector<Real>& kap, Real dt, bool d
         dkappa_[i] = 0;
         continue;
       }
-      dkappa_[i] = density ? density_kappa(dgamma_[i], alpha_[i], dt) : divergence_kappa(dgamma_[i], alpha_[i], dt);
+      dkappa_[i] = density ? density_kappa(dgamma_[i], alpha_[i], dt)
+                           : divergence_kappa(dgamma_[i], alpha_[i], dt);
       kap[i] += dkappa_[i];
       total[i] += dkappa_[i];
     }

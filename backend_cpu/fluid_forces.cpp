@@ -24,7 +24,8 @@ void CpuBackend<Real>::fluid_non_pressure(double dt_d) {
       const V3 gw = k.gradW(r);
       if (is_fluid(j)) {
         const Real mu = Real(0.5) * (mu_i + fluid_mu_[material_[j]]);
-        if (mu > 0) force += viscous_pair_force(mu, vol_i, volume_[j] / gamma_[j], r, v_[i] - v_[j], gw, h_);
+        if (mu > 0)
+          force += viscous_pair_force(mu, vol_i, volume_[j] / gamma_[j], r, v_[i] - v_[j], gw, h_);
       } else {
         const Real mu = wall_mu_[material_[j]];
         if (mu > 0) force += viscous_pair_force(mu, vol_i, volume_[j], r, v_[i] - v_[j], gw, h_);

@@ -26,8 +26,8 @@ void UniformGrid<Real>::build(const std::vector<Vec3<Real>>& x, const Vec3d& lo,
     total *= dims_[k];
   }
   if (total > max_cells)
-    throw std::runtime_error("the domain needs " + std::to_string(total) +
-                             " grid cells (limit " + std::to_string(max_cells) +
+    throw std::runtime_error("the domain needs " + std::to_string(total) + " grid cells (limit " +
+                             std::to_string(max_cells) +
                              "): shrink the domain or raise the spacing");
   const std::int64_t n = static_cast<std::int64_t>(x.size());
   cell_of_.resize(n);

@@ -24,7 +24,8 @@ std::string device_summary() {
   const cudaError_t e = cudaGetDeviceCount(&n);
   if (e != cudaSuccess || n == 0) {
     cudaGetLastError();
-    return std::string("no CUDA device (") + (e != cudaSuccess ? cudaGetErrorString(e) : "none found") + ")";
+    return std::string("no CUDA device (") +
+           (e != cudaSuccess ? cudaGetErrorString(e) : "none found") + ")";
   }
   cudaDeviceProp p{};
   cudaGetDeviceProperties(&p, 0);

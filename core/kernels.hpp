@@ -12,7 +12,8 @@ struct CubicSpline {
   T h;      // support radius
   T sigma;  // 8 / (pi h^3)
 
-  PEC_HD explicit CubicSpline(T support) : h(support), sigma(T(8.0 / kPi) / (support * support * support)) {}
+  PEC_HD explicit CubicSpline(T support)
+      : h(support), sigma(T(8.0 / kPi) / (support * support * support)) {}
 
   PEC_HD T W(T r) const {
     const T q = r / h;

@@ -24,10 +24,30 @@ struct Vec3 {
   PEC_HD T& operator[](int i) { return i == 0 ? x : (i == 1 ? y : z); }
   PEC_HD const T& operator[](int i) const { return i == 0 ? x : (i == 1 ? y : z); }
 
-  PEC_HD Vec3& operator+=(const Vec3& o) { x += o.x; y += o.y; z += o.z; return *this; }
-  PEC_HD Vec3& operator-=(const Vec3& o) { x -= o.x; y -= o.y; z -= o.z; return *this; }
-  PEC_HD Vec3& operator*=(T s) { x *= s; y *= s; z *= s; return *this; }
-  PEC_HD Vec3& operator/=(T s) { x /= s; y /= s; z /= s; return *this; }
+  PEC_HD Vec3& operator+=(const Vec3& o) {
+    x += o.x;
+    y += o.y;
+    z += o.z;
+    return *this;
+  }
+  PEC_HD Vec3& operator-=(const Vec3& o) {
+    x -= o.x;
+    y -= o.y;
+    z -= o.z;
+    return *this;
+  }
+  PEC_HD Vec3& operator*=(T s) {
+    x *= s;
+    y *= s;
+    z *= s;
+    return *this;
+  }
+  PEC_HD Vec3& operator/=(T s) {
+    x /= s;
+    y /= s;
+    z /= s;
+    return *this;
+  }
 };
 
 template <typename T>

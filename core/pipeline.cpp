@@ -13,10 +13,12 @@ Pipeline::Pipeline(Backend& backend, const Scene& scene) : backend_(backend) {
     passes_.push_back({"divergence_solve", [&b](double, double dt, StepInfo& s) {
                          s.divergence = b.divergence_solve(dt);
                        }});
-  passes_.push_back({"fluid_non_pressure", [&b](double, double dt, StepInfo&) { b.fluid_non_pressure(dt); }});
+  passes_.push_back(
+      {"fluid_non_pressure", [&b](double, double dt, StepInfo&) { b.fluid_non_pressure(dt); }});
   passes_.push_back(
       {"density_solve", [&b](double, double dt, StepInfo& s) { s.density = b.density_solve(dt); }});
-  passes_.push_back({"integrate", [&b](double t, double dt, StepInfo&) { b.integrate(dt, t + dt); }});
+  passes_.push_back(
+      {"integrate", [&b](double t, double dt, StepInfo&) { b.integrate(dt, t + dt); }});
   for (const Pass& p : passes_) timers_.push_back({p.name, 0.0, 0});
 }
 
@@ -34,12 +36,11 @@ void Pipeline::check(const std::string& pass) {
   const std::size_t i = static_cast<std::size_t>(bad.index);
   std::ostringstream m;
   m.precision(9);
-  m << "pass '" << pass << "' produced a bad " << bad.field << " at particle id " << s.id[i]
-    << " (" << (s.kind[i] == static_cast<std::uint8_t>(Kind::Fluid) ? "fluid" : "boundary")
-    << ", material " << s.material[i] << "): x = (" << s.x[i].x << ", " << s.x[i].y << ", "
-    << s.x[i].z << "), v = (" << s.v[i].x << ", " << s.v[i].y << ", " << s.v[i].z
-    << "), density = " << s.density[i] << ", kappa = " << s.kappa[i]
-    << ", neighbours = " << s.neighbor_count[i];
+  m << "pass '" << pass << "' produced a bad " << bad.field << " at particle id " << s.id[i] << " ("
+    << (s.kind[i] == static_cast<std::uint8_t>(Kind::Fluid) ? "fluid" : "boundary") << ", material "
+    << s.material[i] << "): x = (" << s.x[i].x << ", " << s.x[i].y << ", " << s.x[i].z << "), v = ("
+    << s.v[i].x << ", " << s.v[i].y << ", " << s.v[i].z << "), density = " << s.density[i]
+    << ", kappa = " << s.kappa[i] << ", neighbours = " << s.neighbor_count[i];
   throw NonFiniteError(m.str(), pass, s.id[i]);
 }
 
@@ -49,7 +50,8 @@ StepInfo Pipeline::step(double t, double dt) {
     const auto t0 = std::chrono::steady_clock::now();
     passes_[k].run(t, dt, info);
     backend_.synchronize();
-    timers_[k].total_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    timers_[k].total_s +=
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     ++timers_[k].calls;
     if (check_finite_) check(passes_[k].name);
   }

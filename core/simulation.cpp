@@ -27,18 +27,23 @@ double Simulation::choose_dt(double max_speed) const {
 
 namespace {
 void print_progress(const FrameInfo& f, std::size_t n, double steps_per_s, double eta_s) {
-  std::fprintf(stderr, "frame %d/%d  t = %.4f s  step %lld  %.1f steps/s  %.3g particle-steps/s  ETA %.0f s\n",
-               f.frame, f.frames_total - 1, f.time, static_cast<long long>(f.step), steps_per_s,
-               steps_per_s * static_cast<double>(n), eta_s);
+  std::fprintf(
+      stderr,
+      "frame %d/%d  t = %.4f s  step %lld  %.1f steps/s  %.3g particle-steps/s  ETA %.0f s\n",
+      f.frame, f.frames_total - 1, f.time, static_cast<long long>(f.step), steps_per_s,
+      steps_per_s * static_cast<double>(n), eta_s);
 }
 }  // namespace
 
 RunTotals Simulation::run(const RunOptions& opt, const FrameCallback& on_frame) {
   const auto start = std::chrono::steady_clock::now();
-  auto wall = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
+  auto wall = [&] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  };
   const double frame_dt = scene_.time.frame_dt;
-  const int frames =
-      opt.frames > 0 ? opt.frames : static_cast<int>(std::floor(scene_.time.end / frame_dt + 1e-9)) + 1;
+  const int frames = opt.frames > 0
+                         ? opt.frames
+                         : static_cast<int>(std::floor(scene_.time.end / frame_dt + 1e-9)) + 1;
 
   RunTotals tot;
   FrameInfo f;

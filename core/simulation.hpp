@@ -13,9 +13,9 @@
 namespace pec {
 
 struct RunOptions {
-  int frames = 0;            // frames to produce, the initial state included; 0: from the scene
-  std::int64_t steps = -1;   // > 0: stop after this many steps (a last frame is written)
-  bool progress = false;     // a progress line on stderr after every frame
+  int frames = 0;           // frames to produce, the initial state included; 0: from the scene
+  std::int64_t steps = -1;  // > 0: stop after this many steps (a last frame is written)
+  bool progress = false;    // a progress line on stderr after every frame
 };
 
 struct FrameInfo {
@@ -26,8 +26,9 @@ struct FrameInfo {
   double wall_s = 0;  // since the run started
   double dt = 0;      // last step
   Reductions red;
-  double pressure_iterations = 0;    // mean density-solve iterations per step since the last frame
-  double divergence_iterations = 0;  // mean divergence-solve iterations per step since the last frame
+  double pressure_iterations = 0;  // mean density-solve iterations per step since the last frame
+  double divergence_iterations =
+      0;  // mean divergence-solve iterations per step since the last frame
 };
 
 struct RunTotals {

@@ -24,12 +24,12 @@ struct FieldView {
 };
 
 struct ParticleState {
-  std::vector<Vec3d> x;       // position [m]
-  std::vector<Vec3d> v;       // velocity [m/s]
-  std::vector<Vec3d> x_rest;  // rest position (kinematic motion is evaluated from it)
-  std::vector<double> mass;         // [kg]; boundary: rho_0 of the fluid times rest_volume
-  std::vector<double> rest_volume;  // V^0 [m^3]; boundary: Akinci et al. 2012 volume
-  std::vector<std::uint8_t> kind;   // Kind
+  std::vector<Vec3d> x;                // position [m]
+  std::vector<Vec3d> v;                // velocity [m/s]
+  std::vector<Vec3d> x_rest;           // rest position (kinematic motion is evaluated from it)
+  std::vector<double> mass;            // [kg]; boundary: rho_0 of the fluid times rest_volume
+  std::vector<double> rest_volume;     // V^0 [m^3]; boundary: Akinci et al. 2012 volume
+  std::vector<std::uint8_t> kind;      // Kind
   std::vector<std::int32_t> material;  // fluid: fluid body; boundary: boundary body
   std::vector<std::int64_t> id;        // index at creation, stable under reordering
 

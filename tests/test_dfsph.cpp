@@ -12,6 +12,7 @@
 #include "core/pipeline.hpp"
 #include "core/scene/particles.hpp"
 #include "core/scene/scene_loader.hpp"
+#include "core/simulation.hpp"
 
 namespace {
 
@@ -67,7 +68,8 @@ TEST(ComputeDensity, InteriorOfLatticeMatchesHandSum) {
   const double v = dx * dx * dx;
   for (int a = -2; a <= 2; ++a)
     for (int bb = -2; bb <= 2; ++bb)
-      for (int cc = -2; cc <= 2; ++cc) sum2 += v * v / 1000.0 * norm2(k.gradW(Vec3d(a, bb, cc) * dx));
+      for (int cc = -2; cc <= 2; ++cc)
+        sum2 += v * v / 1000.0 * norm2(k.gradW(Vec3d(a, bb, cc) * dx));
   EXPECT_NEAR(out.factor[i], 1.0 / sum2, 1e-9 / sum2);
 }
 
@@ -220,6 +222,41 @@ TEST(Precision, FloatBackendFollowsDoubleOverOneStep) {
     EXPECT_NEAR(a.density[i], c.density[k], 1e-5);
     EXPECT_NEAR(a.v[i].y, c.v[k].y, dv);
   }
+}
+
+}  // namespace
+
+namespace {
+
+TEST(KinematicBoundary, PaddleFollowsItsScriptAndPushesTheFluid) {
+  // A paddle (a boundary box) moves +x at 0.5 m/s for 0.04 s into a resting block of fluid.
+  auto j = nlohmann::json::parse(R"({
+    "spacing": 0.01,
+    "gravity": [0, 0, 0],
+    "domain": {"min": [-0.1, -0.1, -0.1], "max": [0.4, 0.2, 0.2]},
+    "time": {"end": 0.06, "frame_dt": 0.02, "dt_max": 0.002},
+    "fluids": [{"shape": {"type": "box", "min": [0.06, 0, 0], "max": [0.2, 0.1, 0.1]}}],
+    "boundaries": [{"name": "paddle", "layers": 2,
+                    "shape": {"type": "box", "min": [0.0, 0.0, 0.0], "max": [0.04, 0.1, 0.1]},
+                    "motion": {"velocity": [0.5, 0, 0], "start": 0.0, "end": 0.04}}]
+  })");
+  const pec::Scene scene = pec::load_scene(j, "test");
+  const auto initial = pec::build_particles(scene);
+  pec::cpu::CpuBackend<double> b;
+  pec::Simulation sim(scene, b, initial);
+  pec::ParticleState last;
+  sim.run({}, [&](const pec::ParticleState& s, const pec::FrameInfo&) { last = s; });
+  double fluid_px = 0;
+  for (std::size_t i = 0; i < last.size(); ++i) {
+    if (last.kind[i] == static_cast<std::uint8_t>(pec::Kind::Boundary)) {
+      // After the script ends the paddle rests 0.5 * 0.04 = 0.02 m further along x.
+      EXPECT_NEAR(last.x[i].x - last.x_rest[i].x, 0.02, 1e-12);
+      EXPECT_EQ(last.v[i].x, 0.0);
+    } else {
+      fluid_px += last.mass[i] * last.v[i].x;
+    }
+  }
+  EXPECT_GT(fluid_px, 0.0) << "the paddle did not push the fluid";
 }
 
 }  // namespace

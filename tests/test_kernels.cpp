@@ -15,7 +15,8 @@ TEST(CubicSpline, LatticeSumIsOne) {
   double sum = 0;
   for (int i = -3; i <= 3; ++i)
     for (int j = -3; j <= 3; ++j)
-      for (int l = -3; l <= 3; ++l) sum += dx * dx * dx * k.W(dx * std::sqrt(double(i * i + j * j + l * l)));
+      for (int l = -3; l <= 3; ++l)
+        sum += dx * dx * dx * k.W(dx * std::sqrt(double(i * i + j * j + l * l)));
   EXPECT_NEAR(sum, 1.0, 1e-3);
 }
 
@@ -57,7 +58,8 @@ TEST(CubicSpline, GradientAntisymmetricAndMatchesFiniteDifference) {
       Vec3d p = r, m = r;
       p[c] += e;
       m[c] -= e;
-      EXPECT_NEAR(a[c], (k.W(norm(p)) - k.W(norm(m))) / (2 * e), 1e-5 * std::abs(k.sigma / k.h) + 1e-6);
+      EXPECT_NEAR(a[c], (k.W(norm(p)) - k.W(norm(m))) / (2 * e),
+                  1e-5 * std::abs(k.sigma / k.h) + 1e-6);
     }
   }
 }
@@ -65,6 +67,5 @@ TEST(CubicSpline, GradientAntisymmetricAndMatchesFiniteDifference) {
 TEST(CubicSpline, FloatAgreesWithDouble) {
   const CubicSpline<double> kd(0.04);
   const CubicSpline<float> kf(0.04f);
-  for (double r = 0; r < 0.045; r += 0.001)
-    EXPECT_NEAR(kf.W(float(r)), kd.W(r), 1e-4 * kd.W(0));
+  for (double r = 0; r < 0.045; r += 0.001) EXPECT_NEAR(kf.W(float(r)), kd.W(r), 1e-4 * kd.W(0));
 }

@@ -14,7 +14,8 @@ namespace {
 using pec::Vec3d;
 
 template <typename Real>
-void check_against_brute_force(const std::vector<Vec3d>& pts, double h, const Vec3d& lo, const Vec3d& hi) {
+void check_against_brute_force(const std::vector<Vec3d>& pts, double h, const Vec3d& lo,
+                               const Vec3d& hi) {
   pec::ParticleState s;
   for (const Vec3d& p : pts) s.push_back(p, Vec3d(), 1.0, 1e-6, pec::Kind::Fluid, 0);
   pec::SimParams params;

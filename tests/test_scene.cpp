@@ -7,9 +7,8 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
-
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "core/scene/particles.hpp"
 #include "core/scene/scene_loader.hpp"
@@ -43,8 +42,9 @@ struct Outcome {
 class BadInput : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("pec_bad_input_" + std::to_string(::getpid()) + "_" +
-                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    dir_ = fs::temp_directory_path() /
+           ("pec_bad_input_" + std::to_string(::getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::remove_all(dir_);
     fs::create_directories(dir_);
   }
@@ -71,7 +71,8 @@ class BadInput : public ::testing::Test {
   }
   void expect_rejected(const Outcome& o, const std::string& path, const std::string& range) {
     EXPECT_EQ(o.code, 2) << o.err;
-    EXPECT_NE(o.err.find(path), std::string::npos) << "stderr lacks the key path '" << path << "': " << o.err;
+    EXPECT_NE(o.err.find(path), std::string::npos)
+        << "stderr lacks the key path '" << path << "': " << o.err;
     EXPECT_NE(o.err.find(range), std::string::npos) << "stderr lacks '" << range << "': " << o.err;
     EXPECT_FALSE(o.out_exists) << "a rejected scene left an output directory";
   }
@@ -100,7 +101,8 @@ TEST_F(BadInput, MissingRequiredKey) {
 TEST_F(BadInput, WrongType) {
   json j = valid_scene();
   j["fluids"][1]["shape"]["radius"] = "big";
-  expect_rejected(run_json(j), "fluids[1].shape.radius", "expected a number in (0, inf), got a string");
+  expect_rejected(run_json(j), "fluids[1].shape.radius",
+                  "expected a number in (0, inf), got a string");
 }
 
 TEST_F(BadInput, DensityNotPositive) {
@@ -152,7 +154,8 @@ TEST_F(BadInput, CheckExplainsBadScene) {
   j["fluids"][0]["density"] = -1;
   const Outcome o = run_json(j, "check");
   EXPECT_EQ(o.code, 2);
-  EXPECT_NE(o.err.find("fluids[0].density: must be in (0, inf), got -1"), std::string::npos) << o.err;
+  EXPECT_NE(o.err.find("fluids[0].density: must be in (0, inf), got -1"), std::string::npos)
+      << o.err;
 }
 
 TEST(SceneLoader, DefaultsAndBuiltins) {

@@ -15,7 +15,8 @@ std::unique_ptr<Backend> make_backend(const std::string& name, Precision p) {
   }
   if (name == "cuda") {
     if (!cuda::built_with_cuda())
-      throw std::invalid_argument("this pec was built without CUDA (configure with PEC_WITH_CUDA=ON)");
+      throw std::invalid_argument(
+          "this pec was built without CUDA (configure with PEC_WITH_CUDA=ON)");
     if (cuda::device_count() == 0)
       throw std::invalid_argument("--backend cuda: " + cuda::device_summary());
     throw std::invalid_argument(

@@ -21,9 +21,11 @@ void CaseResult::decide() {
 
 const std::vector<CaseInfo>& cases() {
   static const std::vector<CaseInfo> list = {
-      {"hydrostatic", "tank at rest for 2 s: density error, bottom pressure against rho g H, residual speed",
+      {"hydrostatic",
+       "tank at rest for 2 s: density error, bottom pressure against rho g H, residual speed",
        run_hydrostatic},
-      {"dam_break", "collapse of a water column of width a, height 2a: front against Martin & Moyce (1952)",
+      {"dam_break",
+       "collapse of a water column of width a, height 2a: front against Martin & Moyce (1952)",
        run_dam_break},
   };
   return list;
@@ -41,7 +43,8 @@ nlohmann::json report_json(const std::vector<CaseResult>& results, const CaseOpt
     c["name"] = r.name;
     c["passed"] = r.passed;
     c["metrics"] = nlohmann::json::object();
-    for (const auto& [k, v] : r.metrics) c["metrics"][k] = std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
+    for (const auto& [k, v] : r.metrics)
+      c["metrics"][k] = std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
     c["limits"] = nlohmann::json::object();
     for (const auto& [k, v] : r.limits) c["limits"][k] = {{"max", v}};
     c["wall_s"] = r.wall_s;

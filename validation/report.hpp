@@ -4,10 +4,9 @@
 
 #include <functional>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "core/backend.hpp"
 
@@ -26,9 +25,9 @@ struct CaseResult {
   bool passed = false;
   std::map<std::string, double> metrics;
   std::map<std::string, double> limits;  // metric -> upper bound (metric must be below it)
-  std::string note;                       // what was run, or why it failed to run
+  std::string note;                      // what was run, or why it failed to run
   double wall_s = 0;
-  nlohmann::json details;                 // per-case series (e.g. the dam-break front)
+  nlohmann::json details;  // per-case series (e.g. the dam-break front)
 
   // Records a metric with an upper bound.
   void bound(const std::string& metric, double value, double max);

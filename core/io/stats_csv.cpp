@@ -23,12 +23,12 @@ void StatsCsv::row(const FrameInfo& f, std::size_t n_particles) {
   char buf[640];
   const Reductions& r = f.red;
   // No porous body exists yet: n_porous, absorbed_volume and the inside compression are 0.
-  std::snprintf(buf, sizeof buf,
-                "%d,%lld,%.9g,%.6g,%zu,%zu,0,%.9g,%.9g,%.9g,%.9g,%.12g,0,%.6g,0,%.6g,%.4g,%.4g,%.6g,%.6g\n",
-                f.frame, static_cast<long long>(f.step), f.time, f.wall_s, n_particles, r.n_fluid,
-                r.kinetic_energy, r.momentum.x, r.momentum.y, r.momentum.z, r.fluid_mass,
-                r.max_density_error, r.avg_compression, f.pressure_iterations,
-                f.divergence_iterations, f.dt, r.max_speed);
+  std::snprintf(
+      buf, sizeof buf,
+      "%d,%lld,%.9g,%.6g,%zu,%zu,0,%.9g,%.9g,%.9g,%.9g,%.12g,0,%.6g,0,%.6g,%.4g,%.4g,%.6g,%.6g\n",
+      f.frame, static_cast<long long>(f.step), f.time, f.wall_s, n_particles, r.n_fluid,
+      r.kinetic_energy, r.momentum.x, r.momentum.y, r.momentum.z, r.fluid_mass, r.max_density_error,
+      r.avg_compression, f.pressure_iterations, f.divergence_iterations, f.dt, r.max_speed);
   out_ << buf;
   out_.flush();
   if (!out_) throw IoError("cannot write '" + path_ + "' (disk full?)");

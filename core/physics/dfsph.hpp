@@ -5,7 +5,8 @@
 // (seed Eq. 17 for dry fluid, V_R = V^0, with Y = gamma^2), and from a wall particle b
 //   F_ib = -V_i^0 V_b kappa_i gradW_ib                            (Akinci et al. 2012).
 // The DFSPH factor follows from asking one Jacobi update of kappa_i to remove the error of i:
-//   alpha_i = 1 / ( |sum_j V_j gradW_ij|^2 / rho0_i + sum_{j fluid} V_i V_j / rho0_j |gradW_ij|^2 ).
+//   alpha_i = 1 / ( |sum_j V_j gradW_ij|^2 / rho0_i + sum_{j fluid} V_i V_j / rho0_j |gradW_ij|^2
+//   ).
 
 #include "core/math.hpp"
 

@@ -41,15 +41,22 @@ std::string index_path(const std::string& parent, std::size_t i) {
 
 std::string type_name(const json& j) {
   switch (j.type()) {
-    case json::value_t::null: return "null";
-    case json::value_t::object: return "an object";
-    case json::value_t::array: return "an array";
-    case json::value_t::string: return "a string";
-    case json::value_t::boolean: return "a boolean";
+    case json::value_t::null:
+      return "null";
+    case json::value_t::object:
+      return "an object";
+    case json::value_t::array:
+      return "an array";
+    case json::value_t::string:
+      return "a string";
+    case json::value_t::boolean:
+      return "a boolean";
     case json::value_t::number_integer:
     case json::value_t::number_unsigned:
-    case json::value_t::number_float: return "a number";
-    default: return "an unsupported value";
+    case json::value_t::number_float:
+      return "a number";
+    default:
+      return "an unsupported value";
   }
 }
 
@@ -75,7 +82,8 @@ void require_key(const json& obj, const std::string& path, const char* key) {
 
 namespace {
 double to_number(const json& v, const std::string& p, Range r) {
-  if (!v.is_number()) throw SceneError(p, "expected a number in " + r.text() + ", got " + type_name(v));
+  if (!v.is_number())
+    throw SceneError(p, "expected a number in " + r.text() + ", got " + type_name(v));
   const double d = v.get<double>();
   if (!r.contains(d)) throw SceneError(p, "must be in " + r.text() + ", got " + fmt(d));
   return d;
@@ -123,7 +131,8 @@ std::string string(const json& obj, const std::string& path, const char* key,
                    const std::string& fallback) {
   if (!obj.contains(key)) return fallback;
   const json& v = obj.at(key);
-  if (!v.is_string()) throw SceneError(key_path(path, key), "expected a string, got " + type_name(v));
+  if (!v.is_string())
+    throw SceneError(key_path(path, key), "expected a string, got " + type_name(v));
   return v.get<std::string>();
 }
 

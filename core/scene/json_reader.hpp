@@ -3,9 +3,8 @@
 
 #include <initializer_list>
 #include <limits>
-#include <string>
-
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "core/math.hpp"
 #include "core/scene/scene.hpp"
@@ -34,7 +33,8 @@ std::string index_path(const std::string& parent, std::size_t i);
 std::string type_name(const json& j);
 
 // Throws SceneError unless j is an object whose keys are all in `allowed`.
-void expect_object(const json& j, const std::string& path, std::initializer_list<const char*> allowed);
+void expect_object(const json& j, const std::string& path,
+                   std::initializer_list<const char*> allowed);
 void require_key(const json& obj, const std::string& path, const char* key);
 
 double number(const json& obj, const std::string& path, const char* key, double fallback, Range r);

@@ -1,8 +1,8 @@
 #include "core/scene/particles.hpp"
 
 #include <algorithm>
-#include <cmath>
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <unordered_map>
 
@@ -136,8 +136,9 @@ ParticleState build_particles(const Scene& scene, SamplingReport* report) {
     rep.fluid_counts.push_back(kept);
   }
   if (s.size() == 0)
-    throw SceneError("domain", "excludes every fluid particle (domain min/max must contain the fluid "
-                               "bodies, and the fluid must not lie entirely inside a wall)");
+    throw SceneError("domain",
+                     "excludes every fluid particle (domain min/max must contain the fluid "
+                     "bodies, and the fluid must not lie entirely inside a wall)");
 
   for (std::size_t i = 0; i < wall.size(); ++i)
     s.push_back(wall[i], Vec3d(), 0.0, 0.0, Kind::Boundary, wall_body[i]);

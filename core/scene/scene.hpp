@@ -69,7 +69,7 @@ struct SolverSettings {
 
 struct Scene {
   std::string name;
-  std::string source;  // file name or "builtin:NAME"
+  std::string source;           // file name or "builtin:NAME"
   double spacing = 0.02;        // particle spacing [m]; V^0 = spacing^3
   double support_factor = 2.0;  // h = support_factor * spacing
   Vec3d gravity{0, -9.81, 0};

@@ -110,7 +110,8 @@ const json& array_at(const json& j, const std::string& path, const char* key, bo
     return empty;
   }
   const json& a = j.at(key);
-  if (!a.is_array()) throw SceneError(key_path(path, key), "expected an array, got " + type_name(a));
+  if (!a.is_array())
+    throw SceneError(key_path(path, key), "expected an array, got " + type_name(a));
   return a;
 }
 
@@ -146,7 +147,8 @@ Scene load_scene(const json& j, const std::string& source) {
     ts.dt_min = number(t, "time", "dt_min", ts.dt_min, positive());
     ts.dt_max = number(t, "time", "dt_max", ts.dt_max, Range{ts.dt_min, 1e300, false, true});
     if (ts.dt > ts.frame_dt)
-      throw SceneError("time.dt", "must not exceed time.frame_dt (" + std::to_string(ts.frame_dt) + ")");
+      throw SceneError("time.dt",
+                       "must not exceed time.frame_dt (" + std::to_string(ts.frame_dt) + ")");
   }
   if (j.contains("solver")) {
     const json& o = j.at("solver");
@@ -154,12 +156,13 @@ Scene load_scene(const json& j, const std::string& source) {
                   {"density_tolerance", "divergence_tolerance", "min_iterations", "max_iterations",
                    "warm_start", "divergence_solve", "xsph"});
     SolverSettings& ss = s.solver;
-    ss.density_tolerance = number(o, "solver", "density_tolerance", ss.density_tolerance, open_closed(0, 0.1));
+    ss.density_tolerance =
+        number(o, "solver", "density_tolerance", ss.density_tolerance, open_closed(0, 0.1));
     ss.divergence_tolerance =
         number(o, "solver", "divergence_tolerance", ss.divergence_tolerance, open_closed(0, 1));
     ss.min_iterations = integer(o, "solver", "min_iterations", ss.min_iterations, closed(0, 1000));
-    ss.max_iterations =
-        integer(o, "solver", "max_iterations", ss.max_iterations, closed(std::max(1, ss.min_iterations), 100000));
+    ss.max_iterations = integer(o, "solver", "max_iterations", ss.max_iterations,
+                                closed(std::max(1, ss.min_iterations), 100000));
     ss.warm_start = boolean(o, "solver", "warm_start", ss.warm_start);
     ss.divergence_solve = boolean(o, "solver", "divergence_solve", ss.divergence_solve);
     ss.xsph = number(o, "solver", "xsph", ss.xsph, closed(0, 1));
@@ -231,8 +234,8 @@ json resolve_scene_json(const std::string& arg, std::string& source) {
   }
   std::string names;
   for (const auto& n : builtin_scene_names()) names += (names.empty() ? "" : ", ") + n;
-  throw SceneError(arg, "no such scene file, and no built-in scene of that name (built-in: " +
-                            names + ")");
+  throw SceneError(
+      arg, "no such scene file, and no built-in scene of that name (built-in: " + names + ")");
 }
 
 Scene resolve_scene(const std::string& arg) {

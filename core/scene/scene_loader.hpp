@@ -2,10 +2,9 @@
 // JSON -> Scene, with every key validated (see docs/scene-format.md). Unknown keys, missing
 // required keys, wrong types and values out of range throw SceneError naming the key path.
 
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "core/scene/scene.hpp"
 

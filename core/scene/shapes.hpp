@@ -35,9 +35,9 @@ struct Shape {
   double radius = 0;  // sphere, cylinder, capsule, cylinder_tank, bowl (cavity radius)
   double height = 0;  // cylinder (total length along axis), cylinder_tank, funnel
   double major_radius = 0, minor_radius = 0;  // torus
-  Vec3d p0, p1;                                // capsule segment ends
-  double radius_bottom = 0, radius_top = 0;    // funnel cavity radii at the bottom and top
-  bool open_top = true;                        // box_container, cylinder_tank
+  Vec3d p0, p1;                               // capsule segment ends
+  double radius_bottom = 0, radius_top = 0;   // funnel cavity radii at the bottom and top
+  bool open_top = true;                       // box_container, cylinder_tank
 };
 
 const char* shape_type_name(ShapeType t);

@@ -22,13 +22,19 @@ nlohmann::json dam_break_scene(double a, double dx, double depth, double t_end, 
   return {
       {"name", "dam_break_validation"},
       {"spacing", dx},
-      {"domain", {{"min", {-0.05, -0.05, -0.05}}, {"max", {5 * a + 0.05, 3 * a + 0.05, depth + 0.05}}}},
+      {"domain",
+       {{"min", {-0.05, -0.05, -0.05}}, {"max", {5 * a + 0.05, 3 * a + 0.05, depth + 0.05}}}},
       {"time", {{"end", t_end}, {"frame_dt", frame_dt}, {"dt_max", 0.002}}},
-      {"fluids", {{{"name", "water"}, {"density", 1000.0}, {"viscosity", 1e-3},
-                   {"shape", {{"type", "box"}, {"min", {0, 0, 0}}, {"max", {a, 2 * a, depth}}}}}}},
-      {"boundaries", {{{"name", "tank"}, {"layers", 2},
-                       {"shape", {{"type", "box_container"}, {"min", {0, 0, 0}},
-                                  {"max", {5 * a, 3 * a, depth}}}}}}},
+      {"fluids",
+       {{{"name", "water"},
+         {"density", 1000.0},
+         {"viscosity", 1e-3},
+         {"shape", {{"type", "box"}, {"min", {0, 0, 0}}, {"max", {a, 2 * a, depth}}}}}}},
+      {"boundaries",
+       {{{"name", "tank"},
+         {"layers", 2},
+         {"shape",
+          {{"type", "box_container"}, {"min", {0, 0, 0}}, {"max", {5 * a, 3 * a, depth}}}}}}},
   };
 }
 
@@ -70,7 +76,8 @@ CaseResult run_dam_break(const CaseOptions& opt) {
     const double z = Z[k - 1] + u * (Z[k] - Z[k - 1]);
     const double err = std::abs(z - m[1]) / m[1];
     worst = std::max(worst, err);
-    series.push_back({{"T", m[0]}, {"Z_measured", m[1]}, {"Z_simulated", z}, {"relative_error", err}});
+    series.push_back(
+        {{"T", m[0]}, {"Z_measured", m[1]}, {"Z_simulated", z}, {"relative_error", err}});
   }
   r.details = {{"front", series}};
   r.bound("front_error", T.size() > 2 ? worst : NAN, 0.10);
