@@ -19,10 +19,10 @@ int cmd_validate(const ValidateArgs& a) {
   opt.out_dir = a.out;
   opt.threads = a.threads;
 
-  std::vector<const validation::CaseInfo*> todo;
+  std::vector<const validation::CaseInfo*> selected;
   for (const auto& c : validation::cases())
-    if (a.name == "all" || a.name == c.name) todo.push_back(&c);
-  if (todo.empty()) {
+    if (a.name == "all" || a.name == c.name) selected.push_back(&c);
+  if (selected.empty()) {
     std::cerr << "pec validate: unknown case '" << a.name << "' (cases: all";
     for (const auto& c : validation::cases()) std::cerr << ", " << c.name;
     std::cerr << ")\n";
@@ -36,7 +36,7 @@ int cmd_validate(const ValidateArgs& a) {
   }
 
   std::vector<validation::CaseResult> results;
-  for (const auto* c : todo) {
+  for (const auto* c : selected) {
     std::fprintf(stderr, "pec validate: %s (%s)...\n", c->name.c_str(), a.quick ? "quick" : "full");
     validation::CaseResult r;
     try {
