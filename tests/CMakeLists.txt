@@ -8,7 +8,8 @@ add_executable(pec_tests
   test_scene.cpp
   test_dfsph.cpp
   test_suitesparse.cpp
-  test_cuda_device.cpp)
+  test_cuda_device.cpp
+  test_validation_cases.cpp)
 target_link_libraries(pec_tests PRIVATE pec_validation GTest::gtest_main
   SuiteSparse::CHOLMOD Eigen3::Eigen)
 target_compile_definitions(pec_tests PRIVATE
