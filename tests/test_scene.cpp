@@ -138,6 +138,19 @@ TEST_F(BadInput, DomainExcludesEveryParticle) {
   expect_rejected(run_json(j), "domain", "excludes every fluid particle");
 }
 
+TEST_F(BadInput, ResolutionTooFineForTheMachine) {
+  // A spacing of 10 microns: the domain grid and the lattices would not fit in memory.
+  json j = valid_scene();
+  j["spacing"] = 1e-5;
+  expect_rejected(run_json(j), "domain", "grid cells");
+  // A domain little larger than the fluid: its grid fits, the fluid's 3e8-point lattice not.
+  j.erase("boundaries");
+  j["fluids"].erase(1);
+  j["domain"] = {{"min", {-0.01, -0.01, -0.01}}, {"max", {0.11, 0.11, 0.11}}};
+  j["spacing"] = 1.5e-4;
+  expect_rejected(run_json(j), "fluids[0].shape", "limit 2e8");
+}
+
 TEST_F(BadInput, NotJson) {
   const fs::path p = dir_ / "broken.json";
   std::ofstream(p) << "{\"spacing\": 0.02,, }";

@@ -56,6 +56,22 @@ bool in_domain(const Scene& s, const Vec3d& p) {
   return true;
 }
 
+// Sampling is refused before it starts when a body's lattice would hold more points than
+// this: the host state alone would then need tens of GB.
+constexpr double kMaxLatticePoints = 2e8;
+
+void expect_sampleable(const Shape& shape, int layers, const char* list, std::size_t i, double dx) {
+  Vec3d lo, hi;
+  shape_bounds(shape, dx, layers, lo, hi);
+  double cells = 1;
+  for (int k = 0; k < 3; ++k) cells *= std::ceil((hi[k] - lo[k]) / dx) + 1;
+  if (!(cells <= kMaxLatticePoints))
+    throw SceneError(json_read::index_path(list, i) + ".shape",
+                     "would be sampled on a lattice of " + std::to_string(cells) +
+                         " points at spacing " + std::to_string(dx) +
+                         " (limit 2e8): raise the spacing or shrink the shape");
+}
+
 void expect_samples(const std::vector<Vec3d>& pts, const char* list, std::size_t i, double dx) {
   if (pts.empty())
     throw SceneError(json_read::index_path(list, i) + ".shape",
@@ -96,6 +112,7 @@ ParticleState build_particles(const Scene& scene, SamplingReport* report) {
   std::vector<std::int32_t> wall_body;
   for (std::size_t b = 0; b < scene.boundaries.size(); ++b) {
     const BoundaryBody& body = scene.boundaries[b];
+    expect_sampleable(body.shape, body.layers, "boundaries", b, dx);
     const auto pts = sample_boundary(body.shape, dx, body.layers);
     expect_samples(pts, "boundaries", b, dx);
     std::size_t kept = 0;
@@ -115,6 +132,7 @@ ParticleState build_particles(const Scene& scene, SamplingReport* report) {
   ParticleState s;
   for (std::size_t f = 0; f < scene.fluids.size(); ++f) {
     const FluidBody& body = scene.fluids[f];
+    expect_sampleable(body.shape, 0, "fluids", f, dx);
     const auto pts = sample_volume(body.shape, dx);
     expect_samples(pts, "fluids", f, dx);
     std::size_t kept = 0;

@@ -1,6 +1,7 @@
 #include "core/scene/scene_loader.hpp"
 
 #include <cerrno>
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -135,6 +136,17 @@ Scene load_scene(const json& j, const std::string& source) {
   s.domain_min = required_vec3(d, "domain", "min");
   s.domain_max = required_vec3(d, "domain", "max");
   expect_min_below_max(s.domain_min, s.domain_max, "domain");
+
+  {
+    // The neighbour grid is dense over the domain, with cells of one support radius.
+    double cells = 1;
+    for (int k = 0; k < 3; ++k)
+      cells *= std::ceil((s.domain_max[k] - s.domain_min[k]) / s.support_radius());
+    if (!(cells <= 4e8))
+      throw SceneError("domain", "needs " + std::to_string(cells) + " grid cells of " +
+                                     std::to_string(s.support_radius()) +
+                                     " m (limit 4e8): shrink the domain or raise the spacing");
+  }
 
   if (j.contains("time")) {
     const json& t = j.at("time");
