@@ -151,6 +151,19 @@ TEST_F(BadInput, ResolutionTooFineForTheMachine) {
   expect_rejected(run_json(j), "fluids[0].shape", "limit 2e8");
 }
 
+TEST_F(BadInput, NumbersAtTheEdge) {
+  json j = valid_scene();
+  j["time"]["frame_dt"] = 1e-300;  // 2e298 frames
+  expect_rejected(run_json(j), "time.frame_dt", "more than 1e7 frames");
+  j = valid_scene();
+  j["fluids"][0]["density"] = 1e309;  // parses as inf
+  const Outcome o = run_json(j);
+  EXPECT_EQ(o.code, 2) << o.err;
+  j = valid_scene();
+  j["spacing"] = -0.0;
+  expect_rejected(run_json(j), "spacing", "(0, inf)");
+}
+
 TEST_F(BadInput, NotJson) {
   const fs::path p = dir_ / "broken.json";
   std::ofstream(p) << "{\"spacing\": 0.02,, }";

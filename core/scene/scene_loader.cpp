@@ -158,6 +158,9 @@ Scene load_scene(const json& j, const std::string& source) {
     ts.cfl = number(t, "time", "cfl", ts.cfl, open_closed(0, 1));
     ts.dt_min = number(t, "time", "dt_min", ts.dt_min, positive());
     ts.dt_max = number(t, "time", "dt_max", ts.dt_max, Range{ts.dt_min, 1e300, false, true});
+    if (!(ts.end / ts.frame_dt <= 1e7))
+      throw SceneError("time.frame_dt", "gives more than 1e7 frames over time.end (" +
+                                            std::to_string(ts.end) + " s): raise it");
     if (ts.dt > ts.frame_dt)
       throw SceneError("time.dt",
                        "must not exceed time.frame_dt (" + std::to_string(ts.frame_dt) + ")");
