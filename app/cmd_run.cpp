@@ -100,7 +100,7 @@ int cmd_run(const RunArgs& a) {
   } catch (const NonFiniteError& e) {
     std::cerr << "pec run: stopped: " << e.what() << "\n"
               << "pec run: the frames written so far in " << out.string() << " are all good\n";
-    status = "non-finite in " + e.pass;
+    status = "stopped after pass '" + e.pass + "': " + e.what();
     code = kExitRunError;
   } catch (const IoError& e) {
     std::cerr << "pec run: " << e.what() << "\n";

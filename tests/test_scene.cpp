@@ -86,6 +86,23 @@ TEST_F(BadInput, ValidSceneRuns) {
   EXPECT_TRUE(fs::exists(dir_ / "out" / "frames" / "frame_0002.vtu"));
 }
 
+TEST_F(BadInput, RunawaySpeedStopsTheRunAndKeepsGoodFrames) {
+  // The fluid falls faster than max_speed within the second frame: the run stops naming the
+  // pass and the particle, exits 3, and leaves frame 0 and 1 and a summary saying why.
+  json j = valid_scene();
+  j["max_speed"] = 0.12;
+  j["time"] = {{"end", 0.2}, {"frame_dt", 0.01}};
+  const Outcome o = run_json(j);
+  EXPECT_EQ(o.code, 3) << o.err;
+  EXPECT_NE(o.err.find("speed above max_speed at particle id"), std::string::npos) << o.err;
+  EXPECT_NE(o.err.find("pass '"), std::string::npos) << o.err;
+  EXPECT_TRUE(fs::exists(dir_ / "out" / "frames" / "frame_0001.vtu"));
+  EXPECT_FALSE(fs::exists(dir_ / "out" / "frames" / "frame_0019.vtu"));
+  std::ifstream in(dir_ / "out" / "summary.json");
+  const json summary = json::parse(in);
+  EXPECT_NE(summary.at("status").get<std::string>().find("stopped after pass"), std::string::npos);
+}
+
 TEST_F(BadInput, UnknownKey) {
   json j = valid_scene();
   j["fluids"][0]["densty"] = 1000;
