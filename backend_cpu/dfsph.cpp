@@ -97,9 +97,8 @@ SolveInfo CpuBackend<Real>::jacobi_solve(std::vector<Real>& kap, Real dt, bool d
   // rest (measured: rms velocity 0.08 m/s in a 0.2 m tank after 2 s, against 0.005 m/s).
   const bool warm = s.warm_start && density;
   if (warm) {
-    // Only particles with a residual get their last stiffness back: a warm start applied
-    // where nothing is compressed would push particles apart with nothing to take it back.
-    residual(dt, density);
+    // Every particle gets last step's increments back. Restricting that to particles
+    // compressed now (as SPlisHSPlasH does) was measured noisier here (docs/validation.md).
 #pragma omp parallel for schedule(static)
     for (std::int64_t i = 0; i < n; ++i) total[i] = is_fluid(i) ? kap[i] : Real(0);
     apply_pressure_velocity(total, dt);
