@@ -224,18 +224,26 @@ Reductions CpuBackend<Real>::reduce() {
 
 template <typename Real>
 NonFinite CpuBackend<Real>::find_non_finite() {
+  // Runs after every pass: a parallel scan for the lowest bad index, then its field.
   const Real vmax2 = static_cast<Real>(params_.max_speed * params_.max_speed);
-  for (std::size_t i = 0; i < x_.size(); ++i) {
-    if (!is_finite(x_[i])) return {static_cast<std::int64_t>(i), "position"};
-    if (!is_finite(v_[i])) return {static_cast<std::int64_t>(i), "velocity"};
-    if (!is_fluid(i)) continue;
-    if (!std::isfinite(gamma_[i])) return {static_cast<std::int64_t>(i), "density"};
-    if (!std::isfinite(alpha_[i])) return {static_cast<std::int64_t>(i), "factor"};
-    if (!std::isfinite(kappa_[i])) return {static_cast<std::int64_t>(i), "kappa"};
-    if (!std::isfinite(kappa_v_[i])) return {static_cast<std::int64_t>(i), "kappa_v"};
-    if (norm2(v_[i]) > vmax2) return {static_cast<std::int64_t>(i), "speed above max_speed"};
-  }
-  return {};
+  auto bad_field = [&](std::size_t i) -> const char* {
+    if (!is_finite(x_[i])) return "position";
+    if (!is_finite(v_[i])) return "velocity";
+    if (!is_fluid(i)) return nullptr;
+    if (!std::isfinite(gamma_[i])) return "density";
+    if (!std::isfinite(alpha_[i])) return "factor";
+    if (!std::isfinite(kappa_[i])) return "kappa";
+    if (!std::isfinite(kappa_v_[i])) return "kappa_v";
+    if (norm2(v_[i]) > vmax2) return "speed above max_speed";
+    return nullptr;
+  };
+  const std::int64_t n = static_cast<std::int64_t>(x_.size());
+  std::int64_t first = n;
+#pragma omp parallel for schedule(static) reduction(min : first)
+  for (std::int64_t i = 0; i < n; ++i)
+    if (i < first && bad_field(i)) first = i;
+  if (first == n) return {};
+  return {first, bad_field(static_cast<std::size_t>(first))};
 }
 
 template class CpuBackend<float>;
