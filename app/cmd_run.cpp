@@ -86,12 +86,11 @@ int cmd_run(const RunArgs& a) {
     std::fprintf(stderr, "pec run: %s, %zu particles (%zu fluid), backend %s/%s, output %s\n",
                  scene.name.c_str(), initial.size(), initial.count(Kind::Fluid),
                  backend->name().c_str(), a.precision.c_str(), out.string().c_str());
-  RunTotals tot;
   std::string status = "completed";
   int code = kExitOk;
   try {
     StatsCsv stats((out / "stats.csv").string());
-    tot = sim.run(opt, [&](const ParticleState& s, const FrameInfo& f) {
+    sim.run(opt, [&](const ParticleState& s, const FrameInfo& f) {
       char name[32];
       std::snprintf(name, sizeof name, "frame_%04d.vtu", f.frame);
       write_vtu(out / "frames" / name, s, f.time);
@@ -104,9 +103,14 @@ int cmd_run(const RunArgs& a) {
     code = kExitRunError;
   } catch (const IoError& e) {
     std::cerr << "pec run: " << e.what() << "\n";
-    status = "io error";
+    status = std::string("io error: ") + e.what();
+    code = kExitRunError;
+  } catch (const std::exception& e) {  // out of memory, a grid too large, ...
+    std::cerr << "pec run: stopped: " << e.what() << "\n";
+    status = std::string("stopped: ") + e.what();
     code = kExitRunError;
   }
+  const RunTotals& tot = sim.totals();
   try {
     write_file_atomic(
         out / "summary.json",

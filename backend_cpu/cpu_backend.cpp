@@ -160,7 +160,7 @@ void CpuBackend<Real>::build_neighbors() {
 #pragma omp parallel for schedule(static)
   for (std::int64_t i = 0; i < n; ++i) {
     if (!is_fluid(i)) continue;
-    std::uint32_t a = nb_offset_[i];
+    std::uint64_t a = nb_offset_[i];
     grid_.for_each_candidate(x_[i], [&](std::uint32_t j) {
       if (j != i && norm2(x_[i] - x_[j]) < h2) nb_index_[a++] = j;
     });
@@ -192,13 +192,16 @@ void CpuBackend<Real>::integrate(double dt, double t_new) {
 template <typename Real>
 Reductions CpuBackend<Real>::reduce() {
   Reductions r;
-  double mass = 0, ke = 0, px = 0, py = 0, pz = 0, vmax2 = 0, emax = -1e300, comp = 0;
+  double mass = 0, ke = 0, px = 0, py = 0, pz = 0, vmax2 = 0, wmax2 = 0, emax = -1e300, comp = 0;
   std::size_t nf = 0;
   const std::int64_t n = static_cast<std::int64_t>(x_.size());
 #pragma omp parallel for schedule(static) reduction(+ : mass, ke, px, py, pz, comp, nf) \
-    reduction(max : vmax2, emax)
+    reduction(max : vmax2, wmax2, emax)
   for (std::int64_t i = 0; i < n; ++i) {
-    if (!is_fluid(i)) continue;
+    if (!is_fluid(i)) {
+      wmax2 = std::max(wmax2, norm2(Vec3d(v_[i])));
+      continue;
+    }
     const double m = mass_[i];
     const Vec3d v(v_[i]);
     ++nf;
@@ -217,6 +220,7 @@ Reductions CpuBackend<Real>::reduce() {
   r.kinetic_energy = ke;
   r.momentum = Vec3d(px, py, pz);
   r.max_speed = std::sqrt(vmax2);
+  r.max_wall_speed = std::sqrt(wmax2);
   r.max_density_error = nf ? emax : 0.0;
   r.avg_compression = nf ? comp / static_cast<double>(nf) : 0.0;
   return r;

@@ -35,7 +35,7 @@ class CpuBackend final : public Backend {
   NonFinite find_non_finite() override;
 
   // Neighbour lists of the last build_neighbors (tests compare them with brute force).
-  const std::vector<std::uint32_t>& neighbor_offsets() const { return nb_offset_; }
+  const std::vector<std::uint64_t>& neighbor_offsets() const { return nb_offset_; }
   const std::vector<std::uint32_t>& neighbor_indices() const { return nb_index_; }
 
   // Particles are reordered by cell every `interval` neighbour builds (0: never).
@@ -58,7 +58,7 @@ class CpuBackend final : public Backend {
   SolveInfo jacobi_solve(std::vector<Real>& kappa, Real dt, bool density);
   template <typename F>
   void for_each_neighbor(std::size_t i, F&& f) const {
-    for (std::uint32_t a = nb_offset_[i]; a < nb_offset_[i + 1]; ++a) f(nb_index_[a]);
+    for (std::uint64_t a = nb_offset_[i]; a < nb_offset_[i + 1]; ++a) f(nb_index_[a]);
   }
 
   SimParams params_;
@@ -83,7 +83,9 @@ class CpuBackend final : public Backend {
   std::vector<V3> acc_;
 
   UniformGrid<Real> grid_;
-  std::vector<std::uint32_t> nb_offset_, nb_index_;
+  // Offsets are 64-bit: neighbour entries pass 2^32 at ~134 M particles (h = 2 spacing).
+  std::vector<std::uint64_t> nb_offset_;
+  std::vector<std::uint32_t> nb_index_;
   int reorder_interval_ = 16;
   long builds_ = 0;
 };

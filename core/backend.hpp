@@ -50,6 +50,7 @@ struct Reductions {
   double kinetic_energy = 0;
   Vec3d momentum;
   double max_speed = 0;
+  double max_wall_speed = 0;     // of kinematic boundary particles (the time step needs it)
   double max_density_error = 0;  // max (gamma - 1)
   double avg_compression = 0;    // mean max(gamma - 1, 0)
 };

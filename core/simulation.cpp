@@ -45,7 +45,8 @@ RunTotals Simulation::run(const RunOptions& opt, const FrameCallback& on_frame) 
                          ? opt.frames
                          : static_cast<int>(std::floor(scene_.time.end / frame_dt + 1e-9)) + 1;
 
-  RunTotals tot;
+  RunTotals& tot = totals_;
+  tot = RunTotals();
   FrameInfo f;
   f.frames_total = frames;
   ParticleState snapshot;
@@ -70,13 +71,16 @@ RunTotals Simulation::run(const RunOptions& opt, const FrameCallback& on_frame) 
   for (int frame = 1; frame < frames && !stop; ++frame) {
     const double t_frame = frame * frame_dt;
     while (t < t_frame - 1e-12 * frame_dt) {
-      double dt = choose_dt(backend_.reduce().max_speed);
+      const Reductions red = backend_.reduce();
+      double dt = choose_dt(std::max(red.max_speed, red.max_wall_speed));
       // Equal steps that end exactly on the frame time.
       const double remaining = t_frame - t;
-      const double n_sub = std::ceil(remaining / dt - 1e-9);
+      const double n_sub = std::max(1.0, std::ceil(remaining / dt - 1e-9));
       dt = remaining / n_sub;
       const StepInfo info = pipeline_.step(t, dt);
       t = n_sub <= 1 ? t_frame : t + dt;
+      tot.sim_time = t;
+      tot.wall_s = wall();
       ++tot.steps;
       ++steps_in_frame;
       iters_p += info.density.iterations;

@@ -46,6 +46,9 @@ class Simulation {
   RunTotals run(const RunOptions& opt, const FrameCallback& on_frame);
 
   Pipeline& pipeline() { return pipeline_; }
+  // Totals so far: kept up to date during run(), so a run stopped by an exception can
+  // still report how far it got.
+  const RunTotals& totals() const { return totals_; }
   // CFL step dt = cfl * spacing / v_max, at most 0.1 sqrt(spacing / |g|), within
   // [dt_min, dt_max]; or the scene's fixed dt.
   double choose_dt(double max_speed) const;
@@ -55,6 +58,7 @@ class Simulation {
   Backend& backend_;
   Pipeline pipeline_;
   std::size_t n_particles_;
+  RunTotals totals_;
 };
 
 }  // namespace pec

@@ -101,6 +101,9 @@ TEST_F(BadInput, RunawaySpeedStopsTheRunAndKeepsGoodFrames) {
   std::ifstream in(dir_ / "out" / "summary.json");
   const json summary = json::parse(in);
   EXPECT_NE(summary.at("status").get<std::string>().find("stopped after pass"), std::string::npos);
+  EXPECT_GE(summary.at("frames").get<int>(), 2);  // the totals of a stopped run are kept
+  EXPECT_GT(summary.at("simulated_time_s").get<double>(), 0.0);
+  EXPECT_GT(summary.at("steps").get<int>(), 0);
 }
 
 TEST_F(BadInput, UnknownKey) {
@@ -172,13 +175,26 @@ TEST_F(BadInput, NumbersAtTheEdge) {
   json j = valid_scene();
   j["time"]["frame_dt"] = 1e-300;  // 2e298 frames
   expect_rejected(run_json(j), "time.frame_dt", "more than 1e7 frames");
-  j = valid_scene();
-  j["fluids"][0]["density"] = 1e309;  // parses as inf
-  const Outcome o = run_json(j);
+  // 1e309 does not fit a double: written as text, it must be refused, not become inf.
+  std::string text = valid_scene().dump();
+  text.replace(text.find("\"density\":1000"), 14, "\"density\":1e309");
+  const fs::path p = dir_ / "huge.json";
+  std::ofstream(p) << text;
+  const Outcome o = run_file(p.string());
   EXPECT_EQ(o.code, 2) << o.err;
+  EXPECT_FALSE(o.out_exists);
   j = valid_scene();
   j["spacing"] = -0.0;
   expect_rejected(run_json(j), "spacing", "(0, inf)");
+}
+
+TEST_F(BadInput, LimitsThatContradictTheDefaults) {
+  json j = valid_scene();
+  j["time"]["dt_min"] = 0.01;  // above the default dt_max
+  expect_rejected(run_json(j), "time.dt_min", "must not exceed time.dt_max");
+  j = valid_scene();
+  j["solver"] = {{"min_iterations", 500}};  // above the default max_iterations
+  expect_rejected(run_json(j), "solver.min_iterations", "must not exceed solver.max_iterations");
 }
 
 TEST_F(BadInput, NotJson) {

@@ -17,7 +17,7 @@ namespace {
 class SetupGrid {
  public:
   SetupGrid(const std::vector<Vec3d>& pts, double cell) : pts_(pts), cell_(cell) {
-    for (std::size_t i = 0; i < pts.size(); ++i) cells_[key(cell_of(pts[i]))].push_back(i);
+    for (std::size_t i = 0; i < pts.size(); ++i) cells_[cell_of(pts[i])].push_back(i);
   }
   template <typename F>
   void for_each_near(const Vec3d& p, double radius, F&& f) const {
@@ -26,7 +26,7 @@ class SetupGrid {
     for (int dx = -1; dx <= 1; ++dx)
       for (int dy = -1; dy <= 1; ++dy)
         for (int dz = -1; dz <= 1; ++dz) {
-          auto it = cells_.find(key({c[0] + dx, c[1] + dy, c[2] + dz}));
+          auto it = cells_.find({c[0] + dx, c[1] + dy, c[2] + dz});
           if (it == cells_.end()) continue;
           for (std::size_t j : it->second)
             if (norm2(pts_[j] - p) < r2) f(j);
@@ -40,14 +40,18 @@ class SetupGrid {
             static_cast<std::int64_t>(std::floor(p.y / cell_)),
             static_cast<std::int64_t>(std::floor(p.z / cell_))};
   }
-  static std::uint64_t key(const Cell& c) {
-    return (static_cast<std::uint64_t>(c[0]) * 73856093ULL) ^
-           (static_cast<std::uint64_t>(c[1]) * 19349663ULL) ^
-           (static_cast<std::uint64_t>(c[2]) * 83492791ULL);
-  }
+  // Keyed by the cell coordinates themselves: a hash collision then costs time, never a
+  // cell visited twice.
+  struct CellHash {
+    std::size_t operator()(const Cell& c) const {
+      return static_cast<std::size_t>((static_cast<std::uint64_t>(c[0]) * 73856093ULL) ^
+                                      (static_cast<std::uint64_t>(c[1]) * 19349663ULL) ^
+                                      (static_cast<std::uint64_t>(c[2]) * 83492791ULL));
+    }
+  };
   const std::vector<Vec3d>& pts_;
   double cell_;
-  std::unordered_map<std::uint64_t, std::vector<std::size_t>> cells_;
+  std::unordered_map<Cell, std::vector<std::size_t>, CellHash> cells_;
 };
 
 bool in_domain(const Scene& s, const Vec3d& p) {

@@ -157,7 +157,11 @@ Scene load_scene(const json& j, const std::string& source) {
     ts.dt = number(t, "time", "dt", ts.dt, non_negative());
     ts.cfl = number(t, "time", "cfl", ts.cfl, open_closed(0, 1));
     ts.dt_min = number(t, "time", "dt_min", ts.dt_min, positive());
-    ts.dt_max = number(t, "time", "dt_max", ts.dt_max, Range{ts.dt_min, 1e300, false, true});
+    ts.dt_max = number(t, "time", "dt_max", ts.dt_max, positive());
+    if (ts.dt_max < ts.dt_min)
+      throw SceneError(t.contains("dt_max") ? "time.dt_max" : "time.dt_min",
+                       "time.dt_min (" + std::to_string(ts.dt_min) +
+                           ") must not exceed time.dt_max (" + std::to_string(ts.dt_max) + ")");
     if (!(ts.end / ts.frame_dt <= 1e7))
       throw SceneError("time.frame_dt", "gives more than 1e7 frames over time.end (" +
                                             std::to_string(ts.end) + " s): raise it");
@@ -176,8 +180,14 @@ Scene load_scene(const json& j, const std::string& source) {
     ss.divergence_tolerance =
         number(o, "solver", "divergence_tolerance", ss.divergence_tolerance, open_closed(0, 1));
     ss.min_iterations = integer(o, "solver", "min_iterations", ss.min_iterations, closed(0, 1000));
-    ss.max_iterations = integer(o, "solver", "max_iterations", ss.max_iterations,
-                                closed(std::max(1, ss.min_iterations), 100000));
+    ss.max_iterations =
+        integer(o, "solver", "max_iterations", ss.max_iterations, closed(1, 100000));
+    if (ss.max_iterations < ss.min_iterations)
+      throw SceneError(
+          o.contains("max_iterations") ? "solver.max_iterations" : "solver.min_iterations",
+          "solver.min_iterations (" + std::to_string(ss.min_iterations) +
+              ") must not exceed solver.max_iterations (" + std::to_string(ss.max_iterations) +
+              ")");
     ss.warm_start = boolean(o, "solver", "warm_start", ss.warm_start);
     ss.divergence_solve = boolean(o, "solver", "divergence_solve", ss.divergence_solve);
     ss.xsph = number(o, "solver", "xsph", ss.xsph, closed(0, 1));
@@ -227,7 +237,7 @@ json parse_json_file(const std::string& path) {
   text << in.rdbuf();
   try {
     return json::parse(text.str());
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // parse errors and number overflow (1e309)
     throw SceneError(path, std::string("not valid JSON: ") + e.what());
   }
 }

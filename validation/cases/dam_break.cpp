@@ -69,6 +69,7 @@ CaseResult run_dam_break(const CaseOptions& opt) {
   double worst = 0;
   nlohmann::json series = nlohmann::json::array();
   for (const auto& m : kMartinMoyce) {
+    if (T.size() < 2) break;
     if (m[0] > 2.5) break;
     std::size_t k = 1;
     while (k + 1 < T.size() && T[k] < m[0]) ++k;
