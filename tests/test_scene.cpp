@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "core/kernels.hpp"
 #include "core/scene/particles.hpp"
 #include "core/scene/scene_loader.hpp"
 
@@ -243,6 +244,36 @@ TEST(SceneLoader, BoundaryVolumesOfAFlatWall) {
       ASSERT_GT(p.rest_volume[i], 0.0);
       ASSERT_LT(p.rest_volume[i], 8 * 0.02 * 0.02 * 0.02);
     }
+}
+
+}  // namespace
+
+namespace {
+
+TEST(SceneLoader, BoundaryVolumesMatchBruteForceAroundTheOrigin) {
+  // Cells with two zero coordinates once shared a hash key with their mirror and were
+  // visited twice; a wall centred on the origin has many of them.
+  const json j = json::parse(R"({
+    "spacing": 0.02,
+    "domain": {"min": [-0.3, -0.3, -0.3], "max": [0.3, 0.3, 0.3]},
+    "fluids": [{"shape": {"type": "box", "min": [0.2, 0.2, 0.2], "max": [0.26, 0.26, 0.26]}}],
+    "boundaries": [{"layers": 1, "shape": {"type": "sphere", "center": [0, 0, 0], "radius": 0.1}}]
+  })");
+  const pec::Scene s = pec::load_scene(j, "test");
+  const pec::ParticleState p = pec::build_particles(s);
+  const pec::CubicSpline<double> k(s.support_radius());
+  const double cell = 0.02 * 0.02 * 0.02;
+  std::size_t checked = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (p.kind[i] != static_cast<std::uint8_t>(pec::Kind::Boundary)) continue;
+    double sum = 0;
+    for (std::size_t b = 0; b < p.size(); ++b)
+      if (p.kind[b] == static_cast<std::uint8_t>(pec::Kind::Boundary))
+        sum += k.W(norm(p.x[i] - p.x[b]));
+    ASSERT_NEAR(p.rest_volume[i], std::min(cell, 1.0 / sum), 1e-12 * cell) << "particle " << i;
+    ++checked;
+  }
+  EXPECT_GT(checked, 100u);
 }
 
 }  // namespace
