@@ -260,3 +260,31 @@ TEST(KinematicBoundary, PaddleFollowsItsScriptAndPushesTheFluid) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(TimeStep, MovingWallsLimitTheStep) {
+  // No gravity and fluid at rest: only the paddle's 0.5 m/s can bound the step, to
+  // cfl * spacing / 0.5 = 8 ms while it moves (dt_max is 10 ms).
+  auto j = nlohmann::json::parse(R"({
+    "spacing": 0.01,
+    "gravity": [0, 0, 0],
+    "domain": {"min": [-0.1, -0.1, -0.1], "max": [0.4, 0.2, 0.2]},
+    "time": {"end": 0.04, "frame_dt": 0.02, "dt_max": 0.01},
+    "fluids": [{"shape": {"type": "box", "min": [0.1, 0, 0], "max": [0.2, 0.1, 0.1]}}],
+    "boundaries": [{"layers": 2,
+                    "shape": {"type": "box", "min": [0.0, 0.0, 0.0], "max": [0.04, 0.1, 0.1]},
+                    "motion": {"velocity": [0.5, 0, 0], "start": 0.0, "end": 1.0}}]
+  })");
+  const pec::Scene scene = pec::load_scene(j, "test");
+  pec::cpu::CpuBackend<double> b;
+  pec::Simulation sim(scene, b, pec::build_particles(scene));
+  int frames = 0;
+  sim.run({}, [&](const pec::ParticleState&, const pec::FrameInfo& f) {
+    if (f.frame > 0) EXPECT_LE(f.dt, 0.4 * 0.01 / 0.5 + 1e-15);
+    ++frames;
+  });
+  EXPECT_EQ(frames, 3);
+}
+
+}  // namespace
