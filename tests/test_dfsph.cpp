@@ -148,6 +148,10 @@ TEST(KinematicMotion, TranslationAndRotationByHand) {
   pec::rigid_motion_pose(m, Vec3d(1, 0, 0), 0.5, x, v);  // before start: at rest
   EXPECT_NEAR(x.x, 1.0, 1e-15);
   EXPECT_EQ(v.x, 0.0);
+  pec::rigid_motion_pose(m, Vec3d(1, 0, 0), 1.0, x, v);  // at the start: moving already
+  EXPECT_NEAR(x.x, 1.0, 1e-15);
+  EXPECT_NEAR(v.x, 1.0, 1e-12);
+  EXPECT_NEAR(v.y, M_PI / 2, 1e-12);
   pec::rigid_motion_pose(m, Vec3d(1, 0, 0), 2.0, x, v);  // tau = 1: quarter turn, moved 1
   EXPECT_NEAR(x.x, 1.0, 1e-12);
   EXPECT_NEAR(x.y, 1.0, 1e-12);
