@@ -12,47 +12,35 @@ void CpuBackend<Real>::fluid_non_pressure(double dt_d) {
   const Real dt = static_cast<Real>(dt_d);
   const CubicSpline<Real> k(h_);
   const V3 g(params_.gravity);
+  const Real eps = static_cast<Real>(params_.solver.xsph);
   const std::int64_t n = static_cast<std::int64_t>(x_.size());
+  // One neighbour loop for viscosity and XSPH (Schechter & Bridson 2012, Eq. 8). Both read
+  // the velocities of the last step, so every particle sees the same field (Jacobi form);
+  // the change is applied in a second loop. Wall particles take part in XSPH with their own
+  // velocity: without them, a free-slip layer of fluid kept circulating along the walls of a
+  // tank at rest (max speed 0.07 m/s after 2 s).
 #pragma omp parallel for schedule(static)
   for (std::int64_t i = 0; i < n; ++i) {
     if (!is_fluid(i)) continue;
     const Real mu_i = fluid_mu_[material_[i]];
     const Real vol_i = volume_[i] / gamma_[i];
-    V3 force;
+    V3 force, smooth;
     for_each_neighbor(i, [&](std::uint32_t j) {
       const V3 r = x_[i] - x_[j];
       const V3 gw = k.gradW(r);
+      const Real w = k.W(norm(r));
       if (is_fluid(j)) {
+        const Real vol_j = volume_[j] / gamma_[j];
         const Real mu = Real(0.5) * (mu_i + fluid_mu_[material_[j]]);
-        if (mu > 0)
-          force += viscous_pair_force(mu, vol_i, volume_[j] / gamma_[j], r, v_[i] - v_[j], gw, h_);
+        if (mu > 0) force += viscous_pair_force(mu, vol_i, vol_j, r, v_[i] - v_[j], gw, h_);
+        smooth += xsph_pair_term(mass_[i], mass_[j], Real(0.5) * (vol_i + vol_j), v_[j] - v_[i], w);
       } else {
         const Real mu = wall_mu_[material_[j]];
         if (mu > 0) force += viscous_pair_force(mu, vol_i, volume_[j], r, v_[i] - v_[j], gw, h_);
+        smooth += xsph_wall_term(volume_[j], v_[j] - v_[i], w);
       }
     });
-    acc_[i] = g + force / mass_[i];
-  }
-  // XSPH velocity smoothing (Schechter & Bridson 2012, Eq. 8), on the velocities of the
-  // last step, so every particle sees the same field (Jacobi form). Wall particles take part
-  // with their own velocity: without them, a free-slip layer of fluid kept circulating along
-  // the walls of a tank at rest (max speed 0.07 m/s after 2 s).
-  const Real eps = static_cast<Real>(params_.solver.xsph);
-#pragma omp parallel for schedule(static)
-  for (std::int64_t i = 0; i < n; ++i) {
-    if (!is_fluid(i)) continue;
-    V3 smooth;
-    if (eps > 0)
-      for_each_neighbor(i, [&](std::uint32_t j) {
-        const Real w = k.W(norm(x_[i] - x_[j]));
-        if (is_fluid(j)) {
-          const Real vol_ij = Real(0.5) * (volume_[i] / gamma_[i] + volume_[j] / gamma_[j]);
-          smooth += xsph_pair_term(mass_[i], mass_[j], vol_ij, v_[j] - v_[i], w);
-        } else {
-          smooth += (volume_[j] * w) * (v_[j] - v_[i]);
-        }
-      });
-    acc_[i] = acc_[i] * dt + eps * smooth;
+    acc_[i] = (g + force / mass_[i]) * dt + eps * smooth;
   }
 #pragma omp parallel for schedule(static)
   for (std::int64_t i = 0; i < n; ++i)

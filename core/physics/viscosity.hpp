@@ -26,4 +26,10 @@ PEC_HD inline Vec3<T> xsph_pair_term(T m_i, T m_j, T vol_ij, const Vec3<T>& v_ji
   return (T(2) * m_j / (m_i + m_j) * vol_ij * W_ij) * v_ji;
 }
 
+// XSPH toward a wall particle b (static or kinematic): weight V_b W_ib, no reaction.
+template <typename T>
+PEC_HD inline Vec3<T> xsph_wall_term(T vol_b, const Vec3<T>& v_bi, T W_ib) {
+  return (vol_b * W_ib) * v_bi;
+}
+
 }  // namespace pec
