@@ -51,8 +51,8 @@ class CpuBackend final : public Backend {
   // the stiffness field k.
   void apply_pressure_velocity(const std::vector<Real>& k, Real dt);
   // Residual of the density (predicted compression) or divergence solve, clamped at 0, into
-  // dgamma_.
-  void residual(Real dt, bool density);
+  // dgamma_; returns its mean over fluid particles.
+  double residual(Real dt, bool density);
   // The DFSPH Jacobi iteration shared by the divergence (density = false) and the density
   // solve; kappa holds the warm start on entry and this step's increments on exit.
   SolveInfo jacobi_solve(std::vector<Real>& kappa, Real dt, bool density);

@@ -67,10 +67,12 @@ void CpuBackend<Real>::apply_pressure_velocity(const std::vector<Real>& kap, Rea
 }
 
 template <typename Real>
-void CpuBackend<Real>::residual(Real dt, bool density) {
+double CpuBackend<Real>::residual(Real dt, bool density) {
   compute_compression_rate();
   const std::int64_t n = static_cast<std::int64_t>(x_.size());
-#pragma omp parallel for schedule(static)
+  double sum = 0;
+  std::size_t nf = 0;
+#pragma omp parallel for schedule(static) reduction(+ : sum, nf)
   for (std::int64_t i = 0; i < n; ++i) {
     if (!is_fluid(i)) continue;
     if (density)  // the compression predicted at the end of the step
@@ -78,14 +80,18 @@ void CpuBackend<Real>::residual(Real dt, bool density) {
     else  // a free-surface particle's expansion is physical: its divergence is not corrected
       dgamma_[i] =
           neighbor_count_[i] < free_surface_threshold_ ? Real(0) : std::max(dgamma_[i], Real(0));
+    sum += dgamma_[i];
+    ++nf;
   }
+  return nf ? sum / static_cast<double>(nf) : 0.0;
 }
 
 // Both solves are the Jacobi iterations of Bender & Koschier (2017): the stiffness of each
 // particle only grows within a step (the residual is clamped at zero: a free surface may
-// expand), and the next step is warm-started with this step's increments, applied before
-// the first iteration (their Sec. 4.4, as in SPlisHSPlasH). The pressure that acted during
-// the step is the warm start plus the increments.
+// expand), and the density solve of the next step is warm-started with this step's
+// increments, applied before the first iteration (their Sec. 4.4; SPlisHSPlasH instead keeps
+// half the total where compressed, measured worse here). The pressure that acted during the
+// step is the warm start plus the increments.
 template <typename Real>
 SolveInfo CpuBackend<Real>::jacobi_solve(std::vector<Real>& kap, Real dt, bool density) {
   const SolverSettings& s = params_.solver;
@@ -107,16 +113,7 @@ SolveInfo CpuBackend<Real>::jacobi_solve(std::vector<Real>& kap, Real dt, bool d
 
   SolveInfo info;
   for (int it = 0;; ++it) {
-    residual(dt, density);
-    double sum = 0;
-    std::size_t nf = 0;
-#pragma omp parallel for schedule(static) reduction(+ : sum, nf)
-    for (std::int64_t i = 0; i < n; ++i) {
-      if (!is_fluid(i)) continue;
-      sum += dgamma_[i];
-      ++nf;
-    }
-    info.error = (nf ? sum / static_cast<double>(nf) : 0.0) * (density ? 1.0 : dt);
+    info.error = residual(dt, density) * (density ? 1.0 : dt);
     info.iterations = it;
     if ((it >= s.min_iterations && info.error <= tolerance) || it >= s.max_iterations) break;
 #pragma omp parallel for schedule(static)
@@ -154,14 +151,14 @@ SolveInfo CpuBackend<Real>::density_solve(double dt) {
 template void CpuBackend<float>::compute_density();
 template void CpuBackend<float>::compute_compression_rate();
 template void CpuBackend<float>::apply_pressure_velocity(const std::vector<float>&, float);
-template void CpuBackend<float>::residual(float, bool);
+template double CpuBackend<float>::residual(float, bool);
 template SolveInfo CpuBackend<float>::jacobi_solve(std::vector<float>&, float, bool);
 template SolveInfo CpuBackend<float>::divergence_solve(double);
 template SolveInfo CpuBackend<float>::density_solve(double);
 template void CpuBackend<double>::compute_density();
 template void CpuBackend<double>::compute_compression_rate();
 template void CpuBackend<double>::apply_pressure_velocity(const std::vector<double>&, double);
-template void CpuBackend<double>::residual(double, bool);
+template double CpuBackend<double>::residual(double, bool);
 template SolveInfo CpuBackend<double>::jacobi_solve(std::vector<double>&, double, bool);
 template SolveInfo CpuBackend<double>::divergence_solve(double);
 template SolveInfo CpuBackend<double>::density_solve(double);
