@@ -21,18 +21,20 @@ int cmd_validate(const ValidateArgs& a) {
 
   std::vector<const validation::CaseInfo*> selected;
   for (const auto& c : validation::cases())
-    if (a.name == "all" || a.name == c.name) selected.push_back(&c);
+    if ((a.name == "all" && c.in_all) || a.name == c.name) selected.push_back(&c);
   if (selected.empty()) {
     std::cerr << "pec validate: unknown case '" << a.name << "' (cases: all";
     for (const auto& c : validation::cases()) std::cerr << ", " << c.name;
     std::cerr << ")\n";
     return kExitBadInput;
   }
-  try {
-    make_backend(opt.backend, opt.precision);
-  } catch (const std::invalid_argument& e) {
-    std::cerr << "pec validate: " << e.what() << "\n";
-    return kExitBadInput;
+  for (const auto* c : selected) {
+    try {
+      make_backend(c->backend.empty() ? opt.backend : c->backend, opt.precision);
+    } catch (const std::invalid_argument& e) {
+      std::cerr << "pec validate " << c->name << ": " << e.what() << "\n";
+      return kExitBadInput;
+    }
   }
 
   std::vector<validation::CaseResult> results;
@@ -48,6 +50,14 @@ int cmd_validate(const ValidateArgs& a) {
     }
     std::printf("%-12s %s  (%.1f s)%s%s\n", r.name.c_str(), r.passed ? "PASS" : "FAIL", r.wall_s,
                 r.note.empty() ? "" : "  ", r.note.c_str());
+    if (r.metrics.size() > 40) {
+      std::printf("    %zu metrics (table above; all of them in report.json)\n", r.metrics.size());
+      for (const auto& [k, v] : r.metrics) {
+        const auto lim = r.limits.find(k);
+        if (lim != r.limits.end() && !(v < lim->second))
+          std::printf("    over its limit: %-40s %-12.5g < %g\n", k.c_str(), v, lim->second);
+      }
+    } else
     for (const auto& [k, v] : r.metrics) {
       const auto lim = r.limits.find(k);
       if (lim != r.limits.end())

@@ -48,7 +48,7 @@ std::string CpuBackend<Real>::device() const {
 }
 
 template <typename Real>
-void CpuBackend<Real>::upload(const ParticleState& s, const SimParams& p) {
+void CpuBackend<Real>::upload(const ParticleState& s, const SimParams& p, double time) {
   params_ = p;
   h_ = static_cast<Real>(p.support_radius);
   free_surface_threshold_ = free_surface_neighbor_threshold(p.support_radius / p.spacing);
@@ -89,7 +89,7 @@ void CpuBackend<Real>::upload(const ParticleState& s, const SimParams& p) {
   dkappa_.assign(n, 0);
   acc_.assign(n, V3());
   builds_ = 0;
-  time_ = 0;
+  time_ = static_cast<Real>(time);
   set_boundary_kinematics(time_);
 }
 

@@ -21,7 +21,8 @@ class CpuBackend final : public Backend {
   Precision precision() const override;
   std::string device() const override;
 
-  void upload(const ParticleState& s, const SimParams& p) override;
+  using Backend::upload;
+  void upload(const ParticleState& s, const SimParams& p, double time) override;
   void download(ParticleState& s) override;
 
   void build_neighbors() override;

@@ -68,8 +68,10 @@ class Backend {
   virtual Precision precision() const = 0;
   virtual std::string device() const = 0;
 
-  // Copies a state in (in any order) and prepares the passes for it.
-  virtual void upload(const ParticleState& s, const SimParams& p) = 0;
+  // Copies a state in (in any order) and prepares the passes for it; kinematic boundaries
+  // take their scripted pose and velocity at `time`.
+  virtual void upload(const ParticleState& s, const SimParams& p, double time) = 0;
+  void upload(const ParticleState& s, const SimParams& p) { upload(s, p, 0.0); }
   // Copies every field out, in the backend's current particle order (see ParticleState::id).
   virtual void download(ParticleState& s) = 0;
   // Waits for queued work (a no-op on the CPU), so pass timers measure the pass.

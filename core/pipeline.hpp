@@ -41,6 +41,10 @@ class Pipeline {
   // One time step from t to t + dt. Throws NonFiniteError naming the pass and the particle.
   StepInfo step(double t, double dt);
 
+  // Pass k of pass_names() alone, untimed and unchecked (the cross-backend comparison runs
+  // the passes one by one).
+  void run_pass(std::size_t k, double t, double dt, StepInfo& info) { passes_.at(k).run(t, dt, info); }
+
   std::vector<std::string> pass_names() const;
   const std::vector<PassTimer>& timers() const { return timers_; }
   // Check every pass's output for NaN/Inf and runaway speed (on by default).

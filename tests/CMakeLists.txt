@@ -9,6 +9,7 @@ add_executable(pec_tests
   test_dfsph.cpp
   test_suitesparse.cpp
   test_cuda_device.cpp
+  test_cross_backend.cpp
   test_validation_cases.cpp)
 target_link_libraries(pec_tests PRIVATE pec_validation GTest::gtest_main
   SuiteSparse::CHOLMOD Eigen3::Eigen)

@@ -18,12 +18,14 @@ TEST(CudaDevice, SummarySaysNoDeviceWhenThereIsNone) {
   EXPECT_NE(pec::cuda::device_summary().find("no CUDA device"), std::string::npos);
 }
 
-TEST(CudaDevice, CudaBackendRequestIsAClearError) {
-  // Until the CUDA passes land, asking for them is an invalid_argument with a message, never
-  // a crash; with no device the message says so.
+TEST(CudaDevice, CudaBackendRequestWithoutADeviceIsAClearError) {
+  if (pec::cuda::device_count() > 0) {
+    EXPECT_EQ(pec::make_backend("cuda", pec::Precision::Float)->name(), "cuda");
+    return;
+  }
   try {
     pec::make_backend("cuda", pec::Precision::Float);
-    FAIL() << "make_backend(cuda) returned a backend";
+    FAIL() << "make_backend(cuda) returned a backend without a device";
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("cuda"), std::string::npos) << e.what();
   }

@@ -1,6 +1,9 @@
 add_library(pec_validation STATIC
   factory.cpp
   report.cpp
+  compare.cpp
+  cross_states.cpp
+  cases/cross.cpp
   cases/run_case.cpp
   cases/hydrostatic.cpp
   cases/dam_break.cpp)

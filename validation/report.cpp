@@ -23,10 +23,13 @@ const std::vector<CaseInfo>& cases() {
   static const std::vector<CaseInfo> list = {
       {"hydrostatic",
        "tank at rest for 2 s: density error, bottom pressure against rho g H, residual speed",
-       run_hydrostatic},
+       run_hydrostatic, true, ""},
       {"dam_break",
        "collapse of a water column of width a, height 2a: front against Martin & Moyce (1952)",
-       run_dam_break},
+       run_dam_break, true, ""},
+      {"cross",
+       "CUDA against the CPU reference, pass by pass and over whole steps (needs a GPU)",
+       run_cross, false, "cuda"},
   };
   return list;
 }

@@ -39,6 +39,8 @@ struct CaseInfo {
   std::string name;
   std::string description;
   std::function<CaseResult(const CaseOptions&)> run;
+  bool in_all = true;  // run by `pec validate all`
+  std::string backend;  // the backend the case needs ("": the one of --backend)
 };
 
 const std::vector<CaseInfo>& cases();

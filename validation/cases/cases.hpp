@@ -11,6 +11,10 @@ namespace pec::validation {
 
 CaseResult run_hydrostatic(const CaseOptions& opt);
 CaseResult run_dam_break(const CaseOptions& opt);
+// CUDA against the CPU reference (needs a device; not part of `all`).
+CaseResult run_cross(const CaseOptions& opt);
+// The relative L2 error the cross comparison allows: 1e-10 in double, 1e-4 in float.
+double cross_limit(Precision p);
 
 // Loads the scene (through the same validation as a scene file), samples it, runs it and
 // calls on_frame for every frame; writes NAME/stats.csv under opt.out_dir when it is set.

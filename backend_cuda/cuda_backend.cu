@@ -1,0 +1,328 @@
+// CudaBackend: state transfer, integration, kinematic boundaries, reductions and the
+// non-finite guard. Neighbour search: neighbor_search.cu; solver: dfsph.cu; non-pressure
+// forces: fluid_forces.cu.
+
+#include <algorithm>
+#include <cmath>
+
+#include "backend_cuda/cuda_backend.cuh"
+#include "backend_cuda/cuda_backend.hpp"
+#include "backend_cuda/device_query.hpp"
+#include "backend_cuda/reduce.cuh"
+#include "core/physics/dfsph.hpp"
+
+namespace pec::cuda {
+
+namespace {
+
+template <typename Dst, typename Src>
+std::vector<Dst> converted(const std::vector<Src>& src) {
+  return std::vector<Dst>(src.begin(), src.end());
+}
+template <typename Dst, typename Src>
+std::vector<Vec3<Dst>> converted_vec(const std::vector<Vec3<Src>>& src) {
+  std::vector<Vec3<Dst>> out(src.size());
+  for (std::size_t i = 0; i < src.size(); ++i) out[i] = Vec3<Dst>(src[i]);
+  return out;
+}
+template <typename Dst, typename Src>
+void download_as(const DeviceArray<Src>& d, std::vector<Dst>& h, const char* what) {
+  std::vector<Src> tmp;
+  d.download(tmp, "download", what);
+  h.assign(tmp.begin(), tmp.end());
+}
+template <typename Dst, typename Src>
+void download_vec_as(const DeviceArray<Vec3<Src>>& d, std::vector<Vec3<Dst>>& h,
+                     const char* what) {
+  std::vector<Vec3<Src>> tmp;
+  d.download(tmp, "download", what);
+  h.resize(tmp.size());
+  for (std::size_t i = 0; i < tmp.size(); ++i) h[i] = Vec3<Dst>(tmp[i]);
+}
+
+int bits_for(std::uint64_t max_value) {
+  int b = 1;
+  while (b < 64 && (max_value >> b) != 0) ++b;
+  return b;
+}
+
+template <typename Real>
+__global__ void boundary_kinematics_kernel(Particles<Real> p, const RigidMotion<Real>* motions,
+                                           const std::uint8_t* moving, Real t) {
+  const std::int64_t i = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
+  if (i >= p.n || p.kind[i] != static_cast<std::uint8_t>(Kind::Boundary) ||
+      !moving[p.material[i]])
+    return;
+  rigid_motion_pose(motions[p.material[i]], p.x_rest[i], t, p.x[i], p.v[i]);
+}
+
+template <typename Real>
+__global__ void advect_kernel(Particles<Real> p, Real dt) {
+  const std::int64_t i = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
+  if (i < p.n && p.fluid(i)) p.x[i] += dt * p.v[i];
+}
+
+struct StateSums {
+  double mass, ke, px, py, pz, comp, nf, vmax2, wmax2, emax;
+};
+
+struct StateSumsOp {
+  __device__ StateSums operator()(const StateSums& a, const StateSums& b) const {
+    return {a.mass + b.mass, a.ke + b.ke, a.px + b.px, a.py + b.py, a.pz + b.pz,
+            a.comp + b.comp, a.nf + b.nf, fmax(a.vmax2, b.vmax2), fmax(a.wmax2, b.wmax2),
+            fmax(a.emax, b.emax)};
+  }
+};
+
+template <typename Real>
+struct StateSumsGen {
+  Particles<Real> p;
+  __device__ StateSums operator()(std::int64_t i) const {
+    const Vec3d v(p.v[i]);
+    if (!p.fluid(i)) return {0, 0, 0, 0, 0, 0, 0, 0, norm2(v), -1e300};
+    const double m = p.mass[i];
+    const double e = static_cast<double>(p.gamma[i]) - 1.0;
+    return {m, 0.5 * m * norm2(v), m * v.x, m * v.y, m * v.z, fmax(e, 0.0), 1.0, norm2(v), 0,
+            e};
+  }
+};
+
+// The first bad field of particle i, in the CPU reference's order (0: none).
+enum BadField : int {
+  kNone = 0,
+  kPosition,
+  kVelocity,
+  kDensity,
+  kFactor,
+  kKappa,
+  kKappaV,
+  kSpeed
+};
+const char* bad_field_name(int code) {
+  switch (code) {
+    case kPosition: return "position";
+    case kVelocity: return "velocity";
+    case kDensity: return "density";
+    case kFactor: return "factor";
+    case kKappa: return "kappa";
+    case kKappaV: return "kappa_v";
+    case kSpeed: return "speed above max_speed";
+    default: return "?";
+  }
+}
+
+template <typename Real>
+struct BadFieldGen {
+  Particles<Real> p;
+  Real vmax2;
+  __device__ std::int64_t operator()(std::int64_t i) const {
+    int code = kNone;
+    if (!is_finite(p.x[i]))
+      code = kPosition;
+    else if (!is_finite(p.v[i]))
+      code = kVelocity;
+    else if (p.fluid(i)) {
+      if (!isfinite(p.gamma[i]))
+        code = kDensity;
+      else if (!isfinite(p.alpha[i]))
+        code = kFactor;
+      else if (!isfinite(p.kappa[i]))
+        code = kKappa;
+      else if (!isfinite(p.kappa_v[i]))
+        code = kKappaV;
+      else if (norm2(p.v[i]) > vmax2)
+        code = kSpeed;
+    }
+    return code == kNone ? INT64_MAX : i * 16 + code;
+  }
+};
+
+}  // namespace
+
+template <typename Real>
+CudaBackend<Real>::CudaBackend() : device_(device_summary()) {}
+
+template <typename Real>
+Precision CudaBackend<Real>::precision() const {
+  return sizeof(Real) == sizeof(float) ? Precision::Float : Precision::Double;
+}
+
+template <typename Real>
+Particles<Real> CudaBackend<Real>::particles() {
+  return {x_.data(),     v_.data(),       x_rest_.data(),   mass_.data(),     volume_.data(),
+          kind_.data(),  material_.data(), id_.data(),      gamma_.data(),    alpha_.data(),
+          kappa_.data(), kappa_v_.data(),  pressure_.data(), neighbor_count_.data(), n_};
+}
+
+template <typename Real>
+void CudaBackend<Real>::upload(const ParticleState& s, const SimParams& p, double time) {
+  pass_ = "upload";
+  params_ = p;
+  h_ = static_cast<Real>(p.support_radius);
+  free_surface_threshold_ = free_surface_neighbor_threshold(p.support_radius / p.spacing);
+  grid_ = GridIndex::make(p.domain_min, p.domain_max, p.support_radius);
+  n_ = static_cast<std::int64_t>(s.size());
+  if (n_ >= (std::int64_t(1) << 32) - 1)
+    throw std::runtime_error("the CUDA backend holds at most 2^32 - 2 particles, the scene has " +
+                             std::to_string(n_));
+  std::int64_t max_id = 0;
+  for (const std::int64_t id : s.id) max_id = std::max(max_id, id);
+  id_bits_ = bits_for(static_cast<std::uint64_t>(max_id));
+  cell_bits_ = bits_for(static_cast<std::uint64_t>(grid_.cell_count()));
+  if (id_bits_ + cell_bits_ > 64)
+    throw std::runtime_error("CUDA neighbour search: cell and particle ids need " +
+                             std::to_string(id_bits_ + cell_bits_) + " bits, more than 64");
+
+  std::vector<Real> rho0, mu, wmu;
+  for (const auto& f : p.fluids) {
+    rho0.push_back(static_cast<Real>(f.density));
+    mu.push_back(static_cast<Real>(f.viscosity));
+  }
+  std::vector<RigidMotion<Real>> motions;
+  std::vector<std::uint8_t> moving;
+  any_moving_ = false;
+  for (const auto& b : p.boundaries) {
+    wmu.push_back(static_cast<Real>(b.viscosity));
+    const Motion& m = b.motion;
+    motions.push_back({V3(m.velocity), V3(m.axis), V3(m.center),
+                       static_cast<Real>(m.angular_velocity), static_cast<Real>(m.start),
+                       static_cast<Real>(std::min(m.end, 1e30))});
+    moving.push_back(m.active ? 1 : 0);
+    any_moving_ = any_moving_ || m.active;
+  }
+  // Empty tables still get one element, so every pointer a kernel sees is valid.
+  if (rho0.empty()) rho0 = mu = {Real(0)};
+  if (wmu.empty()) {
+    wmu = {Real(0)};
+    motions.resize(1);
+    moving = {0};
+  }
+  fluid_rho0_.upload(rho0, pass_, "fluid densities");
+  fluid_mu_.upload(mu, pass_, "fluid viscosities");
+  wall_mu_.upload(wmu, pass_, "wall viscosities");
+  motions_.upload(motions, pass_, "boundary motions");
+  moving_.upload(moving, pass_, "boundary motion flags");
+
+  x_.upload(converted_vec<Real>(s.x), pass_, "x");
+  v_.upload(converted_vec<Real>(s.v), pass_, "v");
+  x_rest_.upload(converted_vec<Real>(s.x_rest), pass_, "x_rest");
+  mass_.upload(converted<Real>(s.mass), pass_, "mass");
+  volume_.upload(converted<Real>(s.rest_volume), pass_, "rest_volume");
+  kind_.upload(s.kind, pass_, "kind");
+  material_.upload(s.material, pass_, "material");
+  id_.upload(s.id, pass_, "id");
+  gamma_.upload(converted<Real>(s.density), pass_, "density");
+  alpha_.upload(converted<Real>(s.factor), pass_, "factor");
+  kappa_.upload(converted<Real>(s.kappa), pass_, "kappa");
+  kappa_v_.upload(converted<Real>(s.kappa_v), pass_, "kappa_v");
+  pressure_.upload(converted<Real>(s.pressure), pass_, "pressure");
+  neighbor_count_.upload(s.neighbor_count, pass_, "neighbor_count");
+  const std::size_t n = static_cast<std::size_t>(n_);
+  spare_v3_.resize(n, pass_, "spare vectors");
+  spare_real_.resize(n, pass_, "spare scalars");
+  spare_u8_.resize(n, pass_, "spare bytes");
+  spare_i32_.resize(n, pass_, "spare ints");
+  spare_i64_.resize(n, pass_, "spare ids");
+  dgamma_.resize(n, pass_, "solver residual");
+  dgamma_.zero(pass_, "solver residual");
+  dkappa_.resize(n, pass_, "solver increments");
+  dkappa_.zero(pass_, "solver increments");
+  dkappa_total_.resize(n, pass_, "solver totals");
+  dkappa_total_.zero(pass_, "solver totals");
+  acc_.resize(n, pass_, "accelerations");
+  cell_start_.resize(static_cast<std::size_t>(grid_.cell_count()), pass_, "grid cell starts");
+  cell_end_.resize(static_cast<std::size_t>(grid_.cell_count()), pass_, "grid cell ends");
+  n_fluid_ = s.count(Kind::Fluid);
+  nb_offset_.resize(n + 1, pass_, "neighbour offsets");
+  nb_offset_.zero(pass_, "neighbour offsets");
+  time_ = static_cast<Real>(time);
+  set_boundary_kinematics(time_);
+  synchronize();
+}
+
+template <typename Real>
+void CudaBackend<Real>::download(ParticleState& s) {
+  synchronize();
+  const std::size_t n = static_cast<std::size_t>(n_);
+  s.resize(n);
+  download_vec_as(x_, s.x, "x");
+  download_vec_as(v_, s.v, "v");
+  download_vec_as(x_rest_, s.x_rest, "x_rest");
+  download_as(mass_, s.mass, "mass");
+  download_as(volume_, s.rest_volume, "rest_volume");
+  kind_.download(s.kind, "download", "kind");
+  material_.download(s.material, "download", "material");
+  id_.download(s.id, "download", "id");
+  download_as(gamma_, s.density, "density");
+  download_as(alpha_, s.factor, "factor");
+  download_as(kappa_, s.kappa, "kappa");
+  download_as(kappa_v_, s.kappa_v, "kappa_v");
+  download_as(pressure_, s.pressure, "pressure");
+  neighbor_count_.download(s.neighbor_count, "download", "neighbor_count");
+}
+
+template <typename Real>
+void CudaBackend<Real>::synchronize() {
+  check(cudaDeviceSynchronize(), pass_, "kernel execution");
+}
+
+template <typename Real>
+void CudaBackend<Real>::set_boundary_kinematics(Real t) {
+  if (!any_moving_ || n_ == 0) return;
+  boundary_kinematics_kernel<<<blocks_for(n_, 256), 256>>>(particles(), motions_.data(),
+                                                           moving_.data(), t);
+  check_launch(pass_, "boundary_kinematics_kernel");
+}
+
+template <typename Real>
+void CudaBackend<Real>::integrate(double dt, double t_new) {
+  pass_ = "integrate";
+  if (n_ > 0) {
+    advect_kernel<<<blocks_for(n_, 256), 256>>>(particles(), static_cast<Real>(dt));
+    check_launch(pass_, "advect_kernel");
+  }
+  time_ = static_cast<Real>(t_new);
+  set_boundary_kinematics(time_);
+}
+
+template <typename Real>
+Reductions CudaBackend<Real>::reduce() {
+  pass_ = "reduce";
+  const StateSums zero{0, 0, 0, 0, 0, 0, 0, 0, 0, -1e300};
+  const StateSums s =
+      device_reduce(n_, StateSumsGen<Real>{particles()}, StateSumsOp{}, zero, reduce_scratch_,
+                    pass_);
+  Reductions r;
+  r.n_fluid = static_cast<std::size_t>(s.nf);
+  r.fluid_mass = s.mass;
+  r.kinetic_energy = s.ke;
+  r.momentum = Vec3d(s.px, s.py, s.pz);
+  r.max_speed = std::sqrt(s.vmax2);
+  r.max_wall_speed = std::sqrt(s.wmax2);
+  r.max_density_error = r.n_fluid ? s.emax : 0.0;
+  r.avg_compression = r.n_fluid ? s.comp / s.nf : 0.0;
+  return r;
+}
+
+template <typename Real>
+NonFinite CudaBackend<Real>::find_non_finite() {
+  const char* pass = pass_;
+  pass_ = "find_non_finite";
+  const Real vmax2 = static_cast<Real>(params_.max_speed * params_.max_speed);
+  const std::int64_t first = device_reduce(n_, BadFieldGen<Real>{particles(), vmax2}, MinOp{},
+                                           std::int64_t(INT64_MAX), reduce_scratch_, pass_);
+  pass_ = pass;
+  if (first == INT64_MAX) return {};
+  return {first / 16, bad_field_name(static_cast<int>(first % 16))};
+}
+
+template class CudaBackend<float>;
+template class CudaBackend<double>;
+
+std::unique_ptr<Backend> make_cuda_backend(Precision p) {
+  if (device_count() == 0) throw std::invalid_argument("--backend cuda: " + device_summary());
+  if (p == Precision::Float) return std::make_unique<CudaBackend<float>>();
+  return std::make_unique<CudaBackend<double>>();
+}
+
+}  // namespace pec::cuda

@@ -1,0 +1,165 @@
+#pragma once
+// CudaBackend<Real>: the production path. The state lives on the device between steps
+// (structure of arrays, reordered by cell at every neighbour build); each pass is a
+// gather-style kernel, one thread per particle, calling the same core/ functions as the CPU
+// reference. Only upload/download and the solver's convergence scalars cross the bus.
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "backend_cuda/device_array.cuh"
+#include "core/backend.hpp"
+#include "core/grid_index.hpp"
+#include "core/physics/motion.hpp"
+
+namespace pec::cuda {
+
+// What a kernel sees of the particles: raw device pointers, passed by value.
+template <typename Real>
+struct Particles {
+  using V3 = Vec3<Real>;
+  V3* x;
+  V3* v;
+  V3* x_rest;
+  Real* mass;
+  Real* volume;
+  std::uint8_t* kind;
+  std::int32_t* material;
+  std::int64_t* id;
+  Real* gamma;
+  Real* alpha;
+  Real* kappa;
+  Real* kappa_v;
+  Real* pressure;
+  std::int32_t* neighbor_count;
+  std::int64_t n;
+
+  __device__ bool fluid(std::int64_t i) const {
+    return kind[i] == static_cast<std::uint8_t>(Kind::Fluid);
+  }
+};
+
+// CSR neighbour lists (fluid particles only) and the per-material tables.
+template <typename Real>
+struct Neighbors {
+  const std::uint64_t* offset;
+  const std::uint32_t* index;
+};
+
+template <typename Real>
+struct Materials {
+  const Real* fluid_rho0;
+  const Real* fluid_mu;
+  const Real* wall_mu;
+};
+
+template <typename Real>
+class CudaBackend final : public Backend {
+ public:
+  using V3 = Vec3<Real>;
+
+  CudaBackend();
+  std::string name() const override { return "cuda"; }
+  Precision precision() const override;
+  std::string device() const override { return device_; }
+
+  using Backend::upload;
+  void upload(const ParticleState& s, const SimParams& p, double time) override;
+  void download(ParticleState& s) override;
+  void synchronize() override;
+
+  void build_neighbors() override;
+  void compute_density() override;
+  SolveInfo divergence_solve(double dt) override;
+  void fluid_non_pressure(double dt) override;
+  SolveInfo density_solve(double dt) override;
+  void integrate(double dt, double t_new) override;
+
+  Reductions reduce() override;
+  NonFinite find_non_finite() override;
+
+ private:
+  Particles<Real> particles();
+  Neighbors<Real> neighbors() const { return {nb_offset_.data(), nb_index_.data()}; }
+  Materials<Real> materials() const {
+    return {fluid_rho0_.data(), fluid_mu_.data(), wall_mu_.data()};
+  }
+  void reorder_by_cell();
+  void set_boundary_kinematics(Real t);
+  void apply_pressure_velocity(const Real* kappa, Real* kappa_acc, Real* total_acc, Real dt);
+  double residual(Real dt, bool density);
+  SolveInfo jacobi_solve(DeviceArray<Real>& kappa, Real dt, bool density);
+
+  const char* pass_ = "upload";  // the pass running now, for error messages
+  std::string device_;
+  SimParams params_;
+  GridIndex grid_;
+  int id_bits_ = 1;
+  int cell_bits_ = 1;
+  Real h_ = 0;
+  int free_surface_threshold_ = 20;
+  Real time_ = 0;
+  std::int64_t n_ = 0;
+  std::size_t n_fluid_ = 0;
+  bool any_moving_ = false;
+
+  DeviceArray<Real> fluid_rho0_, fluid_mu_, wall_mu_;
+  DeviceArray<RigidMotion<Real>> motions_;
+  DeviceArray<std::uint8_t> moving_;
+
+  // particle fields
+  DeviceArray<V3> x_, v_, x_rest_;
+  DeviceArray<Real> mass_, volume_, gamma_, alpha_, kappa_, kappa_v_, pressure_;
+  DeviceArray<std::uint8_t> kind_;
+  DeviceArray<std::int32_t> material_, neighbor_count_;
+  DeviceArray<std::int64_t> id_;
+  // one spare per element type: a permutation gathers into it and swaps
+  DeviceArray<V3> spare_v3_;
+  DeviceArray<Real> spare_real_;
+  DeviceArray<std::uint8_t> spare_u8_;
+  DeviceArray<std::int32_t> spare_i32_;
+  DeviceArray<std::int64_t> spare_i64_;
+
+  // solver scratch
+  DeviceArray<Real> dgamma_, dkappa_, dkappa_total_;
+  DeviceArray<V3> acc_;
+
+  // neighbour search
+  DeviceArray<std::uint64_t> keys_, keys_sorted_;
+  DeviceArray<std::uint32_t> order_in_, order_;
+  DeviceArray<std::uint32_t> cell_start_, cell_end_;
+  DeviceArray<std::uint64_t> nb_count_, nb_offset_;
+  DeviceArray<std::uint32_t> nb_index_;
+  DeviceArray<unsigned char> temp_, reduce_scratch_;
+};
+
+// Calls f(j) for every particle j in the 27 cells around p, in the order of the CPU
+// reference (z, y, then x rows; each cell in index order). Arrays are sorted by cell, so a
+// cell's particles are the index range [cell_start, cell_end).
+template <typename Real, typename F>
+__device__ inline void for_each_candidate(const GridIndex& g, const std::uint32_t* cell_start,
+                                          const std::uint32_t* cell_end, const Vec3<Real>& p,
+                                          F&& f) {
+  int c[3];
+  g.coords(p, c);
+  for (int dz = -1; dz <= 1; ++dz) {
+    const int z = c[2] + dz;
+    if (z < 0 || z >= g.dims[2]) continue;
+    for (int dy = -1; dy <= 1; ++dy) {
+      const int y = c[1] + dy;
+      if (y < 0 || y >= g.dims[1]) continue;
+      const int x0 = c[0] > 0 ? c[0] - 1 : 0;
+      const int x1 = c[0] + 1 < g.dims[0] ? c[0] + 1 : g.dims[0] - 1;
+      const std::int64_t row = g.linear(0, y, z);
+      for (int x = x0; x <= x1; ++x) {
+        const std::uint32_t b = cell_start[row + x];
+        if (b == 0xffffffffu) continue;
+        const std::uint32_t e = cell_end[row + x];
+        for (std::uint32_t j = b; j < e; ++j) f(j);
+      }
+    }
+  }
+}
+
+}  // namespace pec::cuda

@@ -1,0 +1,76 @@
+#pragma once
+// DeviceArray<T>: an owning, checked device allocation of n elements (no value semantics
+// beyond move and swap; contents are not preserved by resize).
+
+#include <cuda_runtime.h>
+
+#include <cstddef>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "backend_cuda/cuda_check.cuh"
+
+namespace pec::cuda {
+
+template <typename T>
+class DeviceArray {
+ public:
+  DeviceArray() = default;
+  DeviceArray(const DeviceArray&) = delete;
+  DeviceArray& operator=(const DeviceArray&) = delete;
+  DeviceArray(DeviceArray&& o) noexcept { swap(o); }
+  DeviceArray& operator=(DeviceArray&& o) noexcept {
+    swap(o);
+    return *this;
+  }
+  ~DeviceArray() {
+    if (p_) cudaFree(p_);
+  }
+
+  // Capacity grows only; `what` names the array in an out-of-memory message.
+  void resize(std::size_t n, const char* pass, const char* what) {
+    if (n > cap_) {
+      if (p_) check(cudaFree(p_), pass, what);
+      p_ = nullptr;
+      cap_ = 0;
+      const cudaError_t e = cudaMalloc(&p_, n * sizeof(T));
+      if (e != cudaSuccess) {
+        cudaGetLastError();
+        throw std::runtime_error(std::string("CUDA out of memory in pass '") + pass +
+                                 "': cannot allocate " +
+                                 std::to_string((n * sizeof(T)) >> 20) + " MiB for " + what +
+                                 " (" + cudaGetErrorString(e) + ")");
+      }
+      cap_ = n;
+    }
+    n_ = n;
+  }
+  void upload(const std::vector<T>& h, const char* pass, const char* what) {
+    resize(h.size(), pass, what);
+    if (n_) check(cudaMemcpy(p_, h.data(), n_ * sizeof(T), cudaMemcpyHostToDevice), pass, what);
+  }
+  void download(std::vector<T>& h, const char* pass, const char* what) const {
+    h.resize(n_);
+    if (n_) check(cudaMemcpy(h.data(), p_, n_ * sizeof(T), cudaMemcpyDeviceToHost), pass, what);
+  }
+  void zero(const char* pass, const char* what) {
+    if (n_) check(cudaMemset(p_, 0, n_ * sizeof(T)), pass, what);
+  }
+  void swap(DeviceArray& o) noexcept {
+    std::swap(p_, o.p_);
+    std::swap(n_, o.n_);
+    std::swap(cap_, o.cap_);
+  }
+
+  T* data() { return p_; }
+  const T* data() const { return p_; }
+  std::size_t size() const { return n_; }
+
+ private:
+  T* p_ = nullptr;
+  std::size_t n_ = 0;
+  std::size_t cap_ = 0;
+};
+
+}  // namespace pec::cuda

@@ -1,0 +1,199 @@
+// Volume-based DFSPH on the device: the same passes as backend_cpu/dfsph.cpp, with the
+// formulas of core/physics/dfsph.hpp. Each Jacobi iteration is two kernels (residual with
+// the stiffness increment, then the pressure velocity update) and one device reduction of
+// the residual, whose mean is the only number that returns to the host.
+
+#include "backend_cuda/cuda_backend.cuh"
+#include "backend_cuda/reduce.cuh"
+#include "core/kernels.hpp"
+#include "core/physics/dfsph.hpp"
+
+namespace pec::cuda {
+
+namespace {
+
+template <typename Real>
+__global__ void density_kernel(Particles<Real> p, Neighbors<Real> nb, Materials<Real> m,
+                               Real h) {
+  const std::int64_t i = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
+  if (i >= p.n || !p.fluid(i)) return;
+  const CubicSpline<Real> k(h);
+  const Vec3<Real> xi = p.x[i];
+  const Real vi = p.volume[i];
+  Real gamma = vi * k.W(Real(0));
+  Vec3<Real> sum_grad;
+  Real sum2 = 0;
+  for (std::uint64_t a = nb.offset[i]; a < nb.offset[i + 1]; ++a) {
+    const std::uint32_t j = nb.index[a];
+    const Vec3<Real> r = xi - p.x[j];
+    const Real vj = p.volume[j];
+    gamma += vj * k.W(norm(r));
+    const Vec3<Real> gw = k.gradW(r);
+    sum_grad += vj * gw;
+    if (p.fluid(j)) sum2 += vi * vj / m.fluid_rho0[p.material[j]] * norm2(gw);
+  }
+  p.gamma[i] = gamma;
+  p.alpha[i] = dfsph_factor(sum_grad, sum2, m.fluid_rho0[p.material[i]]);
+}
+
+// Residual of the density (density = true) or divergence solve, clamped at zero, into
+// dgamma, and the Jacobi stiffness increment it asks for into dkappa.
+template <typename Real>
+__global__ void residual_kernel(Particles<Real> p, Neighbors<Real> nb, Real h, Real dt,
+                                bool density, int free_surface_threshold, Real* dgamma,
+                                Real* dkappa) {
+  const std::int64_t i = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
+  if (i >= p.n) return;
+  if (!p.fluid(i)) {
+    dgamma[i] = 0;
+    dkappa[i] = 0;
+    return;
+  }
+  const CubicSpline<Real> k(h);
+  const Vec3<Real> xi = p.x[i], vi = p.v[i];
+  Real rate = 0;
+  for (std::uint64_t a = nb.offset[i]; a < nb.offset[i + 1]; ++a) {
+    const std::uint32_t j = nb.index[a];
+    rate += p.volume[j] * dot(vi - p.v[j], k.gradW(xi - p.x[j]));
+  }
+  // (x < 0 ? 0 : x) is std::max(x, 0) of the reference, NaN passing through alike.
+  Real e;
+  if (density) {
+    e = p.gamma[i] + dt * rate - Real(1);
+    e = e < Real(0) ? Real(0) : e;
+  } else {  // a free-surface particle's expansion is physical: its divergence is not corrected
+    e = p.neighbor_count[i] < free_surface_threshold ? Real(0) : (rate < Real(0) ? Real(0) : rate);
+  }
+  dgamma[i] = e;
+  dkappa[i] = density ? density_kappa(e, p.alpha[i], dt) : divergence_kappa(e, p.alpha[i], dt);
+}
+
+// v_i += -dt sum_j (V_j / rho0_i)(kappa_i + kappa_j) gradW_ij (walls: kappa_i alone); the
+// increments are added to the stiffness accumulators (when given) in the same pass.
+template <typename Real>
+__global__ void pressure_velocity_kernel(Particles<Real> p, Neighbors<Real> nb, Materials<Real> m,
+                                         Real h, Real dt, const Real* kap, Real* kap_acc,
+                                         Real* total_acc) {
+  const std::int64_t i = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
+  if (i >= p.n || !p.fluid(i)) return;
+  const CubicSpline<Real> k(h);
+  const Vec3<Real> xi = p.x[i];
+  const Real ki = kap[i];
+  Vec3<Real> acc;
+  for (std::uint64_t a = nb.offset[i]; a < nb.offset[i + 1]; ++a) {
+    const std::uint32_t j = nb.index[a];
+    const Real kj = p.fluid(j) ? ki + kap[j] : ki;
+    acc -= (p.volume[j] * kj) * k.gradW(xi - p.x[j]);
+  }
+  p.v[i] += (dt / m.fluid_rho0[p.material[i]]) * acc;
+  if (kap_acc) kap_acc[i] += ki;
+  if (total_acc) total_acc[i] += ki;
+}
+
+template <typename Real>
+__global__ void warm_start_kernel(Particles<Real> p, Real* kap, Real* total) {
+  const std::int64_t i = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
+  if (i >= p.n) return;
+  total[i] = p.fluid(i) ? kap[i] : Real(0);
+  kap[i] = 0;
+}
+
+template <typename Real>
+__global__ void pressure_kernel(Particles<Real> p, const Real* total) {
+  const std::int64_t i = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
+  if (i < p.n) p.pressure[i] = p.fluid(i) ? total[i] * p.gamma[i] * p.gamma[i] : Real(0);
+}
+
+template <typename Real>
+struct ResidualGen {
+  const Real* r;
+  __device__ double operator()(std::int64_t i) const { return static_cast<double>(r[i]); }
+};
+
+constexpr unsigned kThreads = 128;
+
+}  // namespace
+
+template <typename Real>
+void CudaBackend<Real>::compute_density() {
+  pass_ = "compute_density";
+  if (n_ == 0) return;
+  density_kernel<<<blocks_for(n_, kThreads), kThreads>>>(particles(), neighbors(), materials(),
+                                                         h_);
+  check_launch(pass_, "density_kernel");
+}
+
+template <typename Real>
+void CudaBackend<Real>::apply_pressure_velocity(const Real* kap, Real* kap_acc, Real* total_acc,
+                                                Real dt) {
+  pressure_velocity_kernel<<<blocks_for(n_, kThreads), kThreads>>>(
+      particles(), neighbors(), materials(), h_, dt, kap, kap_acc, total_acc);
+  check_launch(pass_, "pressure_velocity_kernel");
+}
+
+template <typename Real>
+double CudaBackend<Real>::residual(Real dt, bool density) {
+  residual_kernel<<<blocks_for(n_, kThreads), kThreads>>>(particles(), neighbors(), h_, dt,
+                                                          density, free_surface_threshold_,
+                                                          dgamma_.data(), dkappa_.data());
+  check_launch(pass_, "residual_kernel");
+  const double sum =
+      device_reduce(n_, ResidualGen<Real>{dgamma_.data()}, SumOp{}, 0.0, reduce_scratch_, pass_);
+  return n_fluid_ ? sum / static_cast<double>(n_fluid_) : 0.0;
+}
+
+// The Jacobi iterations of backend_cpu/dfsph.cpp (the reference and its reasons are there):
+// cold divergence solve, density solve warm-started with the last step's increments.
+template <typename Real>
+SolveInfo CudaBackend<Real>::jacobi_solve(DeviceArray<Real>& kap, Real dt, bool density) {
+  const SolverSettings& s = params_.solver;
+  const double tolerance = density ? s.density_tolerance : s.divergence_tolerance;
+  const bool warm = s.warm_start && density;
+  if (warm) {
+    warm_start_kernel<<<blocks_for(n_, 256), 256>>>(particles(), kap.data(),
+                                                    dkappa_total_.data());
+    check_launch(pass_, "warm_start_kernel");
+    apply_pressure_velocity(dkappa_total_.data(), nullptr, nullptr, dt);
+  } else {
+    dkappa_total_.zero(pass_, "solver totals");
+    kap.zero(pass_, "stiffness");
+  }
+  SolveInfo info;
+  for (int it = 0;; ++it) {
+    info.error = residual(dt, density) * (density ? 1.0 : dt);
+    info.iterations = it;
+    if ((it >= s.min_iterations && info.error <= tolerance) || it >= s.max_iterations) break;
+    apply_pressure_velocity(dkappa_.data(), kap.data(), dkappa_total_.data(), dt);
+  }
+  return info;
+}
+
+template <typename Real>
+SolveInfo CudaBackend<Real>::divergence_solve(double dt) {
+  pass_ = "divergence_solve";
+  if (!params_.solver.divergence_solve || n_ == 0) return {};
+  return jacobi_solve(kappa_v_, static_cast<Real>(dt), false);
+}
+
+template <typename Real>
+SolveInfo CudaBackend<Real>::density_solve(double dt) {
+  pass_ = "density_solve";
+  if (n_ == 0) return {};
+  const SolveInfo info = jacobi_solve(kappa_, static_cast<Real>(dt), true);
+  pressure_kernel<<<blocks_for(n_, 256), 256>>>(particles(), dkappa_total_.data());
+  check_launch(pass_, "pressure_kernel");
+  return info;
+}
+
+#define PEC_INSTANTIATE(R)                                                         \
+  template void CudaBackend<R>::compute_density();                                 \
+  template void CudaBackend<R>::apply_pressure_velocity(const R*, R*, R*, R);      \
+  template double CudaBackend<R>::residual(R, bool);                               \
+  template SolveInfo CudaBackend<R>::jacobi_solve(DeviceArray<R>&, R, bool);       \
+  template SolveInfo CudaBackend<R>::divergence_solve(double);                     \
+  template SolveInfo CudaBackend<R>::density_solve(double);
+PEC_INSTANTIATE(float)
+PEC_INSTANTIATE(double)
+#undef PEC_INSTANTIATE
+
+}  // namespace pec::cuda

@@ -1,0 +1,68 @@
+// Non-pressure forces on fluid on the device (seed Alg. 1, lines 1-2): gravity, the Laplacian
+// viscosity and XSPH of core/physics/viscosity.hpp, as backend_cpu/fluid_forces.cpp. One
+// kernel gathers the change from the old velocities into acc, a second applies it, so every
+// particle sees the same velocity field.
+
+#include "backend_cuda/cuda_backend.cuh"
+#include "core/kernels.hpp"
+#include "core/physics/viscosity.hpp"
+
+namespace pec::cuda {
+
+namespace {
+
+template <typename Real>
+__global__ void non_pressure_kernel(Particles<Real> p, Neighbors<Real> nb, Materials<Real> m,
+                                    Real h, Real dt, Vec3<Real> g, Real eps, Vec3<Real>* acc) {
+  const std::int64_t i = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
+  if (i >= p.n || !p.fluid(i)) return;
+  const CubicSpline<Real> k(h);
+  const Vec3<Real> xi = p.x[i], vi = p.v[i];
+  const Real mu_i = m.fluid_mu[p.material[i]];
+  const Real mass_i = p.mass[i];
+  const Real vol_i = p.volume[i] / p.gamma[i];
+  Vec3<Real> force, smooth;
+  for (std::uint64_t a = nb.offset[i]; a < nb.offset[i + 1]; ++a) {
+    const std::uint32_t j = nb.index[a];
+    const Vec3<Real> r = xi - p.x[j];
+    const Vec3<Real> gw = k.gradW(r);
+    const Real w = k.W(norm(r));
+    const Vec3<Real> vj = p.v[j];
+    if (p.fluid(j)) {
+      const Real vol_j = p.volume[j] / p.gamma[j];
+      const Real mu = Real(0.5) * (mu_i + m.fluid_mu[p.material[j]]);
+      if (mu > 0) force += viscous_pair_force(mu, vol_i, vol_j, r, vi - vj, gw, h);
+      smooth += xsph_pair_term(mass_i, p.mass[j], Real(0.5) * (vol_i + vol_j), vj - vi, w);
+    } else {
+      const Real mu = m.wall_mu[p.material[j]];
+      if (mu > 0) force += viscous_pair_force(mu, vol_i, p.volume[j], r, vi - vj, gw, h);
+      smooth += xsph_wall_term(p.volume[j], vj - vi, w);
+    }
+  }
+  acc[i] = (g + force / mass_i) * dt + eps * smooth;
+}
+
+template <typename Real>
+__global__ void add_velocity_kernel(Particles<Real> p, const Vec3<Real>* acc) {
+  const std::int64_t i = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
+  if (i < p.n && p.fluid(i)) p.v[i] += acc[i];
+}
+
+}  // namespace
+
+template <typename Real>
+void CudaBackend<Real>::fluid_non_pressure(double dt) {
+  pass_ = "fluid_non_pressure";
+  if (n_ == 0) return;
+  non_pressure_kernel<<<blocks_for(n_, 128), 128>>>(
+      particles(), neighbors(), materials(), h_, static_cast<Real>(dt), V3(params_.gravity),
+      static_cast<Real>(params_.solver.xsph), acc_.data());
+  check_launch(pass_, "non_pressure_kernel");
+  add_velocity_kernel<<<blocks_for(n_, 256), 256>>>(particles(), acc_.data());
+  check_launch(pass_, "add_velocity_kernel");
+}
+
+template void CudaBackend<float>::fluid_non_pressure(double);
+template void CudaBackend<double>::fluid_non_pressure(double);
+
+}  // namespace pec::cuda

@@ -1,0 +1,163 @@
+// Neighbour search on the device: cell keys (cell, id) sorted by a radix sort, every particle
+// array gathered into that order, cell ranges marked, then CSR neighbour lists for fluid
+// particles (count, exclusive scan, fill). Sorting at every build keeps neighbours close in
+// memory; sorting on (cell, id) makes the order a function of the positions alone.
+
+#include <cub/device/device_radix_sort.cuh>
+#include <cub/device/device_scan.cuh>
+
+#include "backend_cuda/cuda_backend.cuh"
+
+namespace pec::cuda {
+
+namespace {
+
+template <typename Real>
+__global__ void cell_key_kernel(GridIndex g, const Vec3<Real>* x, const std::int64_t* id,
+                                int id_bits, std::int64_t n, std::uint64_t* key,
+                                std::uint32_t* order) {
+  const std::int64_t i = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
+  if (i >= n) return;
+  key[i] = (static_cast<std::uint64_t>(g.cell_of(x[i])) << id_bits) |
+           static_cast<std::uint64_t>(id[i]);
+  order[i] = static_cast<std::uint32_t>(i);
+}
+
+template <typename T>
+__global__ void gather_kernel(const T* in, const std::uint32_t* order, std::int64_t n, T* out) {
+  const std::int64_t k = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
+  if (k < n) out[k] = in[order[k]];
+}
+
+__global__ void cell_range_kernel(const std::uint64_t* key, int id_bits, std::int64_t n,
+                                  std::uint32_t* start, std::uint32_t* end) {
+  const std::int64_t k = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
+  if (k >= n) return;
+  const std::uint64_t c = key[k] >> id_bits;
+  if (k == 0 || (key[k - 1] >> id_bits) != c) start[c] = static_cast<std::uint32_t>(k);
+  if (k == n - 1 || (key[k + 1] >> id_bits) != c) end[c] = static_cast<std::uint32_t>(k + 1);
+}
+
+template <typename Real>
+__global__ void neighbor_count_kernel(Particles<Real> p, GridIndex g, const std::uint32_t* start,
+                                      const std::uint32_t* end, Real h2, std::uint64_t* count) {
+  const std::int64_t i = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
+  if (i > p.n) return;
+  if (i == p.n || !p.fluid(i)) {
+    count[i] = 0;  // count[n] = 0 makes the exclusive scan's last entry the total
+    return;
+  }
+  const Vec3<Real> xi = p.x[i];
+  std::uint64_t c = 0;
+  for_each_candidate(g, start, end, xi, [&](std::uint32_t j) {
+    if (j != i && norm2(xi - p.x[j]) < h2) ++c;
+  });
+  count[i] = c;
+}
+
+template <typename Real>
+__global__ void neighbor_fill_kernel(Particles<Real> p, GridIndex g, const std::uint32_t* start,
+                                     const std::uint32_t* end, Real h2,
+                                     const std::uint64_t* offset, std::uint32_t* index) {
+  const std::int64_t i = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
+  if (i >= p.n) return;
+  if (!p.fluid(i)) {
+    p.neighbor_count[i] = 0;
+    return;
+  }
+  const Vec3<Real> xi = p.x[i];
+  std::uint64_t a = offset[i];
+  for_each_candidate(g, start, end, xi, [&](std::uint32_t j) {
+    if (j != i && norm2(xi - p.x[j]) < h2) index[a++] = j;
+  });
+  p.neighbor_count[i] = static_cast<std::int32_t>(offset[i + 1] - offset[i]);
+}
+
+template <typename T>
+void permute(DeviceArray<T>& a, DeviceArray<T>& spare, const DeviceArray<std::uint32_t>& order,
+             std::int64_t n, const char* pass) {
+  gather_kernel<<<blocks_for(n, 256), 256>>>(a.data(), order.data(), n, spare.data());
+  check_launch(pass, "gather_kernel");
+  a.swap(spare);
+}
+
+}  // namespace
+
+template <typename Real>
+void CudaBackend<Real>::reorder_by_cell() {
+  const std::size_t n = static_cast<std::size_t>(n_);
+  keys_.resize(n, pass_, "cell keys");
+  keys_sorted_.resize(n, pass_, "sorted cell keys");
+  order_in_.resize(n, pass_, "sort order");
+  order_.resize(n, pass_, "sort order");
+  cell_key_kernel<<<blocks_for(n_, 256), 256>>>(grid_, x_.data(), id_.data(), id_bits_, n_,
+                                                keys_.data(), order_in_.data());
+  check_launch(pass_, "cell_key_kernel");
+  const int end_bit = id_bits_ + cell_bits_;
+  std::size_t bytes = 0;
+  check(cub::DeviceRadixSort::SortPairs(nullptr, bytes, keys_.data(), keys_sorted_.data(),
+                                        order_in_.data(), order_.data(), n_, 0, end_bit),
+        pass_, "radix sort (size query)");
+  temp_.resize(bytes, pass_, "sort temporary storage");
+  check(cub::DeviceRadixSort::SortPairs(temp_.data(), bytes, keys_.data(), keys_sorted_.data(),
+                                        order_in_.data(), order_.data(), n_, 0, end_bit),
+        pass_, "radix sort");
+  permute(x_, spare_v3_, order_, n_, pass_);
+  permute(v_, spare_v3_, order_, n_, pass_);
+  permute(x_rest_, spare_v3_, order_, n_, pass_);
+  permute(mass_, spare_real_, order_, n_, pass_);
+  permute(volume_, spare_real_, order_, n_, pass_);
+  permute(gamma_, spare_real_, order_, n_, pass_);
+  permute(alpha_, spare_real_, order_, n_, pass_);
+  permute(kappa_, spare_real_, order_, n_, pass_);
+  permute(kappa_v_, spare_real_, order_, n_, pass_);
+  permute(pressure_, spare_real_, order_, n_, pass_);
+  permute(kind_, spare_u8_, order_, n_, pass_);
+  permute(material_, spare_i32_, order_, n_, pass_);
+  permute(neighbor_count_, spare_i32_, order_, n_, pass_);
+  permute(id_, spare_i64_, order_, n_, pass_);
+  check(cudaMemset(cell_start_.data(), 0xff, cell_start_.size() * sizeof(std::uint32_t)), pass_,
+        "cell start reset");
+  cell_range_kernel<<<blocks_for(n_, 256), 256>>>(keys_sorted_.data(), id_bits_, n_,
+                                                  cell_start_.data(), cell_end_.data());
+  check_launch(pass_, "cell_range_kernel");
+}
+
+template <typename Real>
+void CudaBackend<Real>::build_neighbors() {
+  pass_ = "build_neighbors";
+  if (n_ == 0) return;
+  reorder_by_cell();
+  const std::size_t n = static_cast<std::size_t>(n_);
+  const Real h2 = h_ * h_;
+  nb_count_.resize(n + 1, pass_, "neighbour counts");
+  nb_offset_.resize(n + 1, pass_, "neighbour offsets");
+  neighbor_count_kernel<<<blocks_for(n_ + 1, 128), 128>>>(
+      particles(), grid_, cell_start_.data(), cell_end_.data(), h2, nb_count_.data());
+  check_launch(pass_, "neighbor_count_kernel");
+  std::size_t bytes = 0;
+  check(cub::DeviceScan::ExclusiveSum(nullptr, bytes, nb_count_.data(), nb_offset_.data(),
+                                      n_ + 1),
+        pass_, "neighbour scan (size query)");
+  temp_.resize(bytes, pass_, "scan temporary storage");
+  check(cub::DeviceScan::ExclusiveSum(temp_.data(), bytes, nb_count_.data(), nb_offset_.data(),
+                                      n_ + 1),
+        pass_, "neighbour scan");
+  std::uint64_t total = 0;
+  check(cudaMemcpy(&total, nb_offset_.data() + n, sizeof total, cudaMemcpyDeviceToHost), pass_,
+        "neighbour total");
+  // The lists grow with 25 % headroom so a slowly compressing fluid does not reallocate
+  // every step; the counts are exact, so the fill can never overflow them.
+  if (total > nb_index_.size()) nb_index_.resize(total + total / 4, pass_, "neighbour lists");
+  neighbor_fill_kernel<<<blocks_for(n_, 128), 128>>>(particles(), grid_, cell_start_.data(),
+                                                     cell_end_.data(), h2, nb_offset_.data(),
+                                                     nb_index_.data());
+  check_launch(pass_, "neighbor_fill_kernel");
+}
+
+template void CudaBackend<float>::build_neighbors();
+template void CudaBackend<double>::build_neighbors();
+template void CudaBackend<float>::reorder_by_cell();
+template void CudaBackend<double>::reorder_by_cell();
+
+}  // namespace pec::cuda

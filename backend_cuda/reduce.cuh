@@ -1,0 +1,73 @@
+#pragma once
+// Deterministic two-stage reduction on the device: a fixed grid of blocks reduces
+// gen(i) for i in [0, n) with op into one partial per block, one block reduces the
+// partials, the result comes back to the host. The same n gives the same order of
+// operations on every run (no atomics).
+
+#include <cuda_runtime.h>
+
+#include <cstdint>
+
+#include "backend_cuda/cuda_check.cuh"
+#include "backend_cuda/device_array.cuh"
+
+namespace pec::cuda {
+
+constexpr unsigned kReduceThreads = 256;
+constexpr unsigned kReduceMaxBlocks = 1024;
+
+template <typename T, typename Gen, typename Op>
+__global__ void reduce_blocks(std::int64_t n, Gen gen, Op op, T identity, T* partial) {
+  __shared__ T s[kReduceThreads];
+  T acc = identity;
+  for (std::int64_t i = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x; i < n;
+       i += std::int64_t(blockDim.x) * gridDim.x)
+    acc = op(acc, gen(i));
+  s[threadIdx.x] = acc;
+  __syncthreads();
+  for (unsigned w = blockDim.x / 2; w > 0; w /= 2) {
+    if (threadIdx.x < w) s[threadIdx.x] = op(s[threadIdx.x], s[threadIdx.x + w]);
+    __syncthreads();
+  }
+  if (threadIdx.x == 0) partial[blockIdx.x] = s[0];
+}
+
+template <typename T>
+struct PartialsGen {
+  const T* p;
+  __device__ T operator()(std::int64_t i) const { return p[i]; }
+};
+
+// `scratch` is resized to hold the partials.
+template <typename T, typename Gen, typename Op>
+T device_reduce(std::int64_t n, Gen gen, Op op, T identity, DeviceArray<unsigned char>& scratch,
+                const char* pass) {
+  if (n <= 0) return identity;
+  const unsigned blocks = std::min<unsigned>(kReduceMaxBlocks, blocks_for(n, kReduceThreads));
+  scratch.resize((blocks + 1) * sizeof(T), pass, "reduction partials");
+  T* partial = reinterpret_cast<T*>(scratch.data());
+  reduce_blocks<<<blocks, kReduceThreads>>>(n, gen, op, identity, partial);
+  check_launch(pass, "reduce_blocks");
+  reduce_blocks<<<1, kReduceThreads>>>(std::int64_t(blocks), PartialsGen<T>{partial}, op,
+                                       identity, partial + blocks);
+  check_launch(pass, "reduce_blocks (final)");
+  T out;
+  check(cudaMemcpy(&out, partial + blocks, sizeof(T), cudaMemcpyDeviceToHost), pass,
+        "reduction result");
+  return out;
+}
+
+struct SumOp {
+  template <typename T>
+  __device__ T operator()(T a, T b) const {
+    return a + b;
+  }
+};
+struct MinOp {
+  template <typename T>
+  __device__ T operator()(T a, T b) const {
+    return b < a ? b : a;
+  }
+};
+
+}  // namespace pec::cuda

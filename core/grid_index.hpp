@@ -1,0 +1,67 @@
+#pragma once
+// The uniform grid of cell size h over the scene's domain that both backends' neighbour
+// searches use: the same cell for the same position, on the host and on the device.
+// Positions outside the domain are clamped to its border cells: clamping never moves two
+// particles within h of each other more than one cell apart, so the 27-cell search stays
+// exact (only slower for particles far outside).
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+
+#include "core/math.hpp"
+
+namespace pec {
+
+struct GridIndex {
+  double lo[3] = {0, 0, 0};
+  double inv_cell = 1;
+  int dims[3] = {1, 1, 1};
+
+  // Throws std::runtime_error if the grid would need more than `max_cells` cells.
+  static GridIndex make(const Vec3d& lo, const Vec3d& hi, double cell,
+                        std::int64_t max_cells = 400'000'000) {
+    GridIndex g;
+    g.inv_cell = 1.0 / cell;
+    std::int64_t total = 1;
+    for (int k = 0; k < 3; ++k) {
+      g.lo[k] = lo[k];
+      g.dims[k] = std::max(1, static_cast<int>(std::ceil((hi[k] - lo[k]) * g.inv_cell)));
+      total *= g.dims[k];
+    }
+    if (total > max_cells)
+      throw std::runtime_error("the domain needs " + std::to_string(total) +
+                               " grid cells (limit " + std::to_string(max_cells) +
+                               "): shrink the domain or raise the spacing");
+    return g;
+  }
+
+  PEC_HD std::int64_t cell_count() const {
+    return static_cast<std::int64_t>(dims[0]) * dims[1] * dims[2];
+  }
+
+  // Computed in double for both precisions, so float and double runs bin alike.
+  template <typename T>
+  PEC_HD void coords(const Vec3<T>& p, int c[3]) const {
+    for (int k = 0; k < 3; ++k) {
+      const double f = std::floor((static_cast<double>(p[k]) - lo[k]) * inv_cell);
+      const double top = static_cast<double>(dims[k] - 1);
+      c[k] = static_cast<int>(!(f >= 0.0) ? 0.0 : (f > top ? top : f));  // NaN: cell 0
+    }
+  }
+
+  PEC_HD std::int64_t linear(int cx, int cy, int cz) const {
+    return (static_cast<std::int64_t>(cz) * dims[1] + cy) * dims[0] + cx;
+  }
+
+  template <typename T>
+  PEC_HD std::int64_t cell_of(const Vec3<T>& p) const {
+    int c[3];
+    coords(p, c);
+    return linear(c[0], c[1], c[2]);
+  }
+};
+
+}  // namespace pec

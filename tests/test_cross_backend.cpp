@@ -1,0 +1,209 @@
+// The cross-backend comparison: the harness itself on the CPU (runs everywhere), then the
+// CUDA backend against the CPU reference pass by pass (skips without a GPU).
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+
+#include "backend_cpu/cpu_backend.hpp"
+#include "backend_cuda/device_query.hpp"
+#include "core/pipeline.hpp"
+#include "validation/cases/cases.hpp"
+#include "validation/compare.hpp"
+#include "validation/cross_states.hpp"
+
+namespace {
+
+using pec::Precision;
+using pec::validation::CrossOptions;
+using pec::validation::CrossResult;
+using pec::validation::FieldDiff;
+
+bool have_gpu() { return pec::cuda::built_with_cuda() && pec::cuda::device_count() > 0; }
+
+// Every (pass, field) within the limit, integer fields identical; returns the worst rel_l2.
+double expect_within(const std::vector<FieldDiff>& diffs, double limit, const std::string& what) {
+  double worst = 0;
+  for (const FieldDiff& d : pec::validation::worst_per_field(diffs)) {
+    EXPECT_LE(d.rel_l2, limit) << what << ": " << d.pass << "." << d.field
+                               << " max_abs " << d.max_abs;
+    EXPECT_EQ(d.mismatches, 0) << what << ": " << d.pass << "." << d.field;
+    worst = std::max(worst, d.rel_l2);
+  }
+  return worst;
+}
+
+TEST(CompareStates, MatchesParticlesByIdAndMeasuresTheDifference) {
+  pec::ParticleState a;
+  for (int i = 0; i < 4; ++i)
+    a.push_back(pec::Vec3d(i, 0, 0), pec::Vec3d(1, 0, 0), 1.0, 1.0, pec::Kind::Fluid, 0);
+  pec::ParticleState b = a;
+  for (auto* f : {&b.x, &b.x_rest}) std::swap((*f)[0], (*f)[3]);  // the same particles,
+  std::swap(b.id[0], b.id[3]);                                      // another order
+  for (const FieldDiff& d : pec::validation::compare_states("p", a, b)) {
+    EXPECT_EQ(d.max_abs, 0.0) << d.field;
+    EXPECT_EQ(d.mismatches, 0) << d.field;
+  }
+  b.v[1].y = 3.0;  // |dv| = 3 on one particle of four with |v| = 1
+  b.neighbor_count[2] = 7;
+  for (const FieldDiff& d : pec::validation::compare_states("p", a, b)) {
+    if (d.field == "velocity") {
+      EXPECT_DOUBLE_EQ(d.max_abs, 3.0);
+      EXPECT_DOUBLE_EQ(d.rel_l2, 3.0 / 2.0);
+    }
+    if (d.field == "neighbor_count") EXPECT_EQ(d.mismatches, 1);
+  }
+  b.id[1] = 99;
+  EXPECT_THROW(pec::validation::compare_states("p", a, b), std::runtime_error);
+}
+
+TEST(CrossCompare, CpuAgainstItselfWithAnotherParticleOrderAgreesToRounding) {
+  // Two CPU backends that reorder at different builds sum neighbours in different orders:
+  // the harness must see only rounding, which makes it fit to judge the CUDA backend.
+  auto c = pec::validation::random_cross_state(3);
+  pec::cpu::CpuBackend<double> ref, test;
+  test.set_reorder_interval(1);
+  ref.set_reorder_interval(0);
+  CrossOptions o;
+  o.rounds = 2;
+  o.steps = 3;
+  const CrossResult r = pec::validation::cross_compare(ref, test, c.scene, c.state, o);
+  EXPECT_EQ(r.passes.size(), 2 * 6 * 13u);  // position and the 12 fields besides id
+  expect_within(r.passes, 1e-12, "cpu/cpu");
+  ASSERT_EQ(r.growth.size(), 3u);
+  EXPECT_LE(r.growth.back().v_rel_l2, 1e-12);
+}
+
+TEST(CrossCompare, RandomStateHasItsEdgeCases) {
+  const auto c = pec::validation::random_cross_state(1);
+  const pec::Vec3d hi = c.scene.domain_max;
+  bool outside = false;
+  for (const auto& x : c.state.x) outside = outside || x.x > hi.x;
+  EXPECT_TRUE(outside);
+  EXPECT_EQ(c.scene.boundaries.size(), 2u);
+  EXPECT_TRUE(c.scene.boundaries[1].motion.active);
+  EXPECT_EQ(c.scene.fluids.size(), 2u);
+}
+
+class CudaCross : public ::testing::TestWithParam<Precision> {};
+
+TEST_P(CudaCross, EveryPassMatchesTheCpuOnThePlantedRandomState) {
+  if (!have_gpu()) GTEST_SKIP() << pec::cuda::device_summary();
+  const Precision p = GetParam();
+  auto c = pec::validation::random_cross_state(1);
+  auto ref = pec::make_backend("cpu", p);
+  auto test = pec::make_backend("cuda", p);
+  CrossOptions o;
+  o.rounds = 3;
+  const CrossResult r = pec::validation::cross_compare(*ref, *test, c.scene, c.state, o);
+  const double worst = expect_within(r.passes, pec::validation::cross_limit(p), "random");
+  std::printf("random state, %s: worst rel_l2 over every pass and field %.3e\n",
+              pec::precision_name(p), worst);
+}
+
+TEST_P(CudaCross, FirstStepsOfEveryBuiltinSceneMatchTheCpu) {
+  if (!have_gpu()) GTEST_SKIP() << pec::cuda::device_summary();
+  const Precision p = GetParam();
+  for (const auto& c : pec::validation::builtin_cross_states()) {
+    auto ref = pec::make_backend("cpu", p);
+    auto test = pec::make_backend("cuda", p);
+    CrossOptions o;
+    o.rounds = 1;
+    o.steps = 5;
+    const CrossResult r = pec::validation::cross_compare(*ref, *test, c.scene, c.state, o);
+    expect_within(r.passes, pec::validation::cross_limit(p), c.name);
+    for (const auto& g : r.growth) {
+      EXPECT_LE(g.x_rel_l2, pec::validation::cross_limit(p)) << c.name << " step " << g.step;
+      EXPECT_LE(g.v_rel_l2, pec::validation::cross_limit(p)) << c.name << " step " << g.step;
+    }
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Precisions, CudaCross,
+                         ::testing::Values(Precision::Double, Precision::Float),
+                         [](const auto& info) { return pec::precision_name(info.param); });
+
+TEST(CudaBackend, ReductionsMatchTheCpu) {
+  if (!have_gpu()) GTEST_SKIP() << pec::cuda::device_summary();
+  auto c = pec::validation::random_cross_state(2);
+  const auto params = pec::SimParams::from_scene(c.scene);
+  auto ref = pec::make_backend("cpu", Precision::Double);
+  auto test = pec::make_backend("cuda", Precision::Double);
+  for (auto* b : {ref.get(), test.get()}) {
+    b->upload(c.state, params, 0.5);
+    b->build_neighbors();
+    b->compute_density();
+  }
+  const pec::Reductions a = ref->reduce(), b = test->reduce();
+  EXPECT_EQ(a.n_fluid, b.n_fluid);
+  EXPECT_NEAR(a.fluid_mass, b.fluid_mass, 1e-12 * a.fluid_mass);
+  EXPECT_NEAR(a.kinetic_energy, b.kinetic_energy, 1e-12 * a.kinetic_energy);
+  EXPECT_NEAR(a.momentum.x, b.momentum.x, 1e-12);
+  EXPECT_DOUBLE_EQ(a.max_speed, b.max_speed);
+  EXPECT_DOUBLE_EQ(a.max_wall_speed, b.max_wall_speed);
+  EXPECT_GT(b.max_wall_speed, 0.1);  // the paddle moves at t = 0.5
+  EXPECT_NEAR(a.max_density_error, b.max_density_error, 1e-12);
+  EXPECT_NEAR(a.avg_compression, b.avg_compression, 1e-12);
+}
+
+TEST(CudaBackend, NonFiniteGuardNamesTheFirstBadParticleAndField) {
+  if (!have_gpu()) GTEST_SKIP() << pec::cuda::device_summary();
+  auto c = pec::validation::random_cross_state(2);
+  auto test = pec::make_backend("cuda", Precision::Float);
+  test->upload(c.state, pec::SimParams::from_scene(c.scene));
+  EXPECT_LT(test->find_non_finite().index, 0);
+  pec::ParticleState s = c.state;
+  std::size_t k = 0;
+  while (s.kind[k] != static_cast<std::uint8_t>(pec::Kind::Fluid)) ++k;
+  s.v[k].y = NAN;
+  s.kappa[k + 5] = INFINITY;
+  test->upload(s, pec::SimParams::from_scene(c.scene));
+  const pec::NonFinite bad = test->find_non_finite();
+  ASSERT_EQ(bad.index, static_cast<std::int64_t>(k));
+  EXPECT_EQ(bad.field, "velocity");
+  s.v[k].y = 200.0;  // above the scene's max_speed of 100 m/s
+  test->upload(s, pec::SimParams::from_scene(c.scene));
+  EXPECT_EQ(test->find_non_finite().field, "speed above max_speed");
+}
+
+TEST(CudaBackend, PipelineStopsNamingThePassOnTheDevice) {
+  if (!have_gpu()) GTEST_SKIP() << pec::cuda::device_summary();
+  auto c = pec::validation::random_cross_state(2);
+  pec::ParticleState s = c.state;
+  std::size_t k = 0;
+  while (s.kind[k] != static_cast<std::uint8_t>(pec::Kind::Fluid)) ++k;
+  s.rest_volume[k] = NAN;  // density becomes NaN in compute_density
+  auto test = pec::make_backend("cuda", Precision::Double);
+  test->upload(s, pec::SimParams::from_scene(c.scene));
+  pec::Pipeline pipe(*test, c.scene);
+  try {
+    pipe.step(0.0, 1e-3);
+    FAIL() << "no NonFiniteError";
+  } catch (const pec::NonFiniteError& e) {
+    EXPECT_EQ(e.pass, "compute_density") << e.what();
+  }
+}
+
+TEST(CudaBackend, RunsEveryBuiltinSceneEndToEnd) {
+  if (!have_gpu()) GTEST_SKIP() << pec::cuda::device_summary();
+  const char* env = std::getenv("PEC_BINARY");
+  const std::string bin = env ? env : PEC_BINARY;
+  for (const auto& c : pec::validation::builtin_cross_states()) {
+    const auto out = std::filesystem::temp_directory_path() / ("pec_cuda_run_" + c.name);
+    std::filesystem::remove_all(out);
+    const std::string cmd = bin + " run " + c.name + " --backend cuda --precision float --frames 3 --out " +
+                            out.string() + " --quiet > /dev/null 2>&1";
+    EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
+    EXPECT_TRUE(std::filesystem::exists(out / "summary.json")) << c.name;
+    EXPECT_TRUE(std::filesystem::exists(out / "stats.csv")) << c.name;
+    std::ifstream f(out / "summary.json");
+    const std::string text((std::istreambuf_iterator<char>(f)), {});
+    EXPECT_NE(text.find("\"cuda\""), std::string::npos) << text.substr(0, 400);
+    std::filesystem::remove_all(out);
+  }
+}
+
+}  // namespace

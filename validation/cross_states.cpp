@@ -1,0 +1,86 @@
+#include "validation/cross_states.hpp"
+
+#include <random>
+
+#include "core/scene/particles.hpp"
+#include "core/scene/scene_loader.hpp"
+
+namespace pec::validation {
+
+namespace {
+nlohmann::json random_scene_json() {
+  return {
+      {"name", "random"},
+      {"spacing", 0.02},
+      {"domain", {{"min", {-0.06, -0.06, -0.06}}, {"max", {0.46, 0.5, 0.3}}}},
+      {"time", {{"end", 1.0}, {"frame_dt", 0.1}, {"dt_max", 0.002}}},
+      {"fluids",
+       {{{"name", "water"},
+         {"density", 1000.0},
+         {"viscosity", 1e-3},
+         {"shape", {{"type", "box"}, {"min", {0, 0, 0}}, {"max", {0.2, 0.2, 0.2}}}}},
+        {{"name", "oil"},
+         {"density", 800.0},
+         {"viscosity", 0.05},
+         {"shape", {{"type", "sphere"}, {"center", {0.3, 0.1, 0.1}}, {"radius", 0.06}}}}}},
+      {"boundaries",
+       {{{"name", "tank"},
+         {"layers", 2},
+         {"viscosity", 0.01},
+         {"shape", {{"type", "box_container"}, {"min", {0, 0, 0}}, {"max", {0.4, 0.4, 0.24}}}}},
+        {{"name", "paddle"},
+         {"shape", {{"type", "box"}, {"min", {0.22, 0.02, 0.02}}, {"max", {0.24, 0.2, 0.2}}}},
+         {"motion",
+          {{"velocity", {0.1, 0, 0}},
+           {"axis", {0, 0, 1}},
+           {"center", {0.23, 0.1, 0.1}},
+           {"angular_velocity", 1.0},
+           {"start", 0.0},
+           {"end", 10.0}}}}}},
+  };
+}
+}  // namespace
+
+CrossState random_cross_state(unsigned seed) {
+  CrossState c;
+  c.name = "random";
+  c.scene = load_scene(random_scene_json(), "validation:random");
+  c.state = build_particles(c.scene);
+  ParticleState& s = c.state;
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const double dx = c.scene.spacing, h = c.scene.support_radius();
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    if (s.kind[i] != static_cast<std::uint8_t>(Kind::Fluid)) continue;
+    s.x[i] += Vec3d(u(rng), u(rng), u(rng)) * (0.25 * dx);
+    s.v[i] = Vec3d(u(rng), u(rng), u(rng)) * 0.2;
+  }
+  // Edge cases: three fluid particles exactly on cell borders (x = lo + k h), an isolated one,
+  // one outside the domain, and a pair closer than a tenth of the spacing.
+  const Vec3d lo = c.scene.domain_min;
+  auto add = [&](const Vec3d& x, const Vec3d& v) {
+    s.push_back(x, v, 1000.0 * dx * dx * dx, dx * dx * dx, Kind::Fluid, 0);
+  };
+  add({lo.x + 3 * h, lo.y + 3 * h, lo.z + 3 * h}, {0.1, 0, 0});
+  add({lo.x + 3 * h, lo.y + 3 * h + 0.5 * dx, lo.z + 3 * h}, {0, -0.1, 0});
+  add({lo.x + 4 * h, lo.y + 3 * h, lo.z + 4 * h}, {0, 0, 0.1});
+  add({0.35, 0.45, 0.05}, {0, 0, 0});
+  add({c.scene.domain_max.x + 0.5 * dx, 0.3, 0.1}, {-0.1, 0, 0});
+  add({0.1, 0.1, 0.1}, {0.05, 0.05, 0});
+  add({0.1 + 0.1 * dx, 0.1, 0.1}, {-0.05, 0, 0});
+  return c;
+}
+
+std::vector<CrossState> builtin_cross_states() {
+  std::vector<CrossState> out;
+  for (const std::string& name : builtin_scene_names()) {
+    CrossState c;
+    c.name = name;
+    c.scene = load_scene(nlohmann::json::parse(*builtin_scene_text(name)), "builtin:" + name);
+    c.state = build_particles(c.scene);
+    out.push_back(std::move(c));
+  }
+  return out;
+}
+
+}  // namespace pec::validation

@@ -1,0 +1,27 @@
+#pragma once
+// States the cross-backend comparison runs from: a random-but-valid one with edge cases
+// planted, and the start of every built-in scene.
+
+#include <string>
+#include <vector>
+
+#include "core/scene/scene.hpp"
+#include "core/state.hpp"
+
+namespace pec::validation {
+
+struct CrossState {
+  std::string name;
+  Scene scene;
+  ParticleState state;
+};
+
+// A jittered fluid block with random velocities in a tank with a moving paddle, plus an
+// isolated fluid particle, particles exactly on cell borders, a particle outside the domain
+// (clamped to the border cells) and a compressed cluster. Deterministic for a seed.
+CrossState random_cross_state(unsigned seed);
+
+// Every built-in scene at its own resolution, as `pec run` starts it.
+std::vector<CrossState> builtin_cross_states();
+
+}  // namespace pec::validation
