@@ -51,9 +51,10 @@ class CpuBackend final : public Backend {
   // v_i += -dt sum_j (V_j / rho0_i)(kappa_i + kappa_j) gradW_ij (walls: kappa_i alone), for
   // the stiffness field k.
   void apply_pressure_velocity(const std::vector<Real>& k, Real dt);
-  // Residual of the density (predicted compression) or divergence solve, clamped at 0, into
-  // dgamma_; returns its mean over fluid particles.
-  double residual(Real dt, bool density);
+  // Residual of the density (predicted compression) or divergence solve into dgamma_ and the
+  // stiffness increment it asks for into dkappa_ (cheb: this iteration's Chebyshev weight);
+  // returns the residual's mean over fluid particles.
+  double residual(Real dt, bool density, Real cheb);
   // The DFSPH Jacobi iteration shared by the divergence (density = false) and the density
   // solve; kappa holds the warm start on entry and this step's increments on exit.
   SolveInfo jacobi_solve(std::vector<Real>& kappa, Real dt, bool density);
@@ -80,7 +81,7 @@ class CpuBackend final : public Backend {
   std::vector<std::int32_t> neighbor_count_;
 
   // scratch
-  std::vector<Real> dgamma_, dkappa_, dkappa_total_;
+  std::vector<Real> dgamma_, dkappa_, dkappa_total_, kappa_prev_;
   std::vector<V3> acc_;
 
   UniformGrid<Real> grid_;

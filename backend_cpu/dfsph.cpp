@@ -67,19 +67,31 @@ void CpuBackend<Real>::apply_pressure_velocity(const std::vector<Real>& kap, Rea
 }
 
 template <typename Real>
-double CpuBackend<Real>::residual(Real dt, bool density) {
+double CpuBackend<Real>::residual(Real dt, bool density, Real cheb) {
   compute_compression_rate();
+  const SolverSettings& s = params_.solver;
+  const bool projected = density && s.density_scheme == DensityScheme::Projected;
+  const Real omega = density ? static_cast<Real>(s.relaxation) : Real(1);
   const std::int64_t n = static_cast<std::int64_t>(x_.size());
   double sum = 0;
   std::size_t nf = 0;
 #pragma omp parallel for schedule(static) reduction(+ : sum, nf)
   for (std::int64_t i = 0; i < n; ++i) {
-    if (!is_fluid(i)) continue;
-    if (density)  // the compression predicted at the end of the step
-      dgamma_[i] = std::max(gamma_[i] + dt * dgamma_[i] - Real(1), Real(0));
-    else  // a free-surface particle's expansion is physical: its divergence is not corrected
+    if (!is_fluid(i)) {
+      dkappa_[i] = 0;
+      continue;
+    }
+    if (density) {  // the compression predicted at the end of the step
+      const Real e = gamma_[i] + dt * dgamma_[i] - Real(1);
+      dkappa_[i] = density_stiffness_increment(density_kappa(e, alpha_[i], dt),
+                                               dkappa_total_[i], kappa_prev_[i], omega, cheb,
+                                               projected);
+      dgamma_[i] = density_residual(e, dkappa_total_[i], projected);
+    } else {  // a free-surface particle's expansion is physical: its divergence is not corrected
       dgamma_[i] =
           neighbor_count_[i] < free_surface_threshold_ ? Real(0) : std::max(dgamma_[i], Real(0));
+      dkappa_[i] = divergence_kappa(dgamma_[i], alpha_[i], dt);
+    }
     sum += dgamma_[i];
     ++nf;
   }
@@ -97,6 +109,8 @@ SolveInfo CpuBackend<Real>::jacobi_solve(std::vector<Real>& kap, Real dt, bool d
   const SolverSettings& s = params_.solver;
   const std::int64_t n = static_cast<std::int64_t>(x_.size());
   const double tolerance = density ? s.density_tolerance : s.divergence_tolerance;
+  const bool projected = density && s.density_scheme == DensityScheme::Projected;
+  const double rho = density ? s.chebyshev : 0.0;
   std::vector<Real>& total = dkappa_total_;
   total.assign(n, Real(0));
   // The divergence solve starts cold: warm-starting it as well feeds energy into a fluid at
@@ -110,25 +124,26 @@ SolveInfo CpuBackend<Real>::jacobi_solve(std::vector<Real>& kap, Real dt, bool d
     apply_pressure_velocity(total, dt);
   }
   std::fill(kap.begin(), kap.end(), Real(0));
+  kappa_prev_ = total;
 
   SolveInfo info;
+  double w = 1.0;
   for (int it = 0;; ++it) {
-    info.error = residual(dt, density) * (density ? 1.0 : dt);
+    w = chebyshev_weight(it, rho, w);
+    info.error = residual(dt, density, static_cast<Real>(w)) * (density ? 1.0 : dt);
     info.iterations = it;
     if ((it >= s.min_iterations && info.error <= tolerance) || it >= s.max_iterations) break;
 #pragma omp parallel for schedule(static)
     for (std::int64_t i = 0; i < n; ++i) {
-      if (!is_fluid(i)) {
-        dkappa_[i] = 0;
-        continue;
-      }
-      dkappa_[i] = density ? density_kappa(dgamma_[i], alpha_[i], dt)
-                           : divergence_kappa(dgamma_[i], alpha_[i], dt);
       kap[i] += dkappa_[i];
+      kappa_prev_[i] = total[i];
       total[i] += dkappa_[i];
     }
     apply_pressure_velocity(dkappa_, dt);
   }
+  // The clamped scheme warm-starts the next step with this step's increments (in kap), the
+  // projected one with the total.
+  if (projected) kap = total;
   return info;
 }
 
@@ -151,14 +166,14 @@ SolveInfo CpuBackend<Real>::density_solve(double dt) {
 template void CpuBackend<float>::compute_density();
 template void CpuBackend<float>::compute_compression_rate();
 template void CpuBackend<float>::apply_pressure_velocity(const std::vector<float>&, float);
-template double CpuBackend<float>::residual(float, bool);
+template double CpuBackend<float>::residual(float, bool, float);
 template SolveInfo CpuBackend<float>::jacobi_solve(std::vector<float>&, float, bool);
 template SolveInfo CpuBackend<float>::divergence_solve(double);
 template SolveInfo CpuBackend<float>::density_solve(double);
 template void CpuBackend<double>::compute_density();
 template void CpuBackend<double>::compute_compression_rate();
 template void CpuBackend<double>::apply_pressure_velocity(const std::vector<double>&, double);
-template double CpuBackend<double>::residual(double, bool);
+template double CpuBackend<double>::residual(double, bool, double);
 template SolveInfo CpuBackend<double>::jacobi_solve(std::vector<double>&, double, bool);
 template SolveInfo CpuBackend<double>::divergence_solve(double);
 template SolveInfo CpuBackend<double>::density_solve(double);

@@ -229,6 +229,8 @@ void CudaBackend<Real>::upload(const ParticleState& s, const SimParams& p, doubl
   dkappa_.zero(pass_, "solver increments");
   dkappa_total_.resize(n, pass_, "solver totals");
   dkappa_total_.zero(pass_, "solver totals");
+  kappa_prev_.resize(n, pass_, "solver totals");
+  kappa_prev_.zero(pass_, "solver totals");
   acc_.resize(n, pass_, "accelerations");
   cell_start_.resize(static_cast<std::size_t>(grid_.cell_count()), pass_, "grid cell starts");
   cell_end_.resize(static_cast<std::size_t>(grid_.cell_count()), pass_, "grid cell ends");

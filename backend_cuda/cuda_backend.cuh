@@ -88,7 +88,7 @@ class CudaBackend final : public Backend {
   void reorder_by_cell();
   void set_boundary_kinematics(Real t);
   void apply_pressure_velocity(const Real* kappa, Real* kappa_acc, Real* total_acc, Real dt);
-  double residual(Real dt, bool density);
+  double residual(Real dt, bool density, Real cheb);
   SolveInfo jacobi_solve(DeviceArray<Real>& kappa, Real dt, bool density);
 
   const char* pass_ = "upload";  // the pass running now, for error messages
@@ -122,7 +122,7 @@ class CudaBackend final : public Backend {
   DeviceArray<std::int64_t> spare_i64_;
 
   // solver scratch
-  DeviceArray<Real> dgamma_, dkappa_, dkappa_total_;
+  DeviceArray<Real> dgamma_, dkappa_, dkappa_total_, kappa_prev_;
   DeviceArray<V3> acc_;
 
   // neighbour search

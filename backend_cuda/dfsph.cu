@@ -36,12 +36,13 @@ __global__ void density_kernel(Particles<Real> p, Neighbors<Real> nb, Materials<
   p.alpha[i] = dfsph_factor(sum_grad, sum2, m.fluid_rho0[p.material[i]]);
 }
 
-// Residual of the density (density = true) or divergence solve, clamped at zero, into
-// dgamma, and the Jacobi stiffness increment it asks for into dkappa.
+// Residual of the density (density = true) or divergence solve into dgamma, and the Jacobi
+// stiffness increment it asks for into dkappa (core/physics/dfsph.hpp).
 template <typename Real>
 __global__ void residual_kernel(Particles<Real> p, Neighbors<Real> nb, Real h, Real dt,
-                                bool density, int free_surface_threshold, Real* dgamma,
-                                Real* dkappa) {
+                                bool density, int free_surface_threshold, bool projected,
+                                Real omega, Real cheb, const Real* total, const Real* previous,
+                                Real* dgamma, Real* dkappa) {
   const std::int64_t i = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
   if (i >= p.n) return;
   if (!p.fluid(i)) {
@@ -56,24 +57,27 @@ __global__ void residual_kernel(Particles<Real> p, Neighbors<Real> nb, Real h, R
     const std::uint32_t j = nb.index[a];
     rate += p.volume[j] * dot(vi - p.v[j], k.gradW(xi - p.x[j]));
   }
-  // (x < 0 ? 0 : x) is std::max(x, 0) of the reference, NaN passing through alike.
-  Real e;
   if (density) {
-    e = p.gamma[i] + dt * rate - Real(1);
-    e = e < Real(0) ? Real(0) : e;
+    const Real e = p.gamma[i] + dt * rate - Real(1);
+    dkappa[i] = density_stiffness_increment(density_kappa(e, p.alpha[i], dt), total[i],
+                                            previous[i], omega, cheb, projected);
+    dgamma[i] = density_residual(e, total[i], projected);
   } else {  // a free-surface particle's expansion is physical: its divergence is not corrected
-    e = p.neighbor_count[i] < free_surface_threshold ? Real(0) : (rate < Real(0) ? Real(0) : rate);
+    // (x < 0 ? 0 : x) is std::max(x, 0) of the reference, NaN passing through alike.
+    const Real e = p.neighbor_count[i] < free_surface_threshold ? Real(0)
+                                                                 : (rate < Real(0) ? Real(0) : rate);
+    dgamma[i] = e;
+    dkappa[i] = divergence_kappa(e, p.alpha[i], dt);
   }
-  dgamma[i] = e;
-  dkappa[i] = density ? density_kappa(e, p.alpha[i], dt) : divergence_kappa(e, p.alpha[i], dt);
 }
 
 // v_i += -dt sum_j (V_j / rho0_i)(kappa_i + kappa_j) gradW_ij (walls: kappa_i alone); the
-// increments are added to the stiffness accumulators (when given) in the same pass.
+// increments are added to the stiffness accumulators (when given) in the same pass, the
+// total before them kept in previous.
 template <typename Real>
 __global__ void pressure_velocity_kernel(Particles<Real> p, Neighbors<Real> nb, Materials<Real> m,
                                          Real h, Real dt, const Real* kap, Real* kap_acc,
-                                         Real* total_acc) {
+                                         Real* total_acc, Real* previous) {
   const std::int64_t i = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
   if (i >= p.n || !p.fluid(i)) return;
   const CubicSpline<Real> k(h);
@@ -87,14 +91,17 @@ __global__ void pressure_velocity_kernel(Particles<Real> p, Neighbors<Real> nb, 
   }
   p.v[i] += (dt / m.fluid_rho0[p.material[i]]) * acc;
   if (kap_acc) kap_acc[i] += ki;
-  if (total_acc) total_acc[i] += ki;
+  if (total_acc) {
+    previous[i] = total_acc[i];
+    total_acc[i] += ki;
+  }
 }
 
 template <typename Real>
-__global__ void warm_start_kernel(Particles<Real> p, Real* kap, Real* total) {
+__global__ void warm_start_kernel(Particles<Real> p, Real* kap, Real* total, Real* previous) {
   const std::int64_t i = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
   if (i >= p.n) return;
-  total[i] = p.fluid(i) ? kap[i] : Real(0);
+  total[i] = previous[i] = p.fluid(i) ? kap[i] : Real(0);
   kap[i] = 0;
 }
 
@@ -127,15 +134,18 @@ template <typename Real>
 void CudaBackend<Real>::apply_pressure_velocity(const Real* kap, Real* kap_acc, Real* total_acc,
                                                 Real dt) {
   pressure_velocity_kernel<<<blocks_for(n_, kThreads), kThreads>>>(
-      particles(), neighbors(), materials(), h_, dt, kap, kap_acc, total_acc);
+      particles(), neighbors(), materials(), h_, dt, kap, kap_acc, total_acc, kappa_prev_.data());
   check_launch(pass_, "pressure_velocity_kernel");
 }
 
 template <typename Real>
-double CudaBackend<Real>::residual(Real dt, bool density) {
-  residual_kernel<<<blocks_for(n_, kThreads), kThreads>>>(particles(), neighbors(), h_, dt,
-                                                          density, free_surface_threshold_,
-                                                          dgamma_.data(), dkappa_.data());
+double CudaBackend<Real>::residual(Real dt, bool density, Real cheb) {
+  const SolverSettings& s = params_.solver;
+  const bool projected = density && s.density_scheme == DensityScheme::Projected;
+  const Real omega = density ? static_cast<Real>(s.relaxation) : Real(1);
+  residual_kernel<<<blocks_for(n_, kThreads), kThreads>>>(
+      particles(), neighbors(), h_, dt, density, free_surface_threshold_, projected, omega, cheb,
+      dkappa_total_.data(), kappa_prev_.data(), dgamma_.data(), dkappa_.data());
   check_launch(pass_, "residual_kernel");
   const double sum =
       device_reduce(n_, ResidualGen<Real>{dgamma_.data()}, SumOp{}, 0.0, reduce_scratch_, pass_);
@@ -148,23 +158,33 @@ template <typename Real>
 SolveInfo CudaBackend<Real>::jacobi_solve(DeviceArray<Real>& kap, Real dt, bool density) {
   const SolverSettings& s = params_.solver;
   const double tolerance = density ? s.density_tolerance : s.divergence_tolerance;
+  const bool projected = density && s.density_scheme == DensityScheme::Projected;
+  const double rho = density ? s.chebyshev : 0.0;
   const bool warm = s.warm_start && density;
   if (warm) {
     warm_start_kernel<<<blocks_for(n_, 256), 256>>>(particles(), kap.data(),
-                                                    dkappa_total_.data());
+                                                    dkappa_total_.data(), kappa_prev_.data());
     check_launch(pass_, "warm_start_kernel");
     apply_pressure_velocity(dkappa_total_.data(), nullptr, nullptr, dt);
   } else {
     dkappa_total_.zero(pass_, "solver totals");
+    kappa_prev_.zero(pass_, "solver totals");
     kap.zero(pass_, "stiffness");
   }
   SolveInfo info;
+  double w = 1.0;
   for (int it = 0;; ++it) {
-    info.error = residual(dt, density) * (density ? 1.0 : dt);
+    w = chebyshev_weight(it, rho, w);
+    info.error = residual(dt, density, static_cast<Real>(w)) * (density ? 1.0 : dt);
     info.iterations = it;
     if ((it >= s.min_iterations && info.error <= tolerance) || it >= s.max_iterations) break;
     apply_pressure_velocity(dkappa_.data(), kap.data(), dkappa_total_.data(), dt);
   }
+  // The clamped scheme warm-starts the next step with this step's increments (in kap), the
+  // projected one with the total.
+  if (projected)
+    check(cudaMemcpy(kap.data(), dkappa_total_.data(), n_ * sizeof(Real), cudaMemcpyDeviceToDevice),
+          pass_, "stiffness total");
   return info;
 }
 
@@ -188,7 +208,7 @@ SolveInfo CudaBackend<Real>::density_solve(double dt) {
 #define PEC_INSTANTIATE(R)                                                         \
   template void CudaBackend<R>::compute_density();                                 \
   template void CudaBackend<R>::apply_pressure_velocity(const R*, R*, R*, R);      \
-  template double CudaBackend<R>::residual(R, bool);                               \
+  template double CudaBackend<R>::residual(R, bool, R);                            \
   template SolveInfo CudaBackend<R>::jacobi_solve(DeviceArray<R>&, R, bool);       \
   template SolveInfo CudaBackend<R>::divergence_solve(double);                     \
   template SolveInfo CudaBackend<R>::density_solve(double);

@@ -30,6 +30,43 @@ PEC_HD inline T divergence_kappa(T dgamma, T alpha, T dt) {
   return dgamma * alpha / dt;
 }
 
+// The density solve's stiffness increment for one particle. `jacobi` = alpha e / dt^2 for
+// the signed predicted compression e = gamma* - 1; `total` the current total, `previous`
+// the total one iteration earlier. The new total is
+//   clamped:   total + omega max(jacobi, 0)           (monotone: Bender & Koschier 2017)
+//   projected: max(total + omega jacobi, 0)            (projected Jacobi on the complementarity
+//              kappa >= 0, e <= 0, kappa e = 0: a free surface may expand, an overshooting
+//              warm start is taken back)
+// and, when cheb != 1, the Chebyshev semi-iterative step of Wang (2015) between the Jacobi
+// target and the previous iterate, projected again.
+template <typename T>
+PEC_HD inline T density_stiffness_increment(T jacobi, T total, T previous, T omega, T cheb,
+                                            bool projected) {
+  if (!projected) return omega * (jacobi < T(0) ? T(0) : jacobi);
+  T t = total + omega * jacobi;
+  t = t < T(0) ? T(0) : t;
+  if (cheb != T(1)) {
+    t = cheb * (t - previous) + previous;
+    t = t < T(0) ? T(0) : t;
+  }
+  return t - total;
+}
+
+// The part of e that the density solve counts as error: compression always, expansion only
+// where the particle is under pressure (projected scheme).
+template <typename T>
+PEC_HD inline T density_residual(T e, T total, bool projected) {
+  if (projected && total > T(0)) return e < T(0) ? -e : e;
+  return e < T(0) ? T(0) : e;
+}
+
+// Chebyshev weights (Wang 2015): w_0 = 1, w_1 = 2 / (2 - rho^2), w_k = 4 / (4 - rho^2 w_{k-1}).
+inline double chebyshev_weight(int k, double rho, double previous) {
+  if (rho <= 0 || k == 0) return 1.0;
+  if (k == 1) return 2.0 / (2.0 - rho * rho);
+  return 4.0 / (4.0 - rho * rho * previous);
+}
+
 // Fewer neighbours than this: a free-surface particle, whose divergence is not corrected
 // (Bender & Koschier 2017 use 20 for h = 2 spacing; scaled here with the support volume).
 inline int free_surface_neighbor_threshold(double support_factor) {

@@ -57,6 +57,12 @@ struct TimeSettings {
   double dt_max = 5e-3;
 };
 
+// How the density solve updates the stiffness (docs/physics.md, "Pressure solve").
+enum class DensityScheme {
+  Clamped,    // residual clamped at zero, stiffness only grows in a step, increments warm-start
+  Projected,  // signed residual, stiffness projected on kappa >= 0, the total warm-starts
+};
+
 struct SolverSettings {
   double density_tolerance = 1e-4;     // mean (gamma - 1) at which the density solve stops
   double divergence_tolerance = 1e-3;  // mean dgamma/dt * dt at which the divergence solve stops
@@ -65,6 +71,9 @@ struct SolverSettings {
   bool warm_start = true;
   bool divergence_solve = true;
   double xsph = 0.05;  // XSPH smoothing coefficient in [0, 1] (0: off); docs/physics.md
+  DensityScheme density_scheme = DensityScheme::Clamped;
+  double relaxation = 1.0;  // Jacobi relaxation omega of the density solve, (0, 1]
+  double chebyshev = 0.0;   // spectral radius estimate for Chebyshev acceleration, [0, 1); 0: off
 };
 
 struct Scene {
