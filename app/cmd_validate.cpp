@@ -18,6 +18,18 @@ int cmd_validate(const ValidateArgs& a) {
   opt.quick = a.quick;
   opt.out_dir = a.out;
   opt.threads = a.threads;
+  if (!a.solver.empty()) {
+    try {
+      opt.solver = nlohmann::json::parse(a.solver);
+    } catch (const nlohmann::json::exception& e) {
+      std::cerr << "pec validate: --solver is not JSON: " << e.what() << "\n";
+      return kExitBadInput;
+    }
+    if (!opt.solver.is_object()) {
+      std::cerr << "pec validate: --solver must be a JSON object of solver keys\n";
+      return kExitBadInput;
+    }
+  }
 
   std::vector<const validation::CaseInfo*> selected;
   for (const auto& c : validation::cases())

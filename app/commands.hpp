@@ -27,6 +27,7 @@ struct ValidateArgs {
   std::string out = "out/validate";
   bool quick = false;
   int threads = 0;
+  std::string solver;  // JSON object merged into every case's "solver"
 };
 
 int cmd_run(const RunArgs& a);

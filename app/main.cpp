@@ -67,6 +67,8 @@ int main(int argc, char** argv) {
   c_val->add_option("--out", val.out, "output directory (default out/validate)");
   c_val->add_flag("--quick", val.quick, "the CI-sized version of each case");
   c_val->add_option("--threads", val.threads, "OpenMP threads")->check(CLI::Range(1, 4096));
+  c_val->add_option("--solver", val.solver,
+                    "JSON object of solver keys for every case, e.g. '{\"chebyshev\": 0.9}'");
 
   auto* c_scenes = app.add_subcommand("scenes", "list the built-in scenes");
 

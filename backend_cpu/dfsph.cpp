@@ -116,11 +116,12 @@ SolveInfo CpuBackend<Real>::jacobi_solve(std::vector<Real>& kap, Real dt, bool d
   // The divergence solve starts cold: warm-starting it as well feeds energy into a fluid at
   // rest (measured: rms velocity 0.08 m/s in a 0.2 m tank after 2 s, against 0.005 m/s).
   const bool warm = s.warm_start && density;
+  const Real beta = static_cast<Real>(s.warm_start_factor);
   if (warm) {
     // Every particle gets last step's increments back. Restricting that to particles
     // compressed now (as SPlisHSPlasH does) was measured noisier here (docs/validation.md).
 #pragma omp parallel for schedule(static)
-    for (std::int64_t i = 0; i < n; ++i) total[i] = is_fluid(i) ? kap[i] : Real(0);
+    for (std::int64_t i = 0; i < n; ++i) total[i] = is_fluid(i) ? beta * kap[i] : Real(0);
     apply_pressure_velocity(total, dt);
   }
   std::fill(kap.begin(), kap.end(), Real(0));

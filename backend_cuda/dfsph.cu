@@ -98,10 +98,11 @@ __global__ void pressure_velocity_kernel(Particles<Real> p, Neighbors<Real> nb, 
 }
 
 template <typename Real>
-__global__ void warm_start_kernel(Particles<Real> p, Real* kap, Real* total, Real* previous) {
+__global__ void warm_start_kernel(Particles<Real> p, Real beta, Real* kap, Real* total,
+                                  Real* previous) {
   const std::int64_t i = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
   if (i >= p.n) return;
-  total[i] = previous[i] = p.fluid(i) ? kap[i] : Real(0);
+  total[i] = previous[i] = p.fluid(i) ? beta * kap[i] : Real(0);
   kap[i] = 0;
 }
 
@@ -162,7 +163,9 @@ SolveInfo CudaBackend<Real>::jacobi_solve(DeviceArray<Real>& kap, Real dt, bool 
   const double rho = density ? s.chebyshev : 0.0;
   const bool warm = s.warm_start && density;
   if (warm) {
-    warm_start_kernel<<<blocks_for(n_, 256), 256>>>(particles(), kap.data(),
+    warm_start_kernel<<<blocks_for(n_, 256), 256>>>(particles(),
+                                                    static_cast<Real>(s.warm_start_factor),
+                                                    kap.data(),
                                                     dkappa_total_.data(), kappa_prev_.data());
     check_launch(pass_, "warm_start_kernel");
     apply_pressure_velocity(dkappa_total_.data(), nullptr, nullptr, dt);

@@ -8,11 +8,14 @@ last frame's max speed, density errors and mean solver iterations, with the run'
 import argparse, csv, json, os, subprocess, sys, time
 
 VARIANTS = {
-    "clamped": {},
+    "clamped": {"density_scheme": "clamped", "relaxation": 1.0, "chebyshev": 0.0},
     "proj_w0.5": {"density_scheme": "projected", "relaxation": 0.5},
     "proj_w0.7": {"density_scheme": "projected", "relaxation": 0.7},
     "proj_w0.5_cheb0.9": {"density_scheme": "projected", "relaxation": 0.5, "chebyshev": 0.9},
+    "proj_w0.5_cheb0.95": {"density_scheme": "projected", "relaxation": 0.5, "chebyshev": 0.95},
+    "proj_w0.5_cheb0.97": {"density_scheme": "projected", "relaxation": 0.5, "chebyshev": 0.97},
     "proj_w0.5_cheb0.99": {"density_scheme": "projected", "relaxation": 0.5, "chebyshev": 0.99},
+    "proj_w0.7_cheb0.95": {"density_scheme": "projected", "relaxation": 0.7, "chebyshev": 0.95},
 }
 
 
@@ -80,7 +83,7 @@ def main():
             status = "ok" if r.returncode == 0 else r.stderr.strip().splitlines()[0][:90]
             print(f"{c:10} {v:20} {float(last['time']):6.3f} {float(last['max_speed']):8.4f} "
                   f"{float(last['max_density_error']):9.2e} "
-                  f"{float(last['avg_compression_inside']):9.2e} {iters:6.1f} {wall:7.1f} "
+                  f"{float(last['avg_compression_outside']):9.2e} {iters:6.1f} {wall:7.1f} "
                   f"{status}", flush=True)
             for f in os.listdir(os.path.join(d, "run", "frames")) if os.path.isdir(
                     os.path.join(d, "run", "frames")) else []:

@@ -93,15 +93,17 @@ class CudaCross : public ::testing::TestWithParam<Precision> {};
 TEST_P(CudaCross, EveryPassMatchesTheCpuOnThePlantedRandomState) {
   if (!have_gpu()) GTEST_SKIP() << pec::cuda::device_summary();
   const Precision p = GetParam();
-  auto c = pec::validation::random_cross_state(1);
-  auto ref = pec::make_backend("cpu", p);
-  auto test = pec::make_backend("cuda", p);
-  CrossOptions o;
-  o.rounds = 3;
-  const CrossResult r = pec::validation::cross_compare(*ref, *test, c.scene, c.state, o);
-  const double worst = expect_within(r.passes, pec::validation::cross_limit(p), "random");
-  std::printf("random state, %s: worst rel_l2 over every pass and field %.3e\n",
-              pec::precision_name(p), worst);
+  for (const bool projected : {false, true}) {
+    auto c = pec::validation::random_cross_state(1, projected);
+    auto ref = pec::make_backend("cpu", p);
+    auto test = pec::make_backend("cuda", p);
+    CrossOptions o;
+    o.rounds = 3;
+    const CrossResult r = pec::validation::cross_compare(*ref, *test, c.scene, c.state, o);
+    const double worst = expect_within(r.passes, pec::validation::cross_limit(p), c.name);
+    std::printf("%s, %s: worst rel_l2 over every pass and field %.3e\n", c.name.c_str(),
+                pec::precision_name(p), worst);
+  }
 }
 
 TEST_P(CudaCross, FirstStepsOfEveryBuiltinSceneMatchTheCpu) {

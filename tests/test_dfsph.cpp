@@ -94,6 +94,56 @@ TEST(DensitySolve, RemovesCompressionOfASqueezedBlock) {
   EXPECT_LT(b.reduce().avg_compression, 0.1 * before);
 }
 
+TEST(DensitySolve, ProjectedSchemeRemovesCompressionAndKeepsStiffnessNonNegative) {
+  const double dx = 0.01;
+  auto s = lattice(10, dx, 0.98);
+  auto p = params_for(dx, Vec3d(-0.05, -0.05, -0.05), Vec3d(0.15, 0.15, 0.15));
+  p.solver.density_scheme = pec::DensityScheme::Projected;
+  p.solver.relaxation = 0.5;
+  p.solver.chebyshev = 0.9;
+  p.solver.max_iterations = 400;
+  pec::cpu::CpuBackend<double> b;
+  b.upload(s, p);
+  b.build_neighbors();
+  b.compute_density();
+  const double before = b.reduce().avg_compression;
+  const pec::SolveInfo info = b.density_solve(1e-3);
+  EXPECT_LT(info.iterations, p.solver.max_iterations);
+  EXPECT_LE(info.error, 1e-4);
+  pec::ParticleState out;
+  b.download(out);
+  double kmax = 0;
+  for (double k : out.kappa) {
+    EXPECT_GE(k, 0.0);  // the projection: no particle is pulled
+    kmax = std::max(kmax, k);
+  }
+  EXPECT_GT(kmax, 0.0);
+  b.integrate(1e-3, 1e-3);
+  b.build_neighbors();
+  b.compute_density();
+  EXPECT_LT(b.reduce().avg_compression, 0.1 * before);
+}
+
+TEST(DensitySolve, StiffnessUpdatesByHand) {
+  using pec::density_stiffness_increment;
+  // clamped: omega max(jacobi, 0), whatever the total
+  EXPECT_DOUBLE_EQ(density_stiffness_increment(4.0, 10.0, 0.0, 0.5, 1.0, false), 2.0);
+  EXPECT_DOUBLE_EQ(density_stiffness_increment(-4.0, 10.0, 0.0, 0.5, 1.0, false), 0.0);
+  // projected: an expanded particle gives pressure back, down to zero and no further
+  EXPECT_DOUBLE_EQ(density_stiffness_increment(-4.0, 10.0, 10.0, 0.5, 1.0, true), -2.0);
+  EXPECT_DOUBLE_EQ(density_stiffness_increment(-40.0, 10.0, 10.0, 0.5, 1.0, true), -10.0);
+  // Chebyshev: w (target - previous) + previous - total = 1.5 (12 - 8) + 8 - 10 = 4
+  EXPECT_DOUBLE_EQ(density_stiffness_increment(4.0, 10.0, 8.0, 0.5, 1.5, true), 4.0);
+  EXPECT_DOUBLE_EQ(pec::density_residual(-3e-4, 5.0, true), 3e-4);
+  EXPECT_DOUBLE_EQ(pec::density_residual(-3e-4, 0.0, true), 0.0);
+  EXPECT_DOUBLE_EQ(pec::density_residual(-3e-4, 5.0, false), 0.0);
+  EXPECT_DOUBLE_EQ(pec::chebyshev_weight(0, 0.9, 1.0), 1.0);
+  const double w1 = pec::chebyshev_weight(1, 0.9, 1.0);
+  EXPECT_DOUBLE_EQ(w1, 2.0 / (2.0 - 0.81));
+  EXPECT_DOUBLE_EQ(pec::chebyshev_weight(2, 0.9, w1), 4.0 / (4.0 - 0.81 * w1));
+  EXPECT_DOUBLE_EQ(pec::chebyshev_weight(5, 0.0, 3.0), 1.0);
+}
+
 TEST(FluidPasses, ConserveLinearMomentumExactly) {
   // A free blob with random velocities, no gravity, no walls: pressure and viscosity forces
   // are pairwise antisymmetric, so total momentum stays at its initial value.

@@ -198,6 +198,18 @@ TEST_F(BadInput, LimitsThatContradictTheDefaults) {
   expect_rejected(run_json(j), "solver.min_iterations", "must not exceed solver.max_iterations");
 }
 
+TEST_F(BadInput, SolverSchemeAndFactors) {
+  json j = valid_scene();
+  j["solver"] = {{"density_scheme", "magic"}};
+  expect_rejected(run_json(j), "solver.density_scheme", "allowed: \"clamped\", \"projected\"");
+  j["solver"] = {{"chebyshev", 1.0}};
+  expect_rejected(run_json(j), "solver.chebyshev", "[0, 1)");
+  j["solver"] = {{"relaxation", 0.0}};
+  expect_rejected(run_json(j), "solver.relaxation", "(0, 1]");
+  j["solver"] = {{"warm_start_factor", 1.5}};
+  expect_rejected(run_json(j), "solver.warm_start_factor", "[0, 1]");
+}
+
 TEST_F(BadInput, NotJson) {
   const fs::path p = dir_ / "broken.json";
   std::ofstream(p) << "{\"spacing\": 0.02,, }";
@@ -232,6 +244,20 @@ TEST(SceneLoader, DefaultsAndBuiltins) {
     EXPECT_GT(p.count(pec::Kind::Boundary), 1000u) << name;
     EXPECT_EQ(rep.removed_overlap, 0u) << name;
   }
+}
+
+TEST(SceneLoader, SolverKeysLeaveTheOthersAtTheirDefaults) {
+  json j = valid_scene();
+  j["solver"] = {{"chebyshev", 0.5}};
+  pec::Scene s = pec::load_scene(j, "test");
+  EXPECT_EQ(s.solver.density_scheme, pec::DensityScheme::Clamped);
+  EXPECT_DOUBLE_EQ(s.solver.chebyshev, 0.5);
+  EXPECT_DOUBLE_EQ(s.solver.relaxation, 1.0);
+  j["solver"] = {{"density_scheme", "projected"}, {"relaxation", 0.5}};
+  s = pec::load_scene(j, "test");
+  EXPECT_EQ(s.solver.density_scheme, pec::DensityScheme::Projected);
+  EXPECT_DOUBLE_EQ(s.solver.relaxation, 0.5);
+  EXPECT_DOUBLE_EQ(s.solver.warm_start_factor, 1.0);
 }
 
 TEST(SceneLoader, BoundaryVolumesOfAFlatWall) {

@@ -41,10 +41,17 @@ nlohmann::json random_scene_json() {
 }
 }  // namespace
 
-CrossState random_cross_state(unsigned seed) {
+CrossState random_cross_state(unsigned seed, bool projected) {
   CrossState c;
-  c.name = "random";
+  c.name = projected ? "random_projected" : "random";
   c.scene = load_scene(random_scene_json(), "validation:random");
+  if (projected) {
+    SolverSettings& s = c.scene.solver;
+    s.density_scheme = DensityScheme::Projected;
+    s.relaxation = 0.5;
+    s.chebyshev = 0.9;
+    s.warm_start_factor = 0.97;
+  }
   c.state = build_particles(c.scene);
   ParticleState& s = c.state;
   std::mt19937 rng(seed);

@@ -19,7 +19,9 @@ struct CrossState {
 // A jittered fluid block with random velocities in a tank with a moving paddle, plus an
 // isolated fluid particle, particles exactly on cell borders, a particle outside the domain
 // (clamped to the border cells) and a compressed cluster. Deterministic for a seed.
-CrossState random_cross_state(unsigned seed);
+// `projected`: the same state with the projected density scheme, relaxation, Chebyshev
+// acceleration and a partial warm start, so every branch of the density solve is compared.
+CrossState random_cross_state(unsigned seed, bool projected = false);
 
 // Every built-in scene at its own resolution, as `pec run` starts it.
 std::vector<CrossState> builtin_cross_states();

@@ -39,6 +39,7 @@ nlohmann::json report_json(const std::vector<CaseResult>& results, const CaseOpt
   j["backend"] = opt.backend;
   j["precision"] = precision_name(opt.precision);
   j["quick"] = opt.quick;
+  if (opt.solver.is_object()) j["solver_overrides"] = opt.solver;
   bool all = true;
   j["cases"] = nlohmann::json::array();
   for (const CaseResult& r : results) {

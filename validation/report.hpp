@@ -18,6 +18,7 @@ struct CaseOptions {
   bool quick = false;
   std::string out_dir;  // per-case outputs (stats.csv) go to out_dir/NAME; empty: none
   int threads = 0;
+  nlohmann::json solver;  // keys merged into every case scene's "solver" (validated alike)
 };
 
 struct CaseResult {

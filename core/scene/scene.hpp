@@ -73,7 +73,8 @@ struct SolverSettings {
   double xsph = 0.05;  // XSPH smoothing coefficient in [0, 1] (0: off); docs/physics.md
   DensityScheme density_scheme = DensityScheme::Clamped;
   double relaxation = 1.0;  // Jacobi relaxation omega of the density solve, (0, 1]
-  double chebyshev = 0.0;   // spectral radius estimate for Chebyshev acceleration, [0, 1); 0: off
+  double warm_start_factor = 1.0;  // the warm start is this fraction of the stored stiffness
+  double chebyshev = 0.0;  // spectral radius estimate for Chebyshev acceleration, [0, 1); 0: off
 };
 
 struct Scene {

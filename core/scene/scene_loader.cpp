@@ -174,7 +174,7 @@ Scene load_scene(const json& j, const std::string& source) {
     expect_object(o, "solver",
                   {"density_tolerance", "divergence_tolerance", "min_iterations", "max_iterations",
                    "warm_start", "divergence_solve", "xsph", "density_scheme", "relaxation",
-                   "chebyshev"});
+                   "chebyshev", "warm_start_factor"});
     SolverSettings& ss = s.solver;
     ss.density_tolerance =
         number(o, "solver", "density_tolerance", ss.density_tolerance, open_closed(0, 0.1));
@@ -192,13 +192,17 @@ Scene load_scene(const json& j, const std::string& source) {
     ss.warm_start = boolean(o, "solver", "warm_start", ss.warm_start);
     ss.divergence_solve = boolean(o, "solver", "divergence_solve", ss.divergence_solve);
     ss.xsph = number(o, "solver", "xsph", ss.xsph, closed(0, 1));
-    const std::string scheme = string(o, "solver", "density_scheme", "clamped");
+    const std::string scheme =
+        string(o, "solver", "density_scheme",
+               ss.density_scheme == DensityScheme::Projected ? "projected" : "clamped");
     if (scheme != "clamped" && scheme != "projected")
       throw SceneError("solver.density_scheme",
                        "is '" + scheme + "' (allowed: \"clamped\", \"projected\")");
     ss.density_scheme =
         scheme == "projected" ? DensityScheme::Projected : DensityScheme::Clamped;
     ss.relaxation = number(o, "solver", "relaxation", ss.relaxation, open_closed(0, 1));
+    ss.warm_start_factor =
+        number(o, "solver", "warm_start_factor", ss.warm_start_factor, closed(0, 1));
     ss.chebyshev = number(o, "solver", "chebyshev", ss.chebyshev, Range{0, 1, false, true});
   }
 

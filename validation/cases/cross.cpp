@@ -22,6 +22,7 @@ CaseResult run_cross(const CaseOptions& opt) {
   co.steps = opt.quick ? 10 : 100;
   std::vector<CrossState> states;
   states.push_back(random_cross_state(1));
+  states.push_back(random_cross_state(1, true));
   for (CrossState& c : builtin_cross_states()) states.push_back(std::move(c));
 
   auto ref = make_backend("cpu", opt.precision);

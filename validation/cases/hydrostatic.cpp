@@ -3,6 +3,7 @@
 // the fluid stays still.
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 
@@ -65,6 +66,29 @@ CaseResult run_hydrostatic(const CaseOptions& opt) {
           b += row * s.pressure[i];
         }
         const Eigen::Vector2d c = A.ldlt().solve(b);
+        // The profile by layer (mean and spread of p inside, against rho g (H - y)).
+        const int layers = static_cast<int>(std::ceil(height / dx));
+        std::vector<double> sum(layers, 0.0), sum2(layers, 0.0), count(layers, 0.0);
+        for (std::size_t i = 0; i < s.size(); ++i) {
+          if (s.kind[i] != static_cast<std::uint8_t>(Kind::Fluid)) continue;
+          const Vec3d& x = s.x[i];
+          if (x.x < h || x.x > w - h || x.z < h || x.z > w - h) continue;
+          const int k = std::clamp(static_cast<int>(x.y / dx), 0, layers - 1);
+          sum[k] += s.pressure[i];
+          sum2[k] += s.pressure[i] * s.pressure[i];
+          count[k] += 1;
+        }
+        r.details["pressure_profile"] = nlohmann::json::array();
+        for (int k = 0; k < layers; ++k) {
+          if (count[k] == 0) continue;
+          const double mean = sum[k] / count[k];
+          const double y = (k + 0.5) * dx;
+          r.details["pressure_profile"].push_back(
+              {{"y", y},
+               {"mean", mean},
+               {"std", std::sqrt(std::max(0.0, sum2[k] / count[k] - mean * mean))},
+               {"analytic", rho * g * (height - y)}});
+        }
         p_bottom = c[0];
         pressure_error = std::abs(p_bottom - rho * g * height) / (rho * g * height);
       });
