@@ -4,3 +4,6 @@ add_library(pec_cpu STATIC
   dfsph.cpp
   fluid_forces.cpp)
 target_link_libraries(pec_cpu PUBLIC pec_core OpenMP::OpenMP_CXX PRIVATE pec_warnings)
+# The reference rounds every product and sum on its own (no FMA contraction), as the CUDA
+# backend's neighbour test does (core/grid_index.hpp, within_support).
+target_compile_options(pec_cpu PRIVATE -ffp-contract=off)

@@ -151,7 +151,7 @@ void CpuBackend<Real>::build_neighbors() {
     if (!is_fluid(i)) continue;
     std::uint32_t c = 0;
     grid_.for_each_candidate(x_[i], [&](std::uint32_t j) {
-      if (j != i && norm2(x_[i] - x_[j]) < h2) ++c;
+      if (j != i && within_support(x_[i], x_[j], h2)) ++c;
     });
     nb_offset_[i + 1] = c;
   }
@@ -162,7 +162,7 @@ void CpuBackend<Real>::build_neighbors() {
     if (!is_fluid(i)) continue;
     std::uint64_t a = nb_offset_[i];
     grid_.for_each_candidate(x_[i], [&](std::uint32_t j) {
-      if (j != i && norm2(x_[i] - x_[j]) < h2) nb_index_[a++] = j;
+      if (j != i && within_support(x_[i], x_[j], h2)) nb_index_[a++] = j;
     });
     neighbor_count_[i] = static_cast<std::int32_t>(nb_offset_[i + 1] - nb_offset_[i]);
   }

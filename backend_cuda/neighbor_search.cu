@@ -50,7 +50,7 @@ __global__ void neighbor_count_kernel(Particles<Real> p, GridIndex g, const std:
   const Vec3<Real> xi = p.x[i];
   std::uint64_t c = 0;
   for_each_candidate(g, start, end, xi, [&](std::uint32_t j) {
-    if (j != i && norm2(xi - p.x[j]) < h2) ++c;
+    if (j != i && within_support(xi, p.x[j], h2)) ++c;
   });
   count[i] = c;
 }
@@ -68,7 +68,7 @@ __global__ void neighbor_fill_kernel(Particles<Real> p, GridIndex g, const std::
   const Vec3<Real> xi = p.x[i];
   std::uint64_t a = offset[i];
   for_each_candidate(g, start, end, xi, [&](std::uint32_t j) {
-    if (j != i && norm2(xi - p.x[j]) < h2) index[a++] = j;
+    if (j != i && within_support(xi, p.x[j], h2)) index[a++] = j;
   });
   p.neighbor_count[i] = static_cast<std::int32_t>(offset[i + 1] - offset[i]);
 }

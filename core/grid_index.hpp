@@ -15,6 +15,23 @@
 
 namespace pec {
 
+// |a - b|^2 < h2, rounded alike on the host and the device: nvcc would contract the sum of
+// squares into FMAs, which moves a pair at distance ~h in or out of the neighbour list on
+// one backend only. The _rn intrinsics are never contracted; the host compiles ISO C++
+// (-ffp-contract=off), so both evaluate dx*dx + dy*dy + dz*dz with the same roundings.
+template <typename T>
+PEC_HD inline bool within_support(const Vec3<T>& a, const Vec3<T>& b, T h2) {
+  const T dx = a.x - b.x, dy = a.y - b.y, dz = a.z - b.z;
+#if defined(__CUDA_ARCH__)
+  if constexpr (sizeof(T) == sizeof(float))
+    return __fadd_rn(__fadd_rn(__fmul_rn(dx, dx), __fmul_rn(dy, dy)), __fmul_rn(dz, dz)) < h2;
+  else
+    return __dadd_rn(__dadd_rn(__dmul_rn(dx, dx), __dmul_rn(dy, dy)), __dmul_rn(dz, dz)) < h2;
+#else
+  return dx * dx + dy * dy + dz * dz < h2;
+#endif
+}
+
 struct GridIndex {
   double lo[3] = {0, 0, 0};
   double inv_cell = 1;
