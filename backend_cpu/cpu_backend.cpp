@@ -84,6 +84,25 @@ void CpuBackend<Real>::upload(const ParticleState& s, const SimParams& p, double
   convert(kappa_v_, s.kappa_v);
   convert(pressure_, s.pressure);
   neighbor_count_ = s.neighbor_count;
+  convert(dilation_, s.dilation);
+  convert(damage_, s.damage);
+  handle_ = s.handle;
+  bonds_ = s.bonds;
+  convert(bond_rest_, s.bonds.rest_length);
+  convert(bond_plastic_, s.bonds.plastic);
+  convert(weighted_volume_, s.bonds.weighted_volume);
+  solid_table_.clear();
+  handle_motions_.clear();
+  for (const auto& m : p.solids) {
+    solid_table_.push_back({static_cast<Real>(m.density), static_cast<Real>(m.bulk),
+                            static_cast<Real>(m.shear), static_cast<Real>(m.critical_stretch),
+                            static_cast<Real>(m.yield_stretch), handle_motions_.size()});
+    for (const Motion& h : m.handles)
+      handle_motions_.push_back({V3(h.velocity), V3(h.axis), V3(h.center),
+                                 static_cast<Real>(h.angular_velocity), static_cast<Real>(h.start),
+                                 static_cast<Real>(std::min(h.end, 1e30))});
+  }
+  update_index_of_id();
   const std::size_t n = x_.size();
   dgamma_.assign(n, 0);
   dkappa_.assign(n, 0);
@@ -111,6 +130,24 @@ void CpuBackend<Real>::download(ParticleState& s) {
   convert(s.kappa_v, kappa_v_);
   convert(s.pressure, pressure_);
   s.neighbor_count = neighbor_count_;
+  convert(s.dilation, dilation_);
+  convert(s.damage, damage_);
+  s.handle = handle_;
+  s.bonds = bonds_;
+  convert(s.bonds.plastic, bond_plastic_);
+}
+
+template <typename Real>
+void CpuBackend<Real>::update_index_of_id() {
+  std::int64_t max_id = -1;
+  for (const std::int64_t id : id_) max_id = std::max(max_id, id);
+  index_of_id_.assign(static_cast<std::size_t>(max_id + 1), 0);
+  solids_.clear();
+  for (std::size_t i = 0; i < id_.size(); ++i) {
+    index_of_id_[static_cast<std::size_t>(id_[i])] = static_cast<std::uint32_t>(i);
+    if (kind_[i] == static_cast<std::uint8_t>(Kind::Solid))
+      solids_.push_back(static_cast<std::uint32_t>(i));
+  }
 }
 
 template <typename Real>
@@ -130,6 +167,10 @@ void CpuBackend<Real>::reorder_by_cell() {
   permute(kappa_v_, order);
   permute(pressure_, order);
   permute(neighbor_count_, order);
+  permute(dilation_, order);
+  permute(damage_, order);
+  permute(handle_, order);
+  update_index_of_id();
 }
 
 template <typename Real>

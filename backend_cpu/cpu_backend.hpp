@@ -31,6 +31,7 @@ class CpuBackend final : public Backend {
   void fluid_non_pressure(double dt) override;
   SolveInfo density_solve(double dt) override;
   void integrate(double dt, double t_new) override;
+  void solid_forces(double t, double dt) override;
 
   Reductions reduce() override;
   NonFinite find_non_finite() override;
@@ -46,6 +47,13 @@ class CpuBackend final : public Backend {
   bool is_fluid(std::size_t i) const { return kind_[i] == static_cast<std::uint8_t>(Kind::Fluid); }
   void reorder_by_cell();
   void set_boundary_kinematics(Real t);
+  void set_handle_poses(Real t);
+  void update_index_of_id();
+  // The solid substeps of solid_forces (backend_cpu/solid_forces.cpp).
+  void solid_dilation();
+  void solid_bond_update();
+  void solid_velocity_update(Real h);
+  void solid_position_update(Real h, Real t_end);
   // dgamma_i/dt = sum_j V_j (v_i - v_j) . gradW_ij for every fluid particle, into dgamma_.
   void compute_compression_rate();
   // v_i += -dt sum_j (V_j / rho0_i)(kappa_i + kappa_j) gradW_ij (walls: kappa_i alone), for
@@ -79,6 +87,20 @@ class CpuBackend final : public Backend {
   std::vector<std::int64_t> id_;
   std::vector<Real> gamma_, alpha_, kappa_, kappa_v_, pressure_;
   std::vector<std::int32_t> neighbor_count_;
+  std::vector<Real> dilation_, damage_;
+  std::vector<std::int32_t> handle_;
+
+  // peridynamic bonds, by particle id (core/state.hpp), and where each id sits now
+  Bonds bonds_;
+  std::vector<Real> bond_rest_, bond_plastic_, weighted_volume_;
+  std::vector<std::uint32_t> index_of_id_;
+  std::vector<std::uint32_t> solids_;  // positions of the solid particles (after a reorder)
+  struct SolidTable {
+    Real density, bulk, shear, critical_stretch, yield_stretch;
+    std::size_t first_handle;
+  };
+  std::vector<SolidTable> solid_table_;
+  std::vector<RigidMotion<Real>> handle_motions_;
 
   // scratch
   std::vector<Real> dgamma_, dkappa_, dkappa_total_, kappa_prev_;

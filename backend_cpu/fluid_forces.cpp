@@ -35,7 +35,10 @@ void CpuBackend<Real>::fluid_non_pressure(double dt_d) {
         if (mu > 0) force += viscous_pair_force(mu, vol_i, vol_j, r, v_[i] - v_[j], gw, h_);
         smooth += xsph_pair_term(mass_[i], mass_[j], Real(0.5) * (vol_i + vol_j), v_[j] - v_[i], w);
       } else {
-        const Real mu = wall_mu_[material_[j]];
+        // Solids are walls to the fluid here (no friction yet); walls have their own.
+        const Real mu = kind_[j] == static_cast<std::uint8_t>(Kind::Boundary)
+                            ? wall_mu_[material_[j]]
+                            : Real(0);
         if (mu > 0) force += viscous_pair_force(mu, vol_i, volume_[j], r, v_[i] - v_[j], gw, h_);
         smooth += xsph_wall_term(volume_[j], v_[j] - v_[i], w);
       }

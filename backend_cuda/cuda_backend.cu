@@ -157,6 +157,10 @@ Particles<Real> CudaBackend<Real>::particles() {
 template <typename Real>
 void CudaBackend<Real>::upload(const ParticleState& s, const SimParams& p, double time) {
   pass_ = "upload";
+  if (s.count(Kind::Solid) > 0)
+    throw std::invalid_argument(
+        "--backend cuda: the CUDA backend has no solid (peridynamic) passes yet; run scenes "
+        "with solids on --backend cpu");
   params_ = p;
   h_ = static_cast<Real>(p.support_radius);
   free_surface_threshold_ = free_surface_neighbor_threshold(p.support_radius / p.spacing);

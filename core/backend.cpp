@@ -1,8 +1,23 @@
 #include "core/backend.hpp"
 
+#include <algorithm>
+#include <stdexcept>
+
+#include "core/physics/peridynamics.hpp"
+
 namespace pec {
 
 const char* precision_name(Precision p) { return p == Precision::Float ? "float" : "double"; }
+
+void Backend::solid_forces(double, double) {
+  throw std::invalid_argument("the " + name() + " backend has no solid passes yet");
+}
+
+double SimParams::solid_substep() const {
+  double c = 0;
+  for (const SolidMaterial& m : solids) c = std::max(c, p_wave_speed(m.bulk, m.shear, m.density));
+  return c > 0 ? solid_cfl * spacing / c : 0.0;
+}
 
 SimParams SimParams::from_scene(const Scene& s) {
   SimParams p;
@@ -15,6 +30,13 @@ SimParams SimParams::from_scene(const Scene& s) {
   p.solver = s.solver;
   for (const pec::FluidBody& f : s.fluids) p.fluids.push_back({f.density, f.viscosity});
   for (const pec::BoundaryBody& b : s.boundaries) p.boundaries.push_back({b.viscosity, b.motion});
+  for (const pec::SolidBody& b : s.solids) {
+    SolidMaterial m{b.density, bulk_modulus(b.young, b.poisson), shear_modulus(b.young, b.poisson),
+                    b.critical_stretch, b.yield_stretch, {}};
+    for (const SolidHandle& h : b.handles) m.handles.push_back(h.motion);
+    p.solids.push_back(m);
+  }
+  p.solid_cfl = s.solid_cfl;
   return p;
 }
 

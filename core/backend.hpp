@@ -26,6 +26,13 @@ struct SimParams {
     double viscosity;  // fluid-wall friction mu [Pa s]
     Motion motion;
   };
+  struct SolidMaterial {
+    double density;           // [kg/m^3]
+    double bulk, shear;       // K, mu [Pa] from E and nu
+    double critical_stretch;  // inf: no fracture
+    double yield_stretch;     // inf: elastic
+    std::vector<Motion> handles;
+  };
   double spacing = 0;
   double support_radius = 0;
   Vec3d gravity;
@@ -34,6 +41,11 @@ struct SimParams {
   SolverSettings solver;
   std::vector<FluidMaterial> fluids;
   std::vector<BoundaryBody> boundaries;
+  std::vector<SolidMaterial> solids;
+  double solid_cfl = 0.4;
+
+  // The explicit solid substep: solid_cfl * spacing / (fastest P-wave speed); 0 if no solid.
+  double solid_substep() const;
 
   static SimParams from_scene(const Scene& s);
 };
@@ -90,6 +102,10 @@ class Backend {
   virtual SolveInfo density_solve(double dt) = 0;
   // x += v dt for fluid; kinematic boundaries moved to their scripted pose at t_new.
   virtual void integrate(double dt, double t_new) = 0;
+  // Peridynamic solid from t to t + dt (Eq. 9, 14): dilation, plasticity and bond breaking,
+  // forces, gravity and the solid's own symplectic Euler updates, in substeps of at most
+  // SimParams::solid_substep(); handles follow their scripts. Backends without solids throw.
+  virtual void solid_forces(double t, double dt);
 
   virtual Reductions reduce() = 0;
   virtual NonFinite find_non_finite() = 0;

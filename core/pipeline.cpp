@@ -7,16 +7,26 @@ namespace pec {
 
 Pipeline::Pipeline(Backend& backend, const Scene& scene) : backend_(backend) {
   Backend& b = backend_;
-  passes_.push_back({"build_neighbors", [&b](double, double, StepInfo&) { b.build_neighbors(); }});
-  passes_.push_back({"compute_density", [&b](double, double, StepInfo&) { b.compute_density(); }});
-  if (scene.solver.divergence_solve)
-    passes_.push_back({"divergence_solve", [&b](double, double dt, StepInfo& s) {
-                         s.divergence = b.divergence_solve(dt);
+  // A scene without fluid (a solid alone) needs neither the neighbour search nor DFSPH: the
+  // solid's bonds are built once.
+  if (!scene.fluids.empty()) {
+    passes_.push_back(
+        {"build_neighbors", [&b](double, double, StepInfo&) { b.build_neighbors(); }});
+    passes_.push_back(
+        {"compute_density", [&b](double, double, StepInfo&) { b.compute_density(); }});
+    if (scene.solver.divergence_solve)
+      passes_.push_back({"divergence_solve", [&b](double, double dt, StepInfo& s) {
+                           s.divergence = b.divergence_solve(dt);
+                         }});
+    passes_.push_back(
+        {"fluid_non_pressure", [&b](double, double dt, StepInfo&) { b.fluid_non_pressure(dt); }});
+    passes_.push_back({"density_solve", [&b](double, double dt, StepInfo& s) {
+                         s.density = b.density_solve(dt);
                        }});
-  passes_.push_back(
-      {"fluid_non_pressure", [&b](double, double dt, StepInfo&) { b.fluid_non_pressure(dt); }});
-  passes_.push_back(
-      {"density_solve", [&b](double, double dt, StepInfo& s) { s.density = b.density_solve(dt); }});
+  }
+  if (!scene.solids.empty())
+    passes_.push_back(
+        {"solid_forces", [&b](double t, double dt, StepInfo&) { b.solid_forces(t, dt); }});
   passes_.push_back(
       {"integrate", [&b](double t, double dt, StepInfo&) { b.integrate(dt, t + dt); }});
   for (const Pass& p : passes_) timers_.push_back({p.name, 0.0, 0});

@@ -19,6 +19,9 @@ void ParticleState::resize(std::size_t n) {
   kappa_v.resize(n, 0.0);
   pressure.resize(n, 0.0);
   neighbor_count.resize(n, 0);
+  dilation.resize(n, 0.0);
+  damage.resize(n, 0.0);
+  handle.resize(n, -1);
 }
 
 std::size_t ParticleState::count(Kind k) const {
@@ -56,6 +59,9 @@ std::vector<FieldView> ParticleState::fields() const {
       {"kappa_v", T::Float64, 1, kappa_v.data()},
       {"pressure", T::Float64, 1, pressure.data()},
       {"neighbor_count", T::Int32, 1, neighbor_count.data()},
+      {"dilation", T::Float64, 1, dilation.data()},
+      {"damage", T::Float64, 1, damage.data()},
+      {"handle", T::Int32, 1, handle.data()},
   };
 }
 

@@ -12,7 +12,21 @@
 
 namespace pec {
 
-enum class Kind : std::uint8_t { Fluid = 0, Boundary = 1 };
+enum class Kind : std::uint8_t { Fluid = 0, Boundary = 1, Solid = 2 };
+
+// Peridynamic bonds of solid particles, built once in the rest configuration (CSR). Indexed
+// by particle *id* (not position), so reordering particles never moves them: the bonds of
+// the particle with id k are [offset[k], offset[k+1]), each naming its partner's id.
+struct Bonds {
+  std::vector<std::uint64_t> offset;    // size max_id + 2 (or empty: no solid)
+  std::vector<std::int64_t> partner;    // partner id
+  std::vector<std::uint64_t> reverse;   // index of the bond partner -> this particle
+  std::vector<double> rest_length;      // |x_q - x_p| at rest [m]
+  std::vector<std::uint8_t> broken;     // 1 once its stretch passed the critical stretch
+  std::vector<double> plastic;          // plastic extension e^p [m]
+  std::vector<double> weighted_volume;  // m_p = sum_q omega x^2 V_q, by id [m^5]
+  std::size_t size() const { return partner.size(); }
+};
 
 // A named per-particle array, for writers and comparisons that treat every field alike.
 struct FieldView {
@@ -40,6 +54,12 @@ struct ParticleState {
   std::vector<double> kappa_v;   // divergence-solve stiffness [Pa], kept for warm start
   std::vector<double> pressure;  // p = kappa * gamma^2 [Pa]
   std::vector<std::int32_t> neighbor_count;
+
+  // peridynamic solid (zero for other kinds)
+  std::vector<double> dilation;      // theta_p, Eq. (14) [-]
+  std::vector<double> damage;        // broken fraction of the particle's bonds [-]
+  std::vector<std::int32_t> handle;  // index into the scene's handles of its body, -1: none
+  Bonds bonds;
 
   std::size_t size() const { return x.size(); }
   void resize(std::size_t n);

@@ -71,7 +71,7 @@ TEST(CrossCompare, CpuAgainstItselfWithAnotherParticleOrderAgreesToRounding) {
   o.rounds = 2;
   o.steps = 3;
   const CrossResult r = pec::validation::cross_compare(ref, test, c.scene, c.state, o);
-  EXPECT_EQ(r.passes.size(), 2 * 6 * 13u);  // position and the 12 fields besides id
+  EXPECT_EQ(r.passes.size(), 2 * 6 * 16u);  // position and the 15 fields besides id
   expect_within(r.passes, 1e-12, "cpu/cpu");
   ASSERT_EQ(r.growth.size(), 3u);
   EXPECT_LE(r.growth.back().v_rel_l2, 1e-12);

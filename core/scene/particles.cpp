@@ -107,6 +107,62 @@ void compute_boundary_volumes(ParticleState& s, double support_radius, double sp
   }
 }
 
+void build_bonds(ParticleState& s, double support_radius) {
+  const std::size_t n = s.size();
+  std::vector<Vec3d> pts;
+  std::vector<std::size_t> index;
+  std::int64_t max_id = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    max_id = std::max(max_id, s.id[i]);
+    if (s.kind[i] == static_cast<std::uint8_t>(Kind::Solid)) {
+      pts.push_back(s.x_rest[i]);
+      index.push_back(i);
+    }
+  }
+  std::vector<std::size_t> pos_of_id(static_cast<std::size_t>(max_id) + 1, n);
+  for (std::size_t i = 0; i < n; ++i) pos_of_id[static_cast<std::size_t>(s.id[i])] = i;
+  const SetupGrid grid(pts, support_radius);
+  // Partners of each solid particle (same body, within h at rest), sorted by id.
+  std::vector<std::vector<std::int64_t>> partners(static_cast<std::size_t>(max_id) + 1);
+#pragma omp parallel for schedule(dynamic, 256)
+  for (std::int64_t a = 0; a < static_cast<std::int64_t>(pts.size()); ++a) {
+    const std::size_t i = index[a];
+    auto& list = partners[static_cast<std::size_t>(s.id[i])];
+    grid.for_each_near(pts[a], support_radius, [&](std::size_t b) {
+      const std::size_t j = index[b];
+      if (j != i && s.material[j] == s.material[i]) list.push_back(s.id[j]);
+    });
+    std::sort(list.begin(), list.end());
+  }
+  Bonds& bd = s.bonds;
+  bd = Bonds();
+  bd.offset.assign(partners.size() + 1, 0);
+  for (std::size_t k = 0; k < partners.size(); ++k)
+    bd.offset[k + 1] = bd.offset[k] + partners[k].size();
+  const std::size_t nb = bd.offset.back();
+  bd.partner.resize(nb);
+  bd.reverse.resize(nb);
+  bd.rest_length.resize(nb);
+  bd.broken.assign(nb, 0);
+  bd.plastic.assign(nb, 0.0);
+  bd.weighted_volume.assign(partners.size(), 0.0);
+  for (std::size_t k = 0; k < partners.size(); ++k) {
+    double m = 0;
+    for (std::size_t a = 0; a < partners[k].size(); ++a) {
+      const std::size_t e = bd.offset[k] + a;
+      const std::int64_t q = partners[k][a];
+      bd.partner[e] = q;
+      const auto& back = partners[static_cast<std::size_t>(q)];
+      const auto it = std::lower_bound(back.begin(), back.end(), static_cast<std::int64_t>(k));
+      bd.reverse[e] = bd.offset[static_cast<std::size_t>(q)] + (it - back.begin());
+      const double x = norm(s.x_rest[pos_of_id[static_cast<std::size_t>(q)]] - s.x_rest[pos_of_id[k]]);
+      bd.rest_length[e] = x;
+      m += (support_radius / x) * x * x * s.rest_volume[pos_of_id[static_cast<std::size_t>(q)]];
+    }
+    bd.weighted_volume[k] = m;
+  }
+}
+
 ParticleState build_particles(const Scene& scene, SamplingReport* report) {
   SamplingReport rep;
   const double dx = scene.spacing;
@@ -132,7 +188,29 @@ ParticleState build_particles(const Scene& scene, SamplingReport* report) {
     rep.boundary_counts.push_back(kept);
   }
 
-  const SetupGrid wall_grid(wall, dx);
+  // Solid bodies, sampled like fluid; fluid that overlaps a wall or a solid is removed.
+  std::vector<Vec3d> solid;
+  std::vector<std::int32_t> solid_body;
+  for (std::size_t b = 0; b < scene.solids.size(); ++b) {
+    const SolidBody& body = scene.solids[b];
+    expect_sampleable(body.shape, 0, "solids", b, dx);
+    const auto pts = sample_volume(body.shape, dx);
+    expect_samples(pts, "solids", b, dx);
+    std::size_t kept = 0;
+    for (const Vec3d& p : pts) {
+      if (!in_domain(scene, p)) {
+        ++rep.removed_outside;
+        continue;
+      }
+      solid.push_back(p);
+      solid_body.push_back(static_cast<std::int32_t>(b));
+      ++kept;
+    }
+    rep.solid_counts.push_back(kept);
+  }
+  std::vector<Vec3d> obstacles = wall;
+  obstacles.insert(obstacles.end(), solid.begin(), solid.end());
+  const SetupGrid wall_grid(obstacles, dx);
   ParticleState s;
   for (std::size_t f = 0; f < scene.fluids.size(); ++f) {
     const FluidBody& body = scene.fluids[f];
@@ -157,14 +235,23 @@ ParticleState build_particles(const Scene& scene, SamplingReport* report) {
     }
     rep.fluid_counts.push_back(kept);
   }
+  for (std::size_t i = 0; i < solid.size(); ++i) {
+    const SolidBody& body = scene.solids[solid_body[i]];
+    s.push_back(solid[i], body.velocity, body.density * volume, volume, Kind::Solid, solid_body[i]);
+    for (std::size_t k = 0; k < body.handles.size(); ++k)
+      if (signed_distance(body.handles[k].region, solid[i]) <= 0.0)
+        s.handle.back() = static_cast<std::int32_t>(k);
+  }
   if (s.size() == 0)
-    throw SceneError("domain",
-                     "excludes every fluid particle (domain min/max must contain the fluid "
-                     "bodies, and the fluid must not lie entirely inside a wall)");
+    throw SceneError("domain", std::string("excludes every fluid ") +
+                                   (scene.solids.empty() ? "" : "and solid ") +
+                                   "particle (domain min/max must contain the bodies, and the "
+                                   "fluid must not lie entirely inside a wall)");
 
   for (std::size_t i = 0; i < wall.size(); ++i)
     s.push_back(wall[i], Vec3d(), 0.0, 0.0, Kind::Boundary, wall_body[i]);
   compute_boundary_volumes(s, scene.support_radius(), dx);
+  if (!solid.empty()) build_bonds(s, scene.support_radius());
   if (report) *report = rep;
   return s;
 }

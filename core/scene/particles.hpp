@@ -14,6 +14,7 @@ namespace pec {
 struct SamplingReport {
   std::vector<std::size_t> fluid_counts;     // per fluid body, after cropping and overlap removal
   std::vector<std::size_t> boundary_counts;  // per boundary body, after cropping
+  std::vector<std::size_t> solid_counts;     // per solid body, after cropping
   std::size_t removed_outside = 0;           // particles outside the domain
   std::size_t removed_overlap = 0;           // fluid particles closer than spacing/2 to a wall
 };
@@ -21,6 +22,11 @@ struct SamplingReport {
 // Throws SceneError for a body whose shape samples no particle at the scene's spacing, and
 // for a domain that excludes every fluid particle.
 ParticleState build_particles(const Scene& scene, SamplingReport* report = nullptr);
+
+// Peridynamic bonds between solid particles of the same body closer than the support radius
+// in the rest configuration, with their reverse bonds, rest lengths and each particle's
+// weighted volume (core/physics/peridynamics.hpp). Called by build_particles.
+void build_bonds(ParticleState& s, double support_radius);
 
 // V_b = min(spacing^3, 1 / sum_{b'} W_bb') over the boundary particles of the same body
 // (Akinci et al. 2012, Eq. 4 divided by rho_0). Akinci's volume alone over-weights the layer

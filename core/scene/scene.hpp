@@ -48,6 +48,28 @@ struct BoundaryBody {
   Motion motion;
 };
 
+// A region of a solid body whose particles follow a scripted motion (the paper lifts a
+// cracker, twists a sponge).
+struct SolidHandle {
+  Shape region;
+  Motion motion;
+};
+
+// An elasto-plastic peridynamic solid (docs/physics.md, "Solid").
+struct SolidBody {
+  std::string name;
+  Shape shape;
+  double density = 1000;  // [kg/m^3]
+  double young = 1e5;     // Young's modulus E [Pa]
+  double poisson = 0.25;  // Poisson's ratio nu in (-1, 0.5)
+  // A bond breaks when its stretch |y|/|x| - 1 exceeds this (inf: never).
+  double critical_stretch = std::numeric_limits<double>::infinity();
+  // A bond flows plastically when its deviatoric stretch exceeds this (inf: elastic).
+  double yield_stretch = std::numeric_limits<double>::infinity();
+  Vec3d velocity;  // initial velocity [m/s]
+  std::vector<SolidHandle> handles;
+};
+
 struct TimeSettings {
   double end = 1.0;        // simulated time [s]
   double frame_dt = 0.04;  // time between frames [s]
@@ -89,6 +111,9 @@ struct Scene {
   SolverSettings solver;
   std::vector<FluidBody> fluids;
   std::vector<BoundaryBody> boundaries;
+  std::vector<SolidBody> solids;
+  // Explicit solid substeps keep dt_solid <= solid_cfl * spacing / c_p (P-wave speed).
+  double solid_cfl = 0.4;
 
   double support_radius() const { return support_factor * spacing; }
 };

@@ -121,7 +121,7 @@ const json& array_at(const json& j, const std::string& path, const char* key, bo
 Scene load_scene(const json& j, const std::string& source) {
   expect_object(j, "",
                 {"name", "description", "spacing", "support_factor", "gravity", "domain",
-                 "max_speed", "time", "solver", "fluids", "boundaries"});
+                 "max_speed", "time", "solver", "fluids", "boundaries", "solids", "solid_cfl"});
   Scene s;
   s.source = source;
   s.name = string(j, "", "name", std::filesystem::path(source).stem().string());
@@ -206,8 +206,9 @@ Scene load_scene(const json& j, const std::string& source) {
     ss.chebyshev = number(o, "solver", "chebyshev", ss.chebyshev, Range{0, 1, false, true});
   }
 
-  const json& fluids = array_at(j, "", "fluids", true);
-  if (fluids.empty()) throw SceneError("fluids", "needs at least one fluid body");
+  const json& fluids = array_at(j, "", "fluids", !j.contains("solids"));
+  if (fluids.empty() && !j.contains("solids"))
+    throw SceneError("fluids", "needs at least one fluid body (or a solid body in \"solids\")");
   for (std::size_t i = 0; i < fluids.size(); ++i) {
     const std::string p = index_path("fluids", i);
     const json& f = fluids[i];
@@ -239,6 +240,44 @@ Scene load_scene(const json& j, const std::string& source) {
     if (o.contains("motion")) b.motion = parse_motion(o.at("motion"), key_path(p, "motion"));
     s.boundaries.push_back(b);
   }
+
+  const json& solids = array_at(j, "", "solids", false);
+  for (std::size_t i = 0; i < solids.size(); ++i) {
+    const std::string p = index_path("solids", i);
+    const json& o = solids[i];
+    expect_object(o, p,
+                  {"name", "shape", "density", "young", "poisson", "critical_stretch",
+                   "yield_stretch", "velocity", "handles"});
+    SolidBody b;
+    b.name = string(o, p, "name", "solid" + std::to_string(i));
+    b.density = number(o, p, "density", b.density, positive());
+    b.young = number(o, p, "young", b.young, positive());
+    b.poisson = number(o, p, "poisson", b.poisson, open(-1, 0.5));
+    b.critical_stretch = number(o, p, "critical_stretch", b.critical_stretch, positive());
+    b.yield_stretch = number(o, p, "yield_stretch", b.yield_stretch, positive());
+    b.velocity = vec3(o, p, "velocity", Vec3d());
+    require_key(o, p, "shape");
+    b.shape = parse_shape(o.at("shape"), key_path(p, "shape"));
+    if (is_container(b.shape.type))
+      throw SceneError(key_path(p, "shape.type"),
+                       "a solid body needs a solid shape (box, sphere, cylinder, torus, capsule)");
+    const json& handles = array_at(o, p, "handles", false);
+    for (std::size_t k = 0; k < handles.size(); ++k) {
+      const std::string hp = index_path(key_path(p, "handles"), k);
+      const json& h = handles[k];
+      expect_object(h, hp, {"region", "motion"});
+      SolidHandle hd;
+      require_key(h, hp, "region");
+      hd.region = parse_shape(h.at("region"), key_path(hp, "region"));
+      if (is_container(hd.region.type))
+        throw SceneError(key_path(hp, "region.type"), "a handle region needs a solid shape");
+      require_key(h, hp, "motion");
+      hd.motion = parse_motion(h.at("motion"), key_path(hp, "motion"));
+      b.handles.push_back(hd);
+    }
+    s.solids.push_back(b);
+  }
+  if (j.contains("solid_cfl")) s.solid_cfl = number(j, "", "solid_cfl", s.solid_cfl, open_closed(0, 1));
   return s;
 }
 

@@ -1,0 +1,130 @@
+// The peridynamic solid (seed Eq. 9 and 14): dilation, per-bond plasticity and fracture,
+// bond forces, gravity, and the solid's own symplectic Euler substeps. Formulas:
+// core/physics/peridynamics.hpp; choices and the derivation of K and mu: docs/physics.md.
+// Bonds are stored by particle id, so each loop maps a bond's partner id to its position.
+
+#include <algorithm>
+#include <cmath>
+
+#include "backend_cpu/cpu_backend.hpp"
+#include "core/physics/peridynamics.hpp"
+
+namespace pec::cpu {
+
+template <typename Real>
+void CpuBackend<Real>::solid_dilation() {
+  const std::int64_t ns = static_cast<std::int64_t>(solids_.size());
+#pragma omp parallel for schedule(static)
+  for (std::int64_t a = 0; a < ns; ++a) {
+    const std::uint32_t i = solids_[a];
+    const std::size_t id = static_cast<std::size_t>(id_[i]);
+    Real sum = 0;
+    for (std::uint64_t e = bonds_.offset[id]; e < bonds_.offset[id + 1]; ++e) {
+      if (bonds_.broken[e]) continue;
+      const std::uint32_t q = index_of_id_[static_cast<std::size_t>(bonds_.partner[e])];
+      sum += pd_dilation_term(h_, bond_rest_[e], norm(x_[q] - x_[i]), volume_[q]);
+    }
+    const Real m = weighted_volume_[id];
+    dilation_[i] = m > 0 ? Real(3) / m * sum : Real(0);
+  }
+}
+
+// Fracture at the critical stretch, then the plastic return mapping, on each particle's own
+// bonds (the reverse bond gets the same decision from the same lengths).
+template <typename Real>
+void CpuBackend<Real>::solid_bond_update() {
+  const std::int64_t ns = static_cast<std::int64_t>(solids_.size());
+#pragma omp parallel for schedule(static)
+  for (std::int64_t a = 0; a < ns; ++a) {
+    const std::uint32_t i = solids_[a];
+    const SolidTable& mat = solid_table_[material_[i]];
+    const std::size_t id = static_cast<std::size_t>(id_[i]);
+    std::uint64_t broken = 0;
+    for (std::uint64_t e = bonds_.offset[id]; e < bonds_.offset[id + 1]; ++e) {
+      if (!bonds_.broken[e]) {
+        const std::uint32_t q = index_of_id_[static_cast<std::size_t>(bonds_.partner[e])];
+        const Real x = bond_rest_[e], y = norm(x_[q] - x_[i]);
+        if (y / x - Real(1) > mat.critical_stretch)
+          bonds_.broken[e] = 1;
+        else if (std::isfinite(mat.yield_stretch))
+          bond_plastic_[e] = pd_plastic_update(dilation_[i], x, y, bond_plastic_[e],
+                                               mat.yield_stretch);
+      }
+      broken += bonds_.broken[e];
+    }
+    const std::uint64_t total = bonds_.offset[id + 1] - bonds_.offset[id];
+    damage_[i] = total ? static_cast<Real>(broken) / static_cast<Real>(total) : Real(0);
+  }
+}
+
+template <typename Real>
+void CpuBackend<Real>::solid_velocity_update(Real h) {
+  const V3 g(params_.gravity);
+  const std::int64_t ns = static_cast<std::int64_t>(solids_.size());
+#pragma omp parallel for schedule(static)
+  for (std::int64_t a = 0; a < ns; ++a) {
+    const std::uint32_t i = solids_[a];
+    if (handle_[i] >= 0) continue;
+    const SolidTable& mi = solid_table_[material_[i]];
+    const std::size_t id = static_cast<std::size_t>(id_[i]);
+    V3 f;
+    for (std::uint64_t e = bonds_.offset[id]; e < bonds_.offset[id + 1]; ++e) {
+      if (bonds_.broken[e]) continue;
+      const std::size_t qid = static_cast<std::size_t>(bonds_.partner[e]);
+      const std::uint32_t q = index_of_id_[qid];
+      const SolidTable& mq = solid_table_[material_[q]];
+      const V3 r = x_[q] - x_[i];
+      const Real y = norm(r), x = bond_rest_[e];
+      if (!(y > 0)) continue;
+      const Real t_iq = pd_force_state(mi.bulk, mi.shear, weighted_volume_[id], dilation_[i], h_,
+                                       x, y, bond_plastic_[e]);
+      const Real t_qi = pd_force_state(mq.bulk, mq.shear, weighted_volume_[qid], dilation_[q], h_,
+                                       x, y, bond_plastic_[bonds_.reverse[e]]);
+      f += ((t_iq + t_qi) * volume_[q] / y) * r;
+    }
+    const Real rho = mass_[i] / volume_[i];
+    v_[i] += h * (f / rho + g);
+  }
+}
+
+template <typename Real>
+void CpuBackend<Real>::solid_position_update(Real h, Real t_end) {
+  const std::int64_t ns = static_cast<std::int64_t>(solids_.size());
+#pragma omp parallel for schedule(static)
+  for (std::int64_t a = 0; a < ns; ++a) {
+    const std::uint32_t i = solids_[a];
+    if (handle_[i] >= 0) {
+      const std::size_t k = solid_table_[material_[i]].first_handle + handle_[i];
+      rigid_motion_pose(handle_motions_[k], x_rest_[i], t_end, x_[i], v_[i]);
+    } else {
+      x_[i] += h * v_[i];
+    }
+  }
+}
+
+template <typename Real>
+void CpuBackend<Real>::solid_forces(double t, double dt) {
+  if (solids_.empty()) return;
+  const double step = params_.solid_substep();
+  const int n = std::max(1, static_cast<int>(std::ceil(dt / step - 1e-9)));
+  const Real h = static_cast<Real>(dt / n);
+  for (int k = 0; k < n; ++k) {
+    solid_dilation();
+    solid_bond_update();
+    solid_velocity_update(h);
+    solid_position_update(h, static_cast<Real>(t + (k + 1) * (dt / n)));
+  }
+  solid_dilation();  // the dilation written out belongs to the final positions
+}
+
+#define PEC_INSTANTIATE(R)                                        \
+  template void CpuBackend<R>::solid_dilation();                  \
+  template void CpuBackend<R>::solid_bond_update();               \
+  template void CpuBackend<R>::solid_velocity_update(R);          \
+  template void CpuBackend<R>::solid_position_update(R, R);       \
+  template void CpuBackend<R>::solid_forces(double, double);
+PEC_INSTANTIATE(float)
+PEC_INSTANTIATE(double)
+#undef PEC_INSTANTIATE
+
+}  // namespace pec::cpu

@@ -1,0 +1,62 @@
+#pragma once
+// Ordinary state-based peridynamics, the linear peridynamic solid (LPS) of Silling et al.
+// (2007) with per-bond plasticity and fracture: the elastic force of the seed paper's Eq. (9)
+// (Chen et al. 2018; Madenci & Oterkus 2014) in the form whose constants follow directly
+// from the bulk and shear moduli. For a bond p -> q with rest vector xi = x0_q - x0_p,
+// x = |xi|, deformed length y, extension e = y - x, influence omega = h / x (the paper's w):
+//   m_p     = sum_q omega x^2 V_q                                  weighted volume
+//   theta_p = (3 / m_p) sum_q omega x e V_q                        dilation, Eq. (14)
+//   e^d     = e - theta_p x / 3                                     deviatoric extension
+//   t_pq    = (3 K theta_p / m_p) omega x + (15 mu / m_p) omega (e^d - e^p)     Eq. (9)
+//   f_p     = sum_q (t_pq + t_qp) M_pq V_q,  M_pq = (x_q - x_p) / y              [N/m^3]
+// Each pair's force is equal, opposite and along the bond: linear and angular momentum are
+// conserved exactly. docs/physics.md ("Solid") derives K, mu from E, nu and maps Eq. (9).
+
+#include "core/math.hpp"
+
+namespace pec {
+
+// Bulk and shear moduli from Young's modulus and Poisson's ratio.
+inline double bulk_modulus(double young, double poisson) {
+  return young / (3.0 * (1.0 - 2.0 * poisson));
+}
+inline double shear_modulus(double young, double poisson) {
+  return young / (2.0 * (1.0 + poisson));
+}
+// P-wave speed sqrt((K + 4 mu / 3) / rho): the fastest signal the explicit solid carries.
+inline double p_wave_speed(double bulk, double shear, double density) {
+  return std::sqrt((bulk + 4.0 * shear / 3.0) / density);
+}
+
+template <typename T>
+PEC_HD inline T pd_influence(T h, T x) {
+  return h / x;
+}
+
+// One bond's contribution to theta_p (before the factor 3 / m_p).
+template <typename T>
+PEC_HD inline T pd_dilation_term(T h, T x, T y, T volume_q) {
+  return pd_influence(h, x) * x * (y - x) * volume_q;
+}
+
+// Scalar force state t_pq of Eq. (9).
+template <typename T>
+PEC_HD inline T pd_force_state(T bulk, T shear, T m_p, T theta_p, T h, T x, T y, T plastic) {
+  const T w = pd_influence(h, x);
+  const T ed = (y - x) - theta_p * x / T(3);
+  return (T(3) * bulk * theta_p / m_p) * w * x + (T(15) * shear / m_p) * w * (ed - plastic);
+}
+
+// Per-bond plasticity: the elastic part of the deviatoric extension is held within
+// +-yield_stretch * x; beyond it the bond flows (return mapping on e^p).
+template <typename T>
+PEC_HD inline T pd_plastic_update(T theta_p, T x, T y, T plastic, T yield_stretch) {
+  const T ed = (y - x) - theta_p * x / T(3);
+  const T limit = yield_stretch * x;
+  const T elastic = ed - plastic;
+  if (elastic > limit) return ed - limit;
+  if (elastic < -limit) return ed + limit;
+  return plastic;
+}
+
+}  // namespace pec
