@@ -91,12 +91,14 @@ void CpuBackend<Real>::upload(const ParticleState& s, const SimParams& p, double
   convert(bond_rest_, s.bonds.rest_length);
   convert(bond_plastic_, s.bonds.plastic);
   convert(weighted_volume_, s.bonds.weighted_volume);
+  convert(shear_factor_, s.bonds.shear_factor);
   solid_table_.clear();
   handle_motions_.clear();
   for (const auto& m : p.solids) {
     solid_table_.push_back({static_cast<Real>(m.density), static_cast<Real>(m.bulk),
                             static_cast<Real>(m.shear), static_cast<Real>(m.critical_stretch),
-                            static_cast<Real>(m.yield_stretch), handle_motions_.size()});
+                            static_cast<Real>(m.yield_stretch), static_cast<Real>(m.horizon),
+                            handle_motions_.size()});
     for (const Motion& h : m.handles)
       handle_motions_.push_back({V3(h.velocity), V3(h.axis), V3(h.center),
                                  static_cast<Real>(h.angular_velocity), static_cast<Real>(h.start),

@@ -92,11 +92,11 @@ class CpuBackend final : public Backend {
 
   // peridynamic bonds, by particle id (core/state.hpp), and where each id sits now
   Bonds bonds_;
-  std::vector<Real> bond_rest_, bond_plastic_, weighted_volume_;
+  std::vector<Real> bond_rest_, bond_plastic_, weighted_volume_, shear_factor_;
   std::vector<std::uint32_t> index_of_id_;
   std::vector<std::uint32_t> solids_;  // positions of the solid particles (after a reorder)
   struct SolidTable {
-    Real density, bulk, shear, critical_stretch, yield_stretch;
+    Real density, bulk, shear, critical_stretch, yield_stretch, horizon;
     std::size_t first_handle;
   };
   std::vector<SolidTable> solid_table_;

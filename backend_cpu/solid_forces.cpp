@@ -18,11 +18,12 @@ void CpuBackend<Real>::solid_dilation() {
   for (std::int64_t a = 0; a < ns; ++a) {
     const std::uint32_t i = solids_[a];
     const std::size_t id = static_cast<std::size_t>(id_[i]);
+    const Real delta = solid_table_[material_[i]].horizon;
     Real sum = 0;
     for (std::uint64_t e = bonds_.offset[id]; e < bonds_.offset[id + 1]; ++e) {
       if (bonds_.broken[e]) continue;
       const std::uint32_t q = index_of_id_[static_cast<std::size_t>(bonds_.partner[e])];
-      sum += pd_dilation_term(h_, bond_rest_[e], norm(x_[q] - x_[i]), volume_[q]);
+      sum += pd_dilation_term(delta, bond_rest_[e], norm(x_[q] - x_[i]), volume_[q]);
     }
     const Real m = weighted_volume_[id];
     dilation_[i] = m > 0 ? Real(3) / m * sum : Real(0);
@@ -76,10 +77,11 @@ void CpuBackend<Real>::solid_velocity_update(Real h) {
       const V3 r = x_[q] - x_[i];
       const Real y = norm(r), x = bond_rest_[e];
       if (!(y > 0)) continue;
-      const Real t_iq = pd_force_state(mi.bulk, mi.shear, weighted_volume_[id], dilation_[i], h_,
-                                       x, y, bond_plastic_[e]);
-      const Real t_qi = pd_force_state(mq.bulk, mq.shear, weighted_volume_[qid], dilation_[q], h_,
-                                       x, y, bond_plastic_[bonds_.reverse[e]]);
+      const Real t_iq = pd_force_state(mi.bulk, mi.shear, weighted_volume_[id], shear_factor_[id],
+                                       dilation_[i], mi.horizon, x, y, bond_plastic_[e]);
+      const Real t_qi = pd_force_state(mq.bulk, mq.shear, weighted_volume_[qid],
+                                       shear_factor_[qid], dilation_[q], mq.horizon, x, y,
+                                       bond_plastic_[bonds_.reverse[e]]);
       f += ((t_iq + t_qi) * volume_[q] / y) * r;
     }
     const Real rho = mass_[i] / volume_[i];

@@ -31,6 +31,7 @@ struct SimParams {
     double bulk, shear;       // K, mu [Pa] from E and nu
     double critical_stretch;  // inf: no fracture
     double yield_stretch;     // inf: elastic
+    double horizon;           // bond horizon delta [m]
     std::vector<Motion> handles;
   };
   double spacing = 0;

@@ -6,7 +6,8 @@ add_library(pec_validation STATIC
   cases/cross.cpp
   cases/run_case.cpp
   cases/hydrostatic.cpp
-  cases/dam_break.cpp)
+  cases/dam_break.cpp
+  cases/solid.cpp)
 target_link_libraries(pec_validation
   PUBLIC pec_core pec_cpu pec_cuda Eigen3::Eigen
   PRIVATE pec_warnings)

@@ -11,8 +11,17 @@ void CaseResult::bound(const std::string& metric, double value, double max) {
   limits[metric] = max;
 }
 
+void CaseResult::bound_below(const std::string& metric, double value, double min) {
+  metrics[metric] = value;
+  minimums[metric] = min;
+}
+
 void CaseResult::decide() {
   passed = true;
+  for (const auto& [k, lo] : minimums) {
+    const auto it = metrics.find(k);
+    if (it == metrics.end() || !std::isfinite(it->second) || !(it->second >= lo)) passed = false;
+  }
   for (const auto& [k, lim] : limits) {
     const auto it = metrics.find(k);
     if (it == metrics.end() || !std::isfinite(it->second) || !(it->second < lim)) passed = false;
@@ -27,6 +36,18 @@ const std::vector<CaseInfo>& cases() {
       {"dam_break",
        "collapse of a water column of width a, height 2a: front against Martin & Moyce (1952)",
        run_dam_break, true, ""},
+      {"elastic_bar",
+       "a bar hanging under its own weight: mean tip extension against rho g L^2 / (2 E)",
+       run_elastic_bar, true, ""},
+      {"wave_speed",
+       "the same bar's fundamental period against 4 L / sqrt(E / rho) (thin-bar wave speed)",
+       run_wave_speed, true, ""},
+      {"solid_momentum",
+       "a free spinning solid in zero gravity: linear and angular momentum drift",
+       run_solid_momentum, true, ""},
+      {"fracture",
+       "a bar pulled by two handles: intact below the critical stretch, in pieces above",
+       run_fracture, true, ""},
       {"cross",
        "CUDA against the CPU reference, pass by pass and over whole steps (needs a GPU)",
        run_cross, false, "cuda"},
@@ -51,6 +72,7 @@ nlohmann::json report_json(const std::vector<CaseResult>& results, const CaseOpt
       c["metrics"][k] = std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
     c["limits"] = nlohmann::json::object();
     for (const auto& [k, v] : r.limits) c["limits"][k] = {{"max", v}};
+    for (const auto& [k, v] : r.minimums) c["limits"][k] = {{"min", v}};
     c["wall_s"] = r.wall_s;
     if (!r.note.empty()) c["note"] = r.note;
     if (!r.details.is_null()) c["details"] = r.details;

@@ -26,13 +26,16 @@ struct CaseResult {
   bool passed = false;
   std::map<std::string, double> metrics;
   std::map<std::string, double> limits;  // metric -> upper bound (metric must be below it)
+  std::map<std::string, double> minimums;  // metric -> lower bound (metric must reach it)
   std::string note;                      // what was run, or why it failed to run
   double wall_s = 0;
   nlohmann::json details;  // per-case series (e.g. the dam-break front)
 
   // Records a metric with an upper bound.
   void bound(const std::string& metric, double value, double max);
-  // passed = every bounded metric is finite and below its limit.
+  // Records a metric with a lower bound (metric >= min).
+  void bound_below(const std::string& metric, double value, double min);
+  // passed = every bounded metric is finite and below its limit (at least its minimum).
   void decide();
 };
 

@@ -12,6 +12,8 @@
 // Each pair's force is equal, opposite and along the bond: linear and angular momentum are
 // conserved exactly. docs/physics.md ("Solid") derives K, mu from E, nu and maps Eq. (9).
 
+#include <cmath>
+
 #include "core/math.hpp"
 
 namespace pec {
@@ -39,12 +41,49 @@ PEC_HD inline T pd_dilation_term(T h, T x, T y, T volume_q) {
   return pd_influence(h, x) * x * (y - x) * volume_q;
 }
 
-// Scalar force state t_pq of Eq. (9).
+// Scalar force state t_pq of Eq. (9); c_p is the particle's shear factor (below).
 template <typename T>
-PEC_HD inline T pd_force_state(T bulk, T shear, T m_p, T theta_p, T h, T x, T y, T plastic) {
+PEC_HD inline T pd_force_state(T bulk, T shear, T m_p, T c_p, T theta_p, T h, T x, T y,
+                               T plastic) {
   const T w = pd_influence(h, x);
   const T ed = (y - x) - theta_p * x / T(3);
-  return (T(3) * bulk * theta_p / m_p) * w * x + (T(15) * shear / m_p) * w * (ed - plastic);
+  return (T(3) * bulk * theta_p / m_p) * w * x +
+         (T(15) * shear * c_p / m_p) * w * (ed - plastic);
+}
+
+// The constant 15 mu / m of the deviatoric term is the continuum sphere's; a truncated bond
+// set (a surface) has other angular moments. c_p makes the deviatoric strain energy of p
+// right on average over every direction: summed over an orthonormal basis E_k of the
+// traceless strains (E:E = 1), the energy (15 mu c_p / 2 m_p) sum_q omega (e^d)^2 V_q must be
+// mu sum_k E_k:E_k = 5 mu, so c_p = 2 m_p / (3 S), S = sum_k sum_q omega (e^d_q(E_k))^2 V_q.
+// In the continuum and in a full lattice neighbourhood c_p = 1. `bonds` holds the rest
+// bond vectors x0_q - x0_p with V_q.
+template <typename T, typename Bonds>
+inline T pd_shear_factor(T h, T m_p, const Bonds& bonds) {
+  const T r2 = T(1) / std::sqrt(T(2)), r6 = T(1) / std::sqrt(T(6));
+  const T basis[5][3][3] = {{{0, r2, 0}, {r2, 0, 0}, {0, 0, 0}},
+                            {{0, 0, 0}, {0, 0, r2}, {0, r2, 0}},
+                            {{0, 0, r2}, {0, 0, 0}, {r2, 0, 0}},
+                            {{r2, 0, 0}, {0, -r2, 0}, {0, 0, 0}},
+                            {{r6, 0, 0}, {0, r6, 0}, {0, 0, -2 * r6}}};
+  T sum = 0;
+  for (const auto& E : basis) {
+    auto extension = [&](const Vec3<T>& xi) {
+      T e = 0;
+      for (int a = 0; a < 3; ++a)
+        for (int b = 0; b < 3; ++b) e += xi[a] * E[a][b] * xi[b];
+      return e / norm(xi);
+    };
+    T theta = 0;
+    for (const auto& [xi, vol] : bonds) theta += pd_dilation_term(h, norm(xi), norm(xi) + extension(xi), vol);
+    theta *= T(3) / m_p;
+    for (const auto& [xi, vol] : bonds) {
+      const T x = norm(xi);
+      const T ed = extension(xi) - theta * x / T(3);
+      sum += pd_influence(h, x) * ed * ed * vol;
+    }
+  }
+  return sum > 0 ? T(2) * m_p / (T(3) * sum) : T(1);
 }
 
 // Per-bond plasticity: the elastic part of the deviatoric extension is held within

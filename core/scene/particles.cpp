@@ -7,6 +7,7 @@
 #include <unordered_map>
 
 #include "core/kernels.hpp"
+#include "core/physics/peridynamics.hpp"
 #include "core/scene/json_reader.hpp"
 
 namespace pec {
@@ -107,7 +108,8 @@ void compute_boundary_volumes(ParticleState& s, double support_radius, double sp
   }
 }
 
-void build_bonds(ParticleState& s, double support_radius) {
+void build_bonds(ParticleState& s, const std::vector<double>& horizons) {
+  const double support_radius = *std::max_element(horizons.begin(), horizons.end());
   const std::size_t n = s.size();
   std::vector<Vec3d> pts;
   std::vector<std::size_t> index;
@@ -121,14 +123,18 @@ void build_bonds(ParticleState& s, double support_radius) {
   }
   std::vector<std::size_t> pos_of_id(static_cast<std::size_t>(max_id) + 1, n);
   for (std::size_t i = 0; i < n; ++i) pos_of_id[static_cast<std::size_t>(s.id[i])] = i;
-  const SetupGrid grid(pts, support_radius);
-  // Partners of each solid particle (same body, within h at rest), sorted by id.
+  // Lattice neighbours at exactly the horizon are bonds too, by a relative tolerance: decided
+  // by rounding they would make some particles stiffer than others.
+  const double horizon = support_radius * (1.0 + 1e-6);
+  const SetupGrid grid(pts, horizon);
+  // Partners of each solid particle (same body, within the horizon at rest), sorted by id.
   std::vector<std::vector<std::int64_t>> partners(static_cast<std::size_t>(max_id) + 1);
 #pragma omp parallel for schedule(dynamic, 256)
   for (std::int64_t a = 0; a < static_cast<std::int64_t>(pts.size()); ++a) {
     const std::size_t i = index[a];
     auto& list = partners[static_cast<std::size_t>(s.id[i])];
-    grid.for_each_near(pts[a], support_radius, [&](std::size_t b) {
+    const double delta = horizons[s.material[i]] * (1.0 + 1e-6);
+    grid.for_each_near(pts[a], delta, [&](std::size_t b) {
       const std::size_t j = index[b];
       if (j != i && s.material[j] == s.material[i]) list.push_back(s.id[j]);
     });
@@ -146,7 +152,13 @@ void build_bonds(ParticleState& s, double support_radius) {
   bd.broken.assign(nb, 0);
   bd.plastic.assign(nb, 0.0);
   bd.weighted_volume.assign(partners.size(), 0.0);
+  bd.shear_factor.assign(partners.size(), 1.0);
+  std::vector<double> delta_of_id(partners.size(), 0.0);
+  for (std::size_t i = 0; i < n; ++i)
+    if (s.kind[i] == static_cast<std::uint8_t>(Kind::Solid))
+      delta_of_id[static_cast<std::size_t>(s.id[i])] = horizons[s.material[i]];
   for (std::size_t k = 0; k < partners.size(); ++k) {
+    const double delta = delta_of_id[k];
     double m = 0;
     for (std::size_t a = 0; a < partners[k].size(); ++a) {
       const std::size_t e = bd.offset[k] + a;
@@ -157,9 +169,15 @@ void build_bonds(ParticleState& s, double support_radius) {
       bd.reverse[e] = bd.offset[static_cast<std::size_t>(q)] + (it - back.begin());
       const double x = norm(s.x_rest[pos_of_id[static_cast<std::size_t>(q)]] - s.x_rest[pos_of_id[k]]);
       bd.rest_length[e] = x;
-      m += (support_radius / x) * x * x * s.rest_volume[pos_of_id[static_cast<std::size_t>(q)]];
+      m += pd_influence(delta, x) * x * x * s.rest_volume[pos_of_id[static_cast<std::size_t>(q)]];
     }
     bd.weighted_volume[k] = m;
+    std::vector<std::pair<Vec3d, double>> xi;
+    for (const std::int64_t q : partners[k]) {
+      const std::size_t jq = pos_of_id[static_cast<std::size_t>(q)];
+      xi.emplace_back(s.x_rest[jq] - s.x_rest[pos_of_id[k]], s.rest_volume[jq]);
+    }
+    if (!xi.empty()) bd.shear_factor[k] = pd_shear_factor(delta, m, xi);
   }
 }
 
@@ -251,7 +269,11 @@ ParticleState build_particles(const Scene& scene, SamplingReport* report) {
   for (std::size_t i = 0; i < wall.size(); ++i)
     s.push_back(wall[i], Vec3d(), 0.0, 0.0, Kind::Boundary, wall_body[i]);
   compute_boundary_volumes(s, scene.support_radius(), dx);
-  if (!solid.empty()) build_bonds(s, scene.support_radius());
+  if (!solid.empty()) {
+    std::vector<double> horizons;
+    for (const SolidBody& b : scene.solids) horizons.push_back(b.horizon * dx);
+    build_bonds(s, horizons);
+  }
   if (report) *report = rep;
   return s;
 }

@@ -67,6 +67,9 @@ struct SolidBody {
   // A bond flows plastically when its deviatoric stretch exceeds this (inf: elastic).
   double yield_stretch = std::numeric_limits<double>::infinity();
   Vec3d velocity;  // initial velocity [m/s]
+  // Bond horizon delta in spacings: bonds reach delta, the influence is delta / |xi|. 2.5
+  // makes the lattice's response isotropic (docs/physics.md, "Solid").
+  double horizon = 2.5;
   std::vector<SolidHandle> handles;
 };
 

@@ -19,6 +19,13 @@ double cross_limit(Precision p);
 // Loads the scene (through the same validation as a scene file), samples it, runs it and
 // calls on_frame for every frame; writes NAME/stats.csv under opt.out_dir when it is set.
 RunTotals run_case_scene(const nlohmann::json& scene_json, const std::string& name,
-                         const CaseOptions& opt, const Simulation::FrameCallback& on_frame);
+                         const CaseOptions& opt, const Simulation::FrameCallback& on_frame,
+                         const std::function<void(ParticleState&)>& prepare = {});
+
+// Peridynamic solid cases (validation/cases/solid.cpp).
+CaseResult run_elastic_bar(const CaseOptions& opt);
+CaseResult run_wave_speed(const CaseOptions& opt);
+CaseResult run_solid_momentum(const CaseOptions& opt);
+CaseResult run_fracture(const CaseOptions& opt);
 
 }  // namespace pec::validation

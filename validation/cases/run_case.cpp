@@ -9,12 +9,14 @@
 namespace pec::validation {
 
 RunTotals run_case_scene(const nlohmann::json& scene_json, const std::string& name,
-                         const CaseOptions& opt, const Simulation::FrameCallback& on_frame) {
+                         const CaseOptions& opt, const Simulation::FrameCallback& on_frame,
+                         const std::function<void(ParticleState&)>& prepare) {
   nlohmann::json j = scene_json;
   if (opt.solver.is_object())
     for (const auto& [k, v] : opt.solver.items()) j["solver"][k] = v;
   const Scene scene = load_scene(j, "validation:" + name);
-  const ParticleState initial = build_particles(scene);
+  ParticleState initial = build_particles(scene);
+  if (prepare) prepare(initial);
   auto backend = make_backend(opt.backend, opt.precision);
   Simulation sim(scene, *backend, initial);
   std::unique_ptr<StatsCsv> stats;

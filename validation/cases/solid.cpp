@@ -1,0 +1,330 @@
+// Validation of the peridynamic solid: the moduli it reproduces (elastic_bar, wave_speed),
+// what it conserves (solid_momentum) and when it breaks (fracture). No fluid in these scenes.
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <numeric>
+#include <vector>
+
+#include "validation/cases/cases.hpp"
+
+namespace pec::validation {
+
+namespace {
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+bool is_solid(const ParticleState& s, std::size_t i) {
+  return s.kind[i] == static_cast<std::uint8_t>(Kind::Solid);
+}
+
+// A bar of square section w x w and length L along y, hanging from a handle that holds its
+// top two layers still, in gravity; E = 1e5 Pa, nu = 0.25, rho = 1000 kg/m^3.
+constexpr double kBarL = 0.2, kBarW = 0.04, kBarE = 1e5, kBarNu = 0.25, kBarRho = 1000;
+
+nlohmann::json hanging_bar_scene(double dx, double t_end, double frame_dt) {
+  return {
+      {"name", "hanging_bar"},
+      {"spacing", dx},
+      {"domain", {{"min", {-0.1, -0.1, -0.1}}, {"max", {0.14, 0.3, 0.14}}}},
+      {"time", {{"end", t_end}, {"frame_dt", frame_dt}, {"dt_max", frame_dt}}},
+      {"solids",
+       {{{"name", "bar"},
+         {"density", kBarRho},
+         {"young", kBarE},
+         {"poisson", kBarNu},
+         {"shape", {{"type", "box"}, {"min", {0, 0, 0}}, {"max", {kBarW, kBarL, kBarW}}}},
+         {"handles",
+          {{{"region",
+             {{"type", "box"},
+              {"min", {-1, kBarL - 2 * dx, -1}},
+              {"max", {1, kBarL + 1, 1}}}},
+            {"motion", {{"velocity", {0, 0, 0}}}}}}}}}},
+  };
+}
+
+struct BarRun {
+  double free_length = 0;
+  std::vector<double> t, tip;  // downward displacement of the bottom layer [m]
+  // Gauge: the layers nearest 0.2 and 0.6 of the free length above the tip, away from the
+  // clamp (which holds the section's lateral contraction) and from the free end.
+  double gauge_lo = 0, gauge_hi = 0;
+  std::vector<double> gauge;  // stretch of the gauge section, u(lo) - u(hi) [m]
+  double wall_s = 0;
+};
+
+// Release from rest: the tip oscillates about the static extension (the time mean of an
+// undamped step response is its static value) with the fixed-free period 4 L / c.
+BarRun run_hanging_bar(double dx, const CaseOptions& opt, const std::string& name) {
+  const auto t0 = std::chrono::steady_clock::now();
+  BarRun r;
+  r.free_length = kBarL - 2 * dx;
+  const double c = std::sqrt(kBarE / kBarRho);
+  const double period = 4 * r.free_length / c;
+  const double frame_dt = period / 80;
+  const double t_end = 6 * period;
+  // Layer centres sit at (k + 1/2) dx.
+  auto layer_at = [&](double y) { return (std::floor(y / dx) + 0.5) * dx; };
+  r.gauge_lo = layer_at(0.2 * r.free_length);
+  r.gauge_hi = layer_at(0.6 * r.free_length);
+  run_case_scene(hanging_bar_scene(dx, t_end, frame_dt), name, opt,
+                 [&](const ParticleState& s, const FrameInfo& f) {
+                   double sum[3] = {0, 0, 0};
+                   int n[3] = {0, 0, 0};
+                   const double at[3] = {0.5 * dx, r.gauge_lo, r.gauge_hi};
+                   for (std::size_t i = 0; i < s.size(); ++i) {
+                     if (!is_solid(s, i)) continue;
+                     for (int k = 0; k < 3; ++k)
+                       if (std::abs(s.x_rest[i].y - at[k]) < 0.25 * dx) {
+                         sum[k] += s.x_rest[i].y - s.x[i].y;
+                         ++n[k];
+                       }
+                   }
+                   r.t.push_back(f.time);
+                   r.tip.push_back(n[0] ? sum[0] / n[0] : NAN);
+                   r.gauge.push_back(n[1] && n[2] ? sum[1] / n[1] - sum[2] / n[2] : NAN);
+                 });
+  r.wall_s = seconds_since(t0);
+  return r;
+}
+
+// The period of the fundamental mode from the upward crossings of the tip's mean (linear
+// interpolation between frames), and the time mean of `signal` over those whole periods.
+void analyse(const BarRun& r, const std::vector<double>& signal, double& mean, double& period) {
+  const std::size_t n = r.tip.size();
+  const double tip_mean = std::accumulate(r.tip.begin(), r.tip.end(), 0.0) / static_cast<double>(n);
+  std::vector<double> up;
+  for (std::size_t k = 1; k < n; ++k)
+    if (r.tip[k - 1] < tip_mean && r.tip[k] >= tip_mean)
+      up.push_back(r.t[k - 1] + (tip_mean - r.tip[k - 1]) / (r.tip[k] - r.tip[k - 1]) *
+                                    (r.t[k] - r.t[k - 1]));
+  period = up.size() >= 2 ? (up.back() - up.front()) / static_cast<double>(up.size() - 1) : NAN;
+  mean = NAN;
+  if (up.size() < 2) return;
+  double s = 0, w = 0;
+  for (std::size_t k = 1; k < n; ++k)
+    if (r.t[k] > up.front() && r.t[k] <= up.back()) {
+      const double dt = r.t[k] - r.t[k - 1];
+      s += 0.5 * (signal[k] + signal[k - 1]) * dt;
+      w += dt;
+    }
+  mean = s / w;
+}
+
+nlohmann::json series(const BarRun& r) {
+  return {{"t", r.t},
+          {"tip_extension", r.tip},
+          {"gauge_extension", r.gauge},
+          {"free_length", r.free_length}};
+}
+
+}  // namespace
+
+CaseResult run_elastic_bar(const CaseOptions& opt) {
+  const auto t0 = std::chrono::steady_clock::now();
+  CaseResult res;
+  res.name = "elastic_bar";
+  const std::vector<double> spacings =
+      opt.quick ? std::vector<double>{0.01, 0.005} : std::vector<double>{0.01, 0.005, 0.0025};
+  std::vector<double> errors;
+  for (const double dx : spacings) {
+    const BarRun r = run_hanging_bar(dx, opt, "elastic_bar_" + std::to_string(errors.size()));
+    double mean = NAN, period = NAN, tip = NAN;
+    analyse(r, r.gauge, mean, period);
+    analyse(r, r.tip, tip, period);
+    // Under its own weight the stress at height s above the tip is rho g s: the gauge
+    // section stretches by rho g (s_hi^2 - s_lo^2) / (2 E).
+    const double exact =
+        kBarRho * 9.81 * (r.gauge_hi * r.gauge_hi - r.gauge_lo * r.gauge_lo) / (2 * kBarE);
+    const double tip_exact = kBarRho * 9.81 * r.free_length * r.free_length / (2 * kBarE);
+    errors.push_back(std::abs(mean - exact) / exact);
+    res.details["runs"].push_back({{"spacing", dx},
+                                   {"gauge_extension", mean},
+                                   {"analytic", exact},
+                                   {"error", errors.back()},
+                                   {"tip_extension", tip},
+                                   {"tip_analytic", tip_exact},
+                                   {"series", series(r)}});
+  }
+  res.bound("extension_error", errors.back(), 0.10);
+  res.metrics["extension_error_coarse"] = errors.front();
+  // A finer lattice must not be worse (ratio < 1 means convergence).
+  res.bound("refinement_ratio", errors.back() / errors.front(), 1.0);
+  res.note = "E = 1e5 Pa, nu = 0.25, L = 0.2 m, section 0.04 m, gauge 0.2-0.6 of the free "
+             "length above the tip; the finest spacing is bounded";
+  res.wall_s = seconds_since(t0);
+  res.decide();
+  return res;
+}
+
+CaseResult run_wave_speed(const CaseOptions& opt) {
+  const auto t0 = std::chrono::steady_clock::now();
+  CaseResult res;
+  res.name = "wave_speed";
+  const double dx = opt.quick ? 0.005 : 0.0025;
+  const BarRun r = run_hanging_bar(dx, opt, "wave_speed");
+  double mean = NAN, period = NAN;
+  analyse(r, r.tip, mean, period);
+  const double c = 4 * r.free_length / period;
+  const double exact = std::sqrt(kBarE / kBarRho);
+  res.bound("wave_speed_error", std::abs(c - exact) / exact, 0.10);
+  res.metrics["wave_speed"] = c;
+  res.metrics["analytic_wave_speed"] = exact;
+  res.metrics["period"] = period;
+  res.metrics["spacing"] = dx;
+  res.details["series"] = series(r);
+  res.wall_s = seconds_since(t0);
+  res.decide();
+  return res;
+}
+
+CaseResult run_solid_momentum(const CaseOptions& opt) {
+  const auto t0 = std::chrono::steady_clock::now();
+  CaseResult res;
+  res.name = "solid_momentum";
+  const double dx = 0.01, omega = 2.0;
+  const int steps = 1000;
+  const Vec3d c(0.05, 0.05, 0.05);
+  nlohmann::json scene = {
+      {"name", "spinning_block"},
+      {"spacing", dx},
+      {"gravity", {0, 0, 0}},
+      {"domain", {{"min", {-0.5, -0.5, -0.5}}, {"max", {0.6, 0.6, 0.6}}}},
+      {"time", {{"end", 1.0}, {"frame_dt", 1e-3}, {"dt", 1e-3}}},
+      {"solids",
+       {{{"name", "block"},
+         {"density", 1000},
+         {"young", 1e5},
+         {"poisson", 0.3},
+         {"shape", {{"type", "box"}, {"min", {0, 0, 0}}, {"max", {0.1, 0.06, 0.08}}}}}}},
+  };
+  // Spin about an axis off every symmetry axis, plus a drift, so nothing cancels by symmetry.
+  const Vec3d axis = Vec3d(1, 2, 3) / std::sqrt(14.0);
+  const Vec3d drift(0.05, -0.02, 0.01);
+  Vec3d p0, L0;
+  double p_scale = 0, max_p_drift = 0, max_L_drift = 0;
+  int frames = 0;
+  Vec3d prev_p;
+  auto momenta = [&](const ParticleState& s, Vec3d& p, Vec3d& L, Vec3d& com) {
+    double m = 0;
+    p = L = com = Vec3d();
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      p += s.mass[i] * s.v[i];
+      com += s.mass[i] * s.x[i];
+      m += s.mass[i];
+    }
+    com = com / m;
+    for (std::size_t i = 0; i < s.size(); ++i) L += s.mass[i] * cross(s.x[i] - com, s.v[i]);
+  };
+  CaseOptions o = opt;
+  run_case_scene(
+      scene, res.name, o,
+      [&](const ParticleState& s, const FrameInfo& f) {
+        Vec3d p, L, com;
+        momenta(s, p, L, com);
+        if (f.frame == 0) {
+          p0 = prev_p = p;
+          L0 = L;
+          double ke = 0;
+          for (std::size_t i = 0; i < s.size(); ++i) ke += s.mass[i] * norm(s.v[i]);
+          p_scale = ke;  // sum m |v|: the momentum scale round-off acts on
+        } else {
+          max_p_drift = std::max(max_p_drift, norm(p - prev_p) / p_scale);
+          max_L_drift = std::max(max_L_drift, norm(L - L0) / norm(L0));
+          prev_p = p;
+        }
+        ++frames;
+      },
+      [&](ParticleState& s) {
+        for (std::size_t i = 0; i < s.size(); ++i) s.v[i] = drift + omega * cross(axis, s.x[i] - c);
+      });
+  (void)steps;
+  res.bound("linear_momentum_drift_per_step", max_p_drift, 1e-10);
+  res.bound("angular_momentum_drift", max_L_drift, 0.01);
+  res.metrics["steps"] = frames - 1;
+  res.note = "1000 steps of 1 ms, spin 2 rad/s about (1,2,3)/sqrt(14), E = 1e5 Pa";
+  res.wall_s = seconds_since(t0);
+  res.decide();
+  return res;
+}
+
+namespace {
+
+// Connected pieces of the solid over its intact bonds (union-find on ids).
+int count_pieces(const ParticleState& s) {
+  const Bonds& b = s.bonds;
+  std::vector<std::int64_t> parent(b.weighted_volume.size());
+  std::iota(parent.begin(), parent.end(), 0);
+  auto find = [&](std::int64_t a) {
+    while (parent[a] != a) a = parent[a] = parent[parent[a]];
+    return a;
+  };
+  for (std::size_t k = 0; k + 1 < b.offset.size(); ++k)
+    for (std::uint64_t e = b.offset[k]; e < b.offset[k + 1]; ++e)
+      if (!b.broken[e]) parent[find(static_cast<std::int64_t>(k))] = find(b.partner[e]);
+  int pieces = 0;
+  for (std::size_t i = 0; i < s.size(); ++i)
+    if (is_solid(s, i) && find(s.id[i]) == s.id[i]) ++pieces;
+  return pieces;
+}
+
+// A bar of length L along x, its end layers held by two handles that move apart at speed u
+// each for time T: the mean strain reaches 2 u T / L.
+nlohmann::json pulled_bar_scene(double dx, double strain, double critical) {
+  const double L = 0.2, w = 0.04, pull_time = 0.2;
+  const double u = strain * (L - 4 * dx) / (2 * pull_time);
+  auto handle = [&](double x0, double x1, double vx) {
+    return nlohmann::json{
+        {"region", {{"type", "box"}, {"min", {x0, -1, -1}}, {"max", {x1, 1, 1}}}},
+        {"motion", {{"velocity", {vx, 0, 0}}, {"start", 0.0}, {"end", pull_time}}}};
+  };
+  return {
+      {"name", "pulled_bar"},
+      {"spacing", dx},
+      {"gravity", {0, 0, 0}},
+      {"domain", {{"min", {-0.3, -0.2, -0.2}}, {"max", {0.5, 0.25, 0.25}}}},
+      {"time", {{"end", pull_time + 0.1}, {"frame_dt", 0.05}, {"dt_max", 2e-3}}},
+      {"solids",
+       {{{"name", "bar"},
+         {"density", 1000},
+         {"young", 1e5},
+         {"poisson", 0.25},
+         {"critical_stretch", critical},
+         {"shape", {{"type", "box"}, {"min", {0, 0, 0}}, {"max", {L, w, w}}}},
+         {"handles", {handle(-1, 2 * dx, -u), handle(L - 2 * dx, 1, u)}}}}},
+  };
+}
+
+}  // namespace
+
+CaseResult run_fracture(const CaseOptions& opt) {
+  const auto t0 = std::chrono::steady_clock::now();
+  CaseResult res;
+  res.name = "fracture";
+  const double dx = opt.quick ? 0.01 : 0.005, critical = 0.05;
+  int pieces_below = 0, pieces_above = 0;
+  double broken_below = 0;
+  run_case_scene(pulled_bar_scene(dx, 0.5 * critical, critical), "fracture_below", opt,
+                 [&](const ParticleState& s, const FrameInfo& f) {
+                   if (f.frame != f.frames_total - 1) return;
+                   pieces_below = count_pieces(s);
+                   broken_below = static_cast<double>(
+                       std::count(s.bonds.broken.begin(), s.bonds.broken.end(), 1));
+                 });
+  run_case_scene(pulled_bar_scene(dx, 2.0 * critical, critical), "fracture_above", opt,
+                 [&](const ParticleState& s, const FrameInfo& f) {
+                   if (f.frame == f.frames_total - 1) pieces_above = count_pieces(s);
+                 });
+  res.bound("broken_bonds_below", broken_below, 0.5);
+  res.bound("pieces_below", pieces_below, 1.5);
+  res.bound_below("pieces", pieces_above, 2);
+  res.note = "critical stretch 0.05; pulled to a mean strain of 0.025 (below) and 0.1 (above)";
+  res.wall_s = seconds_since(t0);
+  res.decide();
+  return res;
+}
+
+}  // namespace pec::validation
