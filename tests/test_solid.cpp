@@ -1,0 +1,138 @@
+// The peridynamic solid of the CPU reference against hand values and exact properties.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "backend_cpu/cpu_backend.hpp"
+#include "core/physics/peridynamics.hpp"
+#include "core/scene/particles.hpp"
+#include "core/scene/scene_loader.hpp"
+#include "validation/cases/cases.hpp"
+
+namespace {
+
+using pec::Vec3d;
+
+pec::Scene block_scene(double dx, int n, nlohmann::json extra = nlohmann::json::object()) {
+  nlohmann::json solid = {{"name", "block"},
+                          {"density", 1000},
+                          {"young", 1e5},
+                          {"poisson", 0.25},
+                          {"shape",
+                           {{"type", "box"}, {"min", {0, 0, 0}}, {"max", {n * dx, n * dx, n * dx}}}}};
+  for (const auto& [k, v] : extra.items()) solid[k] = v;
+  nlohmann::json j = {{"spacing", dx},
+                      {"gravity", {0, 0, 0}},
+                      {"domain", {{"min", {-1, -1, -1}}, {"max", {1, 1, 1}}}},
+                      {"time", {{"end", 0.01}, {"frame_dt", 0.01}}},
+                      {"solids", {solid}}};
+  return pec::load_scene(j, "test");
+}
+
+TEST(Peridynamics, ModuliFromYoungAndPoissonByHand) {
+  EXPECT_NEAR(pec::bulk_modulus(1e5, 0.25), 1e5 / 1.5, 1e-9);
+  EXPECT_NEAR(pec::shear_modulus(1e5, 0.25), 4e4, 1e-9);
+  EXPECT_NEAR(pec::p_wave_speed(1e5 / 1.5, 4e4, 1000.0), std::sqrt((1e5 / 1.5 + 4e4 * 4 / 3) / 1e3),
+              1e-12);
+}
+
+TEST(Peridynamics, BondsOfALatticeAreSymmetricWithEightyPartnersInside) {
+  const double dx = 0.01;
+  const pec::Scene sc = block_scene(dx, 9);
+  const pec::ParticleState s = pec::build_particles(sc);
+  const pec::Bonds& b = s.bonds;
+  std::size_t max_bonds = 0;
+  for (std::size_t k = 0; k + 1 < b.offset.size(); ++k) {
+    max_bonds = std::max<std::size_t>(max_bonds, b.offset[k + 1] - b.offset[k]);
+    for (std::uint64_t e = b.offset[k]; e < b.offset[k + 1]; ++e) {
+      // the reverse bond points back, with the same rest length
+      EXPECT_EQ(b.partner[b.reverse[e]], static_cast<std::int64_t>(k));
+      EXPECT_DOUBLE_EQ(b.rest_length[b.reverse[e]], b.rest_length[e]);
+      EXPECT_LE(b.rest_length[e], 2.5 * dx * (1 + 1e-6));
+    }
+  }
+  // i^2 + j^2 + k^2 <= 6.25 on the unit lattice, the ties at the horizon included: 80.
+  EXPECT_EQ(max_bonds, 80u);
+  // A full neighbourhood needs no deviatoric factor (docs/physics.md).
+  double c_min = 10, c_max = 0;
+  for (std::size_t k = 0; k + 1 < b.offset.size(); ++k)
+    if (b.offset[k + 1] - b.offset[k] == 80) {
+      c_min = std::min(c_min, b.shear_factor[k]);
+      c_max = std::max(c_max, b.shear_factor[k]);
+    }
+  EXPECT_NEAR(c_min, 1.0, 1e-12);
+  EXPECT_NEAR(c_max, 1.0, 1e-12);
+}
+
+TEST(Peridynamics, UniformExpansionGivesDilationThreeEpsilonEverywhereAndNoForceInside) {
+  const double dx = 0.01, eps = 1e-3;
+  const pec::Scene sc = block_scene(dx, 12);
+  pec::ParticleState s = pec::build_particles(sc);
+  for (auto& x : s.x) x = x * (1 + eps);  // about the origin; x_rest stays
+  pec::cpu::CpuBackend<double> b;
+  b.upload(s, pec::SimParams::from_scene(sc));
+  b.solid_forces(0.0, 1e-7);  // one tiny substep: forces act, positions barely move
+  pec::ParticleState out;
+  b.download(out);
+  // theta = (3/m) sum omega x e V with e = eps x: exactly 3 eps for any bond set.
+  for (std::size_t i = 0; i < out.size(); ++i) EXPECT_NEAR(out.dilation[i], 3 * eps, 1e-9);
+  // A uniform stress has no divergence: a particle whose neighbours' neighbourhoods are all
+  // complete (4 spacings from every face) feels no force; a corner particle does (it springs
+  // back), which is the check that forces act at all.
+  double v_inside = 1, v_corner = 0;
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    if (norm(out.x_rest[i] - Vec3d(5.5, 5.5, 5.5) * dx) < 1e-9) v_inside = norm(out.v[i]);
+    if (norm(out.x_rest[i] - Vec3d(0.5, 0.5, 0.5) * dx) < 1e-9) v_corner = norm(out.v[i]);
+  }
+  EXPECT_LT(v_inside, 1e-12);
+  EXPECT_GT(v_corner, 1e-6);
+}
+
+TEST(Peridynamics, ForceStateAndPlasticityByHand) {
+  // t = (3 K theta / m) w x + (15 mu c / m) w (e^d - e^p), w = delta / x
+  const double K = 2.0, mu = 3.0, m = 5.0, c = 1.0, theta = 0.1, delta = 2.0, x = 1.0, y = 1.2;
+  const double ed = 0.2 - theta / 3;
+  EXPECT_NEAR(pec::pd_force_state(K, mu, m, c, theta, delta, x, y, 0.0),
+              3 * K * theta / m * 2 + 15 * mu / m * 2 * ed, 1e-14);
+  // yield 0.05: the elastic deviatoric part is held at +-0.05 x
+  EXPECT_NEAR(pec::pd_plastic_update(theta, x, y, 0.0, 0.05), ed - 0.05, 1e-14);
+  EXPECT_NEAR(pec::pd_plastic_update(theta, x, y, ed - 0.01, 0.05), ed - 0.01, 1e-14);
+  EXPECT_NEAR(pec::pd_plastic_update(theta, x, 0.7, 0.0, 0.05), (-0.3 - theta / 3) + 0.05, 1e-14);
+}
+
+TEST(Peridynamics, HandlesFollowTheirScript) {
+  const double dx = 0.01;
+  const pec::Scene sc = block_scene(
+      dx, 4,
+      {{"handles",
+        {{{"region", {{"type", "box"}, {"min", {-1, -1, -1}}, {"max", {1, 0.02, 1}}}},
+          {"motion", {{"velocity", {0, 0, 0.5}}}}}}}});
+  pec::ParticleState s = pec::build_particles(sc);
+  std::size_t held = 0;
+  for (const int h : s.handle) held += h == 0;
+  EXPECT_EQ(held, 2u * 16u);  // the two bottom layers of the 4 x 4 x 4 block
+  pec::cpu::CpuBackend<double> b;
+  b.upload(s, pec::SimParams::from_scene(sc));
+  b.solid_forces(0.0, 0.01);
+  pec::ParticleState out;
+  b.download(out);
+  for (std::size_t i = 0; i < out.size(); ++i)
+    if (out.handle[i] == 0) {
+      EXPECT_NEAR(out.x[i].z, out.x_rest[i].z + 0.005, 1e-12);
+      EXPECT_NEAR(out.v[i].z, 0.5, 1e-12);
+    }
+}
+
+TEST(SolidCases, MomentumFractureAndWaveSpeedMeetTheirLimits) {
+  pec::validation::CaseOptions opt;
+  opt.quick = true;
+  for (const auto& run : {pec::validation::run_solid_momentum, pec::validation::run_fracture,
+                          pec::validation::run_wave_speed}) {
+    const pec::validation::CaseResult r = run(opt);
+    EXPECT_TRUE(r.passed) << r.name;
+    for (const auto& [k, v] : r.metrics) std::printf("%s.%s = %g\n", r.name.c_str(), k.c_str(), v);
+  }
+}
+
+}  // namespace
