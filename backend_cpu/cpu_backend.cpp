@@ -189,9 +189,14 @@ void CpuBackend<Real>::build_neighbors() {
   const Real h2 = h_ * h_;
   // Two passes, count then fill, so the lists are one contiguous array (CSR).
   nb_offset_.assign(n + 1, 0);
+  // Fluid particles need their neighbours for every fluid pass; solid particles for the
+  // pressure the fluid exerts on them (two-way coupling, solid_forces).
+  auto needs_list = [&](std::int64_t i) {
+    return is_fluid(i) || kind_[i] == static_cast<std::uint8_t>(Kind::Solid);
+  };
 #pragma omp parallel for schedule(static)
   for (std::int64_t i = 0; i < n; ++i) {
-    if (!is_fluid(i)) continue;
+    if (!needs_list(i)) continue;
     std::uint32_t c = 0;
     grid_.for_each_candidate(x_[i], [&](std::uint32_t j) {
       if (j != i && within_support(x_[i], x_[j], h2)) ++c;
@@ -202,7 +207,7 @@ void CpuBackend<Real>::build_neighbors() {
   nb_index_.resize(nb_offset_[n]);
 #pragma omp parallel for schedule(static)
   for (std::int64_t i = 0; i < n; ++i) {
-    if (!is_fluid(i)) continue;
+    if (!needs_list(i)) continue;
     std::uint64_t a = nb_offset_[i];
     grid_.for_each_candidate(x_[i], [&](std::uint32_t j) {
       if (j != i && within_support(x_[i], x_[j], h2)) nb_index_[a++] = j;

@@ -50,6 +50,7 @@ class CpuBackend final : public Backend {
   void set_handle_poses(Real t);
   void update_index_of_id();
   // The solid substeps of solid_forces (backend_cpu/solid_forces.cpp).
+  void solid_pressure_impulse(Real dt);
   void solid_dilation();
   void solid_bond_update();
   void solid_velocity_update(Real h);

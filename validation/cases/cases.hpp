@@ -27,5 +27,6 @@ CaseResult run_elastic_bar(const CaseOptions& opt);
 CaseResult run_wave_speed(const CaseOptions& opt);
 CaseResult run_solid_momentum(const CaseOptions& opt);
 CaseResult run_fracture(const CaseOptions& opt);
+CaseResult run_floating(const CaseOptions& opt);
 
 }  // namespace pec::validation

@@ -327,4 +327,81 @@ CaseResult run_fracture(const CaseOptions& opt) {
   return res;
 }
 
+CaseResult run_floating(const CaseOptions& opt) {
+  const auto t0 = std::chrono::steady_clock::now();
+  CaseResult res;
+  res.name = "floating";
+  // A block of density 500 in water (1000), released with 30 % of its height submerged; at
+  // rest it must float half in (Archimedes). Time mean over the last second.
+  const double dx = opt.quick ? 0.02 : 0.01;
+  const double W = 0.6, Z = 0.36, depth = 0.3, side = 0.16;
+  const double t_end = opt.quick ? 3.0 : 4.0, mean_from = t_end - 1.0;
+  const double x0 = 0.5 * (W - side), z0 = 0.5 * (Z - side), bottom = depth - 0.3 * side;
+  nlohmann::json scene = {
+      {"name", "floating"},
+      {"spacing", dx},
+      {"domain", {{"min", {-0.05, -0.05, -0.05}}, {"max", {W + 0.05, 0.7, Z + 0.05}}}},
+      {"time", {{"end", t_end}, {"frame_dt", 0.02}, {"dt_max", 0.004}}},
+      {"fluids",
+       {{{"name", "water"},
+         {"density", 1000.0},
+         {"viscosity", 1e-3},
+         {"shape", {{"type", "box"}, {"min", {0, 0, 0}}, {"max", {W, depth, Z}}}}}}},
+      {"boundaries",
+       {{{"name", "tank"},
+         {"layers", 2},
+         {"shape", {{"type", "box_container"}, {"min", {0, 0, 0}}, {"max", {W, 0.6, Z}}}}}}},
+      {"solids",
+       {{{"name", "block"},
+         {"density", 500.0},
+         {"young", 1e6},
+         {"poisson", 0.3},
+         {"shape",
+          {{"type", "box"},
+           {"min", {x0, bottom, z0}},
+           {"max", {x0 + side, bottom + side, z0 + side}}}}}}},
+  };
+  double sum = 0;
+  int n = 0;
+  nlohmann::json hist = nlohmann::json::array();
+  run_case_scene(scene, res.name, opt, [&](const ParticleState& s, const FrameInfo& f) {
+    // Water level: the top of the fluid columns farther than 2 side lengths... here simply
+    // the fluid within 0.1 m of the tank's x ends; block: its lowest and highest particle.
+    double lo = 1e30, hi = -1e30, level_sum = 0;
+    int level_n = 0;
+    std::vector<double> top(64, -1e30);
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      const Vec3d& x = s.x[i];
+      if (is_solid(s, i)) {
+        lo = std::min(lo, x.y);
+        hi = std::max(hi, x.y);
+      } else if (s.kind[i] == static_cast<std::uint8_t>(Kind::Fluid) && (x.x < 0.1 || x.x > W - 0.1)) {
+        const int col = std::clamp(static_cast<int>(x.z / Z * 63.0), 0, 63);
+        top[col] = std::max(top[col], x.y);
+      }
+    }
+    for (const double t : top)
+      if (t > -1e29) {
+        level_sum += t;
+        ++level_n;
+      }
+    const double level = level_sum / level_n + 0.5 * dx;
+    const double height = hi - lo + dx;
+    const double fraction = (level - (lo - 0.5 * dx)) / height;
+    hist.push_back({{"t", f.time}, {"submerged_fraction", fraction}});
+    if (f.time >= mean_from - 1e-9) {
+      sum += fraction;
+      ++n;
+    }
+  });
+  const double fraction = n ? sum / n : NAN;
+  res.bound("submerged_fraction_error", std::abs(fraction - 0.5) / 0.5, 0.10);
+  res.metrics["submerged_fraction"] = fraction;
+  res.details["history"] = hist;
+  res.note = "block 0.16 m, rho 500, E = 1e6 Pa, released 30 % submerged; two-way pressure coupling";
+  res.wall_s = seconds_since(t0);
+  res.decide();
+  return res;
+}
+
 }  // namespace pec::validation
