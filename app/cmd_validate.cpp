@@ -70,16 +70,16 @@ int cmd_validate(const ValidateArgs& a) {
           std::printf("    over its limit: %-40s %-12.5g < %g\n", k.c_str(), v, lim->second);
       }
     } else
-    for (const auto& [k, v] : r.metrics) {
-      const auto lim = r.limits.find(k);
-      const auto low = r.minimums.find(k);
-      if (lim != r.limits.end())
-        std::printf("    %-24s %-12.5g < %g\n", k.c_str(), v, lim->second);
-      else if (low != r.minimums.end())
-        std::printf("    %-24s %-12.5g >= %g\n", k.c_str(), v, low->second);
-      else
-        std::printf("    %-24s %-12.5g\n", k.c_str(), v);
-    }
+      for (const auto& [k, v] : r.metrics) {
+        const auto lim = r.limits.find(k);
+        const auto low = r.minimums.find(k);
+        if (lim != r.limits.end())
+          std::printf("    %-24s %-12.5g < %g\n", k.c_str(), v, lim->second);
+        else if (low != r.minimums.end())
+          std::printf("    %-24s %-12.5g >= %g\n", k.c_str(), v, low->second);
+        else
+          std::printf("    %-24s %-12.5g\n", k.c_str(), v);
+      }
     results.push_back(r);
   }
   bool all = true;

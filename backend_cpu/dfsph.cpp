@@ -83,9 +83,8 @@ double CpuBackend<Real>::residual(Real dt, bool density, Real cheb) {
     }
     if (density) {  // the compression predicted at the end of the step
       const Real e = gamma_[i] + dt * dgamma_[i] - Real(1);
-      dkappa_[i] = density_stiffness_increment(density_kappa(e, alpha_[i], dt),
-                                               dkappa_total_[i], kappa_prev_[i], omega, cheb,
-                                               projected);
+      dkappa_[i] = density_stiffness_increment(density_kappa(e, alpha_[i], dt), dkappa_total_[i],
+                                               kappa_prev_[i], omega, cheb, projected);
       dgamma_[i] = density_residual(e, dkappa_total_[i], projected);
     } else {  // a free-surface particle's expansion is physical: its divergence is not corrected
       dgamma_[i] =

@@ -49,8 +49,8 @@ void CpuBackend<Real>::solid_bond_update() {
         if (y / x - Real(1) > mat.critical_stretch)
           bonds_.broken[e] = 1;
         else if (std::isfinite(mat.yield_stretch))
-          bond_plastic_[e] = pd_plastic_update(dilation_[i], x, y, bond_plastic_[e],
-                                               mat.yield_stretch);
+          bond_plastic_[e] =
+              pd_plastic_update(dilation_[i], x, y, bond_plastic_[e], mat.yield_stretch);
       }
       broken += bonds_.broken[e];
     }
@@ -80,9 +80,9 @@ void CpuBackend<Real>::solid_velocity_update(Real h) {
       if (!(y > 0)) continue;
       const Real t_iq = pd_force_state(mi.bulk, mi.shear, weighted_volume_[id], shear_factor_[id],
                                        dilation_[i], mi.horizon, x, y, bond_plastic_[e]);
-      const Real t_qi = pd_force_state(mq.bulk, mq.shear, weighted_volume_[qid],
-                                       shear_factor_[qid], dilation_[q], mq.horizon, x, y,
-                                       bond_plastic_[bonds_.reverse[e]]);
+      const Real t_qi =
+          pd_force_state(mq.bulk, mq.shear, weighted_volume_[qid], shear_factor_[qid], dilation_[q],
+                         mq.horizon, x, y, bond_plastic_[bonds_.reverse[e]]);
       f += ((t_iq + t_qi) * volume_[q] / y) * r;
     }
     const Real rho = mass_[i] / volume_[i];
@@ -143,12 +143,12 @@ void CpuBackend<Real>::solid_forces(double t, double dt) {
   solid_dilation();  // the dilation written out belongs to the final positions
 }
 
-#define PEC_INSTANTIATE(R)                                        \
-  template void CpuBackend<R>::solid_dilation();                  \
-  template void CpuBackend<R>::solid_bond_update();               \
-  template void CpuBackend<R>::solid_velocity_update(R);          \
-  template void CpuBackend<R>::solid_position_update(R, R);       \
-  template void CpuBackend<R>::solid_forces(double, double);      \
+#define PEC_INSTANTIATE(R)                                   \
+  template void CpuBackend<R>::solid_dilation();             \
+  template void CpuBackend<R>::solid_bond_update();          \
+  template void CpuBackend<R>::solid_velocity_update(R);     \
+  template void CpuBackend<R>::solid_position_update(R, R);  \
+  template void CpuBackend<R>::solid_forces(double, double); \
   template void CpuBackend<R>::solid_pressure_impulse(R);
 PEC_INSTANTIATE(float)
 PEC_INSTANTIATE(double)

@@ -32,8 +32,7 @@ void download_as(const DeviceArray<Src>& d, std::vector<Dst>& h, const char* wha
   h.assign(tmp.begin(), tmp.end());
 }
 template <typename Dst, typename Src>
-void download_vec_as(const DeviceArray<Vec3<Src>>& d, std::vector<Vec3<Dst>>& h,
-                     const char* what) {
+void download_vec_as(const DeviceArray<Vec3<Src>>& d, std::vector<Vec3<Dst>>& h, const char* what) {
   std::vector<Vec3<Src>> tmp;
   d.download(tmp, "download", what);
   h.resize(tmp.size());
@@ -50,8 +49,7 @@ template <typename Real>
 __global__ void boundary_kinematics_kernel(Particles<Real> p, const RigidMotion<Real>* motions,
                                            const std::uint8_t* moving, Real t) {
   const std::int64_t i = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
-  if (i >= p.n || p.kind[i] != static_cast<std::uint8_t>(Kind::Boundary) ||
-      !moving[p.material[i]])
+  if (i >= p.n || p.kind[i] != static_cast<std::uint8_t>(Kind::Boundary) || !moving[p.material[i]])
     return;
   rigid_motion_pose(motions[p.material[i]], p.x_rest[i], t, p.x[i], p.v[i]);
 }
@@ -68,8 +66,15 @@ struct StateSums {
 
 struct StateSumsOp {
   __device__ StateSums operator()(const StateSums& a, const StateSums& b) const {
-    return {a.mass + b.mass, a.ke + b.ke, a.px + b.px, a.py + b.py, a.pz + b.pz,
-            a.comp + b.comp, a.nf + b.nf, fmax(a.vmax2, b.vmax2), fmax(a.wmax2, b.wmax2),
+    return {a.mass + b.mass,
+            a.ke + b.ke,
+            a.px + b.px,
+            a.py + b.py,
+            a.pz + b.pz,
+            a.comp + b.comp,
+            a.nf + b.nf,
+            fmax(a.vmax2, b.vmax2),
+            fmax(a.wmax2, b.wmax2),
             fmax(a.emax, b.emax)};
   }
 };
@@ -82,32 +87,30 @@ struct StateSumsGen {
     if (!p.fluid(i)) return {0, 0, 0, 0, 0, 0, 0, 0, norm2(v), -1e300};
     const double m = p.mass[i];
     const double e = static_cast<double>(p.gamma[i]) - 1.0;
-    return {m, 0.5 * m * norm2(v), m * v.x, m * v.y, m * v.z, fmax(e, 0.0), 1.0, norm2(v), 0,
-            e};
+    return {m, 0.5 * m * norm2(v), m * v.x, m * v.y, m * v.z, fmax(e, 0.0), 1.0, norm2(v), 0, e};
   }
 };
 
 // The first bad field of particle i, in the CPU reference's order (0: none).
-enum BadField : int {
-  kNone = 0,
-  kPosition,
-  kVelocity,
-  kDensity,
-  kFactor,
-  kKappa,
-  kKappaV,
-  kSpeed
-};
+enum BadField : int { kNone = 0, kPosition, kVelocity, kDensity, kFactor, kKappa, kKappaV, kSpeed };
 const char* bad_field_name(int code) {
   switch (code) {
-    case kPosition: return "position";
-    case kVelocity: return "velocity";
-    case kDensity: return "density";
-    case kFactor: return "factor";
-    case kKappa: return "kappa";
-    case kKappaV: return "kappa_v";
-    case kSpeed: return "speed above max_speed";
-    default: return "?";
+    case kPosition:
+      return "position";
+    case kVelocity:
+      return "velocity";
+    case kDensity:
+      return "density";
+    case kFactor:
+      return "factor";
+    case kKappa:
+      return "kappa";
+    case kKappaV:
+      return "kappa_v";
+    case kSpeed:
+      return "speed above max_speed";
+    default:
+      return "?";
   }
 }
 
@@ -149,8 +152,8 @@ Precision CudaBackend<Real>::precision() const {
 
 template <typename Real>
 Particles<Real> CudaBackend<Real>::particles() {
-  return {x_.data(),     v_.data(),       x_rest_.data(),   mass_.data(),     volume_.data(),
-          kind_.data(),  material_.data(), id_.data(),      gamma_.data(),    alpha_.data(),
+  return {x_.data(),     v_.data(),        x_rest_.data(),   mass_.data(),           volume_.data(),
+          kind_.data(),  material_.data(), id_.data(),       gamma_.data(),          alpha_.data(),
           kappa_.data(), kappa_v_.data(),  pressure_.data(), neighbor_count_.data(), n_};
 }
 
@@ -295,9 +298,8 @@ template <typename Real>
 Reductions CudaBackend<Real>::reduce() {
   pass_ = "reduce";
   const StateSums zero{0, 0, 0, 0, 0, 0, 0, 0, 0, -1e300};
-  const StateSums s =
-      device_reduce(n_, StateSumsGen<Real>{particles()}, StateSumsOp{}, zero, reduce_scratch_,
-                    pass_);
+  const StateSums s = device_reduce(n_, StateSumsGen<Real>{particles()}, StateSumsOp{}, zero,
+                                    reduce_scratch_, pass_);
   Reductions r;
   r.n_fluid = static_cast<std::size_t>(s.nf);
   r.fluid_mass = s.mass;

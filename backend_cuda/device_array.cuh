@@ -38,9 +38,8 @@ class DeviceArray {
       if (e != cudaSuccess) {
         cudaGetLastError();
         throw std::runtime_error(std::string("CUDA out of memory in pass '") + pass +
-                                 "': cannot allocate " +
-                                 std::to_string((n * sizeof(T)) >> 20) + " MiB for " + what +
-                                 " (" + cudaGetErrorString(e) + ")");
+                                 "': cannot allocate " + std::to_string((n * sizeof(T)) >> 20) +
+                                 " MiB for " + what + " (" + cudaGetErrorString(e) + ")");
       }
       cap_ = n;
     }

@@ -13,8 +13,7 @@ namespace pec::cuda {
 namespace {
 
 template <typename Real>
-__global__ void density_kernel(Particles<Real> p, Neighbors<Real> nb, Materials<Real> m,
-                               Real h) {
+__global__ void density_kernel(Particles<Real> p, Neighbors<Real> nb, Materials<Real> m, Real h) {
   const std::int64_t i = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
   if (i >= p.n || !p.fluid(i)) return;
   const CubicSpline<Real> k(h);
@@ -59,13 +58,13 @@ __global__ void residual_kernel(Particles<Real> p, Neighbors<Real> nb, Real h, R
   }
   if (density) {
     const Real e = p.gamma[i] + dt * rate - Real(1);
-    dkappa[i] = density_stiffness_increment(density_kappa(e, p.alpha[i], dt), total[i],
-                                            previous[i], omega, cheb, projected);
+    dkappa[i] = density_stiffness_increment(density_kappa(e, p.alpha[i], dt), total[i], previous[i],
+                                            omega, cheb, projected);
     dgamma[i] = density_residual(e, total[i], projected);
   } else {  // a free-surface particle's expansion is physical: its divergence is not corrected
     // (x < 0 ? 0 : x) is std::max(x, 0) of the reference, NaN passing through alike.
-    const Real e = p.neighbor_count[i] < free_surface_threshold ? Real(0)
-                                                                 : (rate < Real(0) ? Real(0) : rate);
+    const Real e =
+        p.neighbor_count[i] < free_surface_threshold ? Real(0) : (rate < Real(0) ? Real(0) : rate);
     dgamma[i] = e;
     dkappa[i] = divergence_kappa(e, p.alpha[i], dt);
   }
@@ -126,8 +125,7 @@ template <typename Real>
 void CudaBackend<Real>::compute_density() {
   pass_ = "compute_density";
   if (n_ == 0) return;
-  density_kernel<<<blocks_for(n_, kThreads), kThreads>>>(particles(), neighbors(), materials(),
-                                                         h_);
+  density_kernel<<<blocks_for(n_, kThreads), kThreads>>>(particles(), neighbors(), materials(), h_);
   check_launch(pass_, "density_kernel");
 }
 
@@ -163,10 +161,9 @@ SolveInfo CudaBackend<Real>::jacobi_solve(DeviceArray<Real>& kap, Real dt, bool 
   const double rho = density ? s.chebyshev : 0.0;
   const bool warm = s.warm_start && density;
   if (warm) {
-    warm_start_kernel<<<blocks_for(n_, 256), 256>>>(particles(),
-                                                    static_cast<Real>(s.warm_start_factor),
-                                                    kap.data(),
-                                                    dkappa_total_.data(), kappa_prev_.data());
+    warm_start_kernel<<<blocks_for(n_, 256), 256>>>(
+        particles(), static_cast<Real>(s.warm_start_factor), kap.data(), dkappa_total_.data(),
+        kappa_prev_.data());
     check_launch(pass_, "warm_start_kernel");
     apply_pressure_velocity(dkappa_total_.data(), nullptr, nullptr, dt);
   } else {
@@ -208,12 +205,12 @@ SolveInfo CudaBackend<Real>::density_solve(double dt) {
   return info;
 }
 
-#define PEC_INSTANTIATE(R)                                                         \
-  template void CudaBackend<R>::compute_density();                                 \
-  template void CudaBackend<R>::apply_pressure_velocity(const R*, R*, R*, R);      \
-  template double CudaBackend<R>::residual(R, bool, R);                            \
-  template SolveInfo CudaBackend<R>::jacobi_solve(DeviceArray<R>&, R, bool);       \
-  template SolveInfo CudaBackend<R>::divergence_solve(double);                     \
+#define PEC_INSTANTIATE(R)                                                    \
+  template void CudaBackend<R>::compute_density();                            \
+  template void CudaBackend<R>::apply_pressure_velocity(const R*, R*, R*, R); \
+  template double CudaBackend<R>::residual(R, bool, R);                       \
+  template SolveInfo CudaBackend<R>::jacobi_solve(DeviceArray<R>&, R, bool);  \
+  template SolveInfo CudaBackend<R>::divergence_solve(double);                \
   template SolveInfo CudaBackend<R>::density_solve(double);
 PEC_INSTANTIATE(float)
 PEC_INSTANTIATE(double)

@@ -34,8 +34,9 @@ __global__ void non_pressure_kernel(Particles<Real> p, Neighbors<Real> nb, Mater
       if (mu > 0) force += viscous_pair_force(mu, vol_i, vol_j, r, vi - vj, gw, h);
       smooth += xsph_pair_term(mass_i, p.mass[j], Real(0.5) * (vol_i + vol_j), vj - vi, w);
     } else {
-      const Real mu =
-          p.kind[j] == static_cast<std::uint8_t>(Kind::Boundary) ? m.wall_mu[p.material[j]] : Real(0);
+      const Real mu = p.kind[j] == static_cast<std::uint8_t>(Kind::Boundary)
+                          ? m.wall_mu[p.material[j]]
+                          : Real(0);
       if (mu > 0) force += viscous_pair_force(mu, vol_i, p.volume[j], r, vi - vj, gw, h);
       smooth += xsph_wall_term(p.volume[j], vj - vi, w);
     }

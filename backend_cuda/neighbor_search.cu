@@ -18,8 +18,8 @@ __global__ void cell_key_kernel(GridIndex g, const Vec3<Real>* x, const std::int
                                 std::uint32_t* order) {
   const std::int64_t i = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
   if (i >= n) return;
-  key[i] = (static_cast<std::uint64_t>(g.cell_of(x[i])) << id_bits) |
-           static_cast<std::uint64_t>(id[i]);
+  key[i] =
+      (static_cast<std::uint64_t>(g.cell_of(x[i])) << id_bits) | static_cast<std::uint64_t>(id[i]);
   order[i] = static_cast<std::uint32_t>(i);
 }
 
@@ -57,8 +57,8 @@ __global__ void neighbor_count_kernel(Particles<Real> p, GridIndex g, const std:
 
 template <typename Real>
 __global__ void neighbor_fill_kernel(Particles<Real> p, GridIndex g, const std::uint32_t* start,
-                                     const std::uint32_t* end, Real h2,
-                                     const std::uint64_t* offset, std::uint32_t* index) {
+                                     const std::uint32_t* end, Real h2, const std::uint64_t* offset,
+                                     std::uint32_t* index) {
   const std::int64_t i = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
   if (i >= p.n) return;
   if (!p.fluid(i)) {
@@ -132,12 +132,11 @@ void CudaBackend<Real>::build_neighbors() {
   const Real h2 = h_ * h_;
   nb_count_.resize(n + 1, pass_, "neighbour counts");
   nb_offset_.resize(n + 1, pass_, "neighbour offsets");
-  neighbor_count_kernel<<<blocks_for(n_ + 1, 128), 128>>>(
-      particles(), grid_, cell_start_.data(), cell_end_.data(), h2, nb_count_.data());
+  neighbor_count_kernel<<<blocks_for(n_ + 1, 128), 128>>>(particles(), grid_, cell_start_.data(),
+                                                          cell_end_.data(), h2, nb_count_.data());
   check_launch(pass_, "neighbor_count_kernel");
   std::size_t bytes = 0;
-  check(cub::DeviceScan::ExclusiveSum(nullptr, bytes, nb_count_.data(), nb_offset_.data(),
-                                      n_ + 1),
+  check(cub::DeviceScan::ExclusiveSum(nullptr, bytes, nb_count_.data(), nb_offset_.data(), n_ + 1),
         pass_, "neighbour scan (size query)");
   temp_.resize(bytes, pass_, "scan temporary storage");
   check(cub::DeviceScan::ExclusiveSum(temp_.data(), bytes, nb_count_.data(), nb_offset_.data(),

@@ -48,8 +48,8 @@ T device_reduce(std::int64_t n, Gen gen, Op op, T identity, DeviceArray<unsigned
   T* partial = reinterpret_cast<T*>(scratch.data());
   reduce_blocks<<<blocks, kReduceThreads>>>(n, gen, op, identity, partial);
   check_launch(pass, "reduce_blocks");
-  reduce_blocks<<<1, kReduceThreads>>>(std::int64_t(blocks), PartialsGen<T>{partial}, op,
-                                       identity, partial + blocks);
+  reduce_blocks<<<1, kReduceThreads>>>(std::int64_t(blocks), PartialsGen<T>{partial}, op, identity,
+                                       partial + blocks);
   check_launch(pass, "reduce_blocks (final)");
   T out;
   check(cudaMemcpy(&out, partial + blocks, sizeof(T), cudaMemcpyDeviceToHost), pass,

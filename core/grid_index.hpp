@@ -49,8 +49,8 @@ struct GridIndex {
       total *= g.dims[k];
     }
     if (total > max_cells)
-      throw std::runtime_error("the domain needs " + std::to_string(total) +
-                               " grid cells (limit " + std::to_string(max_cells) +
+      throw std::runtime_error("the domain needs " + std::to_string(total) + " grid cells (limit " +
+                               std::to_string(max_cells) +
                                "): shrink the domain or raise the spacing");
     return g;
   }

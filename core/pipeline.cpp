@@ -20,9 +20,8 @@ Pipeline::Pipeline(Backend& backend, const Scene& scene) : backend_(backend) {
                          }});
     passes_.push_back(
         {"fluid_non_pressure", [&b](double, double dt, StepInfo&) { b.fluid_non_pressure(dt); }});
-    passes_.push_back({"density_solve", [&b](double, double dt, StepInfo& s) {
-                         s.density = b.density_solve(dt);
-                       }});
+    passes_.push_back({"density_solve",
+                       [&b](double, double dt, StepInfo& s) { s.density = b.density_solve(dt); }});
   }
   if (!scene.solids.empty())
     passes_.push_back(

@@ -43,7 +43,9 @@ class Pipeline {
 
   // Pass k of pass_names() alone, untimed and unchecked (the cross-backend comparison runs
   // the passes one by one).
-  void run_pass(std::size_t k, double t, double dt, StepInfo& info) { passes_.at(k).run(t, dt, info); }
+  void run_pass(std::size_t k, double t, double dt, StepInfo& info) {
+    passes_.at(k).run(t, dt, info);
+  }
 
   std::vector<std::string> pass_names() const;
   const std::vector<PassTimer>& timers() const { return timers_; }

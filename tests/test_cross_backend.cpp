@@ -28,8 +28,8 @@ bool have_gpu() { return pec::cuda::built_with_cuda() && pec::cuda::device_count
 double expect_within(const std::vector<FieldDiff>& diffs, double limit, const std::string& what) {
   double worst = 0;
   for (const FieldDiff& d : pec::validation::worst_per_field(diffs)) {
-    EXPECT_LE(d.rel_l2, limit) << what << ": " << d.pass << "." << d.field
-                               << " max_abs " << d.max_abs;
+    EXPECT_LE(d.rel_l2, limit) << what << ": " << d.pass << "." << d.field << " max_abs "
+                               << d.max_abs;
     EXPECT_EQ(d.mismatches, 0) << what << ": " << d.pass << "." << d.field;
     worst = std::max(worst, d.rel_l2);
   }
@@ -42,7 +42,7 @@ TEST(CompareStates, MatchesParticlesByIdAndMeasuresTheDifference) {
     a.push_back(pec::Vec3d(i, 0, 0), pec::Vec3d(1, 0, 0), 1.0, 1.0, pec::Kind::Fluid, 0);
   pec::ParticleState b = a;
   for (auto* f : {&b.x, &b.x_rest}) std::swap((*f)[0], (*f)[3]);  // the same particles,
-  std::swap(b.id[0], b.id[3]);                                      // another order
+  std::swap(b.id[0], b.id[3]);                                    // another order
   for (const FieldDiff& d : pec::validation::compare_states("p", a, b)) {
     EXPECT_EQ(d.max_abs, 0.0) << d.field;
     EXPECT_EQ(d.mismatches, 0) << d.field;
@@ -205,8 +205,9 @@ TEST(CudaBackend, RunsEveryBuiltinSceneEndToEnd) {
   for (const auto& c : pec::validation::builtin_cross_states()) {
     const auto out = std::filesystem::temp_directory_path() / ("pec_cuda_run_" + c.name);
     std::filesystem::remove_all(out);
-    const std::string cmd = bin + " run " + c.name + " --backend cuda --precision float --frames 3 --out " +
-                            out.string() + " --quiet > /dev/null 2>&1";
+    const std::string cmd = bin + " run " + c.name +
+                            " --backend cuda --precision float --frames 3 --out " + out.string() +
+                            " --quiet > /dev/null 2>&1";
     EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
     EXPECT_TRUE(std::filesystem::exists(out / "summary.json")) << c.name;
     EXPECT_TRUE(std::filesystem::exists(out / "stats.csv")) << c.name;

@@ -212,7 +212,9 @@ TEST_F(BadInput, SolverSchemeAndFactors) {
 
 TEST_F(BadInput, SolidMaterialRanges) {
   json j = valid_scene();
-  j["solids"] = json::array({{{"young", 0}, {"shape", {{"type", "box"}, {"min", {0.2, 0.2, 0.2}}, {"max", {0.3, 0.3, 0.3}}}}}});
+  j["solids"] = json::array(
+      {{{"young", 0},
+        {"shape", {{"type", "box"}, {"min", {0.2, 0.2, 0.2}}, {"max", {0.3, 0.3, 0.3}}}}}});
   expect_rejected(run_json(j), "solids[0].young", "(0, inf)");
   j["solids"][0]["young"] = 1e5;
   j["solids"][0]["poisson"] = 0.5;
@@ -221,7 +223,9 @@ TEST_F(BadInput, SolidMaterialRanges) {
   j["solids"][0]["critical_stretch"] = -0.1;
   expect_rejected(run_json(j), "solids[0].critical_stretch", "(0, inf)");
   j["solids"][0].erase("critical_stretch");
-  j["solids"][0]["handles"] = json::array({{{"region", {{"type", "bowl"}, {"center", {0, 0, 0}}, {"radius", 0.1}}}, {"motion", json::object()}}});
+  j["solids"][0]["handles"] =
+      json::array({{{"region", {{"type", "bowl"}, {"center", {0, 0, 0}}, {"radius", 0.1}}},
+                    {"motion", json::object()}}});
   expect_rejected(run_json(j), "solids[0].handles[0].region.type", "solid shape");
 }
 

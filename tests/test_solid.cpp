@@ -15,12 +15,12 @@ namespace {
 using pec::Vec3d;
 
 pec::Scene block_scene(double dx, int n, nlohmann::json extra = nlohmann::json::object()) {
-  nlohmann::json solid = {{"name", "block"},
-                          {"density", 1000},
-                          {"young", 1e5},
-                          {"poisson", 0.25},
-                          {"shape",
-                           {{"type", "box"}, {"min", {0, 0, 0}}, {"max", {n * dx, n * dx, n * dx}}}}};
+  nlohmann::json solid = {
+      {"name", "block"},
+      {"density", 1000},
+      {"young", 1e5},
+      {"poisson", 0.25},
+      {"shape", {{"type", "box"}, {"min", {0, 0, 0}}, {"max", {n * dx, n * dx, n * dx}}}}};
   for (const auto& [k, v] : extra.items()) solid[k] = v;
   nlohmann::json j = {{"spacing", dx},
                       {"gravity", {0, 0, 0}},
@@ -103,11 +103,11 @@ TEST(Peridynamics, ForceStateAndPlasticityByHand) {
 
 TEST(Peridynamics, HandlesFollowTheirScript) {
   const double dx = 0.01;
-  const pec::Scene sc = block_scene(
-      dx, 4,
-      {{"handles",
-        {{{"region", {{"type", "box"}, {"min", {-1, -1, -1}}, {"max", {1, 0.02, 1}}}},
-          {"motion", {{"velocity", {0, 0, 0.5}}}}}}}});
+  const pec::Scene sc =
+      block_scene(dx, 4,
+                  {{"handles",
+                    {{{"region", {{"type", "box"}, {"min", {-1, -1, -1}}, {"max", {1, 0.02, 1}}}},
+                      {"motion", {{"velocity", {0, 0, 0.5}}}}}}}});
   pec::ParticleState s = pec::build_particles(sc);
   std::size_t held = 0;
   for (const int h : s.handle) held += h == 0;

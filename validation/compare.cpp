@@ -28,10 +28,14 @@ double as_double(const void* data, std::size_t k) {
 
 double element(const FieldView& f, std::size_t k) {
   switch (f.type) {
-    case FieldView::Type::Float64: return as_double<double>(f.data, k);
-    case FieldView::Type::Int32: return as_double<std::int32_t>(f.data, k);
-    case FieldView::Type::Int64: return as_double<std::int64_t>(f.data, k);
-    case FieldView::Type::UInt8: return as_double<std::uint8_t>(f.data, k);
+    case FieldView::Type::Float64:
+      return as_double<double>(f.data, k);
+    case FieldView::Type::Int32:
+      return as_double<std::int32_t>(f.data, k);
+    case FieldView::Type::Int64:
+      return as_double<std::int64_t>(f.data, k);
+    case FieldView::Type::UInt8:
+      return as_double<std::uint8_t>(f.data, k);
   }
   return 0;
 }
@@ -63,8 +67,8 @@ FieldDiff diff_field(const std::string& pass, const FieldView& fr, const FieldVi
 std::vector<FieldDiff> compare_states(const std::string& pass, const ParticleState& ref,
                                       const ParticleState& test) {
   if (ref.size() != test.size())
-    throw std::runtime_error("cross comparison after '" + pass + "': " +
-                             std::to_string(ref.size()) + " particles against " +
+    throw std::runtime_error("cross comparison after '" + pass +
+                             "': " + std::to_string(ref.size()) + " particles against " +
                              std::to_string(test.size()));
   const auto where = index_by_id(test);
   std::vector<std::size_t> map(ref.size());

@@ -18,8 +18,8 @@ namespace pec::validation {
 struct FieldDiff {
   std::string pass;
   std::string field;
-  double max_abs = 0;        // max_i |test_i - ref_i| (vector fields: Euclidean norm)
-  double rel_l2 = 0;         // ||test - ref||_2 / ||ref||_2 (||ref|| = 0: the absolute norm)
+  double max_abs = 0;           // max_i |test_i - ref_i| (vector fields: Euclidean norm)
+  double rel_l2 = 0;            // ||test - ref||_2 / ||ref||_2 (||ref|| = 0: the absolute norm)
   std::int64_t mismatches = 0;  // integer fields: particles that differ
 };
 
@@ -31,10 +31,10 @@ struct StepDiff {
 };
 
 struct CrossOptions {
-  int rounds = 2;        // pass-by-pass rounds (each a full step, passes isolated)
-  int steps = 0;         // whole steps of the multi-step mode (0: none)
-  int iterations = 5;    // fixed solver iterations in both solves
-  double dt = 0;         // 0: the scene's first CFL step
+  int rounds = 2;      // pass-by-pass rounds (each a full step, passes isolated)
+  int steps = 0;       // whole steps of the multi-step mode (0: none)
+  int iterations = 5;  // fixed solver iterations in both solves
+  double dt = 0;       // 0: the scene's first CFL step
 };
 
 struct CrossResult {

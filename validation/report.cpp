@@ -42,8 +42,7 @@ const std::vector<CaseInfo>& cases() {
       {"wave_speed",
        "the same bar's fundamental period against 4 L / sqrt(E / rho) (thin-bar wave speed)",
        run_wave_speed, true, ""},
-      {"solid_momentum",
-       "a free spinning solid in zero gravity: linear and angular momentum drift",
+      {"solid_momentum", "a free spinning solid in zero gravity: linear and angular momentum drift",
        run_solid_momentum, true, ""},
       {"fracture",
        "a bar pulled by two handles: intact below the critical stretch, in pieces above",
@@ -51,8 +50,7 @@ const std::vector<CaseInfo>& cases() {
       {"floating",
        "a block of density 500 in water floats half submerged (two-way solid-fluid coupling)",
        run_floating, true, ""},
-      {"cross",
-       "CUDA against the CPU reference, pass by pass and over whole steps (needs a GPU)",
+      {"cross", "CUDA against the CPU reference, pass by pass and over whole steps (needs a GPU)",
        run_cross, false, "cuda"},
   };
   return list;

@@ -25,9 +25,9 @@ struct CaseResult {
   std::string name;
   bool passed = false;
   std::map<std::string, double> metrics;
-  std::map<std::string, double> limits;  // metric -> upper bound (metric must be below it)
+  std::map<std::string, double> limits;    // metric -> upper bound (metric must be below it)
   std::map<std::string, double> minimums;  // metric -> lower bound (metric must reach it)
-  std::string note;                      // what was run, or why it failed to run
+  std::string note;                        // what was run, or why it failed to run
   double wall_s = 0;
   nlohmann::json details;  // per-case series (e.g. the dam-break front)
 
@@ -43,7 +43,7 @@ struct CaseInfo {
   std::string name;
   std::string description;
   std::function<CaseResult(const CaseOptions&)> run;
-  bool in_all = true;  // run by `pec validate all`
+  bool in_all = true;   // run by `pec validate all`
   std::string backend;  // the backend the case needs ("": the one of --backend)
 };
 

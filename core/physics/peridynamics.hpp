@@ -43,12 +43,10 @@ PEC_HD inline T pd_dilation_term(T h, T x, T y, T volume_q) {
 
 // Scalar force state t_pq of Eq. (9); c_p is the particle's shear factor (below).
 template <typename T>
-PEC_HD inline T pd_force_state(T bulk, T shear, T m_p, T c_p, T theta_p, T h, T x, T y,
-                               T plastic) {
+PEC_HD inline T pd_force_state(T bulk, T shear, T m_p, T c_p, T theta_p, T h, T x, T y, T plastic) {
   const T w = pd_influence(h, x);
   const T ed = (y - x) - theta_p * x / T(3);
-  return (T(3) * bulk * theta_p / m_p) * w * x +
-         (T(15) * shear * c_p / m_p) * w * (ed - plastic);
+  return (T(3) * bulk * theta_p / m_p) * w * x + (T(15) * shear * c_p / m_p) * w * (ed - plastic);
 }
 
 // The constant 15 mu / m of the deviatoric term is the continuum sphere's; a truncated bond
@@ -75,7 +73,8 @@ inline T pd_shear_factor(T h, T m_p, const Bonds& bonds) {
       return e / norm(xi);
     };
     T theta = 0;
-    for (const auto& [xi, vol] : bonds) theta += pd_dilation_term(h, norm(xi), norm(xi) + extension(xi), vol);
+    for (const auto& [xi, vol] : bonds)
+      theta += pd_dilation_term(h, norm(xi), norm(xi) + extension(xi), vol);
     theta *= T(3) / m_p;
     for (const auto& [xi, vol] : bonds) {
       const T x = norm(xi);

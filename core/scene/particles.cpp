@@ -167,7 +167,8 @@ void build_bonds(ParticleState& s, const std::vector<double>& horizons) {
       const auto& back = partners[static_cast<std::size_t>(q)];
       const auto it = std::lower_bound(back.begin(), back.end(), static_cast<std::int64_t>(k));
       bd.reverse[e] = bd.offset[static_cast<std::size_t>(q)] + (it - back.begin());
-      const double x = norm(s.x_rest[pos_of_id[static_cast<std::size_t>(q)]] - s.x_rest[pos_of_id[k]]);
+      const double x =
+          norm(s.x_rest[pos_of_id[static_cast<std::size_t>(q)]] - s.x_rest[pos_of_id[k]]);
       bd.rest_length[e] = x;
       m += pd_influence(delta, x) * x * x * s.rest_volume[pos_of_id[static_cast<std::size_t>(q)]];
     }

@@ -97,7 +97,7 @@ struct SolverSettings {
   bool divergence_solve = true;
   double xsph = 0.05;  // XSPH smoothing coefficient in [0, 1] (0: off); docs/physics.md
   DensityScheme density_scheme = DensityScheme::Clamped;
-  double relaxation = 1.0;  // Jacobi relaxation omega of the density solve, (0, 1]
+  double relaxation = 1.0;         // Jacobi relaxation omega of the density solve, (0, 1]
   double warm_start_factor = 1.0;  // the warm start is this fraction of the stored stiffness
   double chebyshev = 0.0;  // spectral radius estimate for Chebyshev acceleration, [0, 1); 0: off
 };

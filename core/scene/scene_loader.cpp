@@ -198,8 +198,7 @@ Scene load_scene(const json& j, const std::string& source) {
     if (scheme != "clamped" && scheme != "projected")
       throw SceneError("solver.density_scheme",
                        "is '" + scheme + "' (allowed: \"clamped\", \"projected\")");
-    ss.density_scheme =
-        scheme == "projected" ? DensityScheme::Projected : DensityScheme::Clamped;
+    ss.density_scheme = scheme == "projected" ? DensityScheme::Projected : DensityScheme::Clamped;
     ss.relaxation = number(o, "solver", "relaxation", ss.relaxation, open_closed(0, 1));
     ss.warm_start_factor =
         number(o, "solver", "warm_start_factor", ss.warm_start_factor, closed(0, 1));
@@ -278,7 +277,8 @@ Scene load_scene(const json& j, const std::string& source) {
     }
     s.solids.push_back(b);
   }
-  if (j.contains("solid_cfl")) s.solid_cfl = number(j, "", "solid_cfl", s.solid_cfl, open_closed(0, 1));
+  if (j.contains("solid_cfl"))
+    s.solid_cfl = number(j, "", "solid_cfl", s.solid_cfl, open_closed(0, 1));
   return s;
 }
 

@@ -35,8 +35,7 @@ CaseResult run_cross(const CaseOptions& opt) {
     const CrossResult res = cross_compare(*ref, *test, c.scene, c.state, co);
     std::printf("\n%s (%zu particles): worst over %d round(s)\n", c.name.c_str(), c.state.size(),
                 co.rounds);
-    std::printf("  %-20s %-16s %12s %12s %10s\n", "pass", "field", "max_abs", "rel_l2",
-                "mismatch");
+    std::printf("  %-20s %-16s %12s %12s %10s\n", "pass", "field", "max_abs", "rel_l2", "mismatch");
     nlohmann::json jp = nlohmann::json::array();
     for (const FieldDiff& d : worst_per_field(res.passes)) {
       const std::string key = c.name + "." + d.pass + "." + d.field;
@@ -69,8 +68,7 @@ CaseResult run_cross(const CaseOptions& opt) {
       r.metrics[c.name + ".steps.x_rel_l2"] = res.growth.back().x_rel_l2;
       r.metrics[c.name + ".steps.v_rel_l2"] = res.growth.back().v_rel_l2;
     }
-    r.details["states"][c.name] = {
-        {"particles", c.state.size()}, {"passes", jp}, {"growth", jg}};
+    r.details["states"][c.name] = {{"particles", c.state.size()}, {"passes", jp}, {"growth", jg}};
   }
   r.details["limit_rel_l2"] = limit;
   r.details["rounds"] = co.rounds;

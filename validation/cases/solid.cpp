@@ -39,9 +39,7 @@ nlohmann::json hanging_bar_scene(double dx, double t_end, double frame_dt) {
          {"shape", {{"type", "box"}, {"min", {0, 0, 0}}, {"max", {kBarW, kBarL, kBarW}}}},
          {"handles",
           {{{"region",
-             {{"type", "box"},
-              {"min", {-1, kBarL - 2 * dx, -1}},
-              {"max", {1, kBarL + 1, 1}}}},
+             {{"type", "box"}, {"min", {-1, kBarL - 2 * dx, -1}}, {"max", {1, kBarL + 1, 1}}}},
             {"motion", {{"velocity", {0, 0, 0}}}}}}}}}},
   };
 }
@@ -99,8 +97,8 @@ void analyse(const BarRun& r, const std::vector<double>& signal, double& mean, d
   std::vector<double> up;
   for (std::size_t k = 1; k < n; ++k)
     if (r.tip[k - 1] < tip_mean && r.tip[k] >= tip_mean)
-      up.push_back(r.t[k - 1] + (tip_mean - r.tip[k - 1]) / (r.tip[k] - r.tip[k - 1]) *
-                                    (r.t[k] - r.t[k - 1]));
+      up.push_back(r.t[k - 1] +
+                   (tip_mean - r.tip[k - 1]) / (r.tip[k] - r.tip[k - 1]) * (r.t[k] - r.t[k - 1]));
   period = up.size() >= 2 ? (up.back() - up.front()) / static_cast<double>(up.size() - 1) : NAN;
   mean = NAN;
   if (up.size() < 2) return;
@@ -153,8 +151,9 @@ CaseResult run_elastic_bar(const CaseOptions& opt) {
   res.metrics["extension_error_coarse"] = errors.front();
   // A finer lattice must not be worse (ratio < 1 means convergence).
   res.bound("refinement_ratio", errors.back() / errors.front(), 1.0);
-  res.note = "E = 1e5 Pa, nu = 0.25, L = 0.2 m, section 0.04 m, gauge 0.2-0.6 of the free "
-             "length above the tip; the finest spacing is bounded";
+  res.note =
+      "E = 1e5 Pa, nu = 0.25, L = 0.2 m, section 0.04 m, gauge 0.2-0.6 of the free "
+      "length above the tip; the finest spacing is bounded";
   res.wall_s = seconds_since(t0);
   res.decide();
   return res;
@@ -375,7 +374,8 @@ CaseResult run_floating(const CaseOptions& opt) {
       if (is_solid(s, i)) {
         lo = std::min(lo, x.y);
         hi = std::max(hi, x.y);
-      } else if (s.kind[i] == static_cast<std::uint8_t>(Kind::Fluid) && (x.x < 0.1 || x.x > W - 0.1)) {
+      } else if (s.kind[i] == static_cast<std::uint8_t>(Kind::Fluid) &&
+                 (x.x < 0.1 || x.x > W - 0.1)) {
         const int col = std::clamp(static_cast<int>(x.z / Z * 63.0), 0, 63);
         top[col] = std::max(top[col], x.y);
       }
@@ -398,7 +398,8 @@ CaseResult run_floating(const CaseOptions& opt) {
   res.bound("submerged_fraction_error", std::abs(fraction - 0.5) / 0.5, 0.10);
   res.metrics["submerged_fraction"] = fraction;
   res.details["history"] = hist;
-  res.note = "block 0.16 m, rho 500, E = 1e6 Pa, released 30 % submerged; two-way pressure coupling";
+  res.note =
+      "block 0.16 m, rho 500, E = 1e6 Pa, released 30 % submerged; two-way pressure coupling";
   res.wall_s = seconds_since(t0);
   res.decide();
   return res;
