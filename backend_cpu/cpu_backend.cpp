@@ -9,6 +9,7 @@
 #include <cmath>
 
 #include "core/physics/dfsph.hpp"
+#include "core/physics/peridynamics.hpp"
 
 namespace pec::cpu {
 
@@ -98,7 +99,8 @@ void CpuBackend<Real>::upload(const ParticleState& s, const SimParams& p, double
     solid_table_.push_back({static_cast<Real>(m.density), static_cast<Real>(m.bulk),
                             static_cast<Real>(m.shear), static_cast<Real>(m.critical_stretch),
                             static_cast<Real>(m.yield_stretch), static_cast<Real>(m.horizon),
-                            handle_motions_.size()});
+                            static_cast<Real>(p_wave_speed(m.bulk, m.shear, m.density)),
+                            static_cast<Real>(m.damping_time), handle_motions_.size()});
     for (const Motion& h : m.handles)
       handle_motions_.push_back({V3(h.velocity), V3(h.axis), V3(h.center),
                                  static_cast<Real>(h.angular_velocity), static_cast<Real>(h.start),

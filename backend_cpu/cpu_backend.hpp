@@ -97,7 +97,7 @@ class CpuBackend final : public Backend {
   std::vector<std::uint32_t> index_of_id_;
   std::vector<std::uint32_t> solids_;  // positions of the solid particles (after a reorder)
   struct SolidTable {
-    Real density, bulk, shear, critical_stretch, yield_stretch, horizon;
+    Real density, bulk, shear, critical_stretch, yield_stretch, horizon, wave_speed, damping_time;
     std::size_t first_handle;
   };
   std::vector<SolidTable> solid_table_;

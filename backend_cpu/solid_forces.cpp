@@ -8,6 +8,7 @@
 
 #include "backend_cpu/cpu_backend.hpp"
 #include "core/kernels.hpp"
+#include "core/physics/contact.hpp"
 #include "core/physics/peridynamics.hpp"
 
 namespace pec::cpu {
@@ -62,6 +63,8 @@ void CpuBackend<Real>::solid_bond_update() {
 template <typename Real>
 void CpuBackend<Real>::solid_velocity_update(Real h) {
   const V3 g(params_.gravity);
+  const bool contacts = nb_offset_.size() == x_.size() + 1;
+  const Real reach = static_cast<Real>(params_.spacing);
   const std::int64_t ns = static_cast<std::int64_t>(solids_.size());
 #pragma omp parallel for schedule(static)
   for (std::int64_t a = 0; a < ns; ++a) {
@@ -83,10 +86,26 @@ void CpuBackend<Real>::solid_velocity_update(Real h) {
       const Real t_qi =
           pd_force_state(mq.bulk, mq.shear, weighted_volume_[qid], shear_factor_[qid], dilation_[q],
                          mq.horizon, x, y, bond_plastic_[bonds_.reverse[e]]);
-      f += ((t_iq + t_qi) * volume_[q] / y) * r;
+      Real t = t_iq + t_qi;
+      if (mi.damping_time > 0 || mq.damping_time > 0) {
+        const Real rate = dot(v_[q] - v_[i], r) / y;
+        t += pd_damping_state(mi.shear, weighted_volume_[id], shear_factor_[id], mi.horizon, x,
+                              rate, mi.damping_time) +
+             pd_damping_state(mq.shear, weighted_volume_[qid], shear_factor_[qid], mq.horizon, x,
+                              rate, mq.damping_time);
+      }
+      f += (t * volume_[q] / y) * r;
     }
     const Real rho = mass_[i] / volume_[i];
-    v_[i] += h * (f / rho + g);
+    V3 contact;
+    if (contacts) {
+      const Real omega = mi.wave_speed / reach;
+      for_each_neighbor(i, [&](std::uint32_t j) {
+        if (kind_[j] == static_cast<std::uint8_t>(Kind::Boundary))
+          contact += wall_contact_acceleration(x_[i] - x_[j], v_[i] - v_[j], reach, omega);
+      });
+    }
+    v_[i] += h * (f / rho + g + contact);
   }
 }
 

@@ -31,12 +31,14 @@ SimParams SimParams::from_scene(const Scene& s) {
   for (const pec::FluidBody& f : s.fluids) p.fluids.push_back({f.density, f.viscosity});
   for (const pec::BoundaryBody& b : s.boundaries) p.boundaries.push_back({b.viscosity, b.motion});
   for (const pec::SolidBody& b : s.solids) {
+    const double K = bulk_modulus(b.young, b.poisson), mu = shear_modulus(b.young, b.poisson);
     SolidMaterial m{b.density,
-                    bulk_modulus(b.young, b.poisson),
-                    shear_modulus(b.young, b.poisson),
+                    K,
+                    mu,
                     b.critical_stretch,
                     b.yield_stretch,
                     b.horizon * s.spacing,
+                    b.damping * s.spacing / p_wave_speed(K, mu, b.density),
                     {}};
     for (const SolidHandle& h : b.handles) m.handles.push_back(h.motion);
     p.solids.push_back(m);

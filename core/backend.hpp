@@ -32,6 +32,7 @@ struct SimParams {
     double critical_stretch;  // inf: no fracture
     double yield_stretch;     // inf: elastic
     double horizon;           // bond horizon delta [m]
+    double damping_time;      // Kelvin-Voigt time of the bonds [s]
     std::vector<Motion> handles;
   };
   double spacing = 0;

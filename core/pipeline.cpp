@@ -7,11 +7,12 @@ namespace pec {
 
 Pipeline::Pipeline(Backend& backend, const Scene& scene) : backend_(backend) {
   Backend& b = backend_;
-  // A scene without fluid (a solid alone) needs neither the neighbour search nor DFSPH: the
-  // solid's bonds are built once.
-  if (!scene.fluids.empty()) {
+  // A solid alone needs neither the neighbour search nor DFSPH (its bonds are built once);
+  // a solid next to walls needs the search for its contacts.
+  if (!scene.fluids.empty() || (!scene.solids.empty() && !scene.boundaries.empty()))
     passes_.push_back(
         {"build_neighbors", [&b](double, double, StepInfo&) { b.build_neighbors(); }});
+  if (!scene.fluids.empty()) {
     passes_.push_back(
         {"compute_density", [&b](double, double, StepInfo&) { b.compute_density(); }});
     if (scene.solver.divergence_solve)

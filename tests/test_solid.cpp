@@ -124,6 +124,41 @@ TEST(Peridynamics, HandlesFollowTheirScript) {
     }
 }
 
+TEST(SolidWallContact, ADroppedBlockComesToRestOnTheFloorWithoutTunnelling) {
+  const double dx = 0.01;
+  nlohmann::json scene = {
+      {"spacing", dx},
+      {"domain", {{"min", {-0.05, -0.05, -0.05}}, {"max", {0.15, 0.25, 0.15}}}},
+      {"time", {{"end", 0.6}, {"frame_dt", 0.05}, {"dt_max", 0.002}}},
+      {"boundaries",
+       {{{"layers", 2},
+         {"shape", {{"type", "box_container"}, {"min", {0, 0, 0}}, {"max", {0.1, 0.2, 0.1}}}}}}},
+      {"solids",
+       {{{"young", 2e5},
+         {"damping", 0.3},
+         {"velocity", {0, -1.0, 0}},
+         {"shape", {{"type", "box"}, {"min", {0.02, 0.05, 0.02}}, {"max", {0.08, 0.09, 0.08}}}}}}}};
+  double lowest = 1e9, com_speed = 1e9;
+  pec::validation::CaseOptions opt;
+  pec::validation::run_case_scene(
+      scene, "drop", opt, [&](const pec::ParticleState& s, const pec::FrameInfo& f) {
+        pec::Vec3d p;
+        double m = 0;
+        for (std::size_t i = 0; i < s.size(); ++i)
+          if (s.kind[i] == static_cast<std::uint8_t>(pec::Kind::Solid)) {
+            lowest = std::min(lowest, s.x[i].y);
+            p += s.mass[i] * s.v[i];
+            m += s.mass[i];
+          }
+        if (f.frame == f.frames_total - 1) com_speed = norm(p) / m;
+      });
+  // No solid particle ever crosses the floor's surface y = 0 (the first layer rests at dx/2,
+  // the 1 m/s impact compresses the contact spring by a fraction of a spacing).
+  EXPECT_GT(lowest, 0.0);
+  // The block as a whole has stopped (its elastic vibration, undamped, goes on).
+  EXPECT_LT(com_speed, 0.05);
+}
+
 TEST(SolidCases, MomentumFractureAndWaveSpeedMeetTheirLimits) {
   pec::validation::CaseOptions opt;
   opt.quick = true;

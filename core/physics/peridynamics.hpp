@@ -85,6 +85,14 @@ inline T pd_shear_factor(T h, T m_p, const Bonds& bonds) {
   return sum > 0 ? T(2) * m_p / (T(3) * sum) : T(1);
 }
 
+// Bond damping (Kelvin-Voigt): the deviatoric stiffness acting on the extension rate
+// de/dt = (v_q - v_p) . M times the damping time tau; along the bond, so it conserves
+// momentum and only removes energy.
+template <typename T>
+PEC_HD inline T pd_damping_state(T shear, T m_p, T c_p, T delta, T x, T rate, T tau) {
+  return (T(15) * shear * c_p / m_p) * pd_influence(delta, x) * tau * rate;
+}
+
 // Per-bond plasticity: the elastic part of the deviatoric extension is held within
 // +-yield_stretch * x; beyond it the bond flows (return mapping on e^p).
 template <typename T>

@@ -70,6 +70,10 @@ struct SolidBody {
   // Bond horizon delta in spacings: bonds reach delta, the influence is delta / |xi|. 2.5
   // makes the lattice's response isotropic (docs/physics.md, "Solid").
   double horizon = 2.5;
+  // Bond damping: the deviatoric term also acts on the extension rate times
+  // damping * spacing / c_p (a Kelvin-Voigt solid; the lattice's fastest mode gets about this
+  // damping ratio). 0: undamped.
+  double damping = 0;
   std::vector<SolidHandle> handles;
 };
 

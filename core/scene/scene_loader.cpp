@@ -246,7 +246,7 @@ Scene load_scene(const json& j, const std::string& source) {
     const json& o = solids[i];
     expect_object(o, p,
                   {"name", "shape", "density", "young", "poisson", "critical_stretch",
-                   "yield_stretch", "velocity", "handles", "horizon"});
+                   "yield_stretch", "velocity", "handles", "horizon", "damping"});
     SolidBody b;
     b.name = string(o, p, "name", "solid" + std::to_string(i));
     b.density = number(o, p, "density", b.density, positive());
@@ -256,6 +256,7 @@ Scene load_scene(const json& j, const std::string& source) {
     b.yield_stretch = number(o, p, "yield_stretch", b.yield_stretch, positive());
     b.velocity = vec3(o, p, "velocity", Vec3d());
     b.horizon = number(o, p, "horizon", b.horizon, closed(1.5, 4.0));
+    b.damping = number(o, p, "damping", b.damping, closed(0, 1));
     require_key(o, p, "shape");
     b.shape = parse_shape(o.at("shape"), key_path(p, "shape"));
     if (is_container(b.shape.type))
