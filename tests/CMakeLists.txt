@@ -22,7 +22,7 @@ gtest_discover_tests(pec_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 # The validation cases of the foundation issue, CI-sized (--quick, label validation) and full
 # (label long). `ctest -L validation` runs the quick ones; see docs/validation.md for where
 # they stand against their limits.
-foreach(c hydrostatic dam_break elastic_bar wave_speed solid_momentum fracture floating)
+foreach(c hydrostatic dam_break elastic_bar wave_speed solid_momentum fracture cantilever floating)
   add_test(NAME validate_${c}_quick
            COMMAND pec validate ${c} --quick --out ${CMAKE_CURRENT_BINARY_DIR}/validate_${c}_quick)
   set_tests_properties(validate_${c}_quick PROPERTIES LABELS "validation;quick" TIMEOUT 900)

@@ -47,6 +47,10 @@ const std::vector<CaseInfo>& cases() {
       {"fracture",
        "a bar pulled by two handles: intact below the critical stretch, in pieces above",
        run_fracture, true, ""},
+      {"cantilever",
+       "a beam clamped at one end bends under its own weight: tip deflection against "
+       "Euler-Bernoulli",
+       run_cantilever, true, ""},
       {"floating",
        "a block of density 500 in water floats half submerged (two-way solid-fluid coupling)",
        run_floating, true, ""},

@@ -28,5 +28,6 @@ CaseResult run_wave_speed(const CaseOptions& opt);
 CaseResult run_solid_momentum(const CaseOptions& opt);
 CaseResult run_fracture(const CaseOptions& opt);
 CaseResult run_floating(const CaseOptions& opt);
+CaseResult run_cantilever(const CaseOptions& opt);
 
 }  // namespace pec::validation

@@ -326,6 +326,62 @@ CaseResult run_fracture(const CaseOptions& opt) {
   return res;
 }
 
+CaseResult run_cantilever(const CaseOptions& opt) {
+  const auto t0 = std::chrono::steady_clock::now();
+  CaseResult res;
+  res.name = "cantilever";
+  // A beam of length L, height H and width H along x, its first two layers held, bending
+  // under its own weight: the time mean of the tip deflection over whole periods of the
+  // first mode against Euler-Bernoulli's 3 rho g L^4 / (2 E H^2) (uniform load, small
+  // deflection: 5 % of L here).
+  const double dx = opt.quick ? 0.01 : 0.005, L = 0.4, H = 0.04, E = 1e7, rho = 1000;
+  const double free = L - 2 * dx;
+  const double omega1 = 3.516 * std::sqrt(E * H * H / (12 * rho)) / (free * free);
+  const double period = 2 * kPi / omega1;
+  nlohmann::json scene = {
+      {"name", "cantilever"},
+      {"spacing", dx},
+      {"domain", {{"min", {-0.1, -0.2, -0.1}}, {"max", {0.5, 0.1, 0.1}}}},
+      {"time", {{"end", 4 * period}, {"frame_dt", period / 60}, {"dt_max", period / 60}}},
+      {"solids",
+       {{{"name", "beam"},
+         {"density", rho},
+         {"young", E},
+         {"poisson", 0.25},
+         {"shape", {{"type", "box"}, {"min", {0, 0, 0}}, {"max", {L, H, H}}}},
+         {"handles",
+          {{{"region", {{"type", "box"}, {"min", {-1, -1, -1}}, {"max", {2 * dx, 1, 1}}}},
+            {"motion", {{"velocity", {0, 0, 0}}}}}}}}}},
+  };
+  BarRun r;
+  r.free_length = free;
+  run_case_scene(scene, res.name, opt, [&](const ParticleState& s, const FrameInfo& f) {
+    double sum = 0;
+    int n = 0;
+    for (std::size_t i = 0; i < s.size(); ++i)
+      if (is_solid(s, i) && s.x_rest[i].x > L - dx) {
+        sum += s.x_rest[i].y - s.x[i].y;
+        ++n;
+      }
+    r.t.push_back(f.time);
+    r.tip.push_back(n ? sum / n : NAN);
+  });
+  double mean = NAN, measured_period = NAN;
+  analyse(r, r.tip, mean, measured_period);
+  const double exact = 3 * rho * 9.81 * std::pow(free, 4) / (2 * E * H * H);
+  res.bound("deflection_error", std::abs(mean - exact) / exact, 0.15);
+  res.metrics["deflection"] = mean;
+  res.metrics["analytic_deflection"] = exact;
+  res.metrics["period"] = measured_period;
+  res.metrics["analytic_period"] = period;
+  res.metrics["spacing"] = dx;
+  res.details["series"] = series(r);
+  res.note = "L = 0.4 m, H = 0.04 m, E = 1e7 Pa, nu = 0.25, clamped over two layers";
+  res.wall_s = seconds_since(t0);
+  res.decide();
+  return res;
+}
+
 CaseResult run_floating(const CaseOptions& opt) {
   const auto t0 = std::chrono::steady_clock::now();
   CaseResult res;
