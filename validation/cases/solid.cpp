@@ -50,7 +50,8 @@ struct BarRun {
   // Gauge: the layers nearest 0.2 and 0.6 of the free length above the tip, away from the
   // clamp (which holds the section's lateral contraction) and from the free end.
   double gauge_lo = 0, gauge_hi = 0;
-  std::vector<double> gauge;  // stretch of the gauge section, u(lo) - u(hi) [m]
+  std::vector<double> gauge;    // stretch of the gauge section, u(lo) - u(hi) [m]
+  std::vector<double> lateral;  // mean lateral strain of the gauge layers [-]
   double wall_s = 0;
 };
 
@@ -84,6 +85,22 @@ BarRun run_hanging_bar(double dx, const CaseOptions& opt, const std::string& nam
                    r.t.push_back(f.time);
                    r.tip.push_back(n[0] ? sum[0] / n[0] : NAN);
                    r.gauge.push_back(n[1] && n[2] ? sum[1] / n[1] - sum[2] / n[2] : NAN);
+                   // Lateral strain: each gauge particle's section-plane offset from the bar's
+                   // axis, projected on its rest offset, relative to it (the section centre
+                   // does not move sideways: the load and the clamp are symmetric).
+                   const double c = 0.5 * kBarW;
+                   double lat = 0;
+                   int nl = 0;
+                   for (std::size_t i = 0; i < s.size(); ++i) {
+                     if (!is_solid(s, i)) continue;
+                     const Vec3d& x0 = s.x_rest[i];
+                     if (x0.y < r.gauge_lo - 0.25 * dx || x0.y > r.gauge_hi + 0.25 * dx) continue;
+                     const double ox = x0.x - c, oz = x0.z - c, r2 = ox * ox + oz * oz;
+                     if (r2 < 0.25 * dx * dx) continue;
+                     lat += ((s.x[i].x - c) * ox + (s.x[i].z - c) * oz) / r2 - 1.0;
+                     ++nl;
+                   }
+                   r.lateral.push_back(nl ? lat / nl : NAN);
                  });
   r.wall_s = seconds_since(t0);
   return r;
@@ -127,12 +144,18 @@ CaseResult run_elastic_bar(const CaseOptions& opt) {
   res.name = "elastic_bar";
   const std::vector<double> spacings =
       opt.quick ? std::vector<double>{0.01, 0.005} : std::vector<double>{0.01, 0.005, 0.0025};
-  std::vector<double> errors;
+  std::vector<double> errors, nus;
   for (const double dx : spacings) {
     const BarRun r = run_hanging_bar(dx, opt, "elastic_bar_" + std::to_string(errors.size()));
-    double mean = NAN, period = NAN, tip = NAN;
+    double mean = NAN, period = NAN, tip = NAN, lateral = NAN;
     analyse(r, r.gauge, mean, period);
     analyse(r, r.tip, tip, period);
+    analyse(r, r.lateral, lateral, period);
+    // Poisson's ratio from the measured strains of the same layers (the axial strain is
+    // linear in height, so the gauge's mean axial strain is its stretch over its length).
+    const double axial = mean / (r.gauge_hi - r.gauge_lo);
+    const double nu = -lateral / axial;
+    nus.push_back(nu);
     // Under its own weight the stress at height s above the tip is rho g s: the gauge
     // section stretches by rho g (s_hi^2 - s_lo^2) / (2 E).
     const double exact =
@@ -144,11 +167,14 @@ CaseResult run_elastic_bar(const CaseOptions& opt) {
                                    {"analytic", exact},
                                    {"error", errors.back()},
                                    {"tip_extension", tip},
+                                   {"poisson", nu},
                                    {"tip_analytic", tip_exact},
                                    {"series", series(r)}});
   }
   res.bound("extension_error", errors.back(), 0.10);
   res.metrics["extension_error_coarse"] = errors.front();
+  res.metrics["poisson"] = nus.back();
+  res.bound("poisson_error", std::abs(nus.back() - kBarNu) / kBarNu, 0.10);
   // A finer lattice must not be worse (ratio < 1 means convergence).
   res.bound("refinement_ratio", errors.back() / errors.front(), 1.0);
   res.note =
