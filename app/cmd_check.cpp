@@ -3,6 +3,7 @@
 #include <iostream>
 
 #include "app/commands.hpp"
+#include "core/physics/peridynamics.hpp"
 #include "core/pipeline.hpp"
 #include "core/scene/particles.hpp"
 #include "core/scene/scene_loader.hpp"
@@ -34,10 +35,25 @@ int cmd_check(const std::string& arg) {
                 scene.boundaries[i].name.c_str(), shape_type_name(scene.boundaries[i].shape.type),
                 rep.boundary_counts[i], scene.boundaries[i].layers,
                 scene.boundaries[i].motion.active ? ", kinematic" : "");
+  const SimParams params = SimParams::from_scene(scene);
+  for (std::size_t i = 0; i < scene.solids.size(); ++i) {
+    const SolidBody& b = scene.solids[i];
+    std::printf(
+        "  solid    %-16s %-14s %9zu particles  rho %g kg/m^3, E %g Pa, nu %g, c_p %.3g m/s, "
+        "%zu handle(s)%s%s\n",
+        b.name.c_str(), shape_type_name(b.shape.type), rep.solid_counts[i], b.density, b.young,
+        b.poisson, p_wave_speed(params.solids[i].bulk, params.solids[i].shear, b.density),
+        b.handles.size(), std::isfinite(b.critical_stretch) ? ", breaks" : "",
+        std::isfinite(b.yield_stretch) ? ", plastic" : "");
+  }
+  const std::size_t ns = s.count(Kind::Solid);
   std::printf(
-      "  total %zu particles (%zu fluid, %zu boundary); removed: %zu outside the domain, "
-      "%zu fluid overlapping a wall\n",
-      s.size(), nf, nb, rep.removed_outside, rep.removed_overlap);
+      "  total %zu particles (%zu fluid, %zu boundary, %zu solid); removed: %zu outside the "
+      "domain, %zu fluid overlapping a wall or solid\n",
+      s.size(), nf, nb, ns, rep.removed_outside, rep.removed_overlap);
+  if (ns > 0)
+    std::printf("  bonds %zu (%.1f per solid particle); solid substep %.3g s\n", s.bonds.size(),
+                double(s.bonds.size()) / double(ns), params.solid_substep());
 
   // Bytes per particle: the host state, plus the CPU backend's arrays and neighbour lists
   // (about (4/3) pi (h/dx)^3 neighbours per fluid particle, 4 bytes each).

@@ -27,8 +27,10 @@ nlohmann::json summary_json(const Scene& scene, const Backend& b, const Particle
   j["precision"] = precision_name(b.precision());
   j["device"] = b.device();
   j["status"] = status;
-  j["particles"] = {
-      {"total", s.size()}, {"fluid", s.count(Kind::Fluid)}, {"boundary", s.count(Kind::Boundary)}};
+  j["particles"] = {{"total", s.size()},
+                    {"fluid", s.count(Kind::Fluid)},
+                    {"boundary", s.count(Kind::Boundary)},
+                    {"solid", s.count(Kind::Solid)}};
   j["steps"] = tot.steps;
   j["frames"] = tot.frames;
   j["simulated_time_s"] = tot.sim_time;
