@@ -163,11 +163,11 @@ TEST(SolidWallContact, ADroppedBlockComesToRestOnTheFloorWithoutTunnelling) {
   EXPECT_LT(com_speed, 0.05);
 }
 
-TEST(SolidCases, MomentumFractureWaveSpeedAndElasticBarMeetTheirLimits) {
+TEST(SolidCases, MomentumFractureWaveSpeedAndCantileverMeetTheirLimits) {
   pec::validation::CaseOptions opt;
   opt.quick = true;
   for (const auto& run : {pec::validation::run_solid_momentum, pec::validation::run_fracture,
-                          pec::validation::run_wave_speed, pec::validation::run_elastic_bar}) {
+                          pec::validation::run_wave_speed, pec::validation::run_cantilever}) {
     const pec::validation::CaseResult r = run(opt);
     EXPECT_TRUE(r.passed) << r.name;
     for (const auto& [k, v] : r.metrics) std::printf("%s.%s = %g\n", r.name.c_str(), k.c_str(), v);
