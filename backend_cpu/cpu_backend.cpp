@@ -93,9 +93,6 @@ void CpuBackend<Real>::upload(const ParticleState& s, const SimParams& p, double
   convert(bond_plastic_, s.bonds.plastic);
   convert(weighted_volume_, s.bonds.weighted_volume);
   convert(shear_factor_, s.bonds.shear_factor);
-  convert(surface_factor_, s.bonds.surface_factor);
-  max_surface_factor_ = 1.0;
-  for (const double g : s.bonds.surface_factor) max_surface_factor_ = std::max(max_surface_factor_, g);
   solid_table_.clear();
   handle_motions_.clear();
   for (const auto& m : p.solids) {

@@ -93,9 +93,8 @@ class CpuBackend final : public Backend {
 
   // peridynamic bonds, by particle id (core/state.hpp), and where each id sits now
   Bonds bonds_;
-  std::vector<Real> bond_rest_, bond_plastic_, weighted_volume_, shear_factor_, surface_factor_;
+  std::vector<Real> bond_rest_, bond_plastic_, weighted_volume_, shear_factor_;
   std::vector<std::uint32_t> index_of_id_;
-  double max_surface_factor_ = 1.0;
   std::vector<std::uint32_t> solids_;  // positions of the solid particles (after a reorder)
   struct SolidTable {
     Real density, bulk, shear, critical_stretch, yield_stretch, horizon, wave_speed, damping_time;

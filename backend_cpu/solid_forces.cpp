@@ -94,7 +94,7 @@ void CpuBackend<Real>::solid_velocity_update(Real h) {
              pd_damping_state(mq.shear, weighted_volume_[qid], shear_factor_[qid], mq.horizon, x,
                               rate, mq.damping_time);
       }
-      f += (surface_factor_[e] * t * volume_[q] / y) * r;
+      f += (t * volume_[q] / y) * r;
     }
     const Real rho = mass_[i] / volume_[i];
     V3 contact;
@@ -150,9 +150,7 @@ template <typename Real>
 void CpuBackend<Real>::solid_forces(double t, double dt) {
   if (solids_.empty()) return;
   solid_pressure_impulse(static_cast<Real>(dt));
-  // A bond stiffened by the surface correction (G <= 2) raises the fastest frequency by
-  // sqrt(G): the substep shrinks with it.
-  const double step = params_.solid_substep() / std::sqrt(max_surface_factor_);
+  const double step = params_.solid_substep();
   const int n = std::max(1, static_cast<int>(std::ceil(dt / step - 1e-9)));
   const Real h = static_cast<Real>(dt / n);
   for (int k = 0; k < n; ++k) {

@@ -26,7 +26,6 @@ struct Bonds {
   std::vector<double> plastic;          // plastic extension e^p [m]
   std::vector<double> weighted_volume;  // m_p = sum_q omega x^2 V_q, by id [m^5]
   std::vector<double> shear_factor;     // c_p: scales 15 mu / m_p to the discrete bond set, by id
-  std::vector<double> surface_factor;   // G_pq per bond: the surface correction (docs/physics.md)
   std::size_t size() const { return partner.size(); }
 };
 

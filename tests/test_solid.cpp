@@ -50,10 +50,6 @@ TEST(Peridynamics, BondsOfALatticeAreSymmetricWithEightyPartnersInside) {
       EXPECT_EQ(b.partner[b.reverse[e]], static_cast<std::int64_t>(k));
       EXPECT_DOUBLE_EQ(b.rest_length[b.reverse[e]], b.rest_length[e]);
       EXPECT_LE(b.rest_length[e], 2.5 * dx * (1 + 1e-6));
-      // the surface correction is one factor per bond, bounded
-      EXPECT_DOUBLE_EQ(b.surface_factor[b.reverse[e]], b.surface_factor[e]);
-      EXPECT_GE(b.surface_factor[e], 0.5);
-      EXPECT_LE(b.surface_factor[e], 2.0);
     }
   }
   // i^2 + j^2 + k^2 <= 6.25 on the unit lattice, the ties at the horizon included: 80.

@@ -93,30 +93,6 @@ PEC_HD inline T pd_damping_state(T shear, T m_p, T c_p, T delta, T x, T rate, T 
   return (T(15) * shear * c_p / m_p) * pd_influence(delta, x) * tau * rate;
 }
 
-// Strain energy density of p under the homogeneous strain E (3x3, row-major) with its own
-// bond set: K theta^2 / 2 + (15 mu c_p / 2 m_p) sum omega (e^d)^2 V.
-template <typename T, typename Bonds>
-inline T pd_energy_density(T bulk, T shear, T m_p, T c_p, T delta, const T (&E)[3][3],
-                           const Bonds& bonds) {
-  auto extension = [&](const Vec3<T>& xi) {
-    T e = 0;
-    for (int a = 0; a < 3; ++a)
-      for (int b = 0; b < 3; ++b) e += xi[a] * E[a][b] * xi[b];
-    return e / norm(xi);
-  };
-  T theta = 0;
-  for (const auto& [xi, vol] : bonds)
-    theta += pd_dilation_term(delta, norm(xi), norm(xi) + extension(xi), vol);
-  theta *= T(3) / m_p;
-  T w = 0;
-  for (const auto& [xi, vol] : bonds) {
-    const T x = norm(xi);
-    const T ed = extension(xi) - theta * x / T(3);
-    w += pd_influence(delta, x) * ed * ed * vol;
-  }
-  return bulk * theta * theta / T(2) + T(15) * shear * c_p / (T(2) * m_p) * w;
-}
-
 // Per-bond plasticity: the elastic part of the deviatoric extension is held within
 // +-yield_stretch * x; beyond it the bond flows (return mapping on e^p).
 template <typename T>

@@ -108,9 +108,7 @@ void compute_boundary_volumes(ParticleState& s, double support_radius, double sp
   }
 }
 
-void build_bonds(ParticleState& s, const std::vector<BondMaterial>& materials) {
-  std::vector<double> horizons;
-  for (const BondMaterial& m : materials) horizons.push_back(m.horizon);
+void build_bonds(ParticleState& s, const std::vector<double>& horizons) {
   const double support_radius = *std::max_element(horizons.begin(), horizons.end());
   const std::size_t n = s.size();
   std::vector<Vec3d> pts;
@@ -156,16 +154,9 @@ void build_bonds(ParticleState& s, const std::vector<BondMaterial>& materials) {
   bd.weighted_volume.assign(partners.size(), 0.0);
   bd.shear_factor.assign(partners.size(), 1.0);
   std::vector<double> delta_of_id(partners.size(), 0.0);
-  std::vector<int> body_of_id(partners.size(), -1);
   for (std::size_t i = 0; i < n; ++i)
-    if (s.kind[i] == static_cast<std::uint8_t>(Kind::Solid)) {
+    if (s.kind[i] == static_cast<std::uint8_t>(Kind::Solid))
       delta_of_id[static_cast<std::size_t>(s.id[i])] = horizons[s.material[i]];
-      body_of_id[static_cast<std::size_t>(s.id[i])] = s.material[i];
-    }
-  // Surface correction factors per particle and axis (Madenci & Oterkus 2014, Sec. 4.3, in
-  // the energy form): the continuum energy of a uniaxial stress along the axis over the
-  // particle's own energy for that strain.
-  std::vector<std::array<double, 3>> g(partners.size(), {1.0, 1.0, 1.0});
   for (std::size_t k = 0; k < partners.size(); ++k) {
     const double delta = delta_of_id[k];
     double m = 0;
@@ -188,33 +179,7 @@ void build_bonds(ParticleState& s, const std::vector<BondMaterial>& materials) {
       xi.emplace_back(s.x_rest[jq] - s.x_rest[pos_of_id[k]], s.rest_volume[jq]);
     }
     if (!xi.empty()) bd.shear_factor[k] = pd_shear_factor(delta, m, xi);
-    if (xi.empty() || body_of_id[k] < 0) continue;
-    const BondMaterial& mat = materials[body_of_id[k]];
-    const double young = 9 * mat.bulk * mat.shear / (3 * mat.bulk + mat.shear);
-    const double eps = 1e-3;
-    for (int axis = 0; axis < 3; ++axis) {
-      double E[3][3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}};
-      for (int a = 0; a < 3; ++a) E[a][a] = a == axis ? eps : -mat.poisson * eps;
-      const double w = pd_energy_density(mat.bulk, mat.shear, m, bd.shear_factor[k], delta, E, xi);
-      // Bounded: a corner particle with a handful of bonds would otherwise get a factor that
-      // stiffens it past the substep's stability limit.
-      g[k][axis] = w > 0 ? std::clamp(young * eps * eps / 2 / w, 0.5, 2.0) : 1.0;
-    }
   }
-  // Per bond: the mean of its two particles' factors, interpolated on the ellipsoid of the
-  // three axes along the bond's rest direction. Symmetric, so momentum is kept.
-  bd.surface_factor.assign(nb, 1.0);
-  for (std::size_t k = 0; k < partners.size(); ++k)
-    for (std::uint64_t e = bd.offset[k]; e < bd.offset[k + 1]; ++e) {
-      const std::size_t q = static_cast<std::size_t>(bd.partner[e]);
-      const Vec3d n = (s.x_rest[pos_of_id[q]] - s.x_rest[pos_of_id[k]]) / bd.rest_length[e];
-      double inv2 = 0;
-      for (int a = 0; a < 3; ++a) {
-        const double ga = 0.5 * (g[k][a] + g[q][a]);
-        inv2 += n[a] * n[a] / (ga * ga);
-      }
-      bd.surface_factor[e] = 1.0 / std::sqrt(inv2);
-    }
 }
 
 ParticleState build_particles(const Scene& scene, SamplingReport* report) {
@@ -306,11 +271,9 @@ ParticleState build_particles(const Scene& scene, SamplingReport* report) {
     s.push_back(wall[i], Vec3d(), 0.0, 0.0, Kind::Boundary, wall_body[i]);
   compute_boundary_volumes(s, scene.support_radius(), dx);
   if (!solid.empty()) {
-    std::vector<BondMaterial> materials;
-    for (const SolidBody& b : scene.solids)
-      materials.push_back({b.horizon * dx, bulk_modulus(b.young, b.poisson),
-                           shear_modulus(b.young, b.poisson), b.poisson});
-    build_bonds(s, materials);
+    std::vector<double> horizons;
+    for (const SolidBody& b : scene.solids) horizons.push_back(b.horizon * dx);
+    build_bonds(s, horizons);
   }
   if (report) *report = rep;
   return s;

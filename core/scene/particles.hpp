@@ -26,11 +26,8 @@ ParticleState build_particles(const Scene& scene, SamplingReport* report = nullp
 // Peridynamic bonds between solid particles of the same body within its horizon in the rest
 // configuration, with their reverse bonds, rest lengths and each particle's
 // weighted volume (core/physics/peridynamics.hpp). Called by build_particles.
-// Per solid body: bond horizon [m] and the moduli the surface correction calibrates against.
-struct BondMaterial {
-  double horizon, bulk, shear, poisson;
-};
-void build_bonds(ParticleState& s, const std::vector<BondMaterial>& materials);
+// `horizon[b]` is the bond horizon of solid body b [m].
+void build_bonds(ParticleState& s, const std::vector<double>& horizon);
 
 // V_b = min(spacing^3, 1 / sum_{b'} W_bb') over the boundary particles of the same body
 // (Akinci et al. 2012, Eq. 4 divided by rho_0). Akinci's volume alone over-weights the layer
