@@ -159,6 +159,51 @@ TEST(SolidWallContact, ADroppedBlockComesToRestOnTheFloorWithoutTunnelling) {
   EXPECT_LT(com_speed, 0.05);
 }
 
+TEST(SolidFluidCoupling, PressureConservesTheMomentumOfFluidAndSolidTogether) {
+  // A water blob thrown at a free elastic block, no gravity, no walls, XSPH and viscosity
+  // off: the pressure between them is the only exchange, and the solid takes exactly the
+  // opposite of the fluid's impulse.
+  const double dx = 0.01;
+  nlohmann::json scene = {
+      {"spacing", dx},
+      {"gravity", {0, 0, 0}},
+      {"domain", {{"min", {-0.3, -0.3, -0.3}}, {"max", {0.4, 0.3, 0.3}}}},
+      {"time", {{"end", 0.06}, {"frame_dt", 0.01}, {"dt_max", 1e-3}}},
+      {"solver", {{"xsph", 0.0}}},
+      {"fluids",
+       {{{"viscosity", 0.0},
+         {"velocity", {1.0, 0, 0}},
+         {"shape",
+          {{"type", "box"}, {"min", {-0.06, -0.03, -0.03}}, {"max", {0.0, 0.03, 0.03}}}}}}},
+      {"solids",
+       {{{"young", 1e5},
+         {"density", 800},
+         {"shape",
+          {{"type", "box"}, {"min", {0.015, -0.04, -0.04}}, {"max", {0.055, 0.04, 0.04}}}}}}}};
+  std::vector<pec::Vec3d> p;
+  double scale = 0;
+  std::vector<double> solid_px;
+  pec::validation::CaseOptions opt;
+  pec::validation::run_case_scene(scene, "coupling", opt,
+                                  [&](const pec::ParticleState& s, const pec::FrameInfo&) {
+                                    pec::Vec3d total, solid;
+                                    for (std::size_t i = 0; i < s.size(); ++i) {
+                                      total += s.mass[i] * s.v[i];
+                                      if (s.kind[i] == static_cast<std::uint8_t>(pec::Kind::Solid))
+                                        solid += s.mass[i] * s.v[i];
+                                    }
+                                    if (p.empty())
+                                      for (std::size_t i = 0; i < s.size(); ++i)
+                                        scale += s.mass[i] * norm(s.v[i]);
+                                    p.push_back(total);
+                                    solid_px.push_back(solid.x);
+                                  });
+  ASSERT_GE(p.size(), 2u);
+  for (const auto& q : p) EXPECT_LT(norm(q - p.front()), 1e-10 * scale);
+  // ... and the exchange happened: the block was pushed along +x.
+  EXPECT_GT(solid_px.back(), 0.05 * p.front().x);
+}
+
 TEST(SolidCases, MomentumFractureWaveSpeedAndCantileverMeetTheirLimits) {
   pec::validation::CaseOptions opt;
   opt.quick = true;
