@@ -34,20 +34,41 @@ void CpuBackend<Real>::fluid_non_pressure(double dt_d) {
         const Real mu = Real(0.5) * (mu_i + fluid_mu_[material_[j]]);
         if (mu > 0) force += viscous_pair_force(mu, vol_i, vol_j, r, v_[i] - v_[j], gw, h_);
         smooth += xsph_pair_term(mass_[i], mass_[j], Real(0.5) * (vol_i + vol_j), v_[j] - v_[i], w);
+      } else if (kind_[j] == static_cast<std::uint8_t>(Kind::Solid)) {
+        // A solid particle smooths like a fluid one, and takes the reaction (below); no
+        // friction yet.
+        smooth +=
+            xsph_pair_term(mass_[i], mass_[j], Real(0.5) * (vol_i + volume_[j]), v_[j] - v_[i], w);
       } else {
-        // Solids are walls to the fluid here (no friction yet); walls have their own.
-        const Real mu = kind_[j] == static_cast<std::uint8_t>(Kind::Boundary)
-                            ? wall_mu_[material_[j]]
-                            : Real(0);
+        const Real mu = wall_mu_[material_[j]];
         if (mu > 0) force += viscous_pair_force(mu, vol_i, volume_[j], r, v_[i] - v_[j], gw, h_);
         smooth += xsph_wall_term(volume_[j], v_[j] - v_[i], w);
       }
     });
     acc_[i] = (g + force / mass_[i]) * dt + eps * smooth;
   }
+  // The solid's side of the fluid-solid XSPH pairs: the same pair term with the roles
+  // swapped, so m_f dv_f = -m_s dv_s for every pair (handles follow their script instead).
+  const std::int64_t ns = static_cast<std::int64_t>(solids_.size());
+  const bool lists = nb_offset_.size() == x_.size() + 1;
+#pragma omp parallel for schedule(static)
+  for (std::int64_t a = 0; a < ns; ++a) {
+    const std::uint32_t s = solids_[a];
+    V3 smooth;
+    if (lists && handle_[s] < 0)
+      for_each_neighbor(s, [&](std::uint32_t j) {
+        if (!is_fluid(j)) return;
+        const Real vol_j = volume_[j] / gamma_[j];
+        smooth += xsph_pair_term(mass_[s], mass_[j], Real(0.5) * (vol_j + volume_[s]),
+                                 v_[j] - v_[s], k.W(norm(x_[j] - x_[s])));
+      });
+    acc_[s] = eps * smooth;
+  }
 #pragma omp parallel for schedule(static)
   for (std::int64_t i = 0; i < n; ++i)
     if (is_fluid(i)) v_[i] += acc_[i];
+#pragma omp parallel for schedule(static)
+  for (std::int64_t a = 0; a < ns; ++a) v_[solids_[a]] += acc_[solids_[a]];
 }
 
 template void CpuBackend<float>::fluid_non_pressure(double);

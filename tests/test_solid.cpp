@@ -159,17 +159,16 @@ TEST(SolidWallContact, ADroppedBlockComesToRestOnTheFloorWithoutTunnelling) {
   EXPECT_LT(com_speed, 0.05);
 }
 
-TEST(SolidFluidCoupling, PressureConservesTheMomentumOfFluidAndSolidTogether) {
-  // A water blob thrown at a free elastic block, no gravity, no walls, XSPH and viscosity
-  // off: the pressure between them is the only exchange, and the solid takes exactly the
-  // opposite of the fluid's impulse.
+TEST(SolidFluidCoupling, PressureAndXsphConserveTheMomentumOfFluidAndSolidTogether) {
+  // A water blob thrown at a free elastic block, no gravity, no walls, no viscosity: pressure
+  // and XSPH are the exchanges, and the solid takes exactly the opposite of each.
   const double dx = 0.01;
   nlohmann::json scene = {
       {"spacing", dx},
       {"gravity", {0, 0, 0}},
       {"domain", {{"min", {-0.3, -0.3, -0.3}}, {"max", {0.4, 0.3, 0.3}}}},
       {"time", {{"end", 0.06}, {"frame_dt", 0.01}, {"dt_max", 1e-3}}},
-      {"solver", {{"xsph", 0.0}}},
+      {"solver", {{"xsph", 0.2}}},
       {"fluids",
        {{{"viscosity", 0.0},
          {"velocity", {1.0, 0, 0}},
