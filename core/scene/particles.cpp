@@ -187,6 +187,22 @@ ParticleState build_particles(const Scene& scene, SamplingReport* report) {
   const double dx = scene.spacing;
   const double volume = dx * dx * dx;
 
+  // Appends the points of body b inside the domain to (pts, body_of); returns how many.
+  auto keep_in_domain = [&](const std::vector<Vec3d>& sampled, std::size_t b,
+                            std::vector<Vec3d>& pts, std::vector<std::int32_t>& body_of) {
+    std::size_t kept = 0;
+    for (const Vec3d& p : sampled) {
+      if (!in_domain(scene, p)) {
+        ++rep.removed_outside;
+        continue;
+      }
+      pts.push_back(p);
+      body_of.push_back(static_cast<std::int32_t>(b));
+      ++kept;
+    }
+    return kept;
+  };
+
   std::vector<Vec3d> wall;
   std::vector<std::int32_t> wall_body;
   for (std::size_t b = 0; b < scene.boundaries.size(); ++b) {
@@ -194,17 +210,7 @@ ParticleState build_particles(const Scene& scene, SamplingReport* report) {
     expect_sampleable(body.shape, body.layers, "boundaries", b, dx);
     const auto pts = sample_boundary(body.shape, dx, body.layers);
     expect_samples(pts, "boundaries", b, dx);
-    std::size_t kept = 0;
-    for (const Vec3d& p : pts) {
-      if (!in_domain(scene, p)) {
-        ++rep.removed_outside;
-        continue;
-      }
-      wall.push_back(p);
-      wall_body.push_back(static_cast<std::int32_t>(b));
-      ++kept;
-    }
-    rep.boundary_counts.push_back(kept);
+    rep.boundary_counts.push_back(keep_in_domain(pts, b, wall, wall_body));
   }
 
   // Solid bodies, sampled like fluid; fluid that overlaps a wall or a solid is removed.
@@ -215,17 +221,7 @@ ParticleState build_particles(const Scene& scene, SamplingReport* report) {
     expect_sampleable(body.shape, 0, "solids", b, dx);
     const auto pts = sample_volume(body.shape, dx);
     expect_samples(pts, "solids", b, dx);
-    std::size_t kept = 0;
-    for (const Vec3d& p : pts) {
-      if (!in_domain(scene, p)) {
-        ++rep.removed_outside;
-        continue;
-      }
-      solid.push_back(p);
-      solid_body.push_back(static_cast<std::int32_t>(b));
-      ++kept;
-    }
-    rep.solid_counts.push_back(kept);
+    rep.solid_counts.push_back(keep_in_domain(pts, b, solid, solid_body));
   }
   std::vector<Vec3d> obstacles = wall;
   obstacles.insert(obstacles.end(), solid.begin(), solid.end());

@@ -211,7 +211,6 @@ CaseResult run_solid_momentum(const CaseOptions& opt) {
   CaseResult res;
   res.name = "solid_momentum";
   const double dx = 0.01, omega = 2.0;
-  const int steps = 1000;
   const Vec3d c(0.05, 0.05, 0.05);
   nlohmann::json scene = {
       {"name", "spinning_block"},
@@ -266,7 +265,6 @@ CaseResult run_solid_momentum(const CaseOptions& opt) {
       [&](ParticleState& s) {
         for (std::size_t i = 0; i < s.size(); ++i) s.v[i] = drift + omega * cross(axis, s.x[i] - c);
       });
-  (void)steps;
   res.bound("linear_momentum_drift_per_step", max_p_drift, 1e-10);
   res.bound("angular_momentum_drift", max_L_drift, 0.01);
   res.metrics["steps"] = frames - 1;
@@ -446,8 +444,8 @@ CaseResult run_floating(const CaseOptions& opt) {
   int n = 0;
   nlohmann::json hist = nlohmann::json::array();
   run_case_scene(scene, res.name, opt, [&](const ParticleState& s, const FrameInfo& f) {
-    // Water level: the top of the fluid columns farther than 2 side lengths... here simply
-    // the fluid within 0.1 m of the tank's x ends; block: its lowest and highest particle.
+    // Water level: the mean top of the fluid columns within 0.1 m of the tank's x ends, far
+    // from the block; block: its lowest and highest particle.
     double lo = 1e30, hi = -1e30, level_sum = 0;
     int level_n = 0;
     std::vector<double> top(64, -1e30);
