@@ -12,16 +12,16 @@ Simulation::Simulation(const Scene& scene, Backend& backend, const ParticleState
   backend_.upload(initial, SimParams::from_scene(scene));
 }
 
-double Simulation::choose_dt(double max_speed) const {
-  const TimeSettings& t = scene_.time;
+double choose_time_step(const Scene& scene, double max_speed) {
+  const TimeSettings& t = scene.time;
   if (t.dt > 0) return t.dt;
-  double dt = max_speed > 0 ? t.cfl * scene_.spacing / max_speed : t.dt_max;
+  double dt = max_speed > 0 ? t.cfl * scene.spacing / max_speed : t.dt_max;
   // Gravity moves a particle at rest by g dt^2 in a step; keeping that under 1 % of the
   // spacing (dt <= 0.1 sqrt(spacing / g)) keeps the compression one density solve must
   // remove small. A column at rest needs this: the CFL bound alone is dt_max there, and a
   // 40-layer tank at dt = 4 ms (3 % per step) went through its floor.
-  const double g = norm(scene_.gravity);
-  if (g > 0) dt = std::min(dt, 0.1 * std::sqrt(scene_.spacing / g));
+  const double g = norm(scene.gravity);
+  if (g > 0) dt = std::min(dt, 0.1 * std::sqrt(scene.spacing / g));
   return std::clamp(dt, t.dt_min, t.dt_max);
 }
 

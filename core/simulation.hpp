@@ -38,6 +38,10 @@ struct RunTotals {
   double wall_s = 0;
 };
 
+// CFL step dt = cfl * spacing / v_max, at most 0.1 sqrt(spacing / |g|), within
+// [dt_min, dt_max]; or the scene's fixed dt.
+double choose_time_step(const Scene& scene, double max_speed);
+
 class Simulation {
  public:
   Simulation(const Scene& scene, Backend& backend, const ParticleState& initial);
@@ -49,9 +53,7 @@ class Simulation {
   // Totals so far: kept up to date during run(), so a run stopped by an exception can
   // still report how far it got.
   const RunTotals& totals() const { return totals_; }
-  // CFL step dt = cfl * spacing / v_max, at most 0.1 sqrt(spacing / |g|), within
-  // [dt_min, dt_max]; or the scene's fixed dt.
-  double choose_dt(double max_speed) const;
+  double choose_dt(double max_speed) const { return choose_time_step(scene_, max_speed); }
 
  private:
   const Scene& scene_;

@@ -96,18 +96,15 @@ CrossResult cross_compare(Backend& ref, Backend& test, const Scene& scene_in,
   Pipeline pr(ref, scene), pt(test, scene);
   const std::vector<std::string> names = pr.pass_names();
 
-  double dt = opt.dt;
+  // The initial densities, as a run computes them before its first step, and its first step.
   ParticleState s = initial;
-  ref.upload(s, params);
-  if (dt <= 0) {
-    Simulation sim(scene, ref, initial);
-    dt = sim.choose_dt(ref.reduce().max_speed);
-  }
-  // The initial densities, as a run computes them before its first step.
   ref.upload(s, params);
   ref.build_neighbors();
   ref.compute_density();
   ref.download(s);
+  const Reductions red = ref.reduce();
+  const double dt =
+      opt.dt > 0 ? opt.dt : choose_time_step(scene, std::max(red.max_speed, red.max_wall_speed));
 
   CrossResult result;
   ParticleState a, b;

@@ -31,6 +31,7 @@ Range non_negative() { return Range{0.0, std::numeric_limits<double>::infinity()
 Range closed(double lo, double hi) { return Range{lo, hi, false, false}; }
 Range open(double lo, double hi) { return Range{lo, hi, true, true}; }
 Range open_closed(double lo, double hi) { return Range{lo, hi, true, false}; }
+Range closed_open(double lo, double hi) { return Range{lo, hi, false, true}; }
 
 std::string key_path(const std::string& parent, const std::string& key) {
   return parent.empty() ? key : parent + "." + key;

@@ -27,6 +27,7 @@ Range non_negative();  // [0, inf)
 Range closed(double lo, double hi);
 Range open(double lo, double hi);
 Range open_closed(double lo, double hi);  // (lo, hi]
+Range closed_open(double lo, double hi);  // [lo, hi)
 
 std::string key_path(const std::string& parent, const std::string& key);
 std::string index_path(const std::string& parent, std::size_t i);

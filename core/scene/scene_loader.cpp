@@ -202,7 +202,7 @@ Scene load_scene(const json& j, const std::string& source) {
     ss.relaxation = number(o, "solver", "relaxation", ss.relaxation, open_closed(0, 1));
     ss.warm_start_factor =
         number(o, "solver", "warm_start_factor", ss.warm_start_factor, closed(0, 1));
-    ss.chebyshev = number(o, "solver", "chebyshev", ss.chebyshev, Range{0, 1, false, true});
+    ss.chebyshev = number(o, "solver", "chebyshev", ss.chebyshev, closed_open(0, 1));
   }
 
   const json& fluids = array_at(j, "", "fluids", !j.contains("solids"));
