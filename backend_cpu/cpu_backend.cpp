@@ -110,6 +110,7 @@ void CpuBackend<Real>::upload(const ParticleState& s, const SimParams& p, double
   const std::size_t n = x_.size();
   dgamma_.assign(n, 0);
   dkappa_.assign(n, 0);
+  dkappa_total_.assign(n, 0);  // no solve has acted yet (the solid's pressure impulse reads it)
   acc_.assign(n, V3());
   builds_ = 0;
   time_ = static_cast<Real>(time);

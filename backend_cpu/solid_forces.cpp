@@ -130,7 +130,7 @@ void CpuBackend<Real>::solid_position_update(Real h, Real t_end) {
 // over the divergence and density solves' totals, so fluid + solid momentum is conserved.
 template <typename Real>
 void CpuBackend<Real>::solid_pressure_impulse(Real dt) {
-  if (nb_offset_.size() != x_.size() + 1 || dkappa_total_.size() != x_.size()) return;
+  if (nb_offset_.size() != x_.size() + 1) return;  // no neighbour search: no fluid in reach
   const CubicSpline<Real> k(h_);
   const std::int64_t ns = static_cast<std::int64_t>(solids_.size());
 #pragma omp parallel for schedule(static)
