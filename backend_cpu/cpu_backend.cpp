@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 #include "core/physics/dfsph.hpp"
 #include "core/physics/peridynamics.hpp"
@@ -21,6 +22,18 @@ void permute(std::vector<T>& a, const std::vector<std::uint32_t>& order) {
   const std::int64_t n = static_cast<std::int64_t>(order.size());
 #pragma omp parallel for schedule(static)
   for (std::int64_t k = 0; k < n; ++k) out[k] = a[order[k]];
+  a.swap(out);
+}
+
+// Permutes an array of `k` consecutive elements per particle.
+template <typename T>
+void permute_blocks(std::vector<T>& a, const std::vector<std::uint32_t>& order, int k) {
+  if (a.empty()) return;
+  std::vector<T> out(a.size());
+  const std::int64_t n = static_cast<std::int64_t>(order.size());
+#pragma omp parallel for schedule(static)
+  for (std::int64_t i = 0; i < n; ++i)
+    for (int c = 0; c < k; ++c) out[i * k + c] = a[std::size_t(order[i]) * k + c];
   a.swap(out);
 }
 
@@ -59,6 +72,16 @@ void CpuBackend<Real>::upload(const ParticleState& s, const SimParams& p, double
     fluid_rho0_.push_back(static_cast<Real>(f.density));
     fluid_mu_.push_back(static_cast<Real>(f.viscosity));
   }
+  phases_ = p.phases.empty() ? 1 : static_cast<int>(p.phases.size());
+  if (s.n_phases != phases_)
+    throw std::invalid_argument("state has " + std::to_string(s.n_phases) + " phases, the scene " +
+                                std::to_string(phases_));
+  phase_rho_.clear();
+  phase_mu_.clear();
+  for (const auto& ph : p.phases) {
+    phase_rho_.push_back(static_cast<Real>(ph.density));
+    phase_mu_.push_back(static_cast<Real>(ph.viscosity));
+  }
   wall_mu_.clear();
   motions_.clear();
   moving_.clear();
@@ -88,6 +111,13 @@ void CpuBackend<Real>::upload(const ParticleState& s, const SimParams& p, double
   convert(dilation_, s.dilation);
   convert(damage_, s.damage);
   handle_ = s.handle;
+  convert(frac_, s.fraction);
+  convert_vec(phase_v_, s.phase_velocity);
+  rho_.assign(x_.size(), 0);
+  rho_solve_.assign(x_.size(), 0);
+  mu_.assign(x_.size(), 0);
+  for (std::size_t i = 0; i < x_.size(); ++i)
+    if (is_fluid(i)) set_fluid_properties(i);
   bonds_ = s.bonds;
   convert(bond_rest_, s.bonds.rest_length);
   convert(bond_plastic_, s.bonds.plastic);
@@ -138,6 +168,9 @@ void CpuBackend<Real>::download(ParticleState& s) {
   convert(s.dilation, dilation_);
   convert(s.damage, damage_);
   s.handle = handle_;
+  s.n_phases = phases_;
+  convert(s.fraction, frac_);
+  convert_vec(s.phase_velocity, phase_v_);
   s.bonds = bonds_;
   convert(s.bonds.plastic, bond_plastic_);
 }
@@ -175,6 +208,11 @@ void CpuBackend<Real>::reorder_by_cell() {
   permute(dilation_, order);
   permute(damage_, order);
   permute(handle_, order);
+  permute(rho_, order);
+  permute(rho_solve_, order);
+  permute(mu_, order);
+  permute_blocks(frac_, order, phases_);
+  permute_blocks(phase_v_, order, phases_);
   update_index_of_id();
 }
 
@@ -245,6 +283,7 @@ Reductions CpuBackend<Real>::reduce() {
   Reductions r;
   double mass = 0, ke = 0, px = 0, py = 0, pz = 0, vmax2 = 0, wmax2 = 0, emax = -1e300, comp = 0;
   std::size_t nf = 0;
+  const int np = phases_;
   const std::int64_t n = static_cast<std::int64_t>(x_.size());
 #pragma omp parallel for schedule(static) reduction(+ : mass, ke, px, py, pz, comp, nf) \
     reduction(max : vmax2, wmax2, emax)
@@ -253,15 +292,21 @@ Reductions CpuBackend<Real>::reduce() {
       wmax2 = std::max(wmax2, norm2(Vec3d(v_[i])));
       continue;
     }
-    const double m = mass_[i];
-    const Vec3d v(v_[i]);
     ++nf;
-    mass += m;
-    ke += 0.5 * m * norm2(v);
-    px += m * v.x;
-    py += m * v.y;
-    pz += m * v.z;
-    vmax2 = std::max(vmax2, norm2(v));
+    // One phase: the particle; a mixture: each phase with its mass and velocity (the phases
+    // also bound the time step, as the fractions move with them).
+    for (int k = 0; k < np; ++k) {
+      const double m = np == 1 ? double(mass_[i])
+                               : double(frac_[i * np + k]) * phase_rho_[k] * double(volume_[i]);
+      const Vec3d v(np == 1 ? v_[i] : phase_v_[i * np + k]);
+      mass += m;
+      ke += 0.5 * m * norm2(v);
+      px += m * v.x;
+      py += m * v.y;
+      pz += m * v.z;
+      vmax2 = std::max(vmax2, norm2(v));
+    }
+    vmax2 = std::max(vmax2, norm2(Vec3d(v_[i])));
     const double e = static_cast<double>(gamma_[i]) - 1.0;
     emax = std::max(emax, e);
     comp += std::max(e, 0.0);
@@ -274,6 +319,15 @@ Reductions CpuBackend<Real>::reduce() {
   r.max_wall_speed = std::sqrt(wmax2);
   r.max_density_error = nf ? emax : 0.0;
   r.avg_compression = nf ? comp / static_cast<double>(nf) : 0.0;
+  if (np > 1) {
+    // A serial sum: its rounding (1e-16 relative) is far below what the conservation
+    // cases resolve.
+    r.phase_volume.assign(np, 0.0);
+    for (std::int64_t i = 0; i < n; ++i)
+      if (is_fluid(i))
+        for (int k = 0; k < np; ++k)
+          r.phase_volume[k] += double(volume_[i]) * double(frac_[i * np + k]);
+  }
   return r;
 }
 
@@ -289,6 +343,10 @@ NonFinite CpuBackend<Real>::find_non_finite() {
     if (!std::isfinite(alpha_[i])) return "factor";
     if (!std::isfinite(kappa_[i])) return "kappa";
     if (!std::isfinite(kappa_v_[i])) return "kappa_v";
+    for (int k = 0; k < phases_; ++k)
+      if (phases_ > 1 &&
+          (!std::isfinite(frac_[i * phases_ + k]) || !is_finite(phase_v_[i * phases_ + k])))
+        return "phase fraction or velocity";
     if (norm2(v_[i]) > vmax2) return "speed above max_speed";
     return nullptr;
   };

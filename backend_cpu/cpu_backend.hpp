@@ -32,6 +32,9 @@ class CpuBackend final : public Backend {
   SolveInfo density_solve(double dt) override;
   void integrate(double dt, double t_new) override;
   void solid_forces(double t, double dt) override;
+  void split_pressure_to_phases() override;
+  void phase_transport(double dt) override;
+  void add_particles(const ParticleState& extra) override;
 
   Reductions reduce() override;
   NonFinite find_non_finite() override;
@@ -49,6 +52,15 @@ class CpuBackend final : public Backend {
   void set_boundary_kinematics(Real t);
   void set_handle_poses(Real t);
   void update_index_of_id();
+  // Multiphase (backend_cpu/mixture.cpp). Mixture density, the density the pressure solve
+  // sees, viscosity and mass of fluid particle i from its material or its fractions.
+  void set_fluid_properties(std::size_t i);
+  // Adds any mixture velocity change since the phases were last in step to every phase
+  // (non-pressure changes act on all phases alike), so v = sum_k alpha_k v_k.
+  void sync_phase_velocities();
+  // Predicted fraction and momentum changes of the transport between unflagged particles.
+  void predict_phase_transport(Real dt);
+  bool multiphase() const { return phases_ > 1; }
   // The solid substeps of solid_forces (backend_cpu/solid_forces.cpp).
   void solid_pressure_impulse(Real dt);
   void solid_dilation();
@@ -76,6 +88,8 @@ class CpuBackend final : public Backend {
   std::vector<RigidMotion<Real>> motions_;  // per boundary body
   std::vector<std::uint8_t> moving_;        // per boundary body
   std::vector<Real> fluid_rho0_, fluid_mu_, wall_mu_;
+  int phases_ = 1;
+  std::vector<Real> phase_rho_, phase_mu_;
   Real h_ = 0;
   int free_surface_threshold_ = 20;
   Real time_ = 0;
@@ -90,6 +104,15 @@ class CpuBackend final : public Backend {
   std::vector<std::int32_t> neighbor_count_;
   std::vector<Real> dilation_, damage_;
   std::vector<std::int32_t> handle_;
+  // Fluid: rest density (rho_m for a mixture), the density the pressure solve sees
+  // (1 / beta, core/physics/mixture.hpp; rho_0 for one phase) and the viscosity.
+  std::vector<Real> rho_, rho_solve_, mu_;
+  // multiphase: phase k of particle i at [i * phases_ + k]
+  std::vector<Real> frac_;
+  std::vector<V3> phase_v_;
+  std::vector<Real> frac_change_;
+  std::vector<V3> phase_momentum_change_;
+  std::vector<std::uint8_t> transport_flag_;
 
   // peridynamic bonds, by particle id (core/state.hpp), and where each id sits now
   Bonds bonds_;

@@ -28,10 +28,10 @@ void CpuBackend<Real>::compute_density() {
       gamma += volume_[j] * k.W(norm(r));
       const V3 gw = k.gradW(r);
       sum_grad += volume_[j] * gw;
-      if (is_fluid(j)) sum2 += vi * volume_[j] / fluid_rho0_[material_[j]] * norm2(gw);
+      if (is_fluid(j)) sum2 += vi * volume_[j] / rho_solve_[j] * norm2(gw);
     });
     gamma_[i] = gamma;
-    alpha_[i] = dfsph_factor(sum_grad, sum2, fluid_rho0_[material_[i]]);
+    alpha_[i] = dfsph_factor(sum_grad, sum2, rho_solve_[i]);
   }
 }
 
@@ -62,7 +62,7 @@ void CpuBackend<Real>::apply_pressure_velocity(const std::vector<Real>& kap, Rea
       const Real kj = is_fluid(j) ? kap[i] + kap[j] : kap[i];
       acc -= (volume_[j] * kj) * k.gradW(x_[i] - x_[j]);
     });
-    v_[i] += (dt / fluid_rho0_[material_[i]]) * acc;
+    v_[i] += (dt / rho_solve_[i]) * acc;
   }
 }
 

@@ -3,6 +3,7 @@
 
 #include "backend_cpu/cpu_backend.hpp"
 #include "core/kernels.hpp"
+#include "core/physics/mixture.hpp"
 #include "core/physics/viscosity.hpp"
 
 namespace pec::cpu {
@@ -22,7 +23,7 @@ void CpuBackend<Real>::fluid_non_pressure(double dt_d) {
 #pragma omp parallel for schedule(static)
   for (std::int64_t i = 0; i < n; ++i) {
     if (!is_fluid(i)) continue;
-    const Real mu_i = fluid_mu_[material_[i]];
+    const Real mu_i = mu_[i];
     const Real vol_i = volume_[i] / gamma_[i];
     V3 force, smooth;
     for_each_neighbor(i, [&](std::uint32_t j) {
@@ -31,7 +32,7 @@ void CpuBackend<Real>::fluid_non_pressure(double dt_d) {
       const Real w = k.W(norm(r));
       if (is_fluid(j)) {
         const Real vol_j = volume_[j] / gamma_[j];
-        const Real mu = Real(0.5) * (mu_i + fluid_mu_[material_[j]]);
+        const Real mu = Real(0.5) * (mu_i + mu_[j]);
         if (mu > 0) force += viscous_pair_force(mu, vol_i, vol_j, r, v_[i] - v_[j], gw, h_);
         smooth += xsph_pair_term(mass_[i], mass_[j], Real(0.5) * (vol_i + vol_j), v_[j] - v_[i], w);
       } else if (kind_[j] == static_cast<std::uint8_t>(Kind::Solid)) {
@@ -64,9 +65,30 @@ void CpuBackend<Real>::fluid_non_pressure(double dt_d) {
       });
     acc_[s] = eps * smooth;
   }
+  // Every phase takes the non-pressure change alike (the seed's uniform-viscosity mixture),
+  // then the interphase drag M^I of Eq. (7) relaxes the drift (core/physics/mixture.hpp).
+  const int np = phases_;
+  const Real decay = drift_decay(dt, static_cast<Real>(params_.mixture.relaxation_time));
 #pragma omp parallel for schedule(static)
-  for (std::int64_t i = 0; i < n; ++i)
-    if (is_fluid(i)) v_[i] += acc_[i];
+  for (std::int64_t i = 0; i < n; ++i) {
+    if (!is_fluid(i)) continue;
+    v_[i] += acc_[i];
+    if (np == 1) continue;
+    V3* vk = &phase_v_[i * np];
+    const Real* a = &frac_[i * np];
+    V3 vbar;
+    for (int k = 0; k < np; ++k) {
+      vk[k] += acc_[i];
+      vbar += (a[k] * phase_rho_[k]) * vk[k];
+    }
+    vbar = vbar / rho_[i];
+    V3 v;
+    for (int k = 0; k < np; ++k) {
+      vk[k] = vbar + decay * (vk[k] - vbar);
+      v += a[k] * vk[k];
+    }
+    v_[i] = v;
+  }
 #pragma omp parallel for schedule(static)
   for (std::int64_t a = 0; a < ns; ++a) v_[solids_[a]] += acc_[solids_[a]];
 }

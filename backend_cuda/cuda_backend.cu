@@ -164,6 +164,10 @@ void CudaBackend<Real>::upload(const ParticleState& s, const SimParams& p, doubl
     throw std::invalid_argument(
         "--backend cuda: the CUDA backend has no solid (peridynamic) passes yet; run scenes "
         "with solids on --backend cpu");
+  if (s.multiphase() || !p.phases.empty())
+    throw std::invalid_argument(
+        "--backend cuda: the CUDA backend has no multiphase (mixture) passes yet; run scenes "
+        "with \"phases\" on --backend cpu");
   params_ = p;
   h_ = static_cast<Real>(p.support_radius);
   free_surface_threshold_ = free_surface_neighbor_threshold(p.support_radius / p.spacing);

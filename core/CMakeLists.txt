@@ -17,6 +17,7 @@ add_library(pec_core STATIC
   scene/json_reader.cpp
   scene/scene_loader.cpp
   scene/particles.cpp
+  scene/emitter.cpp
   scene/builtin_scenes.cpp
   io/atomic_file.cpp
   io/vtu_writer.cpp

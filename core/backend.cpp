@@ -13,6 +13,16 @@ void Backend::solid_forces(double, double) {
   throw std::invalid_argument("the " + name() + " backend has no solid passes yet");
 }
 
+void Backend::split_pressure_to_phases() {
+  throw std::invalid_argument("the " + name() + " backend has no multiphase passes yet");
+}
+void Backend::phase_transport(double) {
+  throw std::invalid_argument("the " + name() + " backend has no multiphase passes yet");
+}
+void Backend::add_particles(const ParticleState&) {
+  throw std::invalid_argument("the " + name() + " backend cannot add particles (emitters) yet");
+}
+
 double SimParams::solid_substep() const {
   double c = 0;
   for (const SolidMaterial& m : solids) c = std::max(c, p_wave_speed(m.bulk, m.shear, m.density));
@@ -29,6 +39,10 @@ SimParams SimParams::from_scene(const Scene& s) {
   p.max_speed = s.max_speed;
   p.solver = s.solver;
   for (const pec::FluidBody& f : s.fluids) p.fluids.push_back({f.density, f.viscosity});
+  for (const pec::Emitter& e : s.emitters) p.fluids.push_back({e.density, e.viscosity});
+  if (s.phase_count() > 1)
+    for (const Phase& ph : s.phases) p.phases.push_back({ph.density, ph.viscosity});
+  p.mixture = s.mixture;
   for (const pec::BoundaryBody& b : s.boundaries) p.boundaries.push_back({b.viscosity, b.motion});
   for (const pec::SolidBody& b : s.solids) {
     const double K = bulk_modulus(b.young, b.poisson), mu = shear_modulus(b.young, b.poisson);

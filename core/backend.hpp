@@ -35,13 +35,19 @@ struct SimParams {
     double damping_time;      // Kelvin-Voigt time of the bonds [s]
     std::vector<Motion> handles;
   };
+  struct PhaseMaterial {
+    double density;    // rho_k [kg/m^3]
+    double viscosity;  // mu_k [Pa s]
+  };
   double spacing = 0;
   double support_radius = 0;
   Vec3d gravity;
   Vec3d domain_min, domain_max;
   double max_speed = 100;
   SolverSettings solver;
-  std::vector<FluidMaterial> fluids;
+  std::vector<FluidMaterial> fluids;  // the scene's fluid bodies, then one per emitter
+  std::vector<PhaseMaterial> phases;  // empty: single-phase fluid, no mixture passes
+  MixtureSettings mixture;
   std::vector<BoundaryBody> boundaries;
   std::vector<SolidMaterial> solids;
   double solid_cfl = 0.4;
@@ -67,6 +73,9 @@ struct Reductions {
   double max_wall_speed = 0;     // of kinematic boundary particles (the time step needs it)
   double max_density_error = 0;  // max (gamma - 1)
   double avg_compression = 0;    // mean max(gamma - 1, 0)
+  // Multiphase: sum_i V_i^0 alpha_ik per phase [m^3] (empty for one phase). Mass, momentum
+  // and kinetic energy are then sums over the phases, m_ik = alpha_ik rho_k V_i^0 with v_ik.
+  std::vector<double> phase_volume;
 };
 
 // The first particle with a non-finite field or a speed above SimParams::max_speed.
@@ -108,6 +117,18 @@ class Backend {
   // forces, gravity and the solid's own symplectic Euler updates, in substeps of at most
   // SimParams::solid_substep(); handles follow their scripts. Backends without solids throw.
   virtual void solid_forces(double t, double dt);
+
+  // Multiphase fluid (Xu et al. 2023; docs/physics.md, "Mixture"). Backends without these
+  // passes throw. Gives every phase its share of the velocity the last pressure solve added
+  // to the mixture, v_k += s_k dv (core/physics/mixture.hpp), and sets v = sum_k alpha_k v_k.
+  virtual void split_pressure_to_phases();
+  // Moves volume fractions between neighbours by the drift and diffusion fluxes, pairwise
+  // antisymmetric, with the correction of seed Sec. 5.2 (no fraction below zero, no change
+  // above max_fraction_change); masses, mixture density and viscosity follow.
+  virtual void phase_transport(double dt);
+  // Appends fluid particles (an emitter's new layer) with every field of `extra`; their ids
+  // must be new.
+  virtual void add_particles(const ParticleState& extra);
 
   virtual Reductions reduce() = 0;
   virtual NonFinite find_non_finite() = 0;

@@ -5,30 +5,48 @@
 
 namespace pec {
 
-Pipeline::Pipeline(Backend& backend, const Scene& scene) : backend_(backend) {
+Pipeline::Pipeline(Backend& backend, const Scene& scene, std::int64_t first_new_id)
+    : backend_(backend), emitters_(scene, first_new_id) {
   Backend& b = backend_;
+  const bool fluid = !scene.fluids.empty() || !scene.emitters.empty();
+  const bool mixture = scene.phase_count() > 1;
+  if (!scene.emitters.empty())
+    passes_.push_back({"emit", [this](double t, double dt, StepInfo&) {
+                         const ParticleState layer = emitters_.emit(t, dt);
+                         if (layer.size() > 0) backend_.add_particles(layer);
+                       }});
   // A solid alone needs neither the neighbour search nor DFSPH (its bonds are built once);
   // a solid next to walls needs the search for its contacts.
-  if (!scene.fluids.empty() || (!scene.solids.empty() && !scene.boundaries.empty()))
+  if (fluid || (!scene.solids.empty() && !scene.boundaries.empty()))
     passes_.push_back(
         {"build_neighbors", [&b](double, double, StepInfo&) { b.build_neighbors(); }});
-  if (!scene.fluids.empty()) {
+  if (fluid) {
     passes_.push_back(
         {"compute_density", [&b](double, double, StepInfo&) { b.compute_density(); }});
-    if (scene.solver.divergence_solve)
+    if (scene.solver.divergence_solve) {
       passes_.push_back({"divergence_solve", [&b](double, double dt, StepInfo& s) {
                            s.divergence = b.divergence_solve(dt);
                          }});
+      if (mixture)
+        passes_.push_back({"divergence_phase_split",
+                           [&b](double, double, StepInfo&) { b.split_pressure_to_phases(); }});
+    }
     passes_.push_back(
         {"fluid_non_pressure", [&b](double, double dt, StepInfo&) { b.fluid_non_pressure(dt); }});
     passes_.push_back({"density_solve",
                        [&b](double, double dt, StepInfo& s) { s.density = b.density_solve(dt); }});
+    if (mixture)
+      passes_.push_back({"density_phase_split",
+                         [&b](double, double, StepInfo&) { b.split_pressure_to_phases(); }});
   }
   if (!scene.solids.empty())
     passes_.push_back(
         {"solid_forces", [&b](double t, double dt, StepInfo&) { b.solid_forces(t, dt); }});
   passes_.push_back(
       {"integrate", [&b](double t, double dt, StepInfo&) { b.integrate(dt, t + dt); }});
+  if (mixture)
+    passes_.push_back(
+        {"phase_transport", [&b](double, double dt, StepInfo&) { b.phase_transport(dt); }});
   for (const Pass& p : passes_) timers_.push_back({p.name, 0.0, 0});
 }
 

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "core/backend.hpp"
+#include "core/scene/emitter.hpp"
 #include "core/scene/scene.hpp"
 
 namespace pec {
@@ -36,7 +37,8 @@ struct StepInfo {
 
 class Pipeline {
  public:
-  Pipeline(Backend& backend, const Scene& scene);
+  // Emitted particles get ids from first_new_id on (one past the largest id of the state).
+  Pipeline(Backend& backend, const Scene& scene, std::int64_t first_new_id = 0);
 
   // One time step from t to t + dt. Throws NonFiniteError naming the pass and the particle.
   StepInfo step(double t, double dt);
@@ -48,6 +50,7 @@ class Pipeline {
   }
 
   std::vector<std::string> pass_names() const;
+  const EmitterState& emitters() const { return emitters_; }
   const std::vector<PassTimer>& timers() const { return timers_; }
   // Check every pass's output for NaN/Inf and runaway speed (on by default).
   void set_check_finite(bool on) { check_finite_ = on; }
@@ -60,6 +63,7 @@ class Pipeline {
   void check(const std::string& pass);
 
   Backend& backend_;
+  EmitterState emitters_;
   std::vector<Pass> passes_;
   std::vector<PassTimer> timers_;
   bool check_finite_ = true;

@@ -8,8 +8,17 @@
 namespace pec {
 
 Simulation::Simulation(const Scene& scene, Backend& backend, const ParticleState& initial)
-    : scene_(scene), backend_(backend), pipeline_(backend, scene), n_particles_(initial.size()) {
+    : scene_(scene),
+      backend_(backend),
+      pipeline_(backend, scene, first_free_id(initial)),
+      n_particles_(initial.size()) {
   backend_.upload(initial, SimParams::from_scene(scene));
+}
+
+std::int64_t first_free_id(const ParticleState& s) {
+  std::int64_t m = -1;
+  for (const std::int64_t id : s.id) m = std::max(m, id);
+  return m + 1;
 }
 
 double choose_time_step(const Scene& scene, double max_speed) {
@@ -22,6 +31,11 @@ double choose_time_step(const Scene& scene, double max_speed) {
   // 40-layer tank at dt = 4 ms (3 % per step) went through its floor.
   const double g = norm(scene.gravity);
   if (g > 0) dt = std::min(dt, 0.1 * std::sqrt(scene.spacing / g));
+  // Explicit fraction diffusion (Brookshaw's Laplacian) is stable for D dt / h^2 below ~0.1
+  // (docs/physics.md, "Mixture").
+  const double h = scene.support_radius();
+  if (scene.phase_count() > 1 && scene.mixture.diffusion > 0)
+    dt = std::min(dt, 0.05 * h * h / scene.mixture.diffusion);
   return std::clamp(dt, t.dt_min, t.dt_max);
 }
 

@@ -42,6 +42,9 @@ struct RunTotals {
 // [dt_min, dt_max]; or the scene's fixed dt.
 double choose_time_step(const Scene& scene, double max_speed);
 
+// One past the largest particle id of s (emitted particles get ids from there on).
+std::int64_t first_free_id(const ParticleState& s);
+
 class Simulation {
  public:
   Simulation(const Scene& scene, Backend& backend, const ParticleState& initial);

@@ -22,6 +22,9 @@ void ParticleState::resize(std::size_t n) {
   dilation.resize(n, 0.0);
   damage.resize(n, 0.0);
   handle.resize(n, -1);
+  const std::size_t k = multiphase() ? static_cast<std::size_t>(n_phases) : 0;
+  fraction.resize(n * k, 0.0);
+  phase_velocity.resize(n * k);
 }
 
 std::size_t ParticleState::count(Kind k) const {
@@ -45,7 +48,7 @@ void ParticleState::push_back(const Vec3d& pos, const Vec3d& vel, double m, doub
 
 std::vector<FieldView> ParticleState::fields() const {
   using T = FieldView::Type;
-  return {
+  std::vector<FieldView> f = {
       {"velocity", T::Float64, 3, v.data()},
       {"rest_position", T::Float64, 3, x_rest.data()},
       {"mass", T::Float64, 1, mass.data()},
@@ -63,6 +66,11 @@ std::vector<FieldView> ParticleState::fields() const {
       {"damage", T::Float64, 1, damage.data()},
       {"handle", T::Int32, 1, handle.data()},
   };
+  if (multiphase()) {
+    f.push_back({"fraction", T::Float64, n_phases, fraction.data()});
+    f.push_back({"phase_velocity", T::Float64, 3 * n_phases, phase_velocity.data()});
+  }
+  return f;
 }
 
 }  // namespace pec

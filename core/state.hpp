@@ -62,6 +62,12 @@ struct ParticleState {
   std::vector<std::int32_t> handle;  // index into the scene's handles of its body, -1: none
   Bonds bonds;
 
+  // multiphase fluid (empty unless n_phases > 1): phase k of particle i at [i * n_phases + k]
+  int n_phases = 1;
+  std::vector<double> fraction;       // volume fraction alpha_k, Eq. (5) [-]
+  std::vector<Vec3d> phase_velocity;  // phase velocity v_k, Eq. (7) [m/s]
+  bool multiphase() const { return n_phases > 1; }
+
   std::size_t size() const { return x.size(); }
   void resize(std::size_t n);
   std::size_t count(Kind k) const;

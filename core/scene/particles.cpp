@@ -227,6 +227,7 @@ ParticleState build_particles(const Scene& scene, SamplingReport* report) {
   obstacles.insert(obstacles.end(), solid.begin(), solid.end());
   const SetupGrid wall_grid(obstacles, dx);
   ParticleState s;
+  s.n_phases = scene.phase_count();
   for (std::size_t f = 0; f < scene.fluids.size(); ++f) {
     const FluidBody& body = scene.fluids[f];
     expect_sampleable(body.shape, 0, "fluids", f, dx);
@@ -246,6 +247,10 @@ ParticleState build_particles(const Scene& scene, SamplingReport* report) {
       }
       s.push_back(p, body.velocity, body.density * volume, volume, Kind::Fluid,
                   static_cast<std::int32_t>(f));
+      for (int k = 0; k < (s.multiphase() ? s.n_phases : 0); ++k) {
+        s.fraction[(s.size() - 1) * s.n_phases + k] = body.fractions[k];
+        s.phase_velocity[(s.size() - 1) * s.n_phases + k] = body.velocity;
+      }
       ++kept;
     }
     rep.fluid_counts.push_back(kept);
@@ -257,7 +262,7 @@ ParticleState build_particles(const Scene& scene, SamplingReport* report) {
       if (signed_distance(body.handles[k].region, solid[i]) <= 0.0)
         s.handle.back() = static_cast<std::int32_t>(k);
   }
-  if (s.size() == 0)
+  if (s.size() == 0 && scene.emitters.empty())
     throw SceneError("domain", std::string("excludes every fluid ") +
                                    (scene.solids.empty() ? "" : "and solid ") +
                                    "particle (domain min/max must contain the bodies, and the "

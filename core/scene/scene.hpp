@@ -32,12 +32,53 @@ struct Motion {
   double end = std::numeric_limits<double>::infinity();
 };
 
+constexpr std::size_t kMaxPhases = 4;
+
+// One phase of a multiphase fluid (docs/physics.md, "Mixture").
+struct Phase {
+  std::string name;
+  double density = 1000;    // rest density rho_k [kg/m^3]
+  double viscosity = 1e-3;  // dynamic viscosity mu_k [Pa s]
+  Vec3d color{0.2, 0.4, 1.0};
+};
+
+// The mixture model of Xu et al. 2023 (docs/physics.md, "Mixture").
+struct MixtureSettings {
+  // Share of the pressure acceleration that each phase takes at its own density:
+  // a_k ~ ((1 - drift) + drift rho_m / rho_k) a_p (Xu's C_d = 1 - drift). 0: no drift.
+  double drift = 1.0;
+  // Interphase drag (M^I of Eq. 7): phase velocities relax to the particle's mass-averaged
+  // velocity with this time [s]; inf: no drag.
+  double relaxation_time = 0.02;
+  // Fraction diffusion coefficient D [m^2/s] (d alpha/dt = D lap alpha); 0: off.
+  double diffusion = 0;
+  // The transport of a step is refused for a particle whose fraction would change by more
+  // than this (Sec. 5.2); with negativity the two flags of the correction.
+  double max_fraction_change = 0.2;
+};
+
 struct FluidBody {
   std::string name;
   Shape shape;
-  double density = 1000;    // rest density rho_0 [kg/m^3]
-  double viscosity = 1e-3;  // dynamic viscosity mu [Pa s]
-  Vec3d velocity;           // initial velocity [m/s]
+  double density = 1000;          // rest density rho_0 [kg/m^3] (with phases: sum_k alpha_k rho_k)
+  double viscosity = 1e-3;        // dynamic viscosity mu [Pa s] (with phases: sum_k alpha_k mu_k)
+  Vec3d velocity;                 // initial velocity [m/s]
+  std::vector<double> fractions;  // alpha_k per phase (empty: no phases in the scene)
+};
+
+// A nozzle that emits fluid: a disc of particles of the given radius, layer after layer, at
+// `speed` along `direction` between `start` and `end` (docs/scene-format.md).
+struct Emitter {
+  std::string name;
+  Vec3d center;
+  Vec3d direction{0, -1, 0};  // unit
+  double radius = 0.05;
+  double speed = 1.0;
+  double start = 0;
+  double end = 1e30;
+  double density = 1000, viscosity = 1e-3;  // as FluidBody's
+  std::vector<double> fractions;            // alpha_k per phase (empty: no phases)
+  // Its particles take fluid material fluids.size() + its index (SimParams::fluids).
 };
 
 struct BoundaryBody {
@@ -116,13 +157,18 @@ struct Scene {
   double max_speed = 100.0;  // a particle faster than this stops the run [m/s]
   TimeSettings time;
   SolverSettings solver;
+  std::vector<Phase> phases;  // empty: every fluid body is its own single-phase material
+  MixtureSettings mixture;
   std::vector<FluidBody> fluids;
+  std::vector<Emitter> emitters;
   std::vector<BoundaryBody> boundaries;
   std::vector<SolidBody> solids;
   // Explicit solid substeps keep dt_solid <= solid_cfl * spacing / c_p (P-wave speed).
   double solid_cfl = 0.4;
 
   double support_radius() const { return support_factor * spacing; }
+  // Phases the mixture passes carry (1: none of them runs).
+  int phase_count() const { return phases.empty() ? 1 : static_cast<int>(phases.size()); }
 };
 
 }  // namespace pec

@@ -116,12 +116,101 @@ const json& array_at(const json& j, const std::string& path, const char* key, bo
   return a;
 }
 
+// "phases" (and "mixture"): the phases of a multiphase fluid.
+void parse_phases(const json& j, Scene& s) {
+  if (j.contains("mixture") && !j.contains("phases"))
+    throw SceneError("mixture", "needs \"phases\" (a mixture of at least one phase)");
+  const json& phases = array_at(j, "", "phases", false);
+  if (j.contains("phases") && (phases.empty() || phases.size() > kMaxPhases))
+    throw SceneError("phases", "needs 1 to " + std::to_string(kMaxPhases) + " phases, got " +
+                                   std::to_string(phases.size()));
+  for (std::size_t k = 0; k < phases.size(); ++k) {
+    const std::string p = index_path("phases", k);
+    const json& o = phases[k];
+    expect_object(o, p, {"name", "density", "viscosity", "color"});
+    Phase ph;
+    ph.name = string(o, p, "name", "phase" + std::to_string(k));
+    for (const Phase& other : s.phases)
+      if (other.name == ph.name)
+        throw SceneError(key_path(p, "name"), "'" + ph.name + "' names two phases");
+    ph.density = required_number(o, p, "density", positive());
+    ph.viscosity = number(o, p, "viscosity", ph.viscosity, non_negative());
+    ph.color = vec3(o, p, "color", ph.color);
+    for (int c = 0; c < 3; ++c)
+      if (!(ph.color[c] >= 0 && ph.color[c] <= 1))
+        throw SceneError(key_path(p, "color"), "components must lie in [0, 1]");
+    s.phases.push_back(ph);
+  }
+  if (j.contains("mixture")) {
+    const json& o = j.at("mixture");
+    expect_object(o, "mixture", {"drift", "relaxation_time", "diffusion", "max_fraction_change"});
+    MixtureSettings& m = s.mixture;
+    m.drift = number(o, "mixture", "drift", m.drift, closed(0, 1));
+    m.relaxation_time = number(o, "mixture", "relaxation_time", m.relaxation_time, positive());
+    m.diffusion = number(o, "mixture", "diffusion", m.diffusion, non_negative());
+    m.max_fraction_change =
+        number(o, "mixture", "max_fraction_change", m.max_fraction_change, open_closed(0, 1));
+  }
+}
+
+// A fluid body's or emitter's material: "density"/"viscosity" without phases, "fractions"
+// ({"phase name": alpha, ...}, summing to 1) or "phase" (one name) with them.
+void read_fluid_material(const json& o, const std::string& p, const Scene& s, double& density,
+                         double& viscosity, std::vector<double>& fractions) {
+  if (s.phases.empty()) {
+    for (const char* key : {"fractions", "phase"})
+      if (o.contains(key))
+        throw SceneError(key_path(p, key), "needs top-level \"phases\" to refer to");
+    density = number(o, p, "density", density, positive());
+    viscosity = number(o, p, "viscosity", viscosity, non_negative());
+    return;
+  }
+  for (const char* key : {"density", "viscosity"})
+    if (o.contains(key))
+      throw SceneError(key_path(p, key),
+                       "is set by the phases in a multiphase scene: give \"fractions\" instead");
+  auto phase_index = [&](const std::string& name, const std::string& at) {
+    for (std::size_t k = 0; k < s.phases.size(); ++k)
+      if (s.phases[k].name == name) return k;
+    std::string names;
+    for (const Phase& ph : s.phases) names += (names.empty() ? "" : ", ") + ph.name;
+    throw SceneError(at, "no phase named '" + name + "' (phases: " + names + ")");
+  };
+  fractions.assign(s.phases.size(), 0.0);
+  if (o.contains("phase") == o.contains("fractions"))
+    throw SceneError(key_path(p, "fractions"),
+                     "give exactly one of \"fractions\" ({\"phase\": alpha, ...}) or \"phase\"");
+  if (o.contains("phase")) {
+    fractions[phase_index(required_string(o, p, "phase"), key_path(p, "phase"))] = 1.0;
+  } else {
+    const json& f = o.at("fractions");
+    const std::string fp = key_path(p, "fractions");
+    if (!f.is_object() || f.empty())
+      throw SceneError(fp, "expected a non-empty object {\"phase name\": fraction}");
+    double sum = 0;
+    for (const auto& item : f.items()) {
+      const std::size_t k = phase_index(item.key(), key_path(fp, item.key()));
+      fractions[k] = number(f, fp, item.key().c_str(), 0.0, closed(0, 1));
+      sum += fractions[k];
+    }
+    if (!(std::abs(sum - 1.0) <= 1e-6))
+      throw SceneError(fp, "fractions sum to " + std::to_string(sum) + ", must sum to 1");
+    for (double& a : fractions) a /= sum;
+  }
+  density = viscosity = 0;
+  for (std::size_t k = 0; k < fractions.size(); ++k) {
+    density += fractions[k] * s.phases[k].density;  // rho_m = sum_k alpha_k rho_k
+    viscosity += fractions[k] * s.phases[k].viscosity;
+  }
+}
+
 }  // namespace
 
 Scene load_scene(const json& j, const std::string& source) {
-  expect_object(j, "",
-                {"name", "description", "spacing", "support_factor", "gravity", "domain",
-                 "max_speed", "time", "solver", "fluids", "boundaries", "solids", "solid_cfl"});
+  expect_object(
+      j, "",
+      {"name", "description", "spacing", "support_factor", "gravity", "domain", "max_speed", "time",
+       "solver", "fluids", "boundaries", "solids", "solid_cfl", "phases", "mixture", "emitters"});
   Scene s;
   s.source = source;
   s.name = string(j, "", "name", std::filesystem::path(source).stem().string());
@@ -205,17 +294,19 @@ Scene load_scene(const json& j, const std::string& source) {
     ss.chebyshev = number(o, "solver", "chebyshev", ss.chebyshev, closed_open(0, 1));
   }
 
-  const json& fluids = array_at(j, "", "fluids", !j.contains("solids"));
-  if (fluids.empty() && !j.contains("solids"))
-    throw SceneError("fluids", "needs at least one fluid body (or a solid body in \"solids\")");
+  parse_phases(j, s);
+  const json& fluids = array_at(j, "", "fluids", !j.contains("solids") && !j.contains("emitters"));
+  if (fluids.empty() && !j.contains("solids") && !j.contains("emitters"))
+    throw SceneError("fluids",
+                     "needs at least one fluid body (or a solid in \"solids\", or an emitter)");
   for (std::size_t i = 0; i < fluids.size(); ++i) {
     const std::string p = index_path("fluids", i);
     const json& f = fluids[i];
-    expect_object(f, p, {"name", "shape", "density", "viscosity", "velocity"});
+    expect_object(f, p,
+                  {"name", "shape", "density", "viscosity", "velocity", "fractions", "phase"});
     FluidBody b;
     b.name = string(f, p, "name", "fluid" + std::to_string(i));
-    b.density = number(f, p, "density", b.density, positive());
-    b.viscosity = number(f, p, "viscosity", b.viscosity, non_negative());
+    read_fluid_material(f, p, s, b.density, b.viscosity, b.fractions);
     b.velocity = vec3(f, p, "velocity", Vec3d());
     require_key(f, p, "shape");
     b.shape = parse_shape(f.at("shape"), key_path(p, "shape"));
@@ -223,6 +314,27 @@ Scene load_scene(const json& j, const std::string& source) {
       throw SceneError(key_path(p, "shape.type"),
                        "a fluid body needs a solid shape (box, sphere, cylinder, torus, capsule)");
     s.fluids.push_back(b);
+  }
+  const json& emitters = array_at(j, "", "emitters", false);
+  for (std::size_t i = 0; i < emitters.size(); ++i) {
+    const std::string p = index_path("emitters", i);
+    const json& o = emitters[i];
+    expect_object(o, p,
+                  {"name", "center", "direction", "radius", "speed", "start", "end", "density",
+                   "viscosity", "fractions", "phase"});
+    Emitter e;
+    e.name = string(o, p, "name", "emitter" + std::to_string(i));
+    e.center = required_vec3(o, p, "center");
+    for (int k = 0; k < 3; ++k)
+      if (!(e.center[k] > s.domain_min[k] && e.center[k] < s.domain_max[k]))
+        throw SceneError(key_path(p, "center"), "must lie inside the domain");
+    e.direction = unit_axis(o, p, "direction", Vec3d(0, -1, 0));
+    e.radius = required_number(o, p, "radius", Range{0.5 * s.spacing, 1e300, false, true});
+    e.speed = required_number(o, p, "speed", positive());
+    e.start = number(o, p, "start", 0.0, non_negative());
+    e.end = number(o, p, "end", 1e30, Range{e.start, 1e300, true, false});
+    read_fluid_material(o, p, s, e.density, e.viscosity, e.fractions);
+    s.emitters.push_back(e);
   }
 
   const json& bounds = array_at(j, "", "boundaries", false);

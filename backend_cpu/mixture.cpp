@@ -1,0 +1,227 @@
+// The multiphase mixture of Xu et al. 2023 as the seed paper uses it (Eq. 5, 7): the split of
+// the pressure acceleration to the phases, and the transport of the volume fractions by the
+// drift and diffusion fluxes with the correction of Sec. 5.2 (after Jiang & Lan 2021).
+// Formulas: core/physics/mixture.hpp; choices: docs/physics.md, "Mixture".
+
+#include "core/physics/mixture.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "backend_cpu/cpu_backend.hpp"
+#include "core/kernels.hpp"
+
+namespace pec::cpu {
+
+template <typename Real>
+void CpuBackend<Real>::set_fluid_properties(std::size_t i) {
+  if (!multiphase()) {
+    rho_[i] = rho_solve_[i] = fluid_rho0_[material_[i]];
+    mu_[i] = fluid_mu_[material_[i]];
+    return;
+  }
+  const Real* a = &frac_[i * phases_];
+  const Real drift = static_cast<Real>(params_.mixture.drift);
+  rho_[i] = mixture_density(a, phase_rho_.data(), phases_);
+  rho_solve_[i] = Real(1) / pressure_mobility(a, phase_rho_.data(), phases_, drift);
+  mu_[i] = mixture_density(a, phase_mu_.data(), phases_);  // sum_k alpha_k mu_k
+  mass_[i] = rho_[i] * volume_[i];
+}
+
+template <typename Real>
+void CpuBackend<Real>::sync_phase_velocities() {
+  const int np = phases_;
+  const std::int64_t n = static_cast<std::int64_t>(x_.size());
+#pragma omp parallel for schedule(static)
+  for (std::int64_t i = 0; i < n; ++i) {
+    if (!is_fluid(i)) continue;
+    V3* vk = &phase_v_[i * np];
+    V3 v;
+    for (int k = 0; k < np; ++k) v += frac_[i * np + k] * vk[k];
+    const V3 dv = v_[i] - v;
+    for (int k = 0; k < np; ++k) vk[k] += dv;
+  }
+}
+
+// Xu et al. 2023: a_k = f_k a_p. The solve changed the mixture velocity by dv = beta F / V
+// (its mobility beta, core/physics/mixture.hpp); phase k takes s_k dv.
+template <typename Real>
+void CpuBackend<Real>::split_pressure_to_phases() {
+  if (!multiphase()) return;
+  const int np = phases_;
+  const Real drift = static_cast<Real>(params_.mixture.drift);
+  const std::int64_t n = static_cast<std::int64_t>(x_.size());
+#pragma omp parallel for schedule(static)
+  for (std::int64_t i = 0; i < n; ++i) {
+    if (!is_fluid(i)) continue;
+    V3* vk = &phase_v_[i * np];
+    const Real* a = &frac_[i * np];
+    V3 v_phases;
+    for (int k = 0; k < np; ++k) v_phases += a[k] * vk[k];
+    const V3 dv = v_[i] - v_phases;
+    const Real beta = Real(1) / rho_solve_[i];
+    V3 v;
+    for (int k = 0; k < np; ++k) {
+      vk[k] += phase_pressure_share(rho_[i], beta, phase_rho_[k], drift) * dv;
+      v += a[k] * vk[k];
+    }
+    v_[i] = v;
+  }
+}
+
+// The fraction change of every unflagged particle from its unflagged neighbours, and the
+// phase momentum that volume carries: what flows in brings the velocity of the phase it
+// left, what flows out takes its own (upwind), so the pair moves momentum, never makes it.
+template <typename Real>
+void CpuBackend<Real>::predict_phase_transport(Real dt) {
+  const int np = phases_;
+  const CubicSpline<Real> kern(h_);
+  const Real diffusion = static_cast<Real>(params_.mixture.diffusion);
+  const bool drift_on = params_.mixture.drift > 0;
+  const std::int64_t n = static_cast<std::int64_t>(x_.size());
+#pragma omp parallel for schedule(static)
+  for (std::int64_t i = 0; i < n; ++i) {
+    if (!is_fluid(i) || transport_flag_[i]) continue;
+    Real* da = &frac_change_[i * np];
+    V3* dm = &phase_momentum_change_[i * np];
+    for (int k = 0; k < np; ++k) da[k] = 0, dm[k] = V3();
+    for_each_neighbor(i, [&](std::uint32_t j) {
+      if (!is_fluid(j) || transport_flag_[j]) return;
+      const V3 r = x_[i] - x_[j];
+      const V3 gw = kern.gradW(r);
+      for (int k = 0; k < np; ++k) {
+        const std::size_t ik = i * np + k, jk = std::size_t(j) * np + k;
+        Real d = 0;
+        if (drift_on)
+          d = drift_fraction_change(dt, volume_[j], frac_[ik] * (phase_v_[ik] - v_[i]),
+                                    frac_[jk] * (phase_v_[jk] - v_[j]), gw);
+        if (diffusion > 0)
+          d +=
+              diffusion_fraction_change(dt, diffusion, volume_[j], frac_[ik], frac_[jk], r, gw, h_);
+        da[k] += d;
+        dm[k] += d * (d > 0 ? phase_v_[jk] : phase_v_[ik]);
+      }
+    });
+  }
+}
+
+template <typename Real>
+void CpuBackend<Real>::phase_transport(double dt_d) {
+  if (!multiphase()) return;
+  const int np = phases_;
+  const Real dt = static_cast<Real>(dt_d);
+  const Real max_change = static_cast<Real>(params_.mixture.max_fraction_change);
+  const std::int64_t n = static_cast<std::int64_t>(x_.size());
+  sync_phase_velocities();
+  frac_change_.assign(n * np, Real(0));
+  phase_momentum_change_.assign(n * np, V3());
+  transport_flag_.assign(n, 0);
+  // Sec. 5.2: predict, flag every particle that would go negative or change by more than
+  // the threshold, and predict again without the flagged ones (their scaling factor is 0)
+  // until none is flagged. Flags only grow, so this ends.
+  for (;;) {
+    predict_phase_transport(dt);
+    std::int64_t flagged = 0;
+#pragma omp parallel for schedule(static) reduction(+ : flagged)
+    for (std::int64_t i = 0; i < n; ++i) {
+      if (!is_fluid(i) || transport_flag_[i]) continue;
+      for (int k = 0; k < np; ++k) {
+        const Real d = frac_change_[i * np + k];
+        if (frac_[i * np + k] + d < Real(0) || std::abs(d) > max_change) {
+          transport_flag_[i] = 1;
+          ++flagged;
+          break;
+        }
+      }
+    }
+    if (flagged == 0) break;
+  }
+#pragma omp parallel for schedule(static)
+  for (std::int64_t i = 0; i < n; ++i) {
+    if (!is_fluid(i)) continue;
+    Real* a = &frac_[i * np];
+    V3* vk = &phase_v_[i * np];
+    if (transport_flag_[i]) {
+      // No transport this step: the drift that asked for it is taken back to the particle's
+      // mass-averaged velocity, which keeps its momentum.
+      V3 vbar;
+      for (int k = 0; k < np; ++k) vbar += (a[k] * phase_rho_[k]) * vk[k];
+      vbar = vbar / rho_[i];
+      for (int k = 0; k < np; ++k) vk[k] = vbar;
+      v_[i] = vbar;
+      continue;
+    }
+    V3 v;
+    for (int k = 0; k < np; ++k) {
+      const Real old = a[k];
+      a[k] = old + frac_change_[i * np + k];
+      const V3 momentum = old * vk[k] + phase_momentum_change_[i * np + k];
+      // A phase that (nearly) left keeps the mixture velocity: what it carries is below
+      // rounding.
+      vk[k] = a[k] > Real(1e-12) ? momentum / a[k] : v_[i];
+      v += a[k] * vk[k];
+    }
+    v_[i] = v;
+    set_fluid_properties(static_cast<std::size_t>(i));
+  }
+}
+
+template <typename Real>
+void CpuBackend<Real>::add_particles(const ParticleState& e) {
+  if (e.n_phases != phases_)
+    throw std::invalid_argument("added particles have " + std::to_string(e.n_phases) +
+                                " phases, the scene " + std::to_string(phases_));
+  const std::size_t n0 = x_.size(), m = e.size();
+  for (std::size_t a = 0; a < m; ++a) {
+    x_.push_back(V3(e.x[a]));
+    v_.push_back(V3(e.v[a]));
+    x_rest_.push_back(V3(e.x_rest[a]));
+    mass_.push_back(static_cast<Real>(e.mass[a]));
+    volume_.push_back(static_cast<Real>(e.rest_volume[a]));
+    kind_.push_back(e.kind[a]);
+    material_.push_back(e.material[a]);
+    id_.push_back(e.id[a]);
+    gamma_.push_back(static_cast<Real>(e.density[a]));
+    alpha_.push_back(static_cast<Real>(e.factor[a]));
+    kappa_.push_back(static_cast<Real>(e.kappa[a]));
+    kappa_v_.push_back(static_cast<Real>(e.kappa_v[a]));
+    pressure_.push_back(static_cast<Real>(e.pressure[a]));
+    neighbor_count_.push_back(e.neighbor_count[a]);
+    dilation_.push_back(static_cast<Real>(e.dilation[a]));
+    damage_.push_back(static_cast<Real>(e.damage[a]));
+    handle_.push_back(e.handle[a]);
+    for (int k = 0; k < (multiphase() ? phases_ : 0); ++k) {
+      frac_.push_back(static_cast<Real>(e.fraction[a * phases_ + k]));
+      phase_v_.push_back(V3(e.phase_velocity[a * phases_ + k]));
+    }
+    rho_.push_back(0);
+    rho_solve_.push_back(0);
+    mu_.push_back(0);
+    if (is_fluid(n0 + a)) set_fluid_properties(n0 + a);
+  }
+  const std::size_t n = x_.size();
+  dgamma_.resize(n, 0);
+  dkappa_.resize(n, 0);
+  dkappa_total_.resize(n, 0);
+  kappa_prev_.resize(n, 0);
+  acc_.resize(n, V3());
+  update_index_of_id();
+  // The lists are stale until the next build_neighbors: offsets for the new particles are
+  // empty, so any pass before it sees no neighbours for them.
+  if (nb_offset_.size() == n0 + 1) nb_offset_.resize(n + 1, nb_offset_[n0]);
+}
+
+template void CpuBackend<float>::set_fluid_properties(std::size_t);
+template void CpuBackend<float>::sync_phase_velocities();
+template void CpuBackend<float>::split_pressure_to_phases();
+template void CpuBackend<float>::predict_phase_transport(float);
+template void CpuBackend<float>::phase_transport(double);
+template void CpuBackend<float>::add_particles(const ParticleState&);
+template void CpuBackend<double>::set_fluid_properties(std::size_t);
+template void CpuBackend<double>::sync_phase_velocities();
+template void CpuBackend<double>::split_pressure_to_phases();
+template void CpuBackend<double>::predict_phase_transport(double);
+template void CpuBackend<double>::phase_transport(double);
+template void CpuBackend<double>::add_particles(const ParticleState&);
+
+}  // namespace pec::cpu

@@ -1,0 +1,63 @@
+#include "core/scene/emitter.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace pec {
+
+namespace {
+// Two unit vectors that span the plane normal to the unit vector d.
+void plane_basis(const Vec3d& d, Vec3d& u, Vec3d& w) {
+  const Vec3d a = std::abs(d.x) < 0.9 ? Vec3d(1, 0, 0) : Vec3d(0, 1, 0);
+  u = cross(d, a);
+  u = u / norm(u);
+  w = cross(d, u);
+}
+}  // namespace
+
+EmitterState::EmitterState(const Scene& scene, std::int64_t first_id)
+    : scene_(scene), next_id_(first_id), travel_(scene.emitters.size(), 0.0) {
+  const double dx = scene.spacing;
+  for (const Emitter& e : scene.emitters) {
+    Vec3d u, w;
+    plane_basis(e.direction, u, w);
+    const int m = static_cast<int>(std::floor(e.radius / dx));
+    std::vector<Vec3d> pts;
+    for (int a = -m; a <= m; ++a)
+      for (int b = -m; b <= m; ++b)
+        if ((a * a + b * b) * dx * dx <= e.radius * e.radius)
+          pts.push_back(double(a) * dx * u + double(b) * dx * w);
+    disc_.push_back(pts);
+  }
+}
+
+ParticleState EmitterState::emit(double t, double dt) {
+  ParticleState out;
+  out.n_phases = scene_.phase_count();
+  const double dx = scene_.spacing, volume = dx * dx * dx;
+  for (std::size_t e = 0; e < scene_.emitters.size(); ++e) {
+    const Emitter& em = scene_.emitters[e];
+    const double active = std::min(t + dt, em.end) - std::max(t, em.start);
+    if (active <= 0) continue;
+    travel_[e] += em.speed * active;
+    const Vec3d vel = em.speed * em.direction;
+    const double density = em.density;
+    const auto material = static_cast<std::int32_t>(scene_.fluids.size() + e);
+    while (travel_[e] >= dx) {
+      travel_[e] -= dx;
+      const Vec3d base = em.center + travel_[e] * em.direction;
+      for (const Vec3d& off : disc_[e]) {
+        out.push_back(base + off, vel, density * volume, volume, Kind::Fluid, material);
+        const std::size_t i = out.size() - 1;
+        out.id[i] = next_id_++;
+        for (int k = 0; k < (out.multiphase() ? out.n_phases : 0); ++k) {
+          out.fraction[i * out.n_phases + k] = em.fractions[k];
+          out.phase_velocity[i * out.n_phases + k] = vel;
+        }
+      }
+    }
+  }
+  return out;
+}
+
+}  // namespace pec

@@ -1,0 +1,35 @@
+#pragma once
+// Emitters (a nozzle, a faucet): layers of fluid particles on a disc, one layer each time the
+// emitted column has advanced one spacing.
+
+#include <cstdint>
+#include <vector>
+
+#include "core/scene/scene.hpp"
+#include "core/state.hpp"
+
+namespace pec {
+
+class EmitterState {
+ public:
+  // New particles get ids from `first_id` on.
+  EmitterState(const Scene& scene, std::int64_t first_id);
+
+  // The layers that leave the nozzles during [t, t + dt]: fluid particles with their
+  // emitter's material, fractions and velocity. A layer sits on the nozzle's plane moved
+  // along its direction by how far it has travelled since it left.
+  ParticleState emit(double t, double dt);
+
+  std::int64_t next_id() const { return next_id_; }
+  // Distance each emitter's column has advanced beyond its last layer [m] (a checkpoint
+  // keeps it).
+  const std::vector<double>& travel() const { return travel_; }
+
+ private:
+  const Scene& scene_;
+  std::int64_t next_id_;
+  std::vector<double> travel_;
+  std::vector<std::vector<Vec3d>> disc_;  // per emitter: lattice offsets in its disc
+};
+
+}  // namespace pec
