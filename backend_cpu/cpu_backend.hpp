@@ -58,7 +58,7 @@ class CpuBackend final : public Backend {
   // Adds any mixture velocity change since the phases were last in step to every phase
   // (non-pressure changes act on all phases alike), so v = sum_k alpha_k v_k.
   void sync_phase_velocities();
-  // Predicted fraction and momentum changes of the transport between unflagged particles.
+  // Predicted fraction outflow, inflow and inflow momentum between unflagged particles.
   void predict_phase_transport(Real dt);
   bool multiphase() const { return phases_ > 1; }
   // The solid substeps of solid_forces (backend_cpu/solid_forces.cpp).
@@ -110,8 +110,8 @@ class CpuBackend final : public Backend {
   // multiphase: phase k of particle i at [i * phases_ + k]
   std::vector<Real> frac_;
   std::vector<V3> phase_v_;
-  std::vector<Real> frac_change_;
-  std::vector<V3> phase_momentum_change_;
+  std::vector<Real> frac_out_, frac_in_;  // predicted outflow (<= 0) and inflow (>= 0)
+  std::vector<V3> phase_inflow_;          // phase momentum / (rho_k V) the inflow brings
   std::vector<std::uint8_t> transport_flag_;
 
   // peridynamic bonds, by particle id (core/state.hpp), and where each id sits now

@@ -66,28 +66,17 @@ void CpuBackend<Real>::fluid_non_pressure(double dt_d) {
     acc_[s] = eps * smooth;
   }
   // Every phase takes the non-pressure change alike (the seed's uniform-viscosity mixture),
-  // then the interphase drag M^I of Eq. (7) relaxes the drift (core/physics/mixture.hpp).
+  // then the interphase drag M^I of Eq. (7) (core/physics/mixture.hpp).
   const int np = phases_;
-  const Real decay = drift_decay(dt, static_cast<Real>(params_.mixture.relaxation_time));
+  const Real tau = static_cast<Real>(params_.mixture.relaxation_time);
 #pragma omp parallel for schedule(static)
   for (std::int64_t i = 0; i < n; ++i) {
     if (!is_fluid(i)) continue;
     v_[i] += acc_[i];
     if (np == 1) continue;
     V3* vk = &phase_v_[i * np];
-    const Real* a = &frac_[i * np];
-    V3 vbar;
-    for (int k = 0; k < np; ++k) {
-      vk[k] += acc_[i];
-      vbar += (a[k] * phase_rho_[k]) * vk[k];
-    }
-    vbar = vbar / rho_[i];
-    V3 v;
-    for (int k = 0; k < np; ++k) {
-      vk[k] = vbar + decay * (vk[k] - vbar);
-      v += a[k] * vk[k];
-    }
-    v_[i] = v;
+    for (int k = 0; k < np; ++k) vk[k] += acc_[i];
+    v_[i] = interphase_drag(&frac_[i * np], phase_rho_.data(), vk, np, rho_[i], dt, tau);
   }
 #pragma omp parallel for schedule(static)
   for (std::int64_t a = 0; a < ns; ++a) v_[solids_[a]] += acc_[solids_[a]];

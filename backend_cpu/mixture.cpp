@@ -69,9 +69,10 @@ void CpuBackend<Real>::split_pressure_to_phases() {
   }
 }
 
-// The fraction change of every unflagged particle from its unflagged neighbours, and the
-// phase momentum that volume carries: what flows in brings the velocity of the phase it
-// left, what flows out takes its own (upwind), so the pair moves momentum, never makes it.
+// The fraction change of every unflagged particle from its unflagged neighbours, split into
+// what flows out and what flows in, and the phase momentum the inflow brings: inflow carries
+// the velocity of the phase it left, outflow takes the particle's own (upwind), so a pair
+// moves momentum, never makes it.
 template <typename Real>
 void CpuBackend<Real>::predict_phase_transport(Real dt) {
   const int np = phases_;
@@ -82,9 +83,10 @@ void CpuBackend<Real>::predict_phase_transport(Real dt) {
 #pragma omp parallel for schedule(static)
   for (std::int64_t i = 0; i < n; ++i) {
     if (!is_fluid(i) || transport_flag_[i]) continue;
-    Real* da = &frac_change_[i * np];
-    V3* dm = &phase_momentum_change_[i * np];
-    for (int k = 0; k < np; ++k) da[k] = 0, dm[k] = V3();
+    Real* out = &frac_out_[i * np];
+    Real* in = &frac_in_[i * np];
+    V3* inflow = &phase_inflow_[i * np];
+    for (int k = 0; k < np; ++k) out[k] = in[k] = 0, inflow[k] = V3();
     for_each_neighbor(i, [&](std::uint32_t j) {
       if (!is_fluid(j) || transport_flag_[j]) return;
       const V3 r = x_[i] - x_[j];
@@ -98,8 +100,12 @@ void CpuBackend<Real>::predict_phase_transport(Real dt) {
         if (diffusion > 0)
           d +=
               diffusion_fraction_change(dt, diffusion, volume_[j], frac_[ik], frac_[jk], r, gw, h_);
-        da[k] += d;
-        dm[k] += d * (d > 0 ? phase_v_[jk] : phase_v_[ik]);
+        if (d < 0) {
+          out[k] += d;
+        } else {
+          in[k] += d;
+          inflow[k] += d * phase_v_[jk];
+        }
       }
     });
   }
@@ -113,12 +119,17 @@ void CpuBackend<Real>::phase_transport(double dt_d) {
   const Real max_change = static_cast<Real>(params_.mixture.max_fraction_change);
   const std::int64_t n = static_cast<std::int64_t>(x_.size());
   sync_phase_velocities();
-  frac_change_.assign(n * np, Real(0));
-  phase_momentum_change_.assign(n * np, V3());
+  frac_out_.assign(n * np, Real(0));
+  frac_in_.assign(n * np, Real(0));
+  phase_inflow_.assign(n * np, V3());
   transport_flag_.assign(n, 0);
-  // Sec. 5.2: predict, flag every particle that would go negative or change by more than
-  // the threshold, and predict again without the flagged ones (their scaling factor is 0)
-  // until none is flagged. Flags only grow, so this ends.
+  // Sec. 5.2: predict, flag every particle whose outflow alone would take a fraction below
+  // zero or whose change passes the threshold, and predict again without the flagged ones
+  // (their scaling factor is 0) until none is flagged. Flags only grow, so this ends.
+  // Testing the outflow alone (Xu et al. test the net change) keeps what remains of the
+  // phase, alpha + out >= 0, so the new phase velocity is a convex combination of the
+  // velocities that met in the particle: a phase that nearly empties while its neighbours
+  // refill it cannot get a huge velocity from the momentum balance.
   for (;;) {
     predict_phase_transport(dt);
     std::int64_t flagged = 0;
@@ -126,8 +137,9 @@ void CpuBackend<Real>::phase_transport(double dt_d) {
     for (std::int64_t i = 0; i < n; ++i) {
       if (!is_fluid(i) || transport_flag_[i]) continue;
       for (int k = 0; k < np; ++k) {
-        const Real d = frac_change_[i * np + k];
-        if (frac_[i * np + k] + d < Real(0) || std::abs(d) > max_change) {
+        const std::size_t ik = i * np + k;
+        if (frac_[ik] + frac_out_[ik] < Real(0) ||
+            std::abs(frac_out_[ik] + frac_in_[ik]) > max_change) {
           transport_flag_[i] = 1;
           ++flagged;
           break;
@@ -153,12 +165,11 @@ void CpuBackend<Real>::phase_transport(double dt_d) {
     }
     V3 v;
     for (int k = 0; k < np; ++k) {
-      const Real old = a[k];
-      a[k] = old + frac_change_[i * np + k];
-      const V3 momentum = old * vk[k] + phase_momentum_change_[i * np + k];
-      // A phase that (nearly) left keeps the mixture velocity: what it carries is below
-      // rounding.
-      vk[k] = a[k] > Real(1e-12) ? momentum / a[k] : v_[i];
+      const std::size_t ik = i * np + k;
+      const Real remain = a[k] + frac_out_[ik];  // >= 0 (the flag test)
+      a[k] = remain + frac_in_[ik];
+      const V3 momentum = remain * vk[k] + phase_inflow_[ik];
+      vk[k] = a[k] > Real(0) ? momentum / a[k] : v_[i];
       v += a[k] * vk[k];
     }
     v_[i] = v;

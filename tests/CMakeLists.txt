@@ -11,6 +11,7 @@ add_executable(pec_tests
   test_cuda_device.cpp
   test_cross_backend.cpp
   test_solid.cpp
+  test_mixture.cpp
   test_validation_cases.cpp)
 target_link_libraries(pec_tests PRIVATE pec_validation GTest::gtest_main
   SuiteSparse::CHOLMOD Eigen3::Eigen)
@@ -22,7 +23,8 @@ gtest_discover_tests(pec_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 # The validation cases of the foundation issue, CI-sized (--quick, label validation) and full
 # (label long). `ctest -L validation` runs the quick ones; see docs/validation.md for where
 # they stand against their limits.
-foreach(c hydrostatic dam_break elastic_bar wave_speed solid_momentum fracture cantilever floating)
+foreach(c hydrostatic dam_break elastic_bar wave_speed solid_momentum fracture cantilever floating
+          phase_conservation phase_bounds separation diffusion)
   add_test(NAME validate_${c}_quick
            COMMAND pec validate ${c} --quick --out ${CMAKE_CURRENT_BINARY_DIR}/validate_${c}_quick)
   set_tests_properties(validate_${c}_quick PROPERTIES LABELS "validation;quick" TIMEOUT 900)

@@ -6,6 +6,7 @@ add_library(pec_validation STATIC
   cases/cross.cpp
   cases/run_case.cpp
   cases/hydrostatic.cpp
+  cases/mixture.cpp
   cases/dam_break.cpp
   cases/solid.cpp)
 target_link_libraries(pec_validation

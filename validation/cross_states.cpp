@@ -84,6 +84,8 @@ std::vector<CrossState> builtin_cross_states() {
     CrossState c;
     c.name = name;
     c.scene = load_scene(nlohmann::json::parse(*builtin_scene_text(name)), "builtin:" + name);
+    // Until the CUDA backend has the mixture and emitter passes (issue 6).
+    if (c.scene.phase_count() > 1 || !c.scene.emitters.empty()) continue;
     c.state = build_particles(c.scene);
     out.push_back(std::move(c));
   }

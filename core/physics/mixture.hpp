@@ -66,12 +66,27 @@ PEC_HD inline T diffusion_fraction_change(T dt, T diffusion, T vol_j, T alpha_i,
          (norm2(x_ij) + T(0.01) * h * h);
 }
 
-// Interphase drag (M^I of Eq. 7), integrated exactly over dt: each phase's velocity relative
-// to the particle's mass-averaged velocity vbar = sum_k alpha_k rho_k v_k / rho_m decays by
-// this factor. sum_k alpha_k rho_k (v_k - vbar) = 0, so it moves no momentum.
+// Interphase drag (M^I of Eq. 7): M_k = -c alpha_k (v_k - v), c = rho_m / tau, v the
+// mixture (volume-averaged) velocity. sum_k M_k = 0 because sum_k alpha_k (v_k - v) = 0, so
+// it moves no momentum; a phase of density rho_k relaxes at the rate c / rho_k, so light
+// phases follow the mixture closely and dense ones lag (as Stokes drag, tau ~ rho_k d^2/mu).
+// Backward Euler over dt, solved exactly: v' = sum_k w_k v_k / sum_k w_k with
+// w_k = alpha_k rho_k / (rho_k + c dt), then v_k' = (rho_k v_k + c dt v') / (rho_k + c dt).
+// Updates vk in place and returns v'. Unconditionally stable; conserves sum alpha_k rho_k v_k.
 template <typename T>
-PEC_HD inline T drift_decay(T dt, T relaxation_time) {
-  return std::exp(-dt / relaxation_time);
+PEC_HD inline Vec3<T> interphase_drag(const T* alpha, const T* rho, Vec3<T>* vk, int phases,
+                                      T rho_m, T dt, T relaxation_time) {
+  const T cdt = rho_m / relaxation_time * dt;
+  Vec3<T> num;
+  T den = 0;
+  for (int k = 0; k < phases; ++k) {
+    const T w = alpha[k] * rho[k] / (rho[k] + cdt);
+    num += w * vk[k];
+    den += w;
+  }
+  const Vec3<T> v = num / den;
+  for (int k = 0; k < phases; ++k) vk[k] = (rho[k] * vk[k] + cdt * v) / (rho[k] + cdt);
+  return v;
 }
 
 }  // namespace pec

@@ -21,6 +21,8 @@ class EmitterState {
   ParticleState emit(double t, double dt);
 
   std::int64_t next_id() const { return next_id_; }
+  // Particles in one layer of emitter e.
+  std::size_t layer_size(std::size_t e) const { return disc_[e].size(); }
   // Distance each emitter's column has advanced beyond its last layer [m] (a checkpoint
   // keeps it).
   const std::vector<double>& travel() const { return travel_; }

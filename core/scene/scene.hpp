@@ -47,8 +47,8 @@ struct MixtureSettings {
   // Share of the pressure acceleration that each phase takes at its own density:
   // a_k ~ ((1 - drift) + drift rho_m / rho_k) a_p (Xu's C_d = 1 - drift). 0: no drift.
   double drift = 1.0;
-  // Interphase drag (M^I of Eq. 7): phase velocities relax to the particle's mass-averaged
-  // velocity with this time [s]; inf: no drag.
+  // Interphase drag (M^I of Eq. 7): the time [s] in which a phase as dense as the mixture
+  // relaxes to the mixture velocity; a phase of density rho_k takes tau rho_k / rho_m.
   double relaxation_time = 0.02;
   // Fraction diffusion coefficient D [m^2/s] (d alpha/dt = D lap alpha); 0: off.
   double diffusion = 0;

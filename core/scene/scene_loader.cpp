@@ -5,6 +5,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <sstream>
 
 #include "core/scene/json_reader.hpp"
@@ -329,10 +330,11 @@ Scene load_scene(const json& j, const std::string& source) {
       if (!(e.center[k] > s.domain_min[k] && e.center[k] < s.domain_max[k]))
         throw SceneError(key_path(p, "center"), "must lie inside the domain");
     e.direction = unit_axis(o, p, "direction", Vec3d(0, -1, 0));
-    e.radius = required_number(o, p, "radius", Range{0.5 * s.spacing, 1e300, false, true});
+    constexpr double inf = std::numeric_limits<double>::infinity();
+    e.radius = required_number(o, p, "radius", Range{0.5 * s.spacing, inf, false, true});
     e.speed = required_number(o, p, "speed", positive());
     e.start = number(o, p, "start", 0.0, non_negative());
-    e.end = number(o, p, "end", 1e30, Range{e.start, 1e300, true, false});
+    e.end = number(o, p, "end", 1e30, Range{e.start, inf, false, true});
     read_fluid_material(o, p, s, e.density, e.viscosity, e.fractions);
     s.emitters.push_back(e);
   }

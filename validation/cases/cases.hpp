@@ -30,4 +30,10 @@ CaseResult run_fracture(const CaseOptions& opt);
 CaseResult run_floating(const CaseOptions& opt);
 CaseResult run_cantilever(const CaseOptions& opt);
 
+// Multiphase mixture cases (validation/cases/mixture.cpp).
+CaseResult run_phase_conservation(const CaseOptions& opt);
+CaseResult run_phase_bounds(const CaseOptions& opt);
+CaseResult run_separation(const CaseOptions& opt);
+CaseResult run_diffusion(const CaseOptions& opt);
+
 }  // namespace pec::validation
