@@ -91,7 +91,7 @@ int cmd_run(const RunArgs& a) {
   std::string status = "completed";
   int code = kExitOk;
   try {
-    StatsCsv stats((out / "stats.csv").string());
+    StatsCsv stats((out / "stats.csv").string(), scene.phase_count());
     sim.run(opt, [&](const ParticleState& s, const FrameInfo& f) {
       char name[32];
       std::snprintf(name, sizeof name, "frame_%04d.vtu", f.frame);

@@ -13,9 +13,12 @@ const char* StatsCsv::header() {
          "divergence_iterations,dt,max_speed";
 }
 
-StatsCsv::StatsCsv(const std::string& path) : path_(path), out_(path) {
+StatsCsv::StatsCsv(const std::string& path, int phases)
+    : path_(path), phases_(phases), out_(path) {
   if (!out_) throw IoError("cannot write '" + path + "'");
-  out_ << header() << '\n';
+  out_ << header();
+  for (int k = 0; k < (phases_ > 1 ? phases_ : 0); ++k) out_ << ",phase_volume_" << k;
+  out_ << '\n';
   out_.flush();
 }
 
@@ -25,11 +28,17 @@ void StatsCsv::row(const FrameInfo& f, std::size_t n_particles) {
   // No porous body exists yet: n_porous, absorbed_volume and the inside compression are 0.
   std::snprintf(
       buf, sizeof buf,
-      "%d,%lld,%.9g,%.6g,%zu,%zu,0,%.9g,%.9g,%.9g,%.9g,%.12g,0,%.6g,0,%.6g,%.4g,%.4g,%.6g,%.6g\n",
+      "%d,%lld,%.9g,%.6g,%zu,%zu,0,%.9g,%.9g,%.9g,%.9g,%.12g,0,%.6g,0,%.6g,%.4g,%.4g,%.6g,%.6g",
       f.frame, static_cast<long long>(f.step), f.time, f.wall_s, n_particles, r.n_fluid,
       r.kinetic_energy, r.momentum.x, r.momentum.y, r.momentum.z, r.fluid_mass, r.max_density_error,
       r.avg_compression, f.pressure_iterations, f.divergence_iterations, f.dt, r.max_speed);
   out_ << buf;
+  for (int k = 0; k < (phases_ > 1 ? phases_ : 0); ++k) {
+    const double v = static_cast<std::size_t>(k) < r.phase_volume.size() ? r.phase_volume[k] : 0.0;
+    std::snprintf(buf, sizeof buf, ",%.15g", v);
+    out_ << buf;
+  }
+  out_ << '\n';
   out_.flush();
   if (!out_) throw IoError("cannot write '" + path_ + "' (disk full?)");
 }

@@ -23,7 +23,7 @@ RunTotals run_case_scene(const nlohmann::json& scene_json, const std::string& na
   if (!opt.out_dir.empty()) {
     const std::filesystem::path dir = std::filesystem::path(opt.out_dir) / name;
     std::filesystem::create_directories(dir);
-    stats = std::make_unique<StatsCsv>((dir / "stats.csv").string());
+    stats = std::make_unique<StatsCsv>((dir / "stats.csv").string(), scene.phase_count());
   }
   return sim.run({}, [&](const ParticleState& s, const FrameInfo& f) {
     if (stats) stats->row(f, s.size());
