@@ -35,10 +35,11 @@ int cmd_check(const std::string& arg) {
     std::printf("  phases  ");
     for (const Phase& ph : scene.phases)
       std::printf(" %s (rho %g kg/m^3, mu %g Pa s)", ph.name.c_str(), ph.density, ph.viscosity);
-    std::printf("\n  mixture  drift %g, relaxation time %g s, diffusion %g m^2/s, max fraction "
-                "change %g\n",
-                scene.mixture.drift, scene.mixture.relaxation_time, scene.mixture.diffusion,
-                scene.mixture.max_fraction_change);
+    std::printf(
+        "\n  mixture  drift %g, relaxation time %g s, diffusion %g m^2/s, max fraction "
+        "change %g\n",
+        scene.mixture.drift, scene.mixture.relaxation_time, scene.mixture.diffusion,
+        scene.mixture.max_fraction_change);
   }
   {
     const EmitterState probe(scene, 0);
@@ -46,10 +47,11 @@ int cmd_check(const std::string& arg) {
       const Emitter& e = scene.emitters[k];
       const double layers = e.speed * (std::min(e.end, scene.time.end) - e.start) / scene.spacing;
       const std::size_t per_layer = probe.layer_size(k);
-      std::printf("  emitter  %-16s radius %g m, %g m/s, t in [%g, %g] s: %zu particles a layer, "
-                  "about %.0f in all, rho %g kg/m^3\n",
-                  e.name.c_str(), e.radius, e.speed, e.start, std::min(e.end, scene.time.end),
-                  per_layer, std::max(0.0, std::floor(layers)) * double(per_layer), e.density);
+      std::printf(
+          "  emitter  %-16s radius %g m, %g m/s, t in [%g, %g] s: %zu particles a layer, "
+          "about %.0f in all, rho %g kg/m^3\n",
+          e.name.c_str(), e.radius, e.speed, e.start, std::min(e.end, scene.time.end), per_layer,
+          std::max(0.0, std::floor(layers)) * double(per_layer), e.density);
     }
   }
   for (std::size_t i = 0; i < scene.boundaries.size(); ++i)

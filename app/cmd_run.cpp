@@ -92,10 +92,12 @@ int cmd_run(const RunArgs& a) {
   int code = kExitOk;
   try {
     StatsCsv stats((out / "stats.csv").string(), scene.phase_count());
+    std::vector<Vec3d> colors;
+    for (const Phase& ph : scene.phases) colors.push_back(ph.color);
     sim.run(opt, [&](const ParticleState& s, const FrameInfo& f) {
       char name[32];
       std::snprintf(name, sizeof name, "frame_%04d.vtu", f.frame);
-      write_vtu(out / "frames" / name, s, f.time);
+      write_vtu(out / "frames" / name, s, f.time, colors);
       stats.row(f, s.size());
     });
   } catch (const NonFiniteError& e) {

@@ -13,8 +13,7 @@ const char* StatsCsv::header() {
          "divergence_iterations,dt,max_speed";
 }
 
-StatsCsv::StatsCsv(const std::string& path, int phases)
-    : path_(path), phases_(phases), out_(path) {
+StatsCsv::StatsCsv(const std::string& path, int phases) : path_(path), phases_(phases), out_(path) {
   if (!out_) throw IoError("cannot write '" + path + "'");
   out_ << header();
   for (int k = 0; k < (phases_ > 1 ? phases_ : 0); ++k) out_ << ",phase_volume_" << k;

@@ -156,16 +156,17 @@ void append_array(std::string& out, const char* indent, const char* type, const 
 
 }  // namespace
 
-std::string vtu_document(const ParticleState& s, double time) {
+std::string vtu_document(const ParticleState& s, double time,
+                         const std::vector<Vec3d>& phase_colors) {
   const std::size_t n = s.size();
   const std::vector<FieldView> fields = s.fields();
 
   // Reserving the whole document up front keeps a 1M-particle frame (~100 MB) from being
   // copied on every growth step.
   std::size_t payload = base64_size(8 + sizeof(double));
-  std::size_t arrays = 6;  // TimeValue, Points, connectivity, offsets, types, speed
+  std::size_t arrays = 7;  // TimeValue, Points, connectivity, offsets, types, speed, color
   payload += base64_size(8 + n * sizeof(Vec3d)) + 2 * base64_size(8 + n * 8) + base64_size(8 + n) +
-             base64_size(8 + n * sizeof(double));
+             base64_size(8 + n * sizeof(double)) + base64_size(8 + n * sizeof(Vec3d));
   for (const FieldView& f : fields) {
     payload += base64_size(8 + n * type_size(f.type) * static_cast<std::size_t>(f.components));
     ++arrays;
@@ -197,6 +198,16 @@ std::string vtu_document(const ParticleState& s, double time) {
     for (std::size_t i = 0; i < n; ++i) speed[i] = norm(s.v[i]);
     append_array(out, "        ", "Float64", "speed", 1, speed.data(), n * sizeof(double));
   }
+  if (s.multiphase() && phase_colors.size() == static_cast<std::size_t>(s.n_phases)) {
+    std::vector<Vec3d> color(n, Vec3d(0.6, 0.6, 0.6));
+    for (std::size_t i = 0; i < n; ++i) {
+      if (s.kind[i] != static_cast<std::uint8_t>(Kind::Fluid)) continue;
+      color[i] = Vec3d();
+      for (int k = 0; k < s.n_phases; ++k)
+        color[i] += s.fraction[i * s.n_phases + k] * phase_colors[k];
+    }
+    append_array(out, "        ", "Float64", "color", 3, color.data(), n * sizeof(Vec3d));
+  }
   out += "      </PointData>\n      <Points>\n";
   static_assert(sizeof(Vec3d) == 3 * sizeof(double), "Points are written straight from s.x");
   append_array(out, "        ", "Float64", "Points", 3, s.x.data(), n * sizeof(Vec3d));
@@ -223,8 +234,9 @@ std::string vtu_document(const ParticleState& s, double time) {
   return out;
 }
 
-void write_vtu(const std::filesystem::path& path, const ParticleState& s, double time) {
-  write_file_atomic(path, vtu_document(s, time));
+void write_vtu(const std::filesystem::path& path, const ParticleState& s, double time,
+               const std::vector<Vec3d>& phase_colors) {
+  write_file_atomic(path, vtu_document(s, time, phase_colors));
 }
 
 }  // namespace pec
