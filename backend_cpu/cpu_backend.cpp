@@ -113,6 +113,11 @@ void CpuBackend<Real>::upload(const ParticleState& s, const SimParams& p, double
   handle_ = s.handle;
   convert(frac_, s.fraction);
   convert_vec(phase_v_, s.phase_velocity);
+  convert(sat_, s.saturation);
+  convert(porosity_, s.porosity);
+  convert(pore_p_, s.pore_pressure);
+  soft_.assign(porous() ? x_.size() : 0, Real(1));
+  swell_.assign(porous() ? x_.size() : 0, Real(0));
   rho_.assign(x_.size(), 0);
   rho_solve_.assign(x_.size(), 0);
   mu_.assign(x_.size(), 0);
@@ -124,6 +129,7 @@ void CpuBackend<Real>::upload(const ParticleState& s, const SimParams& p, double
   convert(weighted_volume_, s.bonds.weighted_volume);
   convert(shear_factor_, s.bonds.shear_factor);
   solid_table_.clear();
+  porous_table_.clear();
   handle_motions_.clear();
   for (const auto& m : p.solids) {
     solid_table_.push_back({static_cast<Real>(m.density), static_cast<Real>(m.bulk),
@@ -131,6 +137,20 @@ void CpuBackend<Real>::upload(const ParticleState& s, const SimParams& p, double
                             static_cast<Real>(m.yield_stretch), static_cast<Real>(m.horizon),
                             static_cast<Real>(p_wave_speed(m.bulk, m.shear, m.density)),
                             static_cast<Real>(m.damping_time), handle_motions_.size()});
+    PorousTable pt;
+    pt.active = m.porous.active;
+    if (pt.active) {
+      pt.porosity0 = static_cast<Real>(m.porous.porosity);
+      pt.change = static_cast<Real>(m.porous.porosity_change);
+      pt.compressibility = static_cast<Real>(m.porous.pore_compressibility);
+      pt.p0 = static_cast<Real>(m.porous.pore_pressure);
+      pt.min_stiffness = static_cast<Real>(m.porous.min_stiffness);
+      convert(pt.permeability, m.porous.permeability);
+      convert(pt.softening, m.porous.softening);
+      convert(pt.swelling, m.porous.swelling);
+      convert(pt.initial_saturation, m.porous.initial_saturation);
+    }
+    porous_table_.push_back(pt);
     for (const Motion& h : m.handles)
       handle_motions_.push_back({V3(h.velocity), V3(h.axis), V3(h.center),
                                  static_cast<Real>(h.angular_velocity), static_cast<Real>(h.start),
@@ -171,6 +191,10 @@ void CpuBackend<Real>::download(ParticleState& s) {
   s.n_phases = phases_;
   convert(s.fraction, frac_);
   convert_vec(s.phase_velocity, phase_v_);
+  s.porous = porous();
+  convert(s.saturation, sat_);
+  convert(s.porosity, porosity_);
+  convert(s.pore_pressure, pore_p_);
   s.bonds = bonds_;
   convert(s.bonds.plastic, bond_plastic_);
 }
@@ -213,6 +237,11 @@ void CpuBackend<Real>::reorder_by_cell() {
   permute(mu_, order);
   permute_blocks(frac_, order, phases_);
   permute_blocks(phase_v_, order, phases_);
+  permute_blocks(sat_, order, phases_);
+  permute_blocks(porosity_, order, 1);
+  permute_blocks(pore_p_, order, 1);
+  permute_blocks(soft_, order, 1);
+  permute_blocks(swell_, order, 1);
   update_index_of_id();
 }
 

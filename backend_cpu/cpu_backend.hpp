@@ -32,6 +32,8 @@ class CpuBackend final : public Backend {
   SolveInfo density_solve(double dt) override;
   void integrate(double dt, double t_new) override;
   void solid_forces(double t, double dt) override;
+  void pore_pressure() override;
+  void pec_material() override;
   void split_pressure_to_phases() override;
   void phase_transport(double dt) override;
   void add_particles(const ParticleState& extra) override;
@@ -124,6 +126,18 @@ class CpuBackend final : public Backend {
     std::size_t first_handle;
   };
   std::vector<SolidTable> solid_table_;
+  // porous solid (backend_cpu/porous.cpp): per solid material, per-phase entries phase-major
+  struct PorousTable {
+    bool active = false;
+    Real porosity0 = 0, change = 0, compressibility = 0, p0 = 0, min_stiffness = 1;
+    std::vector<Real> permeability, softening, swelling, initial_saturation;
+  };
+  std::vector<PorousTable> porous_table_;
+  // porous: saturation (phases_ per particle: fluid S_f,k, porous S_p,k), porosity, pore
+  // pressure, and for solid_forces the softening s_p (Eq. 13) and swelling theta^PEC (Eq. 14)
+  std::vector<Real> sat_, porosity_, pore_p_, soft_, swell_;
+  bool porous() const { return !porosity_.empty(); }
+  bool is_porous(std::size_t i) const { return porous() && porosity_[i] > Real(0); }
   std::vector<RigidMotion<Real>> handle_motions_;
 
   // scratch

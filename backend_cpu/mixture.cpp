@@ -205,6 +205,14 @@ void CpuBackend<Real>::add_particles(const ParticleState& e) {
       frac_.push_back(static_cast<Real>(e.fraction[a * phases_ + k]));
       phase_v_.push_back(V3(e.phase_velocity[a * phases_ + k]));
     }
+    if (porous()) {
+      for (int k = 0; k < phases_; ++k)
+        sat_.push_back(e.porous ? static_cast<Real>(e.saturation[a * phases_ + k]) : Real(0));
+      porosity_.push_back(e.porous ? static_cast<Real>(e.porosity[a]) : Real(0));
+      pore_p_.push_back(e.porous ? static_cast<Real>(e.pore_pressure[a]) : Real(0));
+      soft_.push_back(1);
+      swell_.push_back(0);
+    }
     rho_.push_back(0);
     rho_solve_.push_back(0);
     mu_.push_back(0);

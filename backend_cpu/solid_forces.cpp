@@ -81,18 +81,23 @@ void CpuBackend<Real>::solid_velocity_update(Real h) {
       const V3 r = x_[q] - x_[i];
       const Real y = norm(r), x = bond_rest_[e];
       if (!(y > 0)) continue;
-      const Real t_iq = pd_force_state(mi.bulk, mi.shear, weighted_volume_[id], shear_factor_[id],
-                                       dilation_[i], mi.horizon, x, y, bond_plastic_[e]);
+      // A porous particle's moduli are softened (Eq. 13) and its stress-free dilation is its
+      // swelling strain (Eq. 14); 1 and 0 for a dry or non-porous one.
+      const Real si = porous() ? soft_[i] : Real(1), sq = porous() ? soft_[q] : Real(1);
+      const Real wi = porous() ? swell_[i] : Real(0), wq = porous() ? swell_[q] : Real(0);
+      const Real t_iq =
+          pd_force_state(mi.bulk * si, mi.shear * si, weighted_volume_[id], shear_factor_[id],
+                         dilation_[i], mi.horizon, x, y, bond_plastic_[e], wi);
       const Real t_qi =
-          pd_force_state(mq.bulk, mq.shear, weighted_volume_[qid], shear_factor_[qid], dilation_[q],
-                         mq.horizon, x, y, bond_plastic_[bonds_.reverse[e]]);
+          pd_force_state(mq.bulk * sq, mq.shear * sq, weighted_volume_[qid], shear_factor_[qid],
+                         dilation_[q], mq.horizon, x, y, bond_plastic_[bonds_.reverse[e]], wq);
       Real t = t_iq + t_qi;
       if (mi.damping_time > 0 || mq.damping_time > 0) {
         const Real rate = dot(v_[q] - v_[i], r) / y;
-        t += pd_damping_state(mi.shear, weighted_volume_[id], shear_factor_[id], mi.horizon, x,
+        t += pd_damping_state(mi.shear * si, weighted_volume_[id], shear_factor_[id], mi.horizon, x,
                               rate, mi.damping_time) +
-             pd_damping_state(mq.shear, weighted_volume_[qid], shear_factor_[qid], mq.horizon, x,
-                              rate, mq.damping_time);
+             pd_damping_state(mq.shear * sq, weighted_volume_[qid], shear_factor_[qid], mq.horizon,
+                              x, rate, mq.damping_time);
       }
       f += (t * volume_[q] / y) * r;
     }

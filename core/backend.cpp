@@ -13,6 +13,12 @@ void Backend::solid_forces(double, double) {
   throw std::invalid_argument("the " + name() + " backend has no solid passes yet");
 }
 
+void Backend::pore_pressure() {
+  throw std::invalid_argument("the " + name() + " backend has no porous passes yet");
+}
+void Backend::pec_material() {
+  throw std::invalid_argument("the " + name() + " backend has no porous passes yet");
+}
 void Backend::split_pressure_to_phases() {
   throw std::invalid_argument("the " + name() + " backend has no multiphase passes yet");
 }
@@ -53,7 +59,8 @@ SimParams SimParams::from_scene(const Scene& s) {
                     b.yield_stretch,
                     b.horizon * s.spacing,
                     b.damping * s.spacing / p_wave_speed(K, mu, b.density),
-                    {}};
+                    {},
+                    b.porous};
     for (const SolidHandle& h : b.handles) m.handles.push_back(h.motion);
     p.solids.push_back(m);
   }

@@ -34,6 +34,7 @@ struct SimParams {
     double horizon;           // bond horizon delta [m]
     double damping_time;      // Kelvin-Voigt time of the bonds [s]
     std::vector<Motion> handles;
+    PorousMaterial porous;  // porous.active: its particles are REVs (Eq. 12-16)
   };
   struct PhaseMaterial {
     double density;    // rho_k [kg/m^3]
@@ -117,6 +118,14 @@ class Backend {
   // forces, gravity and the solid's own symplectic Euler updates, in substeps of at most
   // SimParams::solid_substep(); handles follow their scripts. Backends without solids throw.
   virtual void solid_forces(double t, double dt);
+
+  // Porous solid (docs/physics.md, "Porous solid"). Backends without these passes throw.
+  // Each porous particle's saturation S_p,k (what it holds from the start plus the absorbed
+  // fluid around it, Eq. 23) and its pore pressure p^D (Eq. 12).
+  virtual void pore_pressure();
+  // Softening s_p (Eq. 13), swelling strain theta^PEC (Eq. 14) and porosity (Eq. 16) of each
+  // porous particle, which solid_forces then uses.
+  virtual void pec_material();
 
   // Multiphase fluid (Xu et al. 2023; docs/physics.md, "Mixture"). Backends without these
   // passes throw. Gives every phase its share of the velocity the last pressure solve added

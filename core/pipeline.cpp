@@ -39,6 +39,10 @@ Pipeline::Pipeline(Backend& backend, const Scene& scene, std::int64_t first_new_
       passes_.push_back({"density_phase_split",
                          [&b](double, double, StepInfo&) { b.split_pressure_to_phases(); }});
   }
+  if (scene.has_porous()) {
+    passes_.push_back({"pore_pressure", [&b](double, double, StepInfo&) { b.pore_pressure(); }});
+    passes_.push_back({"pec_material", [&b](double, double, StepInfo&) { b.pec_material(); }});
+  }
   if (!scene.solids.empty())
     passes_.push_back(
         {"solid_forces", [&b](double t, double dt, StepInfo&) { b.solid_forces(t, dt); }});

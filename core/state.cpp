@@ -25,6 +25,10 @@ void ParticleState::resize(std::size_t n) {
   const std::size_t k = multiphase() ? static_cast<std::size_t>(n_phases) : 0;
   fraction.resize(n * k, 0.0);
   phase_velocity.resize(n * k);
+  const std::size_t kp = porous ? static_cast<std::size_t>(n_phases) : 0;
+  saturation.resize(n * kp, 0.0);
+  porosity.resize(porous ? n : 0, 0.0);
+  pore_pressure.resize(porous ? n : 0, 0.0);
 }
 
 std::size_t ParticleState::count(Kind k) const {
@@ -69,6 +73,11 @@ std::vector<FieldView> ParticleState::fields() const {
   if (multiphase()) {
     f.push_back({"fraction", T::Float64, n_phases, fraction.data()});
     f.push_back({"phase_velocity", T::Float64, 3 * n_phases, phase_velocity.data()});
+  }
+  if (porous) {
+    f.push_back({"saturation", T::Float64, n_phases, saturation.data()});
+    f.push_back({"porosity", T::Float64, 1, porosity.data()});
+    f.push_back({"pore_pressure", T::Float64, 1, pore_pressure.data()});
   }
   return f;
 }

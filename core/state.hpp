@@ -68,6 +68,15 @@ struct ParticleState {
   std::vector<Vec3d> phase_velocity;  // phase velocity v_k, Eq. (7) [m/s]
   bool multiphase() const { return n_phases > 1; }
 
+  // porous media (empty unless the scene has a porous solid; docs/physics.md "Porous solid"):
+  // saturation has n_phases entries per particle (fluid: absorbed fraction S_f,k of its
+  // volume; porous solid: S_p,k of its pore volume), porosity and pore pressure one (0 for
+  // non-porous particles).
+  bool porous = false;
+  std::vector<double> saturation;     // [-]
+  std::vector<double> porosity;       // phi, Eq. (16) [-]
+  std::vector<double> pore_pressure;  // p^D, Eq. (12) [Pa]
+
   std::size_t size() const { return x.size(); }
   void resize(std::size_t n);
   std::size_t count(Kind k) const;

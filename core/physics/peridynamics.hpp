@@ -41,12 +41,17 @@ PEC_HD inline T pd_dilation_term(T h, T x, T y, T volume_q) {
   return pd_influence(h, x) * x * (y - x) * volume_q;
 }
 
-// Scalar force state t_pq of Eq. (9); c_p is the particle's shear factor (below).
+// Scalar force state t_pq of Eq. (9); c_p is the particle's shear factor (below). A porous
+// particle's swelling strain theta_pec (Eq. 14) shifts the stress-free dilation of the
+// isotropic term: a uniform stretch with theta_p = theta_pec carries no force (its
+// deviatoric extension is zero too).
 template <typename T>
-PEC_HD inline T pd_force_state(T bulk, T shear, T m_p, T c_p, T theta_p, T h, T x, T y, T plastic) {
+PEC_HD inline T pd_force_state(T bulk, T shear, T m_p, T c_p, T theta_p, T h, T x, T y, T plastic,
+                               T theta_pec = T(0)) {
   const T w = pd_influence(h, x);
   const T ed = (y - x) - theta_p * x / T(3);
-  return (T(3) * bulk * theta_p / m_p) * w * x + (T(15) * shear * c_p / m_p) * w * (ed - plastic);
+  return (T(3) * bulk * (theta_p - theta_pec) / m_p) * w * x +
+         (T(15) * shear * c_p / m_p) * w * (ed - plastic);
 }
 
 // The constant 15 mu / m of the deviatoric term is the continuum sphere's; a truncated bond

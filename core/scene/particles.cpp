@@ -228,6 +228,7 @@ ParticleState build_particles(const Scene& scene, SamplingReport* report) {
   const SetupGrid wall_grid(obstacles, dx);
   ParticleState s;
   s.n_phases = scene.phase_count();
+  s.porous = scene.has_porous();
   for (std::size_t f = 0; f < scene.fluids.size(); ++f) {
     const FluidBody& body = scene.fluids[f];
     expect_sampleable(body.shape, 0, "fluids", f, dx);
@@ -261,6 +262,12 @@ ParticleState build_particles(const Scene& scene, SamplingReport* report) {
     for (std::size_t k = 0; k < body.handles.size(); ++k)
       if (signed_distance(body.handles[k].region, solid[i]) <= 0.0)
         s.handle.back() = static_cast<std::int32_t>(k);
+    if (body.porous.active) {
+      const std::size_t j = s.size() - 1;
+      s.porosity[j] = body.porous.porosity;
+      for (int k = 0; k < s.n_phases; ++k)
+        s.saturation[j * s.n_phases + k] = body.porous.initial_saturation[k];
+    }
   }
   if (s.size() == 0 && scene.emitters.empty())
     throw SceneError("domain", std::string("excludes every fluid ") +

@@ -96,6 +96,26 @@ struct SolidHandle {
   Motion motion;
 };
 
+// A porous solid: each particle is a representative elementary volume (REV) of pores
+// (docs/physics.md, "Porous solid"). Per-phase values have one entry per phase (one for a
+// single-phase fluid).
+struct PorousMaterial {
+  bool active = false;
+  double porosity = 0.5;                   // rest porosity phi_0 in (0, 1], Eq. (15), (16)
+  std::vector<double> permeability;        // k per phase [m^2]; 0: impermeable to that phase
+  std::vector<double> softening;           // eps^s_k in [0, 1], Eq. (13)
+  std::vector<double> swelling;            // eps^e_k >= 0 (volumetric strain at S = 1), Eq. (14)
+  std::vector<double> initial_saturation;  // S_p,k held in the pores from the start [-]
+  double porosity_change = 0;              // r' [1/Pa], Eq. (16)
+  double pore_compressibility = 0;         // M [Pa], Eq. (12)
+  double pore_pressure = 1000;             // static pore pressure p_0 [Pa], Eq. (12)
+  double capillary = 0.02;                 // psi_c [m^2/s^2], Eq. (8)
+  double pore_drag = 0.02;                 // psi_st [1/s], Eq. (8)
+  // Softening never takes the stiffness below this fraction of the dry one (Eq. 13 would
+  // reach 0 at eps^s S = 1, leaving no elastic wave to bound the step by).
+  double min_stiffness = 0.01;
+};
+
 // An elasto-plastic peridynamic solid (docs/physics.md, "Solid").
 struct SolidBody {
   std::string name;
@@ -116,6 +136,7 @@ struct SolidBody {
   // damping ratio). 0: undamped.
   double damping = 0;
   std::vector<SolidHandle> handles;
+  PorousMaterial porous;
 };
 
 struct TimeSettings {
@@ -169,6 +190,11 @@ struct Scene {
   double support_radius() const { return support_factor * spacing; }
   // Phases the mixture passes carry (1: none of them runs).
   int phase_count() const { return phases.empty() ? 1 : static_cast<int>(phases.size()); }
+  bool has_porous() const {
+    for (const SolidBody& b : solids)
+      if (b.porous.active) return true;
+    return false;
+  }
 };
 
 }  // namespace pec

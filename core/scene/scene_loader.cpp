@@ -205,6 +205,59 @@ void read_fluid_material(const json& o, const std::string& p, const Scene& s, do
   }
 }
 
+// A per-phase value: a number (every phase) or {"phase name": value} (others: fallback).
+std::vector<double> per_phase(const json& o, const std::string& path, const char* key,
+                              const Scene& s, double fallback, Range r) {
+  std::vector<double> out(static_cast<std::size_t>(s.phase_count()), fallback);
+  if (!o.contains(key)) return out;
+  const json& v = o.at(key);
+  const std::string p = key_path(path, key);
+  if (v.is_number()) {
+    const double x = number(o, path, key, fallback, r);
+    std::fill(out.begin(), out.end(), x);
+    return out;
+  }
+  if (!v.is_object() || s.phases.empty())
+    throw SceneError(p, s.phases.empty() ? "expected a number " + r.text() + ", got " + type_name(v)
+                                         : "expected a number " + r.text() +
+                                               " or {\"phase name\": number}, got " + type_name(v));
+  for (const auto& item : v.items()) {
+    std::size_t k = 0;
+    while (k < s.phases.size() && s.phases[k].name != item.key()) ++k;
+    if (k == s.phases.size())
+      throw SceneError(key_path(p, item.key()), "no phase named '" + item.key() + "'");
+    out[k] = number(v, p, item.key().c_str(), fallback, r);
+  }
+  return out;
+}
+
+PorousMaterial parse_porous(const json& o, const std::string& p, const Scene& s) {
+  expect_object(
+      o, p,
+      {"porosity", "permeability", "softening", "swelling", "initial_saturation", "porosity_change",
+       "pore_compressibility", "pore_pressure", "capillary", "pore_drag", "min_stiffness"});
+  PorousMaterial m;
+  m.active = true;
+  m.porosity = required_number(o, p, "porosity", open_closed(0, 1));
+  m.permeability = per_phase(o, p, "permeability", s, 0.0, non_negative());
+  m.softening = per_phase(o, p, "softening", s, 0.0, closed(0, 1));
+  m.swelling = per_phase(o, p, "swelling", s, 0.0, closed(0, 1));
+  m.initial_saturation = per_phase(o, p, "initial_saturation", s, 0.0, closed(0, 1));
+  double total = 0;
+  for (double x : m.initial_saturation) total += x;
+  if (!(total <= 1.0 + 1e-12))
+    throw SceneError(key_path(p, "initial_saturation"),
+                     "sums to " + std::to_string(total) + " over the phases, at most 1");
+  m.porosity_change = number(o, p, "porosity_change", m.porosity_change, non_negative());
+  m.pore_compressibility =
+      number(o, p, "pore_compressibility", m.pore_compressibility, non_negative());
+  m.pore_pressure = number(o, p, "pore_pressure", m.pore_pressure, non_negative());
+  m.capillary = number(o, p, "capillary", m.capillary, non_negative());
+  m.pore_drag = number(o, p, "pore_drag", m.pore_drag, non_negative());
+  m.min_stiffness = number(o, p, "min_stiffness", m.min_stiffness, open_closed(0, 1));
+  return m;
+}
+
 }  // namespace
 
 Scene load_scene(const json& j, const std::string& source) {
@@ -360,7 +413,7 @@ Scene load_scene(const json& j, const std::string& source) {
     const json& o = solids[i];
     expect_object(o, p,
                   {"name", "shape", "density", "young", "poisson", "critical_stretch",
-                   "yield_stretch", "velocity", "handles", "horizon", "damping"});
+                   "yield_stretch", "velocity", "handles", "horizon", "damping", "porous"});
     SolidBody b;
     b.name = string(o, p, "name", "solid" + std::to_string(i));
     b.density = number(o, p, "density", b.density, positive());
@@ -390,6 +443,7 @@ Scene load_scene(const json& j, const std::string& source) {
       hd.motion = parse_motion(h.at("motion"), key_path(hp, "motion"));
       b.handles.push_back(hd);
     }
+    if (o.contains("porous")) b.porous = parse_porous(o.at("porous"), key_path(p, "porous"), s);
     s.solids.push_back(b);
   }
   if (j.contains("solid_cfl"))

@@ -29,6 +29,9 @@ CaseResult run_solid_momentum(const CaseOptions& opt);
 CaseResult run_fracture(const CaseOptions& opt);
 CaseResult run_floating(const CaseOptions& opt);
 CaseResult run_cantilever(const CaseOptions& opt);
+// Porous solid cases that need no fluid (validation/cases/solid.cpp).
+CaseResult run_softening(const CaseOptions& opt);
+CaseResult run_swelling(const CaseOptions& opt);
 
 // Multiphase mixture cases (validation/cases/mixture.cpp).
 CaseResult run_phase_conservation(const CaseOptions& opt);

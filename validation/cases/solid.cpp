@@ -25,8 +25,9 @@ bool is_solid(const ParticleState& s, std::size_t i) {
 // top two layers still, in gravity; E = 1e5 Pa, nu = 0.25, rho = 1000 kg/m^3.
 constexpr double kBarL = 0.2, kBarW = 0.04, kBarE = 1e5, kBarNu = 0.25, kBarRho = 1000;
 
-nlohmann::json hanging_bar_scene(double dx, double t_end, double frame_dt) {
-  return {
+nlohmann::json hanging_bar_scene(double dx, double t_end, double frame_dt,
+                                 const nlohmann::json& porous = nullptr) {
+  nlohmann::json j = {
       {"name", "hanging_bar"},
       {"spacing", dx},
       {"domain", {{"min", {-0.1, -0.1, -0.1}}, {"max", {0.14, 0.3, 0.14}}}},
@@ -42,6 +43,8 @@ nlohmann::json hanging_bar_scene(double dx, double t_end, double frame_dt) {
              {{"type", "box"}, {"min", {-1, kBarL - 2 * dx, -1}}, {"max", {1, kBarL + 1, 1}}}},
             {"motion", {{"velocity", {0, 0, 0}}}}}}}}}},
   };
+  if (!porous.is_null()) j["solids"][0]["porous"] = porous;
+  return j;
 }
 
 struct BarRun {
@@ -57,11 +60,14 @@ struct BarRun {
 
 // Release from rest: the tip oscillates about the static extension (the time mean of an
 // undamped step response is its static value) with the fixed-free period 4 L / c.
-BarRun run_hanging_bar(double dx, const CaseOptions& opt, const std::string& name) {
+// `porous` makes the bar a porous solid (its stiffness `stiffness` times the dry one, for the
+// run's length).
+BarRun run_hanging_bar(double dx, const CaseOptions& opt, const std::string& name,
+                       const nlohmann::json& porous = nullptr, double stiffness = 1.0) {
   const auto t0 = std::chrono::steady_clock::now();
   BarRun r;
   r.free_length = kBarL - 2 * dx;
-  const double c = std::sqrt(kBarE / kBarRho);
+  const double c = std::sqrt(stiffness * kBarE / kBarRho);
   const double period = 4 * r.free_length / c;
   const double frame_dt = period / 80;
   const double t_end = 6 * period;
@@ -69,7 +75,7 @@ BarRun run_hanging_bar(double dx, const CaseOptions& opt, const std::string& nam
   auto layer_at = [&](double y) { return (std::floor(y / dx) + 0.5) * dx; };
   r.gauge_lo = layer_at(0.2 * r.free_length);
   r.gauge_hi = layer_at(0.6 * r.free_length);
-  run_case_scene(hanging_bar_scene(dx, t_end, frame_dt), name, opt,
+  run_case_scene(hanging_bar_scene(dx, t_end, frame_dt, porous), name, opt,
                  [&](const ParticleState& s, const FrameInfo& f) {
                    double sum[3] = {0, 0, 0};
                    int n[3] = {0, 0, 0};
@@ -201,6 +207,83 @@ CaseResult run_wave_speed(const CaseOptions& opt) {
   res.metrics["period"] = period;
   res.metrics["spacing"] = dx;
   res.details["series"] = series(r);
+  res.wall_s = seconds_since(t0);
+  res.decide();
+  return res;
+}
+
+// `softening`: the hanging bar dry and saturated with softening eps^s = 0.75 (Eq. 13: a and b
+// scale by 1 - 0.75 = 0.25): its fundamental period must grow as 1 / sqrt(0.25), i.e. the
+// stiffness measured from the period, (T_dry / T_wet)^2, must be 0.25.
+CaseResult run_softening(const CaseOptions& opt) {
+  const auto t0 = std::chrono::steady_clock::now();
+  CaseResult res;
+  res.name = "softening";
+  const double dx = opt.quick ? 0.005 : 0.0025, eps = 0.75;
+  const nlohmann::json wet = {{"porosity", 0.5}, {"softening", eps}, {"initial_saturation", 1.0}};
+  const BarRun dry = run_hanging_bar(dx, opt, "softening_dry");
+  const BarRun soaked = run_hanging_bar(dx, opt, "softening_wet", wet, 1 - eps);
+  double mean = NAN, t_dry = NAN, t_wet = NAN;
+  analyse(dry, dry.tip, mean, t_dry);
+  analyse(soaked, soaked.tip, mean, t_wet);
+  const double ratio = (t_dry / t_wet) * (t_dry / t_wet), expected = 1 - eps;
+  res.bound("stiffness_ratio_error", std::abs(ratio - expected) / expected, 0.10);
+  res.metrics["stiffness_ratio"] = ratio;
+  res.metrics["expected_stiffness_ratio"] = expected;
+  res.metrics["period_dry"] = t_dry;
+  res.metrics["period_wet"] = t_wet;
+  res.metrics["spacing"] = dx;
+  res.wall_s = seconds_since(t0);
+  res.decide();
+  return res;
+}
+
+// `swelling`: a free porous block (zero gravity), saturated from the start with swelling
+// eps^e = 0.1, must settle at the volumetric strain theta^PEC = 0.1 (Eq. 14). The strain is
+// measured from the block's extent on each axis, (prod_a L_a / L0_a) - 1; the linear
+// dilation of Eq. (14) makes the stress-free stretch theta/3 per axis, so the exact strain
+// is (1 + 0.1/3)^3 - 1 = 0.103, within 3.4 % of theta^PEC.
+CaseResult run_swelling(const CaseOptions& opt) {
+  const auto t0 = std::chrono::steady_clock::now();
+  CaseResult res;
+  res.name = "swelling";
+  const double dx = opt.quick ? 0.01 : 0.005, theta = 0.1, w = 0.08;
+  const double c = std::sqrt(1e5 / 1000.0);
+  const nlohmann::json scene = {
+      {"name", "swelling_block"},
+      {"spacing", dx},
+      {"gravity", {0, 0, 0}},
+      {"domain", {{"min", {-0.1, -0.1, -0.1}}, {"max", {0.2, 0.2, 0.2}}}},
+      {"time", {{"end", 40 * w / c}, {"frame_dt", w / c}}},
+      {"solids",
+       {{{"name", "sponge"},
+         {"density", 1000},
+         {"young", 1e5},
+         {"poisson", 0.25},
+         {"damping", 0.5},
+         {"shape", {{"type", "box"}, {"min", {0, 0, 0}}, {"max", {w, w, w}}}},
+         {"porous", {{"porosity", 0.8}, {"swelling", theta}, {"initial_saturation", 1.0}}}}}},
+  };
+  Vec3d ext0;
+  double strain = NAN, last_change = NAN, previous = 0;
+  run_case_scene(scene, res.name, opt, [&](const ParticleState& s, const FrameInfo& f) {
+    Vec3d lo(1e30, 1e30, 1e30), hi(-1e30, -1e30, -1e30);
+    for (std::size_t i = 0; i < s.size(); ++i)
+      for (int a = 0; a < 3; ++a) {
+        lo[a] = std::min(lo[a], s.x[i][a]);
+        hi[a] = std::max(hi[a], s.x[i][a]);
+      }
+    const Vec3d ext = hi - lo;
+    if (f.frame == 0) ext0 = ext;
+    strain = ext.x / ext0.x * (ext.y / ext0.y) * (ext.z / ext0.z) - 1.0;
+    last_change = std::abs(strain - previous);
+    previous = strain;
+  });
+  res.bound("strain_error", std::abs(strain - theta) / theta, 0.15);
+  res.bound("settling", last_change / theta, 0.01);  // at rest by the end
+  res.metrics["volumetric_strain"] = strain;
+  res.metrics["theta_pec"] = theta;
+  res.metrics["spacing"] = dx;
   res.wall_s = seconds_since(t0);
   res.decide();
   return res;

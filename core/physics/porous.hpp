@@ -1,0 +1,58 @@
+#pragma once
+// Pointwise laws of the porous solid (seed Sec. 4.1): each porous particle is a
+// representative elementary volume with porosity phi and saturation S_p,k (the fraction of its
+// pore volume that phase k fills). docs/physics.md, "Porous solid", maps each to its equation.
+
+#include <cmath>
+
+#include "core/math.hpp"
+
+namespace pec {
+
+// Eq. (12): p^D = p_0 sum_k S_p,k - (theta_p - theta_PEC) M. The mechanical part counts the
+// dilation away from the swollen rest state: a body that swelled freely has no extra pore
+// pressure, one squeezed below it (theta < theta_PEC) presses its pores (Fig. 16).
+template <typename T>
+PEC_HD inline T pore_pressure(T p0, T saturation_sum, T theta, T theta_pec, T compressibility) {
+  return p0 * saturation_sum - (theta - theta_pec) * compressibility;
+}
+
+// Eq. (16): phi = min(1, phi_0 exp(r' (p^D - p_0))), and at least 1e-6 of phi_0 (the
+// exponential cannot reach 0, but can underflow; a REV keeps some pore space).
+template <typename T>
+PEC_HD inline T porosity(T phi0, T change, T pore_p, T p0) {
+  const T phi = phi0 * std::exp(change * (pore_p - p0));
+  const T floor = T(1e-6) * phi0;
+  return phi < floor ? floor : (phi < T(1) ? phi : T(1));
+}
+
+// Eq. (15), Kozeny-Carman: kappa(phi) = phi^3 (1 - phi_0)^2 / (phi_0^3 (1 - phi)^2); a
+// medium that opens to phi = 1 is capped at the value of phi = 0.999 (no matrix left to
+// resist the flow; the formula's pole carries no meaning).
+template <typename T>
+PEC_HD inline T kozeny_carman(T phi, T phi0) {
+  const T p = phi < T(0.999) ? phi : T(0.999);
+  const T a = T(1) - phi0, b = T(1) - p;
+  return (p * p * p * a * a) / (phi0 * phi0 * phi0 * b * b);
+}
+
+// Eq. (13), read as softening: a_p = a_0 s, b_p = b_0 s with s = 1 - sum_k eps^s_k S_p,k
+// (the paper's a_0 sum_k eps^s_k S_p,k would leave a dry body without stiffness), never
+// below min_stiffness.
+template <typename T>
+PEC_HD inline T softening_factor(const T* eps_s, const T* saturation, int phases, T min_stiffness) {
+  T s = T(1);
+  for (int k = 0; k < phases; ++k) s -= eps_s[k] * saturation[k];
+  return s > min_stiffness ? s : min_stiffness;
+}
+
+// Eq. (14), second term: theta^PEC = sum_k eps^e_k S_p,k, the swelling strain: the stress-free
+// dilation of the wet solid.
+template <typename T>
+PEC_HD inline T swelling_dilation(const T* eps_e, const T* saturation, int phases) {
+  T t = 0;
+  for (int k = 0; k < phases; ++k) t += eps_e[k] * saturation[k];
+  return t;
+}
+
+}  // namespace pec
