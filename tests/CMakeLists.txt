@@ -12,6 +12,7 @@ add_executable(pec_tests
   test_cross_backend.cpp
   test_solid.cpp
   test_mixture.cpp
+  test_porous.cpp
   test_validation_cases.cpp)
 target_link_libraries(pec_tests PRIVATE pec_validation GTest::gtest_main
   SuiteSparse::CHOLMOD Eigen3::Eigen)
@@ -24,7 +25,7 @@ gtest_discover_tests(pec_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 # (label long). `ctest -L validation` runs the quick ones; see docs/validation.md for where
 # they stand against their limits.
 foreach(c hydrostatic dam_break elastic_bar wave_speed solid_momentum fracture cantilever floating
-          phase_conservation phase_bounds separation diffusion)
+          phase_conservation phase_bounds separation diffusion softening swelling)
   add_test(NAME validate_${c}_quick
            COMMAND pec validate ${c} --quick --out ${CMAKE_CURRENT_BINARY_DIR}/validate_${c}_quick)
   set_tests_properties(validate_${c}_quick PROPERTIES LABELS "validation;quick" TIMEOUT 900)
