@@ -118,6 +118,10 @@ void CpuBackend<Real>::upload(const ParticleState& s, const SimParams& p, double
   convert(pore_p_, s.pore_pressure);
   soft_.assign(porous() ? x_.size() : 0, Real(1));
   swell_.assign(porous() ? x_.size() : 0, Real(0));
+  residual_.assign(porous() ? x_.size() : 0, Real(1));
+  support_count_.assign(porous() ? x_.size() : 0, Real(0));
+  for (std::size_t i = 0; i < residual_.size(); ++i)
+    if (is_fluid(i)) set_residual(i);
   rho_.assign(x_.size(), 0);
   rho_solve_.assign(x_.size(), 0);
   mu_.assign(x_.size(), 0);
@@ -145,6 +149,8 @@ void CpuBackend<Real>::upload(const ParticleState& s, const SimParams& p, double
       pt.compressibility = static_cast<Real>(m.porous.pore_compressibility);
       pt.p0 = static_cast<Real>(m.porous.pore_pressure);
       pt.min_stiffness = static_cast<Real>(m.porous.min_stiffness);
+      pt.capillary = static_cast<Real>(m.porous.capillary);
+      pt.pore_drag = static_cast<Real>(m.porous.pore_drag);
       convert(pt.permeability, m.porous.permeability);
       convert(pt.softening, m.porous.softening);
       convert(pt.swelling, m.porous.swelling);
@@ -242,6 +248,8 @@ void CpuBackend<Real>::reorder_by_cell() {
   permute_blocks(pore_p_, order, 1);
   permute_blocks(soft_, order, 1);
   permute_blocks(swell_, order, 1);
+  permute_blocks(residual_, order, 1);
+  permute_blocks(support_count_, order, 1);
   update_index_of_id();
 }
 
@@ -348,6 +356,31 @@ Reductions CpuBackend<Real>::reduce() {
   r.max_wall_speed = std::sqrt(wmax2);
   r.max_density_error = nf ? emax : 0.0;
   r.avg_compression = nf ? comp / static_cast<double>(nf) : 0.0;
+  if (porous()) {
+    double absorbed = 0, in = 0, out = 0;
+    std::size_t n_in = 0, n_out = 0, n_por = 0;
+#pragma omp parallel for schedule(static) reduction(+ : absorbed, in, out, n_in, n_out, n_por)
+    for (std::int64_t i = 0; i < n; ++i) {
+      if (is_porous(i)) ++n_por;
+      if (!is_fluid(i)) continue;
+      const double held = 1.0 - double(residual_[i]);
+      absorbed += double(volume_[i]) * held;
+      const double c = std::max(double(gamma_[i]) - 1.0, 0.0);
+      if (held > 0) {
+        in += c;
+        ++n_in;
+      } else {
+        out += c;
+        ++n_out;
+      }
+    }
+    r.n_porous = n_por;
+    r.absorbed_volume = absorbed;
+    r.avg_compression_inside = n_in ? in / double(n_in) : 0.0;
+    r.avg_compression_outside = n_out ? out / double(n_out) : 0.0;
+  } else {
+    r.avg_compression_outside = r.avg_compression;
+  }
   if (np > 1) {
     // A serial sum: its rounding (1e-16 relative) is far below what the conservation
     // cases resolve.
@@ -372,6 +405,8 @@ NonFinite CpuBackend<Real>::find_non_finite() {
     if (!std::isfinite(alpha_[i])) return "factor";
     if (!std::isfinite(kappa_[i])) return "kappa";
     if (!std::isfinite(kappa_v_[i])) return "kappa_v";
+    for (int k = 0; k < (porous() ? phases_ : 0); ++k)
+      if (!std::isfinite(sat_[i * phases_ + k])) return "saturation";
     for (int k = 0; k < phases_; ++k)
       if (phases_ > 1 &&
           (!std::isfinite(frac_[i * phases_ + k]) || !is_finite(phase_v_[i * phases_ + k])))

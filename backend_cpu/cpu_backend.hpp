@@ -33,6 +33,9 @@ class CpuBackend final : public Backend {
   void integrate(double dt, double t_new) override;
   void solid_forces(double t, double dt) override;
   void pore_pressure() override;
+  void darcy_flux() override;
+  void update_saturation(double dt) override;
+  void darcy_momentum(double dt) override;
   void pec_material() override;
   void split_pressure_to_phases() override;
   void phase_transport(double dt) override;
@@ -130,12 +133,20 @@ class CpuBackend final : public Backend {
   struct PorousTable {
     bool active = false;
     Real porosity0 = 0, change = 0, compressibility = 0, p0 = 0, min_stiffness = 1;
+    Real capillary = 0, pore_drag = 0;
     std::vector<Real> permeability, softening, swelling, initial_saturation;
   };
   std::vector<PorousTable> porous_table_;
   // porous: saturation (phases_ per particle: fluid S_f,k, porous S_p,k), porosity, pore
   // pressure, and for solid_forces the softening s_p (Eq. 13) and swelling theta^PEC (Eq. 14)
   std::vector<Real> sat_, porosity_, pore_p_, soft_, swell_;
+  // fluid: V_R / V^0 = sum_k R_k (Eq. 18), and the absorption rate dS_k/dt (darcy_flux)
+  std::vector<Real> residual_, absorption_rate_;
+  std::vector<Real> support_count_;  // neighbours, porous ones weighted by the residual
+  // darcy_momentum's fluid-side momentum change and kernel sum, for the solid's reaction
+  std::vector<V3> drag_momentum_;
+  std::vector<Real> drag_weight_;
+  void set_residual(std::size_t i);
   bool porous() const { return !porosity_.empty(); }
   bool is_porous(std::size_t i) const { return porous() && porosity_[i] > Real(0); }
   std::vector<RigidMotion<Real>> handle_motions_;

@@ -23,15 +23,22 @@ void CpuBackend<Real>::compute_density() {
     Real gamma = vi * w0;
     V3 sum_grad;
     Real sum2 = 0;
+    // Eq. (17)-(18): against a porous particle only the fluid's residual volume counts
+    // (absorbed fluid no longer collides with the solid matrix).
+    const Real ri = porous() ? residual_[i] : Real(1);
+    Real count = 0;  // neighbours that hold i up: a porous one counts by i's residual
     for_each_neighbor(i, [&](std::uint32_t j) {
       const V3 r = x_[i] - x_[j];
-      gamma += volume_[j] * k.W(norm(r));
+      const Real vj = is_porous(j) ? ri * volume_[j] : volume_[j];
+      count += is_porous(j) ? ri : Real(1);
+      gamma += vj * k.W(norm(r));
       const V3 gw = k.gradW(r);
-      sum_grad += volume_[j] * gw;
+      sum_grad += vj * gw;
       if (is_fluid(j)) sum2 += vi * volume_[j] / rho_solve_[j] * norm2(gw);
     });
     gamma_[i] = gamma;
     alpha_[i] = dfsph_factor(sum_grad, sum2, rho_solve_[i]);
+    if (porous()) support_count_[i] = count;
   }
 }
 
@@ -58,8 +65,9 @@ void CpuBackend<Real>::apply_pressure_velocity(const std::vector<Real>& kap, Rea
   for (std::int64_t i = 0; i < n; ++i) {
     if (!is_fluid(i)) continue;
     V3 acc;
+    const Real ri = porous() ? residual_[i] : Real(1);
     for_each_neighbor(i, [&](std::uint32_t j) {
-      const Real kj = is_fluid(j) ? kap[i] + kap[j] : kap[i];
+      const Real kj = is_fluid(j) ? kap[i] + kap[j] : (is_porous(j) ? ri * kap[i] : kap[i]);
       acc -= (volume_[j] * kj) * k.gradW(x_[i] - x_[j]);
     });
     v_[i] += (dt / rho_solve_[i]) * acc;
@@ -87,8 +95,10 @@ double CpuBackend<Real>::residual(Real dt, bool density, Real cheb) {
                                                kappa_prev_[i], omega, cheb, projected);
       dgamma_[i] = density_residual(e, dkappa_total_[i], projected);
     } else {  // a free-surface particle's expansion is physical: its divergence is not corrected
-      dgamma_[i] =
-          neighbor_count_[i] < free_surface_threshold_ ? Real(0) : std::max(dgamma_[i], Real(0));
+      // Absorbed fluid is held up by its fluid neighbours only (Eq. 17): inside a pore it is
+      // at a free surface of its own.
+      const Real count = porous() ? support_count_[i] : static_cast<Real>(neighbor_count_[i]);
+      dgamma_[i] = count < Real(free_surface_threshold_) ? Real(0) : std::max(dgamma_[i], Real(0));
       dkappa_[i] = divergence_kappa(dgamma_[i], alpha_[i], dt);
     }
     sum += dgamma_[i];

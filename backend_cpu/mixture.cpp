@@ -138,7 +138,9 @@ void CpuBackend<Real>::phase_transport(double dt_d) {
       if (!is_fluid(i) || transport_flag_[i]) continue;
       for (int k = 0; k < np; ++k) {
         const std::size_t ik = i * np + k;
-        if (frac_[ik] + frac_out_[ik] < Real(0) ||
+        // Absorbed fluid sits in the pores: only the residual R = alpha - S drifts.
+        const Real held = porous() ? sat_[ik] : Real(0);
+        if (frac_[ik] + frac_out_[ik] < held ||
             std::abs(frac_out_[ik] + frac_in_[ik]) > max_change) {
           transport_flag_[i] = 1;
           ++flagged;
@@ -212,11 +214,16 @@ void CpuBackend<Real>::add_particles(const ParticleState& e) {
       pore_p_.push_back(e.porous ? static_cast<Real>(e.pore_pressure[a]) : Real(0));
       soft_.push_back(1);
       swell_.push_back(0);
+      residual_.push_back(1);
+      support_count_.push_back(0);
     }
     rho_.push_back(0);
     rho_solve_.push_back(0);
     mu_.push_back(0);
-    if (is_fluid(n0 + a)) set_fluid_properties(n0 + a);
+    if (is_fluid(n0 + a)) {
+      set_fluid_properties(n0 + a);
+      if (porous()) set_residual(n0 + a);
+    }
   }
   const std::size_t n = x_.size();
   dgamma_.resize(n, 0);

@@ -4,6 +4,9 @@
 
 #include "core/physics/porous.hpp"
 
+#include <algorithm>
+#include <cmath>
+
 #include "backend_cpu/cpu_backend.hpp"
 #include "core/kernels.hpp"
 
@@ -54,6 +57,198 @@ void CpuBackend<Real>::pec_material() {
   }
 }
 
+template <typename Real>
+void CpuBackend<Real>::set_residual(std::size_t f) {
+  Real absorbed = 0;
+  for (int k = 0; k < phases_; ++k) absorbed += sat_[f * phases_ + k];
+  residual_[f] = Real(1) - absorbed;  // V_R / V^0 = sum_k R_k, Eq. (18)
+}
+
+template <typename Real>
+void CpuBackend<Real>::darcy_flux() {
+  const int np = phases_;
+  const CubicSpline<Real> kern(h_);
+  const bool lists = nb_offset_.size() == x_.size() + 1;
+  const std::int64_t n = static_cast<std::int64_t>(x_.size());
+  absorption_rate_.assign(n * np, Real(0));
+  if (!lists) return;
+#pragma omp parallel for schedule(static)
+  for (std::int64_t f = 0; f < n; ++f) {
+    if (!is_fluid(f)) continue;
+    Real* rate = &absorption_rate_[f * np];
+    for_each_neighbor(f, [&](std::uint32_t p) {
+      if (!is_porous(p)) return;
+      const PorousTable& m = porous_table_[material_[p]];
+      const V3 r = x_[f] - x_[p];
+      const Real weight = laplacian_weight(r, kern.gradW(r), h_);
+      const Real kappa = kozeny_carman(porosity_[p], m.porosity0);  // Eq. (15)
+      for (int k = 0; k < np; ++k) {
+        if (m.permeability[k] <= Real(0)) continue;  // impermeable to this phase
+        const std::size_t fk = std::size_t(f) * np + k;
+        const Real alpha = np == 1 ? Real(1) : frac_[fk];
+        const Real eta = std::max(np == 1 ? mu_[f] : phase_mu_[k], Real(1e-6));
+        // Eq. (22): each porous neighbour brings its own permeability into the pair.
+        rate[k] +=
+            absorption_rate(m.permeability[k] / eta, kappa, volume_[p], weight, m.p0, pore_p_[p],
+                            alpha - sat_[fk], sat_[std::size_t(p) * np + k], sat_[fk]);
+      }
+    });
+  }
+}
+
+// Sec. 5.2 for absorption: a particle whose saturation would change by more than the
+// threshold in this step has its rate scaled down to it (the scaling factor in (0, 1]), so
+// a large step cannot turn free fluid into absorbed fluid at once.
+template <typename Real>
+void CpuBackend<Real>::update_saturation(double dt_d) {
+  const int np = phases_;
+  const Real dt = static_cast<Real>(dt_d);
+  Real limit = 1;
+  for (const auto& m : params_.solids)
+    if (m.porous.active) limit = std::min(limit, static_cast<Real>(m.porous.max_saturation_change));
+  const std::int64_t n = static_cast<std::int64_t>(x_.size());
+#pragma omp parallel for schedule(static)
+  for (std::int64_t f = 0; f < n; ++f) {
+    if (!is_fluid(f)) continue;
+    Real largest = 0;
+    for (int k = 0; k < np; ++k)
+      largest = std::max(largest, std::abs(dt * absorption_rate_[f * np + k]));
+    const Real scale = largest > limit ? limit / largest : Real(1);
+    for (int k = 0; k < np; ++k) {
+      const std::size_t fk = std::size_t(f) * np + k;
+      const Real alpha = np == 1 ? Real(1) : frac_[fk];
+      sat_[fk] = std::clamp(sat_[fk] + scale * dt * absorption_rate_[fk], Real(0), alpha);
+    }
+    set_residual(static_cast<std::size_t>(f));
+  }
+}
+
+// Eq. (8) on the absorbed part of each phase k of fluid particle f (mass rho_k V S_f,k):
+//   capillary: a = psi_c (S / alpha) sum_p (1 - S_p,k) V_p gradW_fp, toward drier pores
+//     (explicit; the porous neighbours take the opposite momentum, shared by kernel weight);
+//   pore drag: force c_fk (v_s - v_k), c_fk = rho_k V S_f,k lambda, lambda = psi_st +
+//     eta_k phi / (rho_k k kappa) (the Darcy resistance of the pores; docs/physics.md says
+//     why this replaces the paper's psi_st S v_k), shared among the porous neighbours by the
+//     Shepard weights w_fp = W_fp / sum_q W_fq.
+// The drag is stiff (lambda reaches 1e5 1/s) and acts on both sides, so it is implicit on
+// both: each porous particle first relaxes toward its fluids,
+//   v_p' = (m_p v_p + sum_f w_fp b_fk v_fk) / (m_p + sum_f w_fp b_fk),
+//   b_fk = dt c_fk m_fk / (m_fk + dt c_fk),
+// then each fluid phase toward its solids, v_fk' = (m_fk v_fk + dt c_fk sum_p w_fp v_p') /
+// (m_fk + dt c_fk). Both are convex combinations (unconditionally stable), and the momentum
+// f gains, sum_p w_fp b_fk (v_p' - v_fk), is exactly what its solids lose.
+template <typename Real>
+void CpuBackend<Real>::darcy_momentum(double dt_d) {
+  const int np = phases_;
+  const Real dt = static_cast<Real>(dt_d);
+  const CubicSpline<Real> kern(h_);
+  const std::int64_t n = static_cast<std::int64_t>(x_.size());
+  if (nb_offset_.size() != x_.size() + 1) return;
+  if (multiphase()) sync_phase_velocities();
+  // per fluid: capillary momentum change, sum_k b_fk, sum_k b_fk v_fk, sum_p W_fp; per phase
+  // c_fk (in absorption_rate_, free after update_saturation)
+  drag_momentum_.assign(2 * n, V3());
+  drag_weight_.assign(2 * n, Real(0));
+  absorption_rate_.assign(n * np, Real(0));
+  auto phase_velocity = [&](std::size_t f, int k) -> V3& {
+    return np == 1 ? v_[f] : phase_v_[f * np + k];
+  };
+  auto phase_density = [&](std::size_t f, int k) { return np == 1 ? rho_[f] : phase_rho_[k]; };
+#pragma omp parallel for schedule(static)
+  for (std::int64_t f = 0; f < n; ++f) {
+    if (!is_fluid(f) || residual_[f] >= Real(1)) continue;  // nothing absorbed
+    V3 cap[kMaxPhases];
+    Real drag[kMaxPhases] = {0, 0, 0, 0}, wsum = 0;
+    for_each_neighbor(f, [&](std::uint32_t p) {
+      if (!is_porous(p)) return;
+      const PorousTable& m = porous_table_[material_[p]];
+      const V3 r = x_[f] - x_[p];
+      const Real w = kern.W(norm(r));
+      const Real kappa = kozeny_carman(porosity_[p], m.porosity0);
+      wsum += w;
+      for (int k = 0; k < np; ++k) {
+        cap[k] +=
+            (m.capillary * (Real(1) - sat_[std::size_t(p) * np + k]) * volume_[p]) * kern.gradW(r);
+        Real lambda = m.pore_drag;
+        if (m.permeability[k] > Real(0))
+          lambda += (np == 1 ? mu_[f] : phase_mu_[k]) * porosity_[p] /
+                    (phase_density(f, k) * m.permeability[k] * kappa);
+        drag[k] += w * lambda;
+      }
+    });
+    if (!(wsum > Real(0))) continue;
+    V3 cap_momentum, bv;
+    Real b = 0;
+    for (int k = 0; k < np; ++k) {
+      const std::size_t fk = std::size_t(f) * np + k;
+      const Real alpha = np == 1 ? Real(1) : frac_[fk];
+      if (!(alpha > Real(0)) || !(sat_[fk] > Real(0))) continue;
+      const Real mk = alpha * phase_density(f, k) * volume_[f];
+      const V3 dv = (dt * sat_[fk] / alpha) * cap[k];
+      phase_velocity(f, k) += dv;
+      cap_momentum += mk * dv;
+      const Real c = phase_density(f, k) * volume_[f] * sat_[fk] * drag[k] / wsum;
+      absorption_rate_[fk] = c;
+      const Real bk = dt * c * mk / (mk + dt * c);
+      b += bk;
+      bv += bk * phase_velocity(f, k);
+    }
+    drag_momentum_[2 * f] = cap_momentum;
+    drag_momentum_[2 * f + 1] = bv;
+    drag_weight_[2 * f] = b;
+    drag_weight_[2 * f + 1] = wsum;
+  }
+  const std::int64_t ns = static_cast<std::int64_t>(solids_.size());
+  std::vector<V3>& v_new = acc_;  // scratch: the porous particles' new velocities
+#pragma omp parallel for schedule(static)
+  for (std::int64_t a = 0; a < ns; ++a) {
+    const std::uint32_t p = solids_[a];
+    v_new[p] = v_[p];
+    if (!is_porous(p) || handle_[p] >= 0) continue;  // a handle follows its script
+    V3 momentum = mass_[p] * v_[p];
+    Real mass = mass_[p];
+    for_each_neighbor(p, [&](std::uint32_t f) {
+      if (!is_fluid(f) || !(drag_weight_[2 * f + 1] > Real(0))) return;
+      const Real share = kern.W(norm(x_[f] - x_[p])) / drag_weight_[2 * f + 1];
+      momentum += share * (drag_momentum_[2 * f + 1] - drag_momentum_[2 * f]);
+      mass += share * drag_weight_[2 * f];
+    });
+    v_new[p] = momentum / mass;
+  }
+#pragma omp parallel for schedule(static)
+  for (std::int64_t f = 0; f < n; ++f) {
+    if (!is_fluid(f) || !(drag_weight_[2 * f + 1] > Real(0))) continue;
+    V3 vs;
+    for_each_neighbor(f, [&](std::uint32_t p) {
+      if (is_porous(p)) vs += kern.W(norm(x_[f] - x_[p])) * v_new[p];
+    });
+    vs = vs / drag_weight_[2 * f + 1];
+    V3 v;
+    for (int k = 0; k < np; ++k) {
+      const std::size_t fk = std::size_t(f) * np + k;
+      const Real alpha = np == 1 ? Real(1) : frac_[fk];
+      const Real c = absorption_rate_[fk];
+      if (c > Real(0)) {
+        const Real mk = alpha * phase_density(f, k) * volume_[f];
+        V3& vk = phase_velocity(f, k);
+        vk = (mk * vk + (dt * c) * vs) / (mk + dt * c);
+      }
+      v += alpha * phase_velocity(f, k);
+    }
+    if (np > 1) v_[f] = v;
+  }
+#pragma omp parallel for schedule(static)
+  for (std::int64_t a = 0; a < ns; ++a) v_[solids_[a]] = v_new[solids_[a]];
+}
+
+template void CpuBackend<float>::set_residual(std::size_t);
+template void CpuBackend<float>::darcy_flux();
+template void CpuBackend<float>::update_saturation(double);
+template void CpuBackend<float>::darcy_momentum(double);
+template void CpuBackend<double>::set_residual(std::size_t);
+template void CpuBackend<double>::darcy_flux();
+template void CpuBackend<double>::update_saturation(double);
+template void CpuBackend<double>::darcy_momentum(double);
 template void CpuBackend<float>::pore_pressure();
 template void CpuBackend<float>::pec_material();
 template void CpuBackend<double>::pore_pressure();

@@ -143,9 +143,11 @@ void CpuBackend<Real>::solid_pressure_impulse(Real dt) {
     const std::uint32_t i = solids_[a];
     if (handle_[i] >= 0) continue;
     V3 impulse;
+    const bool absorbs = is_porous(i);
     for_each_neighbor(i, [&](std::uint32_t j) {
       if (!is_fluid(j)) return;
-      impulse += (volume_[j] * (dkappa_total_[j] + kappa_v_[j])) * k.gradW(x_[j] - x_[i]);
+      const Real vj = absorbs ? residual_[j] * volume_[j] : volume_[j];  // Eq. (17b)
+      impulse += (vj * (dkappa_total_[j] + kappa_v_[j])) * k.gradW(x_[j] - x_[i]);
     });
     v_[i] += (dt * volume_[i] / mass_[i]) * impulse;
   }

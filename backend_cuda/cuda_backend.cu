@@ -313,6 +313,7 @@ Reductions CudaBackend<Real>::reduce() {
   r.max_wall_speed = std::sqrt(s.wmax2);
   r.max_density_error = r.n_fluid ? s.emax : 0.0;
   r.avg_compression = r.n_fluid ? s.comp / s.nf : 0.0;
+  r.avg_compression_outside = r.avg_compression;  // no porous body on CUDA yet
   return r;
 }
 

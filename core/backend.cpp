@@ -16,6 +16,15 @@ void Backend::solid_forces(double, double) {
 void Backend::pore_pressure() {
   throw std::invalid_argument("the " + name() + " backend has no porous passes yet");
 }
+void Backend::darcy_flux() {
+  throw std::invalid_argument("the " + name() + " backend has no porous passes yet");
+}
+void Backend::update_saturation(double) {
+  throw std::invalid_argument("the " + name() + " backend has no porous passes yet");
+}
+void Backend::darcy_momentum(double) {
+  throw std::invalid_argument("the " + name() + " backend has no porous passes yet");
+}
 void Backend::pec_material() {
   throw std::invalid_argument("the " + name() + " backend has no porous passes yet");
 }

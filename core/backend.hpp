@@ -74,6 +74,11 @@ struct Reductions {
   double max_wall_speed = 0;     // of kinematic boundary particles (the time step needs it)
   double max_density_error = 0;  // max (gamma - 1)
   double avg_compression = 0;    // mean max(gamma - 1, 0)
+  // Porous scenes: porous particles, absorbed volume sum_f V_f sum_k S_f,k [m^3], and the
+  // mean compression of fluid holding absorbed fluid (inside) and of the rest (outside).
+  std::size_t n_porous = 0;
+  double absorbed_volume = 0;
+  double avg_compression_inside = 0, avg_compression_outside = 0;
   // Multiphase: sum_i V_i^0 alpha_ik per phase [m^3] (empty for one phase). Mass, momentum
   // and kinetic energy are then sums over the phases, m_ik = alpha_ik rho_k V_i^0 with v_ik.
   std::vector<double> phase_volume;
@@ -123,6 +128,14 @@ class Backend {
   // Each porous particle's saturation S_p,k (what it holds from the start plus the absorbed
   // fluid around it, Eq. 23) and its pore pressure p^D (Eq. 12).
   virtual void pore_pressure();
+  // The absorption rate dS_f,k/dt of every fluid particle from its porous neighbours: a
+  // pairwise Darcy law (Eq. 10, 11) with Kozeny-Carman permeability (Eq. 15, 22).
+  virtual void darcy_flux();
+  // S_f,k += dt rate within [0, alpha_k], limited by Sec. 5.2; the residual volume V_R (Eq. 18).
+  virtual void update_saturation(double dt);
+  // The capillary and pore (drag) momentum sources of Eq. (8) on the absorbed fluid, with
+  // the equal and opposite forces on the porous solid.
+  virtual void darcy_momentum(double dt);
   // Softening s_p (Eq. 13), swelling strain theta^PEC (Eq. 14) and porosity (Eq. 16) of each
   // porous particle, which solid_forces then uses.
   virtual void pec_material();

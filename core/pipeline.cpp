@@ -33,16 +33,16 @@ Pipeline::Pipeline(Backend& backend, const Scene& scene, std::int64_t first_new_
     }
     passes_.push_back(
         {"fluid_non_pressure", [&b](double, double dt, StepInfo&) { b.fluid_non_pressure(dt); }});
+    // Alg. 1's porous flow and PEC lines, before the density solve so that it sees their
+    // velocities and the new residual volumes.
+    if (scene.has_porous()) add_porous_passes();
     passes_.push_back({"density_solve",
                        [&b](double, double dt, StepInfo& s) { s.density = b.density_solve(dt); }});
     if (mixture)
       passes_.push_back({"density_phase_split",
                          [&b](double, double, StepInfo&) { b.split_pressure_to_phases(); }});
   }
-  if (scene.has_porous()) {
-    passes_.push_back({"pore_pressure", [&b](double, double, StepInfo&) { b.pore_pressure(); }});
-    passes_.push_back({"pec_material", [&b](double, double, StepInfo&) { b.pec_material(); }});
-  }
+  if (!fluid && scene.has_porous()) add_porous_passes();
   if (!scene.solids.empty())
     passes_.push_back(
         {"solid_forces", [&b](double t, double dt, StepInfo&) { b.solid_forces(t, dt); }});
@@ -52,6 +52,17 @@ Pipeline::Pipeline(Backend& backend, const Scene& scene, std::int64_t first_new_
     passes_.push_back(
         {"phase_transport", [&b](double, double dt, StepInfo&) { b.phase_transport(dt); }});
   for (const Pass& p : passes_) timers_.push_back({p.name, 0.0, 0});
+}
+
+void Pipeline::add_porous_passes() {
+  Backend& b = backend_;
+  passes_.push_back({"pore_pressure", [&b](double, double, StepInfo&) { b.pore_pressure(); }});
+  passes_.push_back({"darcy_flux", [&b](double, double, StepInfo&) { b.darcy_flux(); }});
+  passes_.push_back(
+      {"update_saturation", [&b](double, double dt, StepInfo&) { b.update_saturation(dt); }});
+  passes_.push_back(
+      {"darcy_momentum", [&b](double, double dt, StepInfo&) { b.darcy_momentum(dt); }});
+  passes_.push_back({"pec_material", [&b](double, double, StepInfo&) { b.pec_material(); }});
 }
 
 std::vector<std::string> Pipeline::pass_names() const {

@@ -61,6 +61,7 @@ class Pipeline {
     std::function<void(double t, double dt, StepInfo&)> run;
   };
   void check(const std::string& pass);
+  void add_porous_passes();
 
   Backend& backend_;
   EmitterState emitters_;

@@ -24,13 +24,14 @@ StatsCsv::StatsCsv(const std::string& path, int phases) : path_(path), phases_(p
 void StatsCsv::row(const FrameInfo& f, std::size_t n_particles) {
   char buf[640];
   const Reductions& r = f.red;
-  // No porous body exists yet: n_porous, absorbed_volume and the inside compression are 0.
   std::snprintf(
       buf, sizeof buf,
-      "%d,%lld,%.9g,%.6g,%zu,%zu,0,%.9g,%.9g,%.9g,%.9g,%.12g,0,%.6g,0,%.6g,%.4g,%.4g,%.6g,%.6g",
-      f.frame, static_cast<long long>(f.step), f.time, f.wall_s, n_particles, r.n_fluid,
-      r.kinetic_energy, r.momentum.x, r.momentum.y, r.momentum.z, r.fluid_mass, r.max_density_error,
-      r.avg_compression, f.pressure_iterations, f.divergence_iterations, f.dt, r.max_speed);
+      "%d,%lld,%.9g,%.6g,%zu,%zu,%zu,%.9g,%.9g,%.9g,%.9g,%.12g,%.9g,%.6g,%.6g,%.6g,%.4g,%.4g,%.6g,"
+      "%.6g",
+      f.frame, static_cast<long long>(f.step), f.time, f.wall_s, n_particles, r.n_fluid, r.n_porous,
+      r.kinetic_energy, r.momentum.x, r.momentum.y, r.momentum.z, r.fluid_mass, r.absorbed_volume,
+      r.max_density_error, r.avg_compression_inside, r.avg_compression_outside,
+      f.pressure_iterations, f.divergence_iterations, f.dt, r.max_speed);
   out_ << buf;
   for (int k = 0; k < (phases_ > 1 ? phases_ : 0); ++k) {
     const double v = static_cast<std::size_t>(k) < r.phase_volume.size() ? r.phase_volume[k] : 0.0;

@@ -55,4 +55,25 @@ PEC_HD inline T swelling_dilation(const T* eps_e, const T* saturation, int phase
   return t;
 }
 
+// The Laplacian weight of a pair, F_ij = -2 x_ij . gradW_ij / (|x_ij|^2 + 0.01 h^2) >= 0
+// (Brookshaw): sum_j V_j (p_i - p_j) F_ij approximates -lap p at i.
+template <typename T>
+PEC_HD inline T laplacian_weight(const Vec3<T>& x_ij, const Vec3<T>& grad_w, T h) {
+  return T(-2) * dot(x_ij, grad_w) / (norm2(x_ij) + T(0.01) * h * h);
+}
+
+// Eq. (10)-(11) as a pairwise Darcy law between fluid particle f and porous neighbour p:
+// the rate at which phase k of f is absorbed (> 0) or released (< 0),
+//   dS_f,k/dt = (k_p,k / eta_k) kappa(phi_p) V_p F_fp (p_0 - p^D_p) w,
+// with Eq. (10)'s weight w = R_f,k + S_p,k while the pores draw fluid in (p^D_p < p_0) and
+// w = S_f,k while they press it out (only absorbed fluid can leave). docs/physics.md says why
+// the fluid side is p_0 rather than p_0 R_f,k.
+template <typename T>
+PEC_HD inline T absorption_rate(T mobility, T kappa, T vol_p, T weight, T p0, T pore_p,
+                                T residual_fk, T sat_pk, T sat_fk) {
+  const T dp = p0 - pore_p;
+  const T w = dp > T(0) ? residual_fk + sat_pk : sat_fk;
+  return mobility * kappa * vol_p * weight * dp * w;
+}
+
 }  // namespace pec

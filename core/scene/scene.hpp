@@ -114,6 +114,9 @@ struct PorousMaterial {
   // Softening never takes the stiffness below this fraction of the dry one (Eq. 13 would
   // reach 0 at eps^s S = 1, leaving no elastic wave to bound the step by).
   double min_stiffness = 0.01;
+  // Sec. 5.2: a fluid particle's saturation changes by at most this per step (its rate is
+  // scaled down to it); the scene uses the smallest over its porous materials.
+  double max_saturation_change = 0.1;
 };
 
 // An elasto-plastic peridynamic solid (docs/physics.md, "Solid").

@@ -235,7 +235,8 @@ PorousMaterial parse_porous(const json& o, const std::string& p, const Scene& s)
   expect_object(
       o, p,
       {"porosity", "permeability", "softening", "swelling", "initial_saturation", "porosity_change",
-       "pore_compressibility", "pore_pressure", "capillary", "pore_drag", "min_stiffness"});
+       "pore_compressibility", "pore_pressure", "capillary", "pore_drag", "min_stiffness",
+       "max_saturation_change"});
   PorousMaterial m;
   m.active = true;
   m.porosity = required_number(o, p, "porosity", open_closed(0, 1));
@@ -255,6 +256,8 @@ PorousMaterial parse_porous(const json& o, const std::string& p, const Scene& s)
   m.capillary = number(o, p, "capillary", m.capillary, non_negative());
   m.pore_drag = number(o, p, "pore_drag", m.pore_drag, non_negative());
   m.min_stiffness = number(o, p, "min_stiffness", m.min_stiffness, open_closed(0, 1));
+  m.max_saturation_change =
+      number(o, p, "max_saturation_change", m.max_saturation_change, open_closed(0, 1));
   return m;
 }
 
