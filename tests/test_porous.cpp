@@ -176,10 +176,116 @@ TEST(PorousPasses, SaturationGatherAndPorePressureByHand) {
   EXPECT_GT(checked, 0);  // some porous particles see the pool
 }
 
+TEST(PorousLaws, AbsorptionRateByHand) {
+  // (k / eta) kappa V_p F (p0 - p^D) w: drawing in, w = R_f + S_p; pressing out, w = S_f.
+  EXPECT_DOUBLE_EQ(pec::absorption_rate(1e-6, 2.0, 1e-6, 3e4, 1000.0, 400.0, 0.7, 0.2, 0.3),
+                   1e-6 * 2.0 * 1e-6 * 3e4 * 600.0 * 0.9);
+  EXPECT_DOUBLE_EQ(pec::absorption_rate(1e-6, 2.0, 1e-6, 3e4, 1000.0, 1500.0, 0.7, 0.2, 0.3),
+                   1e-6 * 2.0 * 1e-6 * 3e4 * -500.0 * 0.3);
+  // Brookshaw's weight is positive and scales as 1 / h^2 per unit volume
+  const pec::CubicSpline<double> k(0.02);
+  const Vec3d r(0.01, 0.0, 0.0);
+  EXPECT_GT(pec::laplacian_weight(r, k.gradW(r), 0.02), 0.0);
+}
+
+// A free porous block in zero gravity holding absorbed fluid that moves through it: the
+// capillary source and the two-sided implicit pore drag of darcy_momentum conserve the total
+// momentum (fluid + solid) to rounding, and a long step brings the fluid to the solid's
+// velocity without overshoot.
+TEST(PorousPasses, DarcyMomentumConservesMomentum) {
+  json j = porous_scene();
+  j.erase("phases");
+  j["fluids"][0].erase("phase");
+  j["solids"][0]["porous"] = {{"porosity", 0.6}, {"permeability", 1e-9}, {"capillary", 0.5}};
+  // fluid inside the block's volume (overlap removal keeps every other one out)
+  j["fluids"][0]["shape"] = {
+      {"type", "box"}, {"min", {0.01, 0.01, 0.01}}, {"max", {0.05, 0.05, 0.05}}};
+  const pec::Scene scene = pec::load_scene(j, "test");
+  pec::ParticleState s = pec::build_particles(scene);
+  // put fluid particles between the solid ones, absorbed, moving
+  std::size_t nf = 0;
+  for (std::size_t i = 0; i < s.size(); ++i)
+    if (s.kind[i] == static_cast<std::uint8_t>(pec::Kind::Solid) && nf < 20) {
+      const Vec3d x = s.x[i] + Vec3d(0.005, 0.005, 0.005);
+      s.push_back(x, Vec3d(0.3, -0.1, 0.2), 1000 * 1e-6, 1e-6, pec::Kind::Fluid, 0);
+      s.saturation.back() = 0.8;
+      ++nf;
+    }
+  pec::cpu::CpuBackend<double> b;
+  b.upload(s, pec::SimParams::from_scene(scene));
+  b.build_neighbors();
+  b.compute_density();
+  b.pore_pressure();
+  auto momentum = [&](const pec::ParticleState& st) {
+    Vec3d p;
+    double scale = 0;
+    for (std::size_t i = 0; i < st.size(); ++i) {
+      if (st.kind[i] == static_cast<std::uint8_t>(pec::Kind::Boundary)) continue;
+      p += st.mass[i] * st.v[i];
+      scale += st.mass[i] * norm(st.v[i]);
+    }
+    return std::make_pair(p, scale);
+  };
+  pec::ParticleState before;
+  b.download(before);
+  const auto [p0, scale] = momentum(before);
+  b.darcy_momentum(1e-3);
+  pec::ParticleState after;
+  b.download(after);
+  const auto [p1, unused] = momentum(after);
+  EXPECT_LT(norm(p1 - p0), 1e-13 * scale);
+  double solid_speed = 0;
+  for (std::size_t i = 0; i < after.size(); ++i)
+    if (after.kind[i] == static_cast<std::uint8_t>(pec::Kind::Solid))
+      solid_speed = std::max(solid_speed, norm(after.v[i]));
+  EXPECT_GT(solid_speed, 0.0);  // the solid took the reaction
+  // A long step: the drag is implicit on both sides, nothing overshoots the fastest input.
+  b.darcy_momentum(10.0);
+  b.download(after);
+  for (std::size_t i = 0; i < after.size(); ++i) EXPECT_LT(norm(after.v[i]), 0.4);
+}
+
+// update_saturation: a rate that would convert more than max_saturation_change in one step
+// is scaled down to it, and S stays within [0, alpha].
+TEST(PorousPasses, SaturationLimiterAndBounds) {
+  json j = porous_scene();
+  j.erase("phases");
+  j["fluids"][0].erase("phase");
+  j["solids"][0]["porous"] = {
+      {"porosity", 0.6}, {"permeability", 1e-6}, {"max_saturation_change", 0.05}};
+  const pec::Scene scene = pec::load_scene(j, "test");
+  const pec::ParticleState s = pec::build_particles(scene);
+  pec::cpu::CpuBackend<double> b;
+  b.upload(s, pec::SimParams::from_scene(scene));
+  b.build_neighbors();
+  b.compute_density();
+  b.pore_pressure();
+  b.darcy_flux();
+  b.update_saturation(1e-3);
+  pec::ParticleState out;
+  b.download(out);
+  double largest = 0;
+  for (std::size_t i = 0; i < out.size(); ++i)
+    if (out.kind[i] == static_cast<std::uint8_t>(pec::Kind::Fluid)) {
+      largest = std::max(largest, out.saturation[i]);
+      EXPECT_GE(out.saturation[i], 0.0);
+    }
+  EXPECT_NEAR(largest, 0.05, 1e-12);  // k = 1e-6 m^2 asks for far more in 1 ms
+  for (int step = 0; step < 100; ++step) {
+    b.pore_pressure();
+    b.darcy_flux();
+    b.update_saturation(1e-3);
+  }
+  b.download(out);
+  for (std::size_t i = 0; i < out.size(); ++i) EXPECT_LE(out.saturation[i], 1.0);
+}
+
 TEST(PorousCases, MeetTheirLimitsAtCiSize) {
   pec::validation::CaseOptions opt;
   opt.quick = true;
-  for (auto run : {pec::validation::run_swelling, pec::validation::run_softening}) {
+  for (auto run :
+       {pec::validation::run_swelling, pec::validation::run_softening,
+        pec::validation::run_absorption_conservation, pec::validation::run_impermeable}) {
     const pec::validation::CaseResult r = run(opt);
     EXPECT_TRUE(r.passed) << r.name << ": " << r.note;
     for (const auto& [key, lim] : r.limits)

@@ -7,6 +7,7 @@ add_library(pec_validation STATIC
   cases/run_case.cpp
   cases/hydrostatic.cpp
   cases/mixture.cpp
+  cases/porous.cpp
   cases/dam_break.cpp
   cases/solid.cpp)
 target_link_libraries(pec_validation

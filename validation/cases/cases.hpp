@@ -32,6 +32,9 @@ CaseResult run_cantilever(const CaseOptions& opt);
 // Porous solid cases that need no fluid (validation/cases/solid.cpp).
 CaseResult run_softening(const CaseOptions& opt);
 CaseResult run_swelling(const CaseOptions& opt);
+// Porous cases with fluid (validation/cases/porous.cpp).
+CaseResult run_absorption_conservation(const CaseOptions& opt);
+CaseResult run_impermeable(const CaseOptions& opt);
 
 // Multiphase mixture cases (validation/cases/mixture.cpp).
 CaseResult run_phase_conservation(const CaseOptions& opt);
