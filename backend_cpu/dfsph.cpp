@@ -97,8 +97,13 @@ double CpuBackend<Real>::residual(Real dt, bool density, Real cheb) {
     } else {  // a free-surface particle's expansion is physical: its divergence is not corrected
       // Absorbed fluid is held up by its fluid neighbours only (Eq. 17): inside a pore it is
       // at a free surface of its own.
+      // Fluid holding absorbed fluid below rest density is not constrained either: inside
+      // the matrix it sits at the pores' density (gamma ~ phi), and correcting its
+      // compression rate there fought the pore drag until the solve diverged.
       const Real count = porous() ? support_count_[i] : static_cast<Real>(neighbor_count_[i]);
-      dgamma_[i] = count < Real(free_surface_threshold_) ? Real(0) : std::max(dgamma_[i], Real(0));
+      const bool loose = porous() && residual_[i] < Real(1) && gamma_[i] < Real(1);
+      dgamma_[i] =
+          count < Real(free_surface_threshold_) || loose ? Real(0) : std::max(dgamma_[i], Real(0));
       dkappa_[i] = divergence_kappa(dgamma_[i], alpha_[i], dt);
     }
     sum += dgamma_[i];
