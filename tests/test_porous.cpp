@@ -31,6 +31,7 @@ TEST(PorousLaws, HandComputedValues) {
   EXPECT_DOUBLE_EQ(pec::kozeny_carman(0.5, 0.5), 1.0);
   EXPECT_NEAR(pec::kozeny_carman(0.6, 0.5), 2.7, 1e-12);
   EXPECT_TRUE(std::isfinite(pec::kozeny_carman(1.0, 0.5)));
+  EXPECT_DOUBLE_EQ(pec::kozeny_carman(1.0, 1.0), 1.0);
   // Eq. (13), (14)
   const double eps_s[2] = {0.5, 1.0}, eps_e[2] = {0.1, 0.3}, S[2] = {0.4, 0.2};
   EXPECT_DOUBLE_EQ(pec::softening_factor(eps_s, S, 2, 0.01), 1 - 0.2 - 0.2);

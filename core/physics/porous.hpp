@@ -26,14 +26,15 @@ PEC_HD inline T porosity(T phi0, T change, T pore_p, T p0) {
   return phi < floor ? floor : (phi < T(1) ? phi : T(1));
 }
 
-// Eq. (15), Kozeny-Carman: kappa(phi) = phi^3 (1 - phi_0)^2 / (phi_0^3 (1 - phi)^2); a
-// medium that opens to phi = 1 is capped at the value of phi = 0.999 (no matrix left to
-// resist the flow; the formula's pole carries no meaning).
+// Eq. (15), Kozeny-Carman: kappa(phi) = phi^3 (1 - phi_0)^2 / (phi_0^3 (1 - phi)^2). Both
+// porosities are capped at 0.999: the formula's pole at phi = 1 carries no meaning, and a
+// medium of rest porosity 1 (the microscale model's cavities) then has kappa = 1 at rest.
 template <typename T>
 PEC_HD inline T kozeny_carman(T phi, T phi0) {
   const T p = phi < T(0.999) ? phi : T(0.999);
-  const T a = T(1) - phi0, b = T(1) - p;
-  return (p * p * p * a * a) / (phi0 * phi0 * phi0 * b * b);
+  const T q = phi0 < T(0.999) ? phi0 : T(0.999);
+  const T a = T(1) - q, b = T(1) - p;
+  return (p * p * p * a * a) / (q * q * q * b * b);
 }
 
 // Eq. (13), read as softening: a_p = a_0 s, b_p = b_0 s with s = 1 - sum_k eps^s_k S_p,k

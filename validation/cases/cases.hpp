@@ -35,6 +35,8 @@ CaseResult run_swelling(const CaseOptions& opt);
 // Porous cases with fluid (validation/cases/porous.cpp).
 CaseResult run_absorption_conservation(const CaseOptions& opt);
 CaseResult run_impermeable(const CaseOptions& opt);
+CaseResult run_darcy(const CaseOptions& opt);
+CaseResult run_compression(const CaseOptions& opt);
 
 // Multiphase mixture cases (validation/cases/mixture.cpp).
 CaseResult run_phase_conservation(const CaseOptions& opt);

@@ -157,4 +157,99 @@ CaseResult run_impermeable(const CaseOptions& opt) {
   return r;
 }
 
+// `compression` (seed Fig. 13): while water soaks into the block, the mean compression
+// max(gamma - 1, 0) of the fluid holding absorbed water (inside) and of the rest (outside)
+// stays below 0.01 at every frame.
+CaseResult run_compression(const CaseOptions& opt) {
+  const auto t0 = std::chrono::steady_clock::now();
+  CaseResult r;
+  r.name = "compression";
+  const double dx = opt.quick ? 0.01 : 0.005;
+  const json scene =
+      soak_scene(dx, nullptr, nullptr,
+                 {{"porosity", 0.8}, {"permeability", 1e-9}, {"capillary", 0.5}}, 1.0, 0.0);
+  double inside = 0, outside = 0, absorbed_end = 0;
+  r.details["series"] = json::array();
+  run_case_scene(scene, r.name, opt, [&](const ParticleState&, const FrameInfo& f) {
+    inside = std::max(inside, f.red.avg_compression_inside);
+    outside = std::max(outside, f.red.avg_compression_outside);
+    absorbed_end = f.red.absorbed_volume;
+    r.details["series"].push_back({{"t", f.time},
+                                   {"inside", f.red.avg_compression_inside},
+                                   {"outside", f.red.avg_compression_outside},
+                                   {"absorbed_volume", f.red.absorbed_volume}});
+  });
+  r.bound("compression_inside", inside, 0.01);
+  r.bound("compression_outside", outside, 0.01);
+  r.bound_below("absorbed_volume", absorbed_end, 1e-6);
+  r.metrics["spacing"] = dx;
+  r.wall_s = seconds_since(t0);
+  r.decide();
+  return r;
+}
+
+// `darcy`: a held porous column (porosity 0.9, k = 1e-9 m^2) filled with absorbed water
+// drains under its own weight: a unit hydraulic gradient, so the Darcy flux through it must
+// be q = (k / eta) rho g. Measured as phi times the mean downward velocity of the absorbed
+// water in the middle third of the column, averaged over the second half of the run.
+CaseResult run_darcy(const CaseOptions& opt) {
+  const auto t0 = std::chrono::steady_clock::now();
+  CaseResult r;
+  r.name = "darcy";
+  const double dx = opt.quick ? 0.01 : 0.005, k = 1e-9, eta = 1e-3, rho = 1000, phi = 0.9;
+  const double w = 0.06, top = 0.3, bottom = 0.1;
+  const json scene = {
+      {"name", "darcy_column"},
+      {"spacing", dx},
+      {"domain", {{"min", {-0.05, -0.05, -0.05}}, {"max", {w + 0.05, top + 0.05, w + 0.05}}}},
+      {"time", {{"end", 0.4}, {"frame_dt", 0.02}}},
+      {"fluids",
+       {{{"name", "pore_water"},
+         {"viscosity", eta},
+         {"shape",
+          {{"type", "box"},
+           {"min", {0.5 * dx, bottom + 0.5 * dx, 0.5 * dx}},
+           {"max", {w - 0.5 * dx, top - 0.5 * dx, w - 0.5 * dx}}}}}}},
+      {"solids",
+       {{{"name", "column"},
+         {"density", 500},
+         {"young", 1e5},
+         {"shape", {{"type", "box"}, {"min", {0, bottom, 0}}, {"max", {w, top, w}}}},
+         {"handles",
+          {{{"region", {{"type", "box"}, {"min", {-1, -1, -1}}, {"max", {1, 1, 1}}}},
+            {"motion", {{"velocity", {0, 0, 0}}}}}}},
+         {"porous", {{"porosity", phi}, {"permeability", k}, {"capillary", 0.0}}}}}},
+  };
+  const double lo = bottom + (top - bottom) / 3, hi = bottom + 2 * (top - bottom) / 3;
+  double sum = 0;
+  int frames = 0;
+  run_case_scene(
+      scene, r.name, opt,
+      [&](const ParticleState& s, const FrameInfo& f) {
+        if (f.time < 0.2) return;
+        double v = 0, n = 0;
+        for (std::size_t i = 0; i < s.size(); ++i)
+          if (is_fluid(s, i) && s.x[i].y > lo && s.x[i].y < hi && s.saturation[i] > 0.99) {
+            v -= s.v[i].y;
+            n += 1;
+          }
+        if (n > 0) {
+          sum += phi * v / n;
+          ++frames;
+        }
+      },
+      [&](ParticleState& s) {  // the pore water starts absorbed
+        for (std::size_t i = 0; i < s.size(); ++i)
+          if (is_fluid(s, i)) s.saturation[i] = 1.0;
+      });
+  const double q = frames ? sum / frames : NAN, exact = k / eta * rho * 9.81;
+  r.bound("flux_error", std::abs(q - exact) / exact, 0.10);
+  r.metrics["darcy_flux"] = q;
+  r.metrics["analytic_flux"] = exact;
+  r.metrics["spacing"] = dx;
+  r.wall_s = seconds_since(t0);
+  r.decide();
+  return r;
+}
+
 }  // namespace pec::validation
