@@ -4,7 +4,8 @@ if(PEC_HAVE_CUDA)
     cuda_backend.cu
     neighbor_search.cu
     dfsph.cu
-    fluid_forces.cu)
+    fluid_forces.cu
+    mixture.cu)
   target_compile_options(pec_cuda PRIVATE
     $<$<COMPILE_LANGUAGE:CUDA>:--expt-relaxed-constexpr -diag-suppress=20012 -Xcompiler=-fopenmp>)
   set_target_properties(pec_cuda PROPERTIES CUDA_SEPARABLE_COMPILATION OFF)

@@ -10,6 +10,7 @@
 #include "backend_cuda/device_query.hpp"
 #include "backend_cuda/reduce.cuh"
 #include "core/physics/dfsph.hpp"
+#include "core/physics/mixture.hpp"
 
 namespace pec::cuda {
 
@@ -62,37 +63,74 @@ __global__ void advect_kernel(Particles<Real> p, Real dt) {
 
 struct StateSums {
   double mass, ke, px, py, pz, comp, nf, vmax2, wmax2, emax;
+  double pv[kMaxPhases];  // sum V alpha_k per phase (multiphase)
 };
 
 struct StateSumsOp {
   __device__ StateSums operator()(const StateSums& a, const StateSums& b) const {
-    return {a.mass + b.mass,
-            a.ke + b.ke,
-            a.px + b.px,
-            a.py + b.py,
-            a.pz + b.pz,
-            a.comp + b.comp,
-            a.nf + b.nf,
-            fmax(a.vmax2, b.vmax2),
-            fmax(a.wmax2, b.wmax2),
-            fmax(a.emax, b.emax)};
+    StateSums r{a.mass + b.mass,
+                a.ke + b.ke,
+                a.px + b.px,
+                a.py + b.py,
+                a.pz + b.pz,
+                a.comp + b.comp,
+                a.nf + b.nf,
+                fmax(a.vmax2, b.vmax2),
+                fmax(a.wmax2, b.wmax2),
+                fmax(a.emax, b.emax),
+                {}};
+    for (std::size_t k = 0; k < kMaxPhases; ++k) r.pv[k] = a.pv[k] + b.pv[k];
+    return r;
   }
 };
 
+// One phase: the particle; a mixture: each phase with its mass alpha_k rho_k V and v_k (and
+// the phase speeds bound the time step), as the CPU reference.
 template <typename Real>
 struct StateSumsGen {
   Particles<Real> p;
+  const Real* phase_rho;
   __device__ StateSums operator()(std::int64_t i) const {
     const Vec3d v(p.v[i]);
-    if (!p.fluid(i)) return {0, 0, 0, 0, 0, 0, 0, 0, norm2(v), -1e300};
-    const double m = p.mass[i];
+    StateSums s{0, 0, 0, 0, 0, 0, 0, 0, 0, -1e300, {}};
+    if (!p.fluid(i)) {
+      s.wmax2 = norm2(v);
+      return s;
+    }
     const double e = static_cast<double>(p.gamma[i]) - 1.0;
-    return {m, 0.5 * m * norm2(v), m * v.x, m * v.y, m * v.z, fmax(e, 0.0), 1.0, norm2(v), 0, e};
+    s.comp = fmax(e, 0.0);
+    s.nf = 1.0;
+    s.emax = e;
+    s.vmax2 = norm2(v);
+    for (int k = 0; k < p.phases; ++k) {
+      const double m = p.phases == 1 ? double(p.mass[i])
+                                     : double(p.frac[i * p.phases + k]) * double(phase_rho[k]) *
+                                           double(p.volume[i]);
+      const Vec3d vk(p.phases == 1 ? p.v[i] : p.phase_v[i * p.phases + k]);
+      s.mass += m;
+      s.ke += 0.5 * m * norm2(vk);
+      s.px += m * vk.x;
+      s.py += m * vk.y;
+      s.pz += m * vk.z;
+      s.vmax2 = fmax(s.vmax2, norm2(vk));
+      if (p.phases > 1) s.pv[k] = double(p.volume[i]) * double(p.frac[i * p.phases + k]);
+    }
+    return s;
   }
 };
 
 // The first bad field of particle i, in the CPU reference's order (0: none).
-enum BadField : int { kNone = 0, kPosition, kVelocity, kDensity, kFactor, kKappa, kKappaV, kSpeed };
+enum BadField : int {
+  kNone = 0,
+  kPosition,
+  kVelocity,
+  kDensity,
+  kFactor,
+  kKappa,
+  kKappaV,
+  kPhase,
+  kSpeed
+};
 const char* bad_field_name(int code) {
   switch (code) {
     case kPosition:
@@ -107,6 +145,8 @@ const char* bad_field_name(int code) {
       return "kappa";
     case kKappaV:
       return "kappa_v";
+    case kPhase:
+      return "phase fraction or velocity";
     case kSpeed:
       return "speed above max_speed";
     default:
@@ -118,6 +158,12 @@ template <typename Real>
 struct BadFieldGen {
   Particles<Real> p;
   Real vmax2;
+  __device__ bool phases_finite(std::int64_t i) const {
+    for (int k = 0; k < p.phases; ++k)
+      if (!isfinite(p.frac[i * p.phases + k]) || !is_finite(p.phase_v[i * p.phases + k]))
+        return false;
+    return true;
+  }
   __device__ std::int64_t operator()(std::int64_t i) const {
     int code = kNone;
     if (!is_finite(p.x[i]))
@@ -133,6 +179,8 @@ struct BadFieldGen {
         code = kKappa;
       else if (!isfinite(p.kappa_v[i]))
         code = kKappaV;
+      else if (p.phases > 1 && !phases_finite(i))
+        code = kPhase;
       else if (norm2(p.v[i]) > vmax2)
         code = kSpeed;
     }
@@ -152,9 +200,27 @@ Precision CudaBackend<Real>::precision() const {
 
 template <typename Real>
 Particles<Real> CudaBackend<Real>::particles() {
-  return {x_.data(),     v_.data(),        x_rest_.data(),   mass_.data(),           volume_.data(),
-          kind_.data(),  material_.data(), id_.data(),       gamma_.data(),          alpha_.data(),
-          kappa_.data(), kappa_v_.data(),  pressure_.data(), neighbor_count_.data(), n_};
+  return {x_.data(),
+          v_.data(),
+          x_rest_.data(),
+          mass_.data(),
+          volume_.data(),
+          kind_.data(),
+          material_.data(),
+          id_.data(),
+          gamma_.data(),
+          alpha_.data(),
+          kappa_.data(),
+          kappa_v_.data(),
+          pressure_.data(),
+          neighbor_count_.data(),
+          rho_.data(),
+          rho_solve_.data(),
+          mu_.data(),
+          frac_.data(),
+          phase_v_.data(),
+          phases_,
+          n_};
 }
 
 template <typename Real>
@@ -164,11 +230,11 @@ void CudaBackend<Real>::upload(const ParticleState& s, const SimParams& p, doubl
     throw std::invalid_argument(
         "--backend cuda: the CUDA backend has no solid (peridynamic) passes yet; run scenes "
         "with solids on --backend cpu");
-  if (s.multiphase() || !p.phases.empty())
-    throw std::invalid_argument(
-        "--backend cuda: the CUDA backend has no multiphase (mixture) passes yet; run scenes "
-        "with \"phases\" on --backend cpu");
   params_ = p;
+  phases_ = p.phases.empty() ? 1 : static_cast<int>(p.phases.size());
+  if (s.n_phases != phases_)
+    throw std::invalid_argument("state has " + std::to_string(s.n_phases) + " phases, the scene " +
+                                std::to_string(phases_));
   h_ = static_cast<Real>(p.support_radius);
   free_surface_threshold_ = free_surface_neighbor_threshold(p.support_radius / p.spacing);
   grid_ = GridIndex::make(p.domain_min, p.domain_max, p.support_radius);
@@ -210,10 +276,29 @@ void CudaBackend<Real>::upload(const ParticleState& s, const SimParams& p, doubl
   }
   fluid_rho0_.upload(rho0, pass_, "fluid densities");
   fluid_mu_.upload(mu, pass_, "fluid viscosities");
+  std::vector<Real> prho, pmu;
+  for (const auto& ph : p.phases) {
+    prho.push_back(static_cast<Real>(ph.density));
+    pmu.push_back(static_cast<Real>(ph.viscosity));
+  }
+  if (prho.empty()) prho = pmu = {Real(0)};
+  phase_rho_.upload(prho, pass_, "phase densities");
+  phase_mu_.upload(pmu, pass_, "phase viscosities");
   wall_mu_.upload(wmu, pass_, "wall viscosities");
   motions_.upload(motions, pass_, "boundary motions");
   moving_.upload(moving, pass_, "boundary motion flags");
 
+  upload_particles(s);
+  cell_start_.resize(static_cast<std::size_t>(grid_.cell_count()), pass_, "grid cell starts");
+  cell_end_.resize(static_cast<std::size_t>(grid_.cell_count()), pass_, "grid cell ends");
+  time_ = static_cast<Real>(time);
+  set_boundary_kinematics(time_);
+  synchronize();
+}
+
+template <typename Real>
+void CudaBackend<Real>::upload_particles(const ParticleState& s) {
+  n_ = static_cast<std::int64_t>(s.size());
   x_.upload(converted_vec<Real>(s.x), pass_, "x");
   v_.upload(converted_vec<Real>(s.v), pass_, "v");
   x_rest_.upload(converted_vec<Real>(s.x_rest), pass_, "x_rest");
@@ -228,6 +313,42 @@ void CudaBackend<Real>::upload(const ParticleState& s, const SimParams& p, doubl
   kappa_v_.upload(converted<Real>(s.kappa_v), pass_, "kappa_v");
   pressure_.upload(converted<Real>(s.pressure), pass_, "pressure");
   neighbor_count_.upload(s.neighbor_count, pass_, "neighbor_count");
+  // The fluid's own rest density, pressure-solve density and viscosity, computed on the host
+  // with the CPU reference's formulas and precision (its set_fluid_properties).
+  const std::vector<Real> frac = converted<Real>(s.fraction);
+  std::vector<Real> prho, pmu;
+  for (const auto& ph : params_.phases) {
+    prho.push_back(static_cast<Real>(ph.density));
+    pmu.push_back(static_cast<Real>(ph.viscosity));
+  }
+  const std::size_t n = static_cast<std::size_t>(n_);
+  std::vector<Real> rho(n, 0), rho_solve(n, 0), mu(n, 0), mass = converted<Real>(s.mass);
+  const Real drift = static_cast<Real>(params_.mixture.drift);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (s.kind[i] != static_cast<std::uint8_t>(Kind::Fluid)) continue;
+    if (phases_ == 1) {
+      rho[i] = rho_solve[i] = static_cast<Real>(params_.fluids[s.material[i]].density);
+      mu[i] = static_cast<Real>(params_.fluids[s.material[i]].viscosity);
+    } else {
+      const Real* a = &frac[i * phases_];
+      rho[i] = mixture_density(a, prho.data(), phases_);
+      rho_solve[i] = Real(1) / pressure_mobility(a, prho.data(), phases_, drift);
+      mu[i] = mixture_density(a, pmu.data(), phases_);
+      mass[i] = rho[i] * static_cast<Real>(s.rest_volume[i]);
+    }
+  }
+  mass_.upload(mass, pass_, "mass");
+  rho_.upload(rho, pass_, "rest densities");
+  rho_solve_.upload(rho_solve, pass_, "pressure-solve densities");
+  mu_.upload(mu, pass_, "viscosities");
+  frac_.upload(frac, pass_, "phase fractions");
+  phase_v_.upload(converted_vec<Real>(s.phase_velocity), pass_, "phase velocities");
+  n_fluid_ = s.count(Kind::Fluid);
+  resize_scratch();
+}
+
+template <typename Real>
+void CudaBackend<Real>::resize_scratch() {
   const std::size_t n = static_cast<std::size_t>(n_);
   spare_v3_.resize(n, pass_, "spare vectors");
   spare_real_.resize(n, pass_, "spare scalars");
@@ -243,14 +364,52 @@ void CudaBackend<Real>::upload(const ParticleState& s, const SimParams& p, doubl
   kappa_prev_.resize(n, pass_, "solver totals");
   kappa_prev_.zero(pass_, "solver totals");
   acc_.resize(n, pass_, "accelerations");
-  cell_start_.resize(static_cast<std::size_t>(grid_.cell_count()), pass_, "grid cell starts");
-  cell_end_.resize(static_cast<std::size_t>(grid_.cell_count()), pass_, "grid cell ends");
-  n_fluid_ = s.count(Kind::Fluid);
+  // No lists until the next build_neighbors: every particle has none.
   nb_offset_.resize(n + 1, pass_, "neighbour offsets");
   nb_offset_.zero(pass_, "neighbour offsets");
-  time_ = static_cast<Real>(time);
-  set_boundary_kinematics(time_);
-  synchronize();
+}
+
+// The emitted particles join the state: a round trip through the host (each emitted layer
+// costs a copy of the state; fine at the sizes emitters are used at, a device-side append
+// is left for when a scene needs it).
+template <typename Real>
+void CudaBackend<Real>::add_particles(const ParticleState& extra) {
+  pass_ = "add_particles";
+  if (extra.n_phases != phases_)
+    throw std::invalid_argument("added particles have " + std::to_string(extra.n_phases) +
+                                " phases, the scene " + std::to_string(phases_));
+  ParticleState s;
+  download(s);
+  const std::size_t n0 = s.size();
+  s.resize(n0 + extra.size());
+  auto copy = [&](auto& dst, const auto& src, std::size_t per) {
+    std::copy(src.begin(), src.end(), dst.begin() + static_cast<std::ptrdiff_t>(n0 * per));
+  };
+  copy(s.x, extra.x, 1);
+  copy(s.v, extra.v, 1);
+  copy(s.x_rest, extra.x_rest, 1);
+  copy(s.mass, extra.mass, 1);
+  copy(s.rest_volume, extra.rest_volume, 1);
+  copy(s.kind, extra.kind, 1);
+  copy(s.material, extra.material, 1);
+  copy(s.id, extra.id, 1);
+  copy(s.density, extra.density, 1);
+  copy(s.factor, extra.factor, 1);
+  copy(s.kappa, extra.kappa, 1);
+  copy(s.kappa_v, extra.kappa_v, 1);
+  copy(s.pressure, extra.pressure, 1);
+  copy(s.neighbor_count, extra.neighbor_count, 1);
+  if (s.multiphase()) {
+    copy(s.fraction, extra.fraction, static_cast<std::size_t>(phases_));
+    copy(s.phase_velocity, extra.phase_velocity, static_cast<std::size_t>(phases_));
+  }
+  std::int64_t max_id = 0;
+  for (const std::int64_t id : s.id) max_id = std::max(max_id, id);
+  id_bits_ = bits_for(static_cast<std::uint64_t>(max_id));
+  if (id_bits_ + cell_bits_ > 64)
+    throw std::runtime_error("CUDA neighbour search: cell and particle ids need " +
+                             std::to_string(id_bits_ + cell_bits_) + " bits, more than 64");
+  upload_particles(s);
 }
 
 template <typename Real>
@@ -272,6 +431,9 @@ void CudaBackend<Real>::download(ParticleState& s) {
   download_as(kappa_v_, s.kappa_v, "kappa_v");
   download_as(pressure_, s.pressure, "pressure");
   neighbor_count_.download(s.neighbor_count, "download", "neighbor_count");
+  s.n_phases = phases_;
+  download_as(frac_, s.fraction, "phase fractions");
+  download_vec_as(phase_v_, s.phase_velocity, "phase velocities");
 }
 
 template <typename Real>
@@ -301,9 +463,9 @@ void CudaBackend<Real>::integrate(double dt, double t_new) {
 template <typename Real>
 Reductions CudaBackend<Real>::reduce() {
   pass_ = "reduce";
-  const StateSums zero{0, 0, 0, 0, 0, 0, 0, 0, 0, -1e300};
-  const StateSums s = device_reduce(n_, StateSumsGen<Real>{particles()}, StateSumsOp{}, zero,
-                                    reduce_scratch_, pass_);
+  const StateSums zero{0, 0, 0, 0, 0, 0, 0, 0, 0, -1e300, {}};
+  const StateSums s = device_reduce(n_, StateSumsGen<Real>{particles(), phase_rho_.data()},
+                                    StateSumsOp{}, zero, reduce_scratch_, pass_);
   Reductions r;
   r.n_fluid = static_cast<std::size_t>(s.nf);
   r.fluid_mass = s.mass;
@@ -314,6 +476,7 @@ Reductions CudaBackend<Real>::reduce() {
   r.max_density_error = r.n_fluid ? s.emax : 0.0;
   r.avg_compression = r.n_fluid ? s.comp / s.nf : 0.0;
   r.avg_compression_outside = r.avg_compression;  // no porous body on CUDA yet
+  if (phases_ > 1) r.phase_volume.assign(s.pv, s.pv + phases_);
   return r;
 }
 

@@ -33,6 +33,15 @@ struct Particles {
   Real* kappa_v;
   Real* pressure;
   std::int32_t* neighbor_count;
+  // Fluid: rest density (rho_m for a mixture), the density the pressure solve sees
+  // (1 / beta, core/physics/mixture.hpp) and the viscosity; multiphase: fractions and phase
+  // velocities, phase k of particle i at [i * phases + k] (as the CPU reference)
+  Real* rho;
+  Real* rho_solve;
+  Real* mu;
+  Real* frac;
+  V3* phase_v;
+  int phases;
   std::int64_t n;
 
   __device__ bool fluid(std::int64_t i) const {
@@ -52,6 +61,8 @@ struct Materials {
   const Real* fluid_rho0;
   const Real* fluid_mu;
   const Real* wall_mu;
+  const Real* phase_rho;  // multiphase: rho_k, mu_k
+  const Real* phase_mu;
 };
 
 template <typename Real>
@@ -76,6 +87,10 @@ class CudaBackend final : public Backend {
   SolveInfo density_solve(double dt) override;
   void integrate(double dt, double t_new) override;
 
+  void split_pressure_to_phases() override;
+  void phase_transport(double dt) override;
+  void add_particles(const ParticleState& extra) override;
+
   Reductions reduce() override;
   NonFinite find_non_finite() override;
 
@@ -83,9 +98,14 @@ class CudaBackend final : public Backend {
   Particles<Real> particles();
   Neighbors<Real> neighbors() const { return {nb_offset_.data(), nb_index_.data()}; }
   Materials<Real> materials() const {
-    return {fluid_rho0_.data(), fluid_mu_.data(), wall_mu_.data()};
+    return {fluid_rho0_.data(), fluid_mu_.data(), wall_mu_.data(), phase_rho_.data(),
+            phase_mu_.data()};
   }
   void reorder_by_cell();
+  // Uploads every per-particle field of s (upload and add_particles).
+  void upload_particles(const ParticleState& s);
+  void sync_phase_velocities();  // backend_cuda/mixture.cu
+  void resize_scratch();
   void set_boundary_kinematics(Real t);
   void apply_pressure_velocity(const Real* kappa, Real* kappa_acc, Real* total_acc, Real dt);
   double residual(Real dt, bool density, Real cheb);
@@ -104,7 +124,8 @@ class CudaBackend final : public Backend {
   std::size_t n_fluid_ = 0;
   bool any_moving_ = false;
 
-  DeviceArray<Real> fluid_rho0_, fluid_mu_, wall_mu_;
+  DeviceArray<Real> fluid_rho0_, fluid_mu_, wall_mu_, phase_rho_, phase_mu_;
+  int phases_ = 1;
   DeviceArray<RigidMotion<Real>> motions_;
   DeviceArray<std::uint8_t> moving_;
 
@@ -114,6 +135,12 @@ class CudaBackend final : public Backend {
   DeviceArray<std::uint8_t> kind_;
   DeviceArray<std::int32_t> material_, neighbor_count_;
   DeviceArray<std::int64_t> id_;
+  DeviceArray<Real> rho_, rho_solve_, mu_, frac_, spare_frac_;
+  DeviceArray<V3> phase_v_, spare_phase_v_;
+  // mixture transport scratch (backend_cuda/mixture.cu)
+  DeviceArray<Real> frac_out_, frac_in_;
+  DeviceArray<V3> phase_inflow_;
+  DeviceArray<std::uint8_t> transport_flag_;
   // one spare per element type: a permutation gathers into it and swaps
   DeviceArray<V3> spare_v3_;
   DeviceArray<Real> spare_real_;

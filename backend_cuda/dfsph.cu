@@ -29,10 +29,10 @@ __global__ void density_kernel(Particles<Real> p, Neighbors<Real> nb, Materials<
     gamma += vj * k.W(norm(r));
     const Vec3<Real> gw = k.gradW(r);
     sum_grad += vj * gw;
-    if (p.fluid(j)) sum2 += vi * vj / m.fluid_rho0[p.material[j]] * norm2(gw);
+    if (p.fluid(j)) sum2 += vi * vj / p.rho_solve[j] * norm2(gw);
   }
   p.gamma[i] = gamma;
-  p.alpha[i] = dfsph_factor(sum_grad, sum2, m.fluid_rho0[p.material[i]]);
+  p.alpha[i] = dfsph_factor(sum_grad, sum2, p.rho_solve[i]);
 }
 
 // Residual of the density (density = true) or divergence solve into dgamma, and the Jacobi
@@ -88,7 +88,7 @@ __global__ void pressure_velocity_kernel(Particles<Real> p, Neighbors<Real> nb, 
     const Real kj = p.fluid(j) ? ki + kap[j] : ki;
     acc -= (p.volume[j] * kj) * k.gradW(xi - p.x[j]);
   }
-  p.v[i] += (dt / m.fluid_rho0[p.material[i]]) * acc;
+  p.v[i] += (dt / p.rho_solve[i]) * acc;
   if (kap_acc) kap_acc[i] += ki;
   if (total_acc) {
     previous[i] = total_acc[i];

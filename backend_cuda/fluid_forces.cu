@@ -5,6 +5,7 @@
 
 #include "backend_cuda/cuda_backend.cuh"
 #include "core/kernels.hpp"
+#include "core/physics/mixture.hpp"
 #include "core/physics/viscosity.hpp"
 
 namespace pec::cuda {
@@ -18,7 +19,7 @@ __global__ void non_pressure_kernel(Particles<Real> p, Neighbors<Real> nb, Mater
   if (i >= p.n || !p.fluid(i)) return;
   const CubicSpline<Real> k(h);
   const Vec3<Real> xi = p.x[i], vi = p.v[i];
-  const Real mu_i = m.fluid_mu[p.material[i]];
+  const Real mu_i = p.mu[i];
   const Real mass_i = p.mass[i];
   const Real vol_i = p.volume[i] / p.gamma[i];
   Vec3<Real> force, smooth;
@@ -30,7 +31,7 @@ __global__ void non_pressure_kernel(Particles<Real> p, Neighbors<Real> nb, Mater
     const Vec3<Real> vj = p.v[j];
     if (p.fluid(j)) {
       const Real vol_j = p.volume[j] / p.gamma[j];
-      const Real mu = Real(0.5) * (mu_i + m.fluid_mu[p.material[j]]);
+      const Real mu = Real(0.5) * (mu_i + p.mu[j]);
       if (mu > 0) force += viscous_pair_force(mu, vol_i, vol_j, r, vi - vj, gw, h);
       smooth += xsph_pair_term(mass_i, p.mass[j], Real(0.5) * (vol_i + vol_j), vj - vi, w);
     } else {
@@ -44,10 +45,17 @@ __global__ void non_pressure_kernel(Particles<Real> p, Neighbors<Real> nb, Mater
   acc[i] = (g + force / mass_i) * dt + eps * smooth;
 }
 
+// Every phase takes the non-pressure change alike, then the interphase drag (M^I of Eq. 7).
 template <typename Real>
-__global__ void add_velocity_kernel(Particles<Real> p, const Vec3<Real>* acc) {
+__global__ void add_velocity_kernel(Particles<Real> p, Materials<Real> m, const Vec3<Real>* acc,
+                                    Real dt, Real tau) {
   const std::int64_t i = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
-  if (i < p.n && p.fluid(i)) p.v[i] += acc[i];
+  if (i >= p.n || !p.fluid(i)) return;
+  p.v[i] += acc[i];
+  if (p.phases == 1) return;
+  Vec3<Real>* vk = p.phase_v + i * p.phases;
+  for (int k = 0; k < p.phases; ++k) vk[k] += acc[i];
+  p.v[i] = interphase_drag(p.frac + i * p.phases, m.phase_rho, vk, p.phases, p.rho[i], dt, tau);
 }
 
 }  // namespace
@@ -60,7 +68,9 @@ void CudaBackend<Real>::fluid_non_pressure(double dt) {
       particles(), neighbors(), materials(), h_, static_cast<Real>(dt), V3(params_.gravity),
       static_cast<Real>(params_.solver.xsph), acc_.data());
   check_launch(pass_, "non_pressure_kernel");
-  add_velocity_kernel<<<blocks_for(n_, 256), 256>>>(particles(), acc_.data());
+  add_velocity_kernel<<<blocks_for(n_, 256), 256>>>(
+      particles(), materials(), acc_.data(), static_cast<Real>(dt),
+      static_cast<Real>(params_.mixture.relaxation_time));
   check_launch(pass_, "add_velocity_kernel");
 }
 

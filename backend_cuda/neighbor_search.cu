@@ -81,6 +81,25 @@ void permute(DeviceArray<T>& a, DeviceArray<T>& spare, const DeviceArray<std::ui
   a.swap(spare);
 }
 
+template <typename T>
+__global__ void gather_blocks_kernel(const T* in, const std::uint32_t* order, std::int64_t n, int k,
+                                     T* out) {
+  const std::int64_t e = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
+  if (e < n * k) out[e] = in[std::int64_t(order[e / k]) * k + e % k];
+}
+
+// An array of k consecutive elements per particle (the phase fields; empty for one phase).
+template <typename T>
+void permute_blocks(DeviceArray<T>& a, DeviceArray<T>& spare,
+                    const DeviceArray<std::uint32_t>& order, std::int64_t n, int k,
+                    const char* pass) {
+  if (a.size() == 0) return;
+  spare.resize(a.size(), pass, "phase field spare");
+  gather_blocks_kernel<<<blocks_for(n * k, 256), 256>>>(a.data(), order.data(), n, k, spare.data());
+  check_launch(pass, "gather_blocks_kernel");
+  a.swap(spare);
+}
+
 }  // namespace
 
 template <typename Real>
@@ -116,6 +135,11 @@ void CudaBackend<Real>::reorder_by_cell() {
   permute(material_, spare_i32_, order_, n_, pass_);
   permute(neighbor_count_, spare_i32_, order_, n_, pass_);
   permute(id_, spare_i64_, order_, n_, pass_);
+  permute(rho_, spare_real_, order_, n_, pass_);
+  permute(rho_solve_, spare_real_, order_, n_, pass_);
+  permute(mu_, spare_real_, order_, n_, pass_);
+  permute_blocks(frac_, spare_frac_, order_, n_, phases_, pass_);
+  permute_blocks(phase_v_, spare_phase_v_, order_, n_, phases_, pass_);
   check(cudaMemset(cell_start_.data(), 0xff, cell_start_.size() * sizeof(std::uint32_t)), pass_,
         "cell start reset");
   cell_range_kernel<<<blocks_for(n_, 256), 256>>>(keys_sorted_.data(), id_bits_, n_,

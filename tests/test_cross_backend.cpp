@@ -77,6 +77,26 @@ TEST(CrossCompare, CpuAgainstItselfWithAnotherParticleOrderAgreesToRounding) {
   EXPECT_LE(r.growth.back().v_rel_l2, 1e-12);
 }
 
+TEST(CrossCompare, MixtureCpuAgainstItselfWithAnotherParticleOrder) {
+  auto c = pec::validation::random_mixture_state(3);
+  pec::cpu::CpuBackend<double> ref, test;
+  test.set_reorder_interval(1);
+  ref.set_reorder_interval(0);
+  CrossOptions o;
+  o.rounds = 2;
+  o.steps = 3;
+  const CrossResult r = pec::validation::cross_compare(ref, test, c.scene, c.state, o);
+  bool saw_transport = false, saw_fraction = false;
+  for (const FieldDiff& d : r.passes) {
+    saw_transport = saw_transport || d.pass == "phase_transport";
+    saw_fraction = saw_fraction || d.field == "fraction";
+  }
+  EXPECT_TRUE(saw_transport);
+  EXPECT_TRUE(saw_fraction);
+  expect_within(r.passes, 1e-12, "cpu/cpu mixture");
+  EXPECT_LE(r.growth.back().v_rel_l2, 1e-12);
+}
+
 TEST(CrossCompare, RandomStateHasItsEdgeCases) {
   const auto c = pec::validation::random_cross_state(1);
   const pec::Vec3d hi = c.scene.domain_max;
@@ -93,8 +113,9 @@ class CudaCross : public ::testing::TestWithParam<Precision> {};
 TEST_P(CudaCross, EveryPassMatchesTheCpuOnThePlantedRandomState) {
   if (!have_gpu()) GTEST_SKIP() << pec::cuda::device_summary();
   const Precision p = GetParam();
-  for (const bool projected : {false, true}) {
-    auto c = pec::validation::random_cross_state(1, projected);
+  for (const int variant : {0, 1, 2}) {
+    auto c = variant == 2 ? pec::validation::random_mixture_state(1)
+                          : pec::validation::random_cross_state(1, variant == 1);
     auto ref = pec::make_backend("cpu", p);
     auto test = pec::make_backend("cuda", p);
     CrossOptions o;

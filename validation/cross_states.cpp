@@ -78,14 +78,63 @@ CrossState random_cross_state(unsigned seed, bool projected) {
   return c;
 }
 
+CrossState random_mixture_state(unsigned seed) {
+  CrossState c;
+  c.name = "random_mixture";
+  nlohmann::json j = random_scene_json();
+  j["phases"] = {{{"name", "water"}, {"density", 1000.0}, {"viscosity", 1e-3}},
+                 {{"name", "oil"}, {"density", 800.0}, {"viscosity", 0.05}},
+                 {{"name", "syrup"}, {"density", 1400.0}, {"viscosity", 0.02}}};
+  j["mixture"] = {{"drift", 0.8},
+                  {"diffusion", 1e-4},
+                  {"relaxation_time", 0.05},
+                  {"max_fraction_change", 0.05}};
+  for (auto& f : j["fluids"]) {
+    f.erase("density");
+    f.erase("viscosity");
+    f["fractions"] = {{"water", 0.5}, {"oil", 0.3}, {"syrup", 0.2}};
+  }
+  c.scene = load_scene(j, "validation:random_mixture");
+  c.state = build_particles(c.scene);
+  ParticleState& s = c.state;
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-1.0, 1.0), a(0.0, 1.0);
+  const double dx = c.scene.spacing;
+  const int K = s.n_phases;
+  std::size_t planted = 0;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    if (s.kind[i] != static_cast<std::uint8_t>(Kind::Fluid)) continue;
+    s.x[i] += Vec3d(u(rng), u(rng), u(rng)) * (0.25 * dx);
+    // Random fractions; every seventh particle lacks a phase entirely, so the outflow test
+    // of Sec. 5.2 meets empty phases next to full ones.
+    double sum = 0, w[3];
+    for (int k = 0; k < K; ++k) sum += (w[k] = (i % 7 == 0 && k == 1) ? 0.0 : a(rng));
+    s.mass[i] = 0;
+    s.v[i] = Vec3d();
+    for (int k = 0; k < K; ++k) {
+      s.fraction[i * K + k] = w[k] / sum;
+      s.phase_velocity[i * K + k] = Vec3d(u(rng), u(rng), u(rng)) * 0.2;
+      s.v[i] += s.fraction[i * K + k] * s.phase_velocity[i * K + k];
+      s.mass[i] += s.fraction[i * K + k] * c.scene.phases[k].density * s.rest_volume[i];
+    }
+    // A few with a drift so strong that their transport must be flagged.
+    if (i % 97 == 0 && planted < 5) {
+      s.phase_velocity[i * K + 2] += Vec3d(10, 0, 0);
+      s.v[i] += s.fraction[i * K + 2] * Vec3d(10, 0, 0);
+      ++planted;
+    }
+  }
+  return c;
+}
+
 std::vector<CrossState> builtin_cross_states() {
   std::vector<CrossState> out;
   for (const std::string& name : builtin_scene_names()) {
     CrossState c;
     c.name = name;
     c.scene = load_scene(nlohmann::json::parse(*builtin_scene_text(name)), "builtin:" + name);
-    // Until the CUDA backend has the mixture and emitter passes (issue 6).
-    if (c.scene.phase_count() > 1 || !c.scene.emitters.empty()) continue;
+    // Until the CUDA backend has the solid and porous passes (issue 6).
+    if (!c.scene.solids.empty()) continue;
     c.state = build_particles(c.scene);
     out.push_back(std::move(c));
   }

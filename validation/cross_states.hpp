@@ -22,6 +22,10 @@ struct CrossState {
 // `projected`: the same state with the projected density scheme, relaxation, Chebyshev
 // acceleration and a partial warm start, so every branch of the density solve is compared.
 CrossState random_cross_state(unsigned seed, bool projected = false);
+// The same tank with a three-phase mixture (drift, diffusion, a tight Sec. 5.2 threshold),
+// random fractions (some phases absent) and phase velocities, and a few particles whose
+// drift must be flagged, so every branch of the mixture passes is compared.
+CrossState random_mixture_state(unsigned seed);
 
 // Every built-in scene at its own resolution, as `pec run` starts it.
 std::vector<CrossState> builtin_cross_states();

@@ -23,6 +23,7 @@ CaseResult run_cross(const CaseOptions& opt) {
   std::vector<CrossState> states;
   states.push_back(random_cross_state(1));
   states.push_back(random_cross_state(1, true));
+  states.push_back(random_mixture_state(1));
   for (CrossState& c : builtin_cross_states()) states.push_back(std::move(c));
 
   auto ref = make_backend("cpu", opt.precision);
