@@ -7,6 +7,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
+#include <string>
 
 #include "backend_cpu/cpu_backend.hpp"
 #include "core/kernels.hpp"
@@ -185,6 +187,12 @@ void CpuBackend<Real>::add_particles(const ParticleState& e) {
     throw std::invalid_argument("added particles have " + std::to_string(e.n_phases) +
                                 " phases, the scene " + std::to_string(phases_));
   const std::size_t n0 = x_.size(), m = e.size();
+  const std::int64_t max_id = static_cast<std::int64_t>(index_of_id_.size()) - 1;
+  for (std::size_t a = 0; a < m; ++a)
+    if (e.id[a] <= max_id)
+      throw std::invalid_argument("add_particles: id " + std::to_string(e.id[a]) +
+                                  " is not new (the state's ids reach " + std::to_string(max_id) +
+                                  ")");
   for (std::size_t a = 0; a < m; ++a) {
     x_.push_back(V3(e.x[a]));
     v_.push_back(V3(e.v[a]));

@@ -381,6 +381,13 @@ void CudaBackend<Real>::add_particles(const ParticleState& extra) {
   ParticleState s;
   download(s);
   const std::size_t n0 = s.size();
+  std::int64_t old_max = -1;
+  for (const std::int64_t id : s.id) old_max = std::max(old_max, id);
+  for (const std::int64_t id : extra.id)
+    if (id <= old_max)
+      throw std::invalid_argument("add_particles: id " + std::to_string(id) +
+                                  " is not new (the state's ids reach " + std::to_string(old_max) +
+                                  ")");
   s.resize(n0 + extra.size());
   auto copy = [&](auto& dst, const auto& src, std::size_t per) {
     std::copy(src.begin(), src.end(), dst.begin() + static_cast<std::ptrdiff_t>(n0 * per));

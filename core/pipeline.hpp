@@ -37,7 +37,8 @@ struct StepInfo {
 
 class Pipeline {
  public:
-  // Emitted particles get ids from first_new_id on (one past the largest id of the state).
+  // Emitted particles get ids from first_new_id on: pass first_free_id(state) (core/
+  // simulation.hpp) when the scene has emitters; backends refuse ids that are not new.
   Pipeline(Backend& backend, const Scene& scene, std::int64_t first_new_id = 0);
 
   // One time step from t to t + dt. Throws NonFiniteError naming the pass and the particle.

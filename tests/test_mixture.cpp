@@ -325,6 +325,19 @@ TEST(Emitter, RunAddsParticlesThatConserveWhatTheyBring) {
   EXPECT_NEAR(oil, 0.75 * 5 * 13 * 1e-6, 1e-15);
 }
 
+TEST(Emitter, BackendRefusesIdsThatAreNotNew) {
+  json j = emitter_scene();
+  j["fluids"] = mixing_scene(1.0, 0.0)["fluids"];
+  const pec::Scene scene = pec::load_scene(j, "test");
+  pec::ParticleState s = pec::build_particles(scene);
+  pec::cpu::CpuBackend<double> b;
+  b.upload(s, pec::SimParams::from_scene(scene));
+  pec::EmitterState e(scene, 0);  // ids from 0: the blob has them already
+  const pec::ParticleState layer = e.emit(0.0, 0.02);
+  ASSERT_GT(layer.size(), 0u);
+  EXPECT_THROW(b.add_particles(layer), std::invalid_argument);
+}
+
 TEST(Emitter, BadEmitterKeys) {
   json j = emitter_scene();
   j["emitters"][0]["radius"] = 0.001;

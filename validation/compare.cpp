@@ -93,7 +93,9 @@ CrossResult cross_compare(Backend& ref, Backend& test, const Scene& scene_in,
   Scene scene = scene_in;
   scene.solver.min_iterations = scene.solver.max_iterations = opt.iterations;
   const SimParams params = SimParams::from_scene(scene);
-  Pipeline pr(ref, scene), pt(test, scene);
+  // Emitted particles get the same new ids on both sides.
+  const std::int64_t first_id = first_free_id(initial);
+  Pipeline pr(ref, scene, first_id), pt(test, scene, first_id);
   const std::vector<std::string> names = pr.pass_names();
 
   // The initial densities, as a run computes them before its first step, and its first step.
