@@ -10,8 +10,7 @@ namespace pec {
 Simulation::Simulation(const Scene& scene, Backend& backend, const ParticleState& initial)
     : scene_(scene),
       backend_(backend),
-      pipeline_(backend, scene, first_free_id(initial)),
-      n_particles_(initial.size()) {
+      pipeline_(backend, scene, first_free_id(initial)) {
   backend_.upload(initial, SimParams::from_scene(scene));
 }
 
@@ -114,7 +113,7 @@ RunTotals Simulation::run(const RunOptions& opt, const FrameCallback& on_frame) 
       const double w = wall();
       const double sps = w > 0 ? double(tot.steps) / w : 0.0;
       const double eta = t > 0 ? w * (double(frames - 1) * frame_dt - t) / t : 0.0;
-      print_progress(f, n_particles_, sps, stop ? 0.0 : eta);
+      print_progress(f, snapshot.size(), sps, stop ? 0.0 : eta);  // emitters add particles
     }
   }
   tot.sim_time = t;

@@ -62,7 +62,6 @@ class Simulation {
   const Scene& scene_;
   Backend& backend_;
   Pipeline pipeline_;
-  std::size_t n_particles_;
   RunTotals totals_;
 };
 
