@@ -8,6 +8,7 @@
 
 #include "backend_cpu/cpu_backend.hpp"
 #include "core/kernels.hpp"
+#include "core/physics/porous.hpp"
 
 namespace pec::cpu {
 
@@ -23,14 +24,15 @@ void CpuBackend<Real>::compute_density() {
     Real gamma = vi * w0;
     V3 sum_grad;
     Real sum2 = 0;
-    // Eq. (17)-(18): against a porous particle only the fluid's residual volume counts
-    // (absorbed fluid no longer collides with the solid matrix).
+    // Eq. (17)-(18): a porous neighbour counts by the share of it that excludes i
+    // (core/physics/porous.hpp, matrix_weight).
     const Real ri = porous() ? residual_[i] : Real(1);
-    Real count = 0;  // neighbours that hold i up: a porous one counts by i's residual
+    Real count = 0;  // neighbours that hold i up, porous ones by that share
     for_each_neighbor(i, [&](std::uint32_t j) {
       const V3 r = x_[i] - x_[j];
-      const Real vj = is_porous(j) ? ri * volume_[j] : volume_[j];
-      count += is_porous(j) ? ri : Real(1);
+      const Real wj = is_porous(j) ? matrix_weight(ri, porosity_[j]) : Real(1);
+      const Real vj = wj * volume_[j];
+      count += wj;
       gamma += vj * k.W(norm(r));
       const V3 gw = k.gradW(r);
       sum_grad += vj * gw;
@@ -67,7 +69,9 @@ void CpuBackend<Real>::apply_pressure_velocity(const std::vector<Real>& kap, Rea
     V3 acc;
     const Real ri = porous() ? residual_[i] : Real(1);
     for_each_neighbor(i, [&](std::uint32_t j) {
-      const Real kj = is_fluid(j) ? kap[i] + kap[j] : (is_porous(j) ? ri * kap[i] : kap[i]);
+      const Real kj = is_fluid(j)    ? kap[i] + kap[j]
+                      : is_porous(j) ? matrix_weight(ri, porosity_[j]) * kap[i]
+                                     : kap[i];
       acc -= (volume_[j] * kj) * k.gradW(x_[i] - x_[j]);
     });
     v_[i] += (dt / rho_solve_[i]) * acc;

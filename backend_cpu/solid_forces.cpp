@@ -10,6 +10,7 @@
 #include "core/kernels.hpp"
 #include "core/physics/contact.hpp"
 #include "core/physics/peridynamics.hpp"
+#include "core/physics/porous.hpp"
 
 namespace pec::cpu {
 
@@ -146,7 +147,8 @@ void CpuBackend<Real>::solid_pressure_impulse(Real dt) {
     const bool absorbs = is_porous(i);
     for_each_neighbor(i, [&](std::uint32_t j) {
       if (!is_fluid(j)) return;
-      const Real vj = absorbs ? residual_[j] * volume_[j] : volume_[j];  // Eq. (17b)
+      const Real vj =
+          absorbs ? matrix_weight(residual_[j], porosity_[i]) * volume_[j] : volume_[j];  // (17b)
       impulse += (vj * (dkappa_total_[j] + kappa_v_[j])) * k.gradW(x_[j] - x_[i]);
     });
     v_[i] += (dt * volume_[i] / mass_[i]) * impulse;

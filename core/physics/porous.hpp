@@ -56,6 +56,17 @@ PEC_HD inline T swelling_dilation(const T* eps_e, const T* saturation, int phase
   return t;
 }
 
+// Eq. (17)-(18), saturation-aware: the share of a porous particle's volume that excludes
+// fluid particle f. Its skeleton, (1 - phi) V_p, excludes every fluid; its pores, phi V_p,
+// only f's residual (free) part, V_R / V_f = r_f. So free fluid meets a porous particle as a
+// solid one (weight 1), and absorbed fluid (r_f = 0) fills the pores until the fluid's own
+// volume plus the skeleton's reaches rest density: pore fluid is incompressible at the
+// pores' volume and carries pressure through a saturated matrix.
+template <typename T>
+PEC_HD inline T matrix_weight(T residual_f, T phi_p) {
+  return (T(1) - phi_p) + phi_p * residual_f;
+}
+
 // The Laplacian weight of a pair, F_ij = -2 x_ij . gradW_ij / (|x_ij|^2 + 0.01 h^2) >= 0
 // (Brookshaw): sum_j V_j (p_i - p_j) F_ij approximates -lap p at i.
 template <typename T>
