@@ -139,6 +139,10 @@ TEST(PorousScene, BadKeysNameThePathAndTheRange) {
   j["solids"][0]["porous"]["permeabilty"] = 1;
   expect_scene_error(j, "solids[0].porous.permeabilty", "allowed here");
   j = porous_scene();
+  j["fluids"][0]["absorbed"] = true;
+  j["solids"][0].erase("porous");
+  expect_scene_error(j, "fluids[0].absorbed", "needs a porous solid");
+  j = porous_scene();
   j["solids"][0]["porous"]["permeability"] = "high";
   expect_scene_error(j, "solids[0].porous.permeability", "got a string");
 }

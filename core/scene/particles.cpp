@@ -248,10 +248,14 @@ ParticleState build_particles(const Scene& scene, SamplingReport* report) {
       }
       s.push_back(p, body.velocity, body.density * volume, volume, Kind::Fluid,
                   static_cast<std::int32_t>(f));
+      const std::size_t i = s.size() - 1;
       for (int k = 0; k < (s.multiphase() ? s.n_phases : 0); ++k) {
-        s.fraction[(s.size() - 1) * s.n_phases + k] = body.fractions[k];
-        s.phase_velocity[(s.size() - 1) * s.n_phases + k] = body.velocity;
+        s.fraction[i * s.n_phases + k] = body.fractions[k];
+        s.phase_velocity[i * s.n_phases + k] = body.velocity;
       }
+      if (body.absorbed)
+        for (int k = 0; k < s.n_phases; ++k)
+          s.saturation[i * s.n_phases + k] = s.multiphase() ? body.fractions[k] : 1.0;
       ++kept;
     }
     rep.fluid_counts.push_back(kept);

@@ -64,6 +64,7 @@ struct FluidBody {
   double viscosity = 1e-3;        // dynamic viscosity mu [Pa s] (with phases: sum_k alpha_k mu_k)
   Vec3d velocity;                 // initial velocity [m/s]
   std::vector<double> fractions;  // alpha_k per phase (empty: no phases in the scene)
+  bool absorbed = false;  // starts absorbed (S_f,k = alpha_k): fluid already in a porous body
 };
 
 // A nozzle that emits fluid: a disc of particles of the given radius, layer after layer, at

@@ -232,11 +232,10 @@ std::vector<double> per_phase(const json& o, const std::string& path, const char
 }
 
 PorousMaterial parse_porous(const json& o, const std::string& p, const Scene& s) {
-  expect_object(
-      o, p,
-      {"porosity", "permeability", "softening", "swelling", "initial_saturation", "porosity_change",
-       "pore_compressibility", "pore_pressure", "capillary", "pore_drag", "min_stiffness",
-       "max_saturation_change"});
+  expect_object(o, p,
+                {"porosity", "permeability", "softening", "swelling", "initial_saturation",
+                 "porosity_change", "pore_compressibility", "pore_pressure", "capillary",
+                 "pore_drag", "min_stiffness", "max_saturation_change"});
   PorousMaterial m;
   m.active = true;
   m.porosity = required_number(o, p, "porosity", open_closed(0, 1));
@@ -359,12 +358,14 @@ Scene load_scene(const json& j, const std::string& source) {
   for (std::size_t i = 0; i < fluids.size(); ++i) {
     const std::string p = index_path("fluids", i);
     const json& f = fluids[i];
-    expect_object(f, p,
-                  {"name", "shape", "density", "viscosity", "velocity", "fractions", "phase"});
+    expect_object(
+        f, p,
+        {"name", "shape", "density", "viscosity", "velocity", "fractions", "phase", "absorbed"});
     FluidBody b;
     b.name = string(f, p, "name", "fluid" + std::to_string(i));
     read_fluid_material(f, p, s, b.density, b.viscosity, b.fractions);
     b.velocity = vec3(f, p, "velocity", Vec3d());
+    b.absorbed = boolean(f, p, "absorbed", false);
     require_key(f, p, "shape");
     b.shape = parse_shape(f.at("shape"), key_path(p, "shape"));
     if (is_container(b.shape.type))
@@ -451,6 +452,10 @@ Scene load_scene(const json& j, const std::string& source) {
   }
   if (j.contains("solid_cfl"))
     s.solid_cfl = number(j, "", "solid_cfl", s.solid_cfl, open_closed(0, 1));
+  for (std::size_t i = 0; i < s.fluids.size(); ++i)
+    if (s.fluids[i].absorbed && !s.has_porous())
+      throw SceneError(index_path("fluids", i) + ".absorbed",
+                       "needs a porous solid in the scene (\"solids\" with \"porous\")");
   return s;
 }
 

@@ -206,6 +206,7 @@ CaseResult run_darcy(const CaseOptions& opt) {
       {"fluids",
        {{{"name", "pore_water"},
          {"viscosity", eta},
+         {"absorbed", true},
          {"shape",
           {{"type", "box"},
            {"min", {0.5 * dx, bottom + 0.5 * dx, 0.5 * dx}},
@@ -223,25 +224,19 @@ CaseResult run_darcy(const CaseOptions& opt) {
   const double lo = bottom + (top - bottom) / 3, hi = bottom + 2 * (top - bottom) / 3;
   double sum = 0;
   int frames = 0;
-  run_case_scene(
-      scene, r.name, opt,
-      [&](const ParticleState& s, const FrameInfo& f) {
-        if (f.time < 0.2) return;
-        double v = 0, n = 0;
-        for (std::size_t i = 0; i < s.size(); ++i)
-          if (is_fluid(s, i) && s.x[i].y > lo && s.x[i].y < hi && s.saturation[i] > 0.99) {
-            v -= s.v[i].y;
-            n += 1;
-          }
-        if (n > 0) {
-          sum += phi * v / n;
-          ++frames;
-        }
-      },
-      [&](ParticleState& s) {  // the pore water starts absorbed
-        for (std::size_t i = 0; i < s.size(); ++i)
-          if (is_fluid(s, i)) s.saturation[i] = 1.0;
-      });
+  run_case_scene(scene, r.name, opt, [&](const ParticleState& s, const FrameInfo& f) {
+    if (f.time < 0.2) return;
+    double v = 0, n = 0;
+    for (std::size_t i = 0; i < s.size(); ++i)
+      if (is_fluid(s, i) && s.x[i].y > lo && s.x[i].y < hi && s.saturation[i] > 0.99) {
+        v -= s.v[i].y;
+        n += 1;
+      }
+    if (n > 0) {
+      sum += phi * v / n;
+      ++frames;
+    }
+  });
   const double q = frames ? sum / frames : NAN, exact = k / eta * rho * 9.81;
   r.bound("flux_error", std::abs(q - exact) / exact, 0.10);
   r.metrics["darcy_flux"] = q;
