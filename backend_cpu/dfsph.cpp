@@ -52,8 +52,11 @@ void CpuBackend<Real>::compute_compression_rate() {
   for (std::int64_t i = 0; i < n; ++i) {
     if (!is_fluid(i)) continue;
     Real rate = 0;
+    // The rate of the same gamma as compute_density: a porous neighbour by its matrix weight.
+    const Real ri = porous() ? residual_[i] : Real(1);
     for_each_neighbor(i, [&](std::uint32_t j) {
-      rate += volume_[j] * dot(v_[i] - v_[j], k.gradW(x_[i] - x_[j]));
+      const Real vj = is_porous(j) ? matrix_weight(ri, porosity_[j]) * volume_[j] : volume_[j];
+      rate += vj * dot(v_[i] - v_[j], k.gradW(x_[i] - x_[j]));
     });
     dgamma_[i] = rate;
   }
@@ -101,13 +104,8 @@ double CpuBackend<Real>::residual(Real dt, bool density, Real cheb) {
     } else {  // a free-surface particle's expansion is physical: its divergence is not corrected
       // Absorbed fluid is held up by its fluid neighbours only (Eq. 17): inside a pore it is
       // at a free surface of its own.
-      // Fluid holding absorbed fluid below rest density is not constrained either: inside
-      // the matrix it sits at the pores' density (gamma ~ phi), and correcting its
-      // compression rate there fought the pore drag until the solve diverged.
       const Real count = porous() ? support_count_[i] : static_cast<Real>(neighbor_count_[i]);
-      const bool loose = porous() && residual_[i] < Real(1) && gamma_[i] < Real(1);
-      dgamma_[i] =
-          count < Real(free_surface_threshold_) || loose ? Real(0) : std::max(dgamma_[i], Real(0));
+      dgamma_[i] = count < Real(free_surface_threshold_) ? Real(0) : std::max(dgamma_[i], Real(0));
       dkappa_[i] = divergence_kappa(dgamma_[i], alpha_[i], dt);
     }
     sum += dgamma_[i];

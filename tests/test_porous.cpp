@@ -12,6 +12,7 @@
 #include "core/pipeline.hpp"
 #include "core/scene/particles.hpp"
 #include "core/scene/scene_loader.hpp"
+#include "core/simulation.hpp"
 #include "validation/cases/cases.hpp"
 
 namespace {
@@ -283,6 +284,45 @@ TEST(PorousPasses, SaturationLimiterAndBounds) {
   }
   b.download(out);
   for (std::size_t i = 0; i < out.size(); ++i) EXPECT_LE(out.saturation[i], 1.0);
+}
+
+// A pool beside a held porous column on the floor of a narrow tank, at the default time
+// step: the compression rate the solves iterate on must count porous neighbours as gamma
+// does (it once did not, and this blew up within 0.3 s at dt above 0.5 ms).
+TEST(PorousPasses, PoolFeedingAColumnStaysStable) {
+  const json j = {
+      {"name", "feed"},
+      {"spacing", 0.01},
+      {"domain", {{"min", {-0.05, -0.05, -0.05}}, {"max", {0.65, 0.3, 0.1}}}},
+      {"time", {{"end", 0.5}, {"frame_dt", 0.1}}},
+      {"fluids",
+       {{{"name", "pool"},
+         {"shape", {{"type", "box"}, {"min", {0, 0, 0}}, {"max", {0.15, 0.15, 0.05}}}}}}},
+      {"solids",
+       {{{"name", "column"},
+         {"density", 500},
+         {"young", 1e5},
+         {"shape", {{"type", "box"}, {"min", {0.15, 0, 0}}, {"max", {0.6, 0.03, 0.05}}}},
+         {"handles",
+          {{{"region", {{"type", "box"}, {"min", {-1, -1, -1}}, {"max", {1, 1, 1}}}},
+            {"motion", {{"velocity", {0, 0, 0}}}}}}},
+         {"porous", {{"porosity", 0.8}, {"permeability", 1e-9}, {"capillary", 0.0}}}}}},
+      {"boundaries",
+       {{{"name", "tank"},
+         {"layers", 2},
+         {"shape", {{"type", "box_container"}, {"min", {0, 0, 0}}, {"max", {0.6, 0.25, 0.05}}}}}}},
+  };
+  const pec::Scene scene = pec::load_scene(j, "test");
+  const pec::ParticleState initial = pec::build_particles(scene);
+  auto backend = pec::make_backend("cpu", pec::Precision::Double);
+  pec::Simulation sim(scene, *backend, initial);
+  double absorbed = 0, fastest = 0;
+  EXPECT_NO_THROW(sim.run({}, [&](const pec::ParticleState&, const pec::FrameInfo& f) {
+    absorbed = f.red.absorbed_volume;
+    fastest = std::max(fastest, f.red.max_speed);
+  }));
+  EXPECT_GT(absorbed, 1e-5);  // it does soak in
+  EXPECT_LT(fastest, 3.0);    // a 15 cm column of water falls at most ~1.7 m/s
 }
 
 TEST(PorousCases, MeetTheirLimitsAtCiSize) {
