@@ -22,11 +22,8 @@ void CpuBackend<Real>::set_fluid_properties(std::size_t i) {
     mu_[i] = fluid_mu_[material_[i]];
     return;
   }
-  const Real* a = &frac_[i * phases_];
-  const Real drift = static_cast<Real>(params_.mixture.drift);
-  rho_[i] = mixture_density(a, phase_rho_.data(), phases_);
-  rho_solve_[i] = Real(1) / pressure_mobility(a, phase_rho_.data(), phases_, drift);
-  mu_[i] = mixture_density(a, phase_mu_.data(), phases_);  // sum_k alpha_k mu_k
+  mixture_properties(&frac_[i * phases_], phase_rho_.data(), phase_mu_.data(), phases_,
+                     static_cast<Real>(params_.mixture.drift), rho_[i], rho_solve_[i], mu_[i]);
   mass_[i] = rho_[i] * volume_[i];
 }
 
@@ -36,12 +33,7 @@ void CpuBackend<Real>::sync_phase_velocities() {
   const std::int64_t n = static_cast<std::int64_t>(x_.size());
 #pragma omp parallel for schedule(static)
   for (std::int64_t i = 0; i < n; ++i) {
-    if (!is_fluid(i)) continue;
-    V3* vk = &phase_v_[i * np];
-    V3 v;
-    for (int k = 0; k < np; ++k) v += frac_[i * np + k] * vk[k];
-    const V3 dv = v_[i] - v;
-    for (int k = 0; k < np; ++k) vk[k] += dv;
+    if (is_fluid(i)) follow_mixture_velocity(&frac_[i * np], &phase_v_[i * np], np, v_[i]);
   }
 }
 
@@ -56,18 +48,8 @@ void CpuBackend<Real>::split_pressure_to_phases() {
 #pragma omp parallel for schedule(static)
   for (std::int64_t i = 0; i < n; ++i) {
     if (!is_fluid(i)) continue;
-    V3* vk = &phase_v_[i * np];
-    const Real* a = &frac_[i * np];
-    V3 v_phases;
-    for (int k = 0; k < np; ++k) v_phases += a[k] * vk[k];
-    const V3 dv = v_[i] - v_phases;
-    const Real beta = Real(1) / rho_solve_[i];
-    V3 v;
-    for (int k = 0; k < np; ++k) {
-      vk[k] += phase_pressure_share(rho_[i], beta, phase_rho_[k], drift) * dv;
-      v += a[k] * vk[k];
-    }
-    v_[i] = v;
+    v_[i] = split_pressure_change(&frac_[i * np], phase_rho_.data(), &phase_v_[i * np], np, v_[i],
+                                  rho_[i], rho_solve_[i], drift);
   }
 }
 
@@ -138,16 +120,12 @@ void CpuBackend<Real>::phase_transport(double dt_d) {
 #pragma omp parallel for schedule(static) reduction(+ : flagged)
     for (std::int64_t i = 0; i < n; ++i) {
       if (!is_fluid(i) || transport_flag_[i]) continue;
-      for (int k = 0; k < np; ++k) {
-        const std::size_t ik = i * np + k;
-        // Absorbed fluid sits in the pores: only the residual R = alpha - S drifts.
-        const Real held = porous() ? sat_[ik] : Real(0);
-        if (frac_[ik] + frac_out_[ik] < held ||
-            std::abs(frac_out_[ik] + frac_in_[ik]) > max_change) {
-          transport_flag_[i] = 1;
-          ++flagged;
-          break;
-        }
+      // Absorbed fluid sits in the pores: only the residual R = alpha - S drifts.
+      const std::size_t i0 = std::size_t(i) * np;
+      if (transport_flagged(&frac_[i0], &frac_out_[i0], &frac_in_[i0],
+                            porous() ? &sat_[i0] : nullptr, np, max_change)) {
+        transport_flag_[i] = 1;
+        ++flagged;
       }
     }
     if (flagged == 0) break;
@@ -155,28 +133,18 @@ void CpuBackend<Real>::phase_transport(double dt_d) {
 #pragma omp parallel for schedule(static)
   for (std::int64_t i = 0; i < n; ++i) {
     if (!is_fluid(i)) continue;
-    Real* a = &frac_[i * np];
-    V3* vk = &phase_v_[i * np];
+    const std::size_t i0 = std::size_t(i) * np;
+    V3* vk = &phase_v_[i0];
     if (transport_flag_[i]) {
       // No transport this step: the drift that asked for it is taken back to the particle's
       // mass-averaged velocity, which keeps its momentum.
-      V3 vbar;
-      for (int k = 0; k < np; ++k) vbar += (a[k] * phase_rho_[k]) * vk[k];
-      vbar = vbar / rho_[i];
+      const V3 vbar = mass_averaged_velocity(&frac_[i0], phase_rho_.data(), vk, np, rho_[i]);
       for (int k = 0; k < np; ++k) vk[k] = vbar;
       v_[i] = vbar;
       continue;
     }
-    V3 v;
-    for (int k = 0; k < np; ++k) {
-      const std::size_t ik = i * np + k;
-      const Real remain = a[k] + frac_out_[ik];  // >= 0 (the flag test)
-      a[k] = remain + frac_in_[ik];
-      const V3 momentum = remain * vk[k] + phase_inflow_[ik];
-      vk[k] = a[k] > Real(0) ? momentum / a[k] : v_[i];
-      v += a[k] * vk[k];
-    }
-    v_[i] = v;
+    v_[i] = apply_phase_transport(&frac_[i0], vk, &frac_out_[i0], &frac_in_[i0], &phase_inflow_[i0],
+                                  np, v_[i]);
     set_fluid_properties(static_cast<std::size_t>(i));
   }
 }

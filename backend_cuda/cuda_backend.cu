@@ -330,10 +330,8 @@ void CudaBackend<Real>::upload_particles(const ParticleState& s) {
       rho[i] = rho_solve[i] = static_cast<Real>(params_.fluids[s.material[i]].density);
       mu[i] = static_cast<Real>(params_.fluids[s.material[i]].viscosity);
     } else {
-      const Real* a = &frac[i * phases_];
-      rho[i] = mixture_density(a, prho.data(), phases_);
-      rho_solve[i] = Real(1) / pressure_mobility(a, prho.data(), phases_, drift);
-      mu[i] = mixture_density(a, pmu.data(), phases_);
+      mixture_properties(&frac[i * phases_], prho.data(), pmu.data(), phases_, drift, rho[i],
+                         rho_solve[i], mu[i]);
       mass[i] = rho[i] * static_cast<Real>(s.rest_volume[i]);
     }
   }

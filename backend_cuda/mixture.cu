@@ -15,30 +15,16 @@ namespace {
 template <typename Real>
 __global__ void sync_phases_kernel(Particles<Real> p) {
   const std::int64_t i = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
-  if (i >= p.n || !p.fluid(i)) return;
-  Vec3<Real>* vk = p.phase_v + i * p.phases;
-  Vec3<Real> v;
-  for (int k = 0; k < p.phases; ++k) v += p.frac[i * p.phases + k] * vk[k];
-  const Vec3<Real> dv = p.v[i] - v;
-  for (int k = 0; k < p.phases; ++k) vk[k] += dv;
+  if (i < p.n && p.fluid(i))
+    follow_mixture_velocity(p.frac + i * p.phases, p.phase_v + i * p.phases, p.phases, p.v[i]);
 }
 
 template <typename Real>
 __global__ void split_kernel(Particles<Real> p, Materials<Real> m, Real drift) {
   const std::int64_t i = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
   if (i >= p.n || !p.fluid(i)) return;
-  Vec3<Real>* vk = p.phase_v + i * p.phases;
-  const Real* a = p.frac + i * p.phases;
-  Vec3<Real> v_phases;
-  for (int k = 0; k < p.phases; ++k) v_phases += a[k] * vk[k];
-  const Vec3<Real> dv = p.v[i] - v_phases;
-  const Real beta = Real(1) / p.rho_solve[i];
-  Vec3<Real> v;
-  for (int k = 0; k < p.phases; ++k) {
-    vk[k] += phase_pressure_share(p.rho[i], beta, m.phase_rho[k], drift) * dv;
-    v += a[k] * vk[k];
-  }
-  p.v[i] = v;
+  p.v[i] = split_pressure_change(p.frac + i * p.phases, m.phase_rho, p.phase_v + i * p.phases,
+                                 p.phases, p.v[i], p.rho[i], p.rho_solve[i], drift);
 }
 
 template <typename Real>
@@ -92,15 +78,12 @@ struct NewFlagGen {
   // counts it.
   __device__ std::int64_t operator()(std::int64_t i) const {
     if (!p.fluid(i) || flag[i]) return 0;
-    for (int k = 0; k < p.phases; ++k) {
-      const std::int64_t ik = i * p.phases + k;
-      const Real change = out[ik] + in[ik];
-      if (p.frac[ik] + out[ik] < Real(0) || (change < 0 ? -change : change) > max_change) {
-        flag[i] = 1;
-        return 1;
-      }
-    }
-    return 0;
+    const std::int64_t i0 = i * p.phases;
+    if (!transport_flagged(p.frac + i0, out + i0, in + i0, static_cast<const Real*>(nullptr),
+                           p.phases, max_change))
+      return 0;
+    flag[i] = 1;
+    return 1;
   }
 };
 
@@ -111,29 +94,17 @@ __global__ void apply_kernel(Particles<Real> p, Materials<Real> m, Real drift,
   const std::int64_t i = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
   if (i >= p.n || !p.fluid(i)) return;
   const int np = p.phases;
-  Real* a = p.frac + i * np;
-  Vec3<Real>* vk = p.phase_v + i * np;
+  const std::int64_t i0 = i * np;
+  Real* a = p.frac + i0;
+  Vec3<Real>* vk = p.phase_v + i0;
   if (flag[i]) {
-    Vec3<Real> vbar;
-    for (int k = 0; k < np; ++k) vbar += (a[k] * m.phase_rho[k]) * vk[k];
-    vbar = vbar / p.rho[i];
+    const Vec3<Real> vbar = mass_averaged_velocity(a, m.phase_rho, vk, np, p.rho[i]);
     for (int k = 0; k < np; ++k) vk[k] = vbar;
     p.v[i] = vbar;
     return;
   }
-  Vec3<Real> v;
-  for (int k = 0; k < np; ++k) {
-    const std::int64_t ik = i * np + k;
-    const Real remain = a[k] + out[ik];
-    a[k] = remain + in[ik];
-    const Vec3<Real> momentum = remain * vk[k] + inflow[ik];
-    vk[k] = a[k] > Real(0) ? momentum / a[k] : p.v[i];
-    v += a[k] * vk[k];
-  }
-  p.v[i] = v;
-  p.rho[i] = mixture_density(a, m.phase_rho, np);
-  p.rho_solve[i] = Real(1) / pressure_mobility(a, m.phase_rho, np, drift);
-  p.mu[i] = mixture_density(a, m.phase_mu, np);
+  p.v[i] = apply_phase_transport(a, vk, out + i0, in + i0, inflow + i0, np, p.v[i]);
+  mixture_properties(a, m.phase_rho, m.phase_mu, np, drift, p.rho[i], p.rho_solve[i], p.mu[i]);
   p.mass[i] = p.rho[i] * p.volume[i];
 }
 

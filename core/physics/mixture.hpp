@@ -89,4 +89,86 @@ PEC_HD inline Vec3<T> interphase_drag(const T* alpha, const T* rho, Vec3<T>* vk,
   return v;
 }
 
+// One particle's mixture properties from its fractions: rest density rho_m, the density the
+// pressure solve sees (1 / beta) and the viscosity sum_k alpha_k mu_k.
+template <typename T>
+PEC_HD inline void mixture_properties(const T* alpha, const T* rho, const T* mu, int phases,
+                                      T drift, T& rho_m, T& rho_solve, T& mu_m) {
+  rho_m = mixture_density(alpha, rho, phases);
+  rho_solve = T(1) / pressure_mobility(alpha, rho, phases, drift);
+  mu_m = mixture_density(alpha, mu, phases);
+}
+
+// sum_k alpha_k rho_k v_k / rho_m: the velocity that carries the particle's momentum.
+template <typename T>
+PEC_HD inline Vec3<T> mass_averaged_velocity(const T* alpha, const T* rho, const Vec3<T>* vk,
+                                             int phases, T rho_m) {
+  Vec3<T> v;
+  for (int k = 0; k < phases; ++k) v += (alpha[k] * rho[k]) * vk[k];
+  return v / rho_m;
+}
+
+// Adds the change of the mixture velocity v since the phases were last in step to every
+// phase (a change that acts on all phases alike), so sum_k alpha_k v_k = v again.
+template <typename T>
+PEC_HD inline void follow_mixture_velocity(const T* alpha, Vec3<T>* vk, int phases,
+                                           const Vec3<T>& v) {
+  Vec3<T> v_phases;
+  for (int k = 0; k < phases; ++k) v_phases += alpha[k] * vk[k];
+  const Vec3<T> dv = v - v_phases;
+  for (int k = 0; k < phases; ++k) vk[k] += dv;
+}
+
+// The split of a pressure solve's change of the mixture velocity (v - sum_k alpha_k v_k) to
+// the phases, v_k += s_k dv; returns the new mixture velocity.
+template <typename T>
+PEC_HD inline Vec3<T> split_pressure_change(const T* alpha, const T* rho, Vec3<T>* vk, int phases,
+                                            const Vec3<T>& v, T rho_m, T rho_solve, T drift) {
+  Vec3<T> v_phases;
+  for (int k = 0; k < phases; ++k) v_phases += alpha[k] * vk[k];
+  const Vec3<T> dv = v - v_phases;
+  const T beta = T(1) / rho_solve;
+  Vec3<T> out;
+  for (int k = 0; k < phases; ++k) {
+    vk[k] += phase_pressure_share(rho_m, beta, rho[k], drift) * dv;
+    out += alpha[k] * vk[k];
+  }
+  return out;
+}
+
+// The Sec. 5.2 test of one particle's predicted transport (outflow `out` <= 0, inflow `in`
+// >= 0 per phase): it is flagged when the outflow alone would take a fraction below what it
+// must keep (`held`: absorbed fluid, which does not drift; null for none), or when a
+// fraction would change by more than max_change. Testing the outflow alone keeps the new
+// phase velocity a convex combination (apply_phase_transport).
+template <typename T>
+PEC_HD inline bool transport_flagged(const T* alpha, const T* out, const T* in, const T* held,
+                                     int phases, T max_change) {
+  for (int k = 0; k < phases; ++k) {
+    const T change = out[k] + in[k];
+    if (alpha[k] + out[k] < (held ? held[k] : T(0)) ||
+        (change < T(0) ? -change : change) > max_change)
+      return true;
+  }
+  return false;
+}
+
+// Applies an unflagged particle's transport: alpha_k = (alpha_k + out) + in, and the phase
+// momentum that stays plus the inflow's (`inflow` = sum of d alpha v_source) over the new
+// fraction; a phase that emptied takes the mixture velocity v. Returns the new mixture
+// velocity.
+template <typename T>
+PEC_HD inline Vec3<T> apply_phase_transport(T* alpha, Vec3<T>* vk, const T* out, const T* in,
+                                            const Vec3<T>* inflow, int phases, const Vec3<T>& v) {
+  Vec3<T> v_new;
+  for (int k = 0; k < phases; ++k) {
+    const T remain = alpha[k] + out[k];  // >= 0 (transport_flagged)
+    alpha[k] = remain + in[k];
+    const Vec3<T> momentum = remain * vk[k] + inflow[k];
+    vk[k] = alpha[k] > T(0) ? momentum / alpha[k] : v;
+    v_new += alpha[k] * vk[k];
+  }
+  return v_new;
+}
+
 }  // namespace pec
