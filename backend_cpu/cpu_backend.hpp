@@ -9,6 +9,7 @@
 #include "backend_cpu/neighbor_grid.hpp"
 #include "core/backend.hpp"
 #include "core/physics/motion.hpp"
+#include "core/physics/porous.hpp"
 
 namespace pec::cpu {
 
@@ -143,12 +144,22 @@ class CpuBackend final : public Backend {
   // fluid: V_R / V^0 = sum_k R_k (Eq. 18), and the absorption rate dS_k/dt (darcy_flux)
   std::vector<Real> residual_, absorption_rate_;
   std::vector<Real> support_count_;  // neighbours, porous ones weighted by the residual
-  // darcy_momentum's fluid-side momentum change and kernel sum, for the solid's reaction
-  std::vector<V3> drag_momentum_;
-  std::vector<Real> drag_weight_;
+  // darcy_momentum, per fluid particle: its capillary momentum change, its drag coupling
+  // (sum_k b_fk, sum_k b_fk v_fk, c_fk) and its sum of kernel weights over porous neighbours
+  struct PoreCoupling {
+    V3 capillary_momentum, drag_momentum;
+    Real drag_mass = 0, weight = 0;
+    Real drag[kMaxPhases] = {0, 0, 0, 0};
+  };
+  std::vector<PoreCoupling> pore_coupling_;
   void set_residual(std::size_t i);
   bool porous() const { return !porosity_.empty(); }
   bool is_porous(std::size_t i) const { return porous() && porosity_[i] > Real(0); }
+  // The share of neighbour j's volume that fluid particle f's pressure terms count: the
+  // saturation-aware one for a porous j (Eq. 17-18, core/physics/porous.hpp), else 1.
+  Real pair_share(std::size_t f, std::size_t j) const {
+    return is_porous(j) ? matrix_weight(residual_[f], porosity_[j]) : Real(1);
+  }
   std::vector<RigidMotion<Real>> handle_motions_;
 
   // scratch

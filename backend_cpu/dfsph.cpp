@@ -8,7 +8,6 @@
 
 #include "backend_cpu/cpu_backend.hpp"
 #include "core/kernels.hpp"
-#include "core/physics/porous.hpp"
 
 namespace pec::cpu {
 
@@ -25,12 +24,11 @@ void CpuBackend<Real>::compute_density() {
     V3 sum_grad;
     Real sum2 = 0;
     // Eq. (17)-(18): a porous neighbour counts by the share of it that excludes i
-    // (core/physics/porous.hpp, matrix_weight).
-    const Real ri = porous() ? residual_[i] : Real(1);
+    // (pair_share).
     Real count = 0;  // neighbours that hold i up, porous ones by that share
     for_each_neighbor(i, [&](std::uint32_t j) {
       const V3 r = x_[i] - x_[j];
-      const Real wj = is_porous(j) ? matrix_weight(ri, porosity_[j]) : Real(1);
+      const Real wj = pair_share(i, j);
       const Real vj = wj * volume_[j];
       count += wj;
       gamma += vj * k.W(norm(r));
@@ -53,9 +51,8 @@ void CpuBackend<Real>::compute_compression_rate() {
     if (!is_fluid(i)) continue;
     Real rate = 0;
     // The rate of the same gamma as compute_density: a porous neighbour by its matrix weight.
-    const Real ri = porous() ? residual_[i] : Real(1);
     for_each_neighbor(i, [&](std::uint32_t j) {
-      const Real vj = is_porous(j) ? matrix_weight(ri, porosity_[j]) * volume_[j] : volume_[j];
+      const Real vj = pair_share(i, j) * volume_[j];
       rate += vj * dot(v_[i] - v_[j], k.gradW(x_[i] - x_[j]));
     });
     dgamma_[i] = rate;

@@ -145,11 +145,7 @@ void CpuBackend<Real>::darcy_momentum(double dt_d) {
   const std::int64_t n = static_cast<std::int64_t>(x_.size());
   if (nb_offset_.size() != x_.size() + 1) return;
   if (multiphase()) sync_phase_velocities();
-  // per fluid: capillary momentum change, sum_k b_fk, sum_k b_fk v_fk, sum_p W_fp; per phase
-  // c_fk (in absorption_rate_, free after update_saturation)
-  drag_momentum_.assign(2 * n, V3());
-  drag_weight_.assign(2 * n, Real(0));
-  absorption_rate_.assign(n * np, Real(0));
+  pore_coupling_.assign(n, PoreCoupling());
   auto phase_velocity = [&](std::size_t f, int k) -> V3& {
     return np == 1 ? v_[f] : phase_v_[f * np + k];
   };
@@ -169,16 +165,13 @@ void CpuBackend<Real>::darcy_momentum(double dt_d) {
       for (int k = 0; k < np; ++k) {
         cap[k] +=
             (m.capillary * (Real(1) - sat_[std::size_t(p) * np + k]) * volume_[p]) * kern.gradW(r);
-        Real lambda = m.pore_drag;
-        if (m.permeability[k] > Real(0))
-          lambda += (np == 1 ? mu_[f] : phase_mu_[k]) * porosity_[p] /
-                    (phase_density(f, k) * m.permeability[k] * kappa);
-        drag[k] += w * lambda;
+        drag[k] += w * pore_drag_rate(m.pore_drag, np == 1 ? mu_[f] : phase_mu_[k], porosity_[p],
+                                      phase_density(f, k), m.permeability[k], kappa);
       }
     });
     if (!(wsum > Real(0))) continue;
-    V3 cap_momentum, bv;
-    Real b = 0;
+    PoreCoupling& pc = pore_coupling_[f];
+    pc.weight = wsum;
     for (int k = 0; k < np; ++k) {
       const std::size_t fk = std::size_t(f) * np + k;
       const Real alpha = np == 1 ? Real(1) : frac_[fk];
@@ -186,17 +179,13 @@ void CpuBackend<Real>::darcy_momentum(double dt_d) {
       const Real mk = alpha * phase_density(f, k) * volume_[f];
       const V3 dv = (dt * sat_[fk] / alpha) * cap[k];
       phase_velocity(f, k) += dv;
-      cap_momentum += mk * dv;
+      pc.capillary_momentum += mk * dv;
       const Real c = phase_density(f, k) * volume_[f] * sat_[fk] * drag[k] / wsum;
-      absorption_rate_[fk] = c;
+      pc.drag[k] = c;
       const Real bk = dt * c * mk / (mk + dt * c);
-      b += bk;
-      bv += bk * phase_velocity(f, k);
+      pc.drag_mass += bk;
+      pc.drag_momentum += bk * phase_velocity(f, k);
     }
-    drag_momentum_[2 * f] = cap_momentum;
-    drag_momentum_[2 * f + 1] = bv;
-    drag_weight_[2 * f] = b;
-    drag_weight_[2 * f + 1] = wsum;
   }
   const std::int64_t ns = static_cast<std::int64_t>(solids_.size());
   std::vector<V3>& v_new = acc_;  // scratch: the porous particles' new velocities
@@ -208,26 +197,28 @@ void CpuBackend<Real>::darcy_momentum(double dt_d) {
     V3 momentum = mass_[p] * v_[p];
     Real mass = mass_[p];
     for_each_neighbor(p, [&](std::uint32_t f) {
-      if (!is_fluid(f) || !(drag_weight_[2 * f + 1] > Real(0))) return;
-      const Real share = kern.W(norm(x_[f] - x_[p])) / drag_weight_[2 * f + 1];
-      momentum += share * (drag_momentum_[2 * f + 1] - drag_momentum_[2 * f]);
-      mass += share * drag_weight_[2 * f];
+      const PoreCoupling& pc = pore_coupling_[f];
+      if (!is_fluid(f) || !(pc.weight > Real(0))) return;
+      const Real share = kern.W(norm(x_[f] - x_[p])) / pc.weight;
+      momentum += share * (pc.drag_momentum - pc.capillary_momentum);
+      mass += share * pc.drag_mass;
     });
     v_new[p] = momentum / mass;
   }
 #pragma omp parallel for schedule(static)
   for (std::int64_t f = 0; f < n; ++f) {
-    if (!is_fluid(f) || !(drag_weight_[2 * f + 1] > Real(0))) continue;
+    const PoreCoupling& pc = pore_coupling_[f];
+    if (!is_fluid(f) || !(pc.weight > Real(0))) continue;
     V3 vs;
     for_each_neighbor(f, [&](std::uint32_t p) {
       if (is_porous(p)) vs += kern.W(norm(x_[f] - x_[p])) * v_new[p];
     });
-    vs = vs / drag_weight_[2 * f + 1];
+    vs = vs / pc.weight;
     V3 v;
     for (int k = 0; k < np; ++k) {
       const std::size_t fk = std::size_t(f) * np + k;
       const Real alpha = np == 1 ? Real(1) : frac_[fk];
-      const Real c = absorption_rate_[fk];
+      const Real c = pc.drag[k];
       if (c > Real(0)) {
         const Real mk = alpha * phase_density(f, k) * volume_[f];
         V3& vk = phase_velocity(f, k);

@@ -10,7 +10,6 @@
 #include "core/kernels.hpp"
 #include "core/physics/contact.hpp"
 #include "core/physics/peridynamics.hpp"
-#include "core/physics/porous.hpp"
 
 namespace pec::cpu {
 
@@ -144,11 +143,9 @@ void CpuBackend<Real>::solid_pressure_impulse(Real dt) {
     const std::uint32_t i = solids_[a];
     if (handle_[i] >= 0) continue;
     V3 impulse;
-    const bool absorbs = is_porous(i);
     for_each_neighbor(i, [&](std::uint32_t j) {
       if (!is_fluid(j)) return;
-      const Real vj =
-          absorbs ? matrix_weight(residual_[j], porosity_[i]) * volume_[j] : volume_[j];  // (17b)
+      const Real vj = pair_share(j, i) * volume_[j];  // Eq. (17b)
       impulse += (vj * (dkappa_total_[j] + kappa_v_[j])) * k.gradW(x_[j] - x_[i]);
     });
     v_[i] += (dt * volume_[i] / mass_[i]) * impulse;

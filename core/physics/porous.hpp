@@ -67,6 +67,14 @@ PEC_HD inline T matrix_weight(T residual_f, T phi_p) {
   return (T(1) - phi_p) + phi_p * residual_f;
 }
 
+// Eq. (8), M^pore, as the pores' resistance: the drag rate [1/s] of absorbed phase k toward
+// the matrix, psi_st plus Darcy's eta phi / (rho_k k kappa) (the momentum form of Eq. 3);
+// psi_st alone for a phase the medium does not let through (k = 0).
+template <typename T>
+PEC_HD inline T pore_drag_rate(T psi_st, T eta, T phi, T rho_k, T permeability, T kappa) {
+  return permeability > T(0) ? psi_st + eta * phi / (rho_k * permeability * kappa) : psi_st;
+}
+
 // The Laplacian weight of a pair, F_ij = -2 x_ij . gradW_ij / (|x_ij|^2 + 0.01 h^2) >= 0
 // (Brookshaw): sum_j V_j (p_i - p_j) F_ij approximates -lap p at i.
 template <typename T>
