@@ -16,16 +16,7 @@ namespace pec::cpu {
 
 namespace {
 
-template <typename T>
-void permute(std::vector<T>& a, const std::vector<std::uint32_t>& order) {
-  std::vector<T> out(a.size());
-  const std::int64_t n = static_cast<std::int64_t>(order.size());
-#pragma omp parallel for schedule(static)
-  for (std::int64_t k = 0; k < n; ++k) out[k] = a[order[k]];
-  a.swap(out);
-}
-
-// Permutes an array of `k` consecutive elements per particle.
+// Permutes an array of `k` consecutive elements per particle (an empty one stays empty).
 template <typename T>
 void permute_blocks(std::vector<T>& a, const std::vector<std::uint32_t>& order, int k) {
   if (a.empty()) return;
@@ -35,6 +26,11 @@ void permute_blocks(std::vector<T>& a, const std::vector<std::uint32_t>& order, 
   for (std::int64_t i = 0; i < n; ++i)
     for (int c = 0; c < k; ++c) out[i * k + c] = a[std::size_t(order[i]) * k + c];
   a.swap(out);
+}
+
+template <typename T>
+void permute(std::vector<T>& a, const std::vector<std::uint32_t>& order) {
+  permute_blocks(a, order, 1);
 }
 
 template <typename Dst, typename Src>
@@ -244,12 +240,12 @@ void CpuBackend<Real>::reorder_by_cell() {
   permute_blocks(frac_, order, phases_);
   permute_blocks(phase_v_, order, phases_);
   permute_blocks(sat_, order, phases_);
-  permute_blocks(porosity_, order, 1);
-  permute_blocks(pore_p_, order, 1);
-  permute_blocks(soft_, order, 1);
-  permute_blocks(swell_, order, 1);
-  permute_blocks(residual_, order, 1);
-  permute_blocks(support_count_, order, 1);
+  permute(porosity_, order);
+  permute(pore_p_, order);
+  permute(soft_, order);
+  permute(swell_, order);
+  permute(residual_, order);
+  permute(support_count_, order);
   update_index_of_id();
 }
 
@@ -319,14 +315,18 @@ template <typename Real>
 Reductions CpuBackend<Real>::reduce() {
   Reductions r;
   double mass = 0, ke = 0, px = 0, py = 0, pz = 0, vmax2 = 0, wmax2 = 0, emax = -1e300, comp = 0;
-  std::size_t nf = 0;
+  double absorbed = 0, comp_in = 0, comp_out = 0;
+  double pv[kMaxPhases] = {0, 0, 0, 0};
+  std::size_t nf = 0, n_in = 0, n_por = 0;
   const int np = phases_;
   const std::int64_t n = static_cast<std::int64_t>(x_.size());
-#pragma omp parallel for schedule(static) reduction(+ : mass, ke, px, py, pz, comp, nf) \
-    reduction(max : vmax2, wmax2, emax)
+#pragma omp parallel for schedule(static)                                               \
+    reduction(+ : mass, ke, px, py, pz, comp, nf, absorbed, comp_in, comp_out, n_in, n_por, \
+                  pv[:kMaxPhases]) reduction(max : vmax2, wmax2, emax)
   for (std::int64_t i = 0; i < n; ++i) {
     if (!is_fluid(i)) {
       wmax2 = std::max(wmax2, norm2(Vec3d(v_[i])));
+      if (is_porous(i)) ++n_por;
       continue;
     }
     ++nf;
@@ -342,11 +342,21 @@ Reductions CpuBackend<Real>::reduce() {
       py += m * v.y;
       pz += m * v.z;
       vmax2 = std::max(vmax2, norm2(v));
+      if (np > 1) pv[k] += double(volume_[i]) * double(frac_[i * np + k]);
     }
     vmax2 = std::max(vmax2, norm2(Vec3d(v_[i])));
     const double e = static_cast<double>(gamma_[i]) - 1.0;
     emax = std::max(emax, e);
     comp += std::max(e, 0.0);
+    // Porous scenes: "inside" is fluid holding absorbed fluid.
+    const double held = porous() ? 1.0 - double(residual_[i]) : 0.0;
+    absorbed += double(volume_[i]) * held;
+    if (held > 0) {
+      comp_in += std::max(e, 0.0);
+      ++n_in;
+    } else {
+      comp_out += std::max(e, 0.0);
+    }
   }
   r.n_fluid = nf;
   r.fluid_mass = mass;
@@ -356,40 +366,11 @@ Reductions CpuBackend<Real>::reduce() {
   r.max_wall_speed = std::sqrt(wmax2);
   r.max_density_error = nf ? emax : 0.0;
   r.avg_compression = nf ? comp / static_cast<double>(nf) : 0.0;
-  if (porous()) {
-    double absorbed = 0, in = 0, out = 0;
-    std::size_t n_in = 0, n_out = 0, n_por = 0;
-#pragma omp parallel for schedule(static) reduction(+ : absorbed, in, out, n_in, n_out, n_por)
-    for (std::int64_t i = 0; i < n; ++i) {
-      if (is_porous(i)) ++n_por;
-      if (!is_fluid(i)) continue;
-      const double held = 1.0 - double(residual_[i]);
-      absorbed += double(volume_[i]) * held;
-      const double c = std::max(double(gamma_[i]) - 1.0, 0.0);
-      if (held > 0) {
-        in += c;
-        ++n_in;
-      } else {
-        out += c;
-        ++n_out;
-      }
-    }
-    r.n_porous = n_por;
-    r.absorbed_volume = absorbed;
-    r.avg_compression_inside = n_in ? in / double(n_in) : 0.0;
-    r.avg_compression_outside = n_out ? out / double(n_out) : 0.0;
-  } else {
-    r.avg_compression_outside = r.avg_compression;
-  }
-  if (np > 1) {
-    // A serial sum: its rounding (1e-16 relative) is far below what the conservation
-    // cases resolve.
-    r.phase_volume.assign(np, 0.0);
-    for (std::int64_t i = 0; i < n; ++i)
-      if (is_fluid(i))
-        for (int k = 0; k < np; ++k)
-          r.phase_volume[k] += double(volume_[i]) * double(frac_[i * np + k]);
-  }
+  r.n_porous = n_por;
+  r.absorbed_volume = absorbed;
+  r.avg_compression_inside = n_in ? comp_in / double(n_in) : 0.0;
+  r.avg_compression_outside = nf > n_in ? comp_out / double(nf - n_in) : 0.0;
+  if (np > 1) r.phase_volume.assign(pv, pv + np);
   return r;
 }
 
