@@ -60,17 +60,20 @@ TEST(CompareStates, MatchesParticlesByIdAndMeasuresTheDifference) {
   EXPECT_THROW(pec::validation::compare_states("p", a, b), std::runtime_error);
 }
 
-TEST(CrossCompare, CpuAgainstItselfWithAnotherParticleOrderAgreesToRounding) {
-  // Two CPU backends that reorder at different builds sum neighbours in different orders:
-  // the harness must see only rounding, which makes it fit to judge the CUDA backend.
-  auto c = pec::validation::random_cross_state(3);
+// Two CPU backends that reorder at different builds sum neighbours in different orders:
+// the harness must see only rounding, which makes it fit to judge the CUDA backend.
+CrossResult cpu_against_itself(const pec::validation::CrossState& c) {
   pec::cpu::CpuBackend<double> ref, test;
   test.set_reorder_interval(1);
   ref.set_reorder_interval(0);
   CrossOptions o;
   o.rounds = 2;
   o.steps = 3;
-  const CrossResult r = pec::validation::cross_compare(ref, test, c.scene, c.state, o);
+  return pec::validation::cross_compare(ref, test, c.scene, c.state, o);
+}
+
+TEST(CrossCompare, CpuAgainstItselfWithAnotherParticleOrderAgreesToRounding) {
+  const CrossResult r = cpu_against_itself(pec::validation::random_cross_state(3));
   EXPECT_EQ(r.passes.size(), 2 * 6 * 16u);  // position and the 15 fields besides id
   expect_within(r.passes, 1e-12, "cpu/cpu");
   ASSERT_EQ(r.growth.size(), 3u);
@@ -78,14 +81,7 @@ TEST(CrossCompare, CpuAgainstItselfWithAnotherParticleOrderAgreesToRounding) {
 }
 
 TEST(CrossCompare, MixtureCpuAgainstItselfWithAnotherParticleOrder) {
-  auto c = pec::validation::random_mixture_state(3);
-  pec::cpu::CpuBackend<double> ref, test;
-  test.set_reorder_interval(1);
-  ref.set_reorder_interval(0);
-  CrossOptions o;
-  o.rounds = 2;
-  o.steps = 3;
-  const CrossResult r = pec::validation::cross_compare(ref, test, c.scene, c.state, o);
+  const CrossResult r = cpu_against_itself(pec::validation::random_mixture_state(3));
   bool saw_transport = false, saw_fraction = false;
   for (const FieldDiff& d : r.passes) {
     saw_transport = saw_transport || d.pass == "phase_transport";

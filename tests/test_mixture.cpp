@@ -15,6 +15,7 @@
 #include "core/scene/particles.hpp"
 #include "core/scene/scene_loader.hpp"
 #include "core/simulation.hpp"
+#include "tests/scene_errors.hpp"
 #include "validation/cases/cases.hpp"
 
 namespace {
@@ -214,15 +215,7 @@ TEST(MixturePasses, OnePhaseSceneRunsNoMixturePass) {
   EXPECT_TRUE(p1.fraction.empty());
 }
 
-void expect_scene_error(const json& j, const std::string& path, const std::string& text) {
-  try {
-    pec::load_scene(j, "test");
-    ADD_FAILURE() << "accepted a scene that should fail at " << path;
-  } catch (const pec::SceneError& e) {
-    EXPECT_EQ(e.path, path) << e.what();
-    EXPECT_NE(std::string(e.what()).find(text), std::string::npos) << e.what();
-  }
-}
+using pec::test::expect_scene_error;
 
 TEST(MixtureScene, BadKeysNameThePathAndTheRule) {
   json j = mixing_scene(1.0, 0.0);

@@ -13,6 +13,7 @@
 #include "core/scene/particles.hpp"
 #include "core/scene/scene_loader.hpp"
 #include "core/simulation.hpp"
+#include "tests/scene_errors.hpp"
 #include "validation/cases/cases.hpp"
 
 namespace {
@@ -78,15 +79,7 @@ json porous_scene() {
   };
 }
 
-void expect_scene_error(const json& j, const std::string& path, const std::string& text) {
-  try {
-    pec::load_scene(j, "test");
-    ADD_FAILURE() << "accepted a scene that should fail at " << path;
-  } catch (const pec::SceneError& e) {
-    EXPECT_EQ(e.path, path) << e.what();
-    EXPECT_NE(std::string(e.what()).find(text), std::string::npos) << e.what();
-  }
-}
+using pec::test::expect_scene_error;
 
 TEST(PorousScene, KeysAndPerPhaseValues) {
   const pec::Scene s = pec::load_scene(porous_scene(), "test");
