@@ -83,11 +83,8 @@ void CpuBackend<Real>::upload(const ParticleState& s, const SimParams& p, double
   moving_.clear();
   for (const auto& b : p.boundaries) {
     wall_mu_.push_back(static_cast<Real>(b.viscosity));
-    const Motion& m = b.motion;
-    motions_.push_back({V3(m.velocity), V3(m.axis), V3(m.center),
-                        static_cast<Real>(m.angular_velocity), static_cast<Real>(m.start),
-                        static_cast<Real>(std::min(m.end, 1e30))});
-    moving_.push_back(m.active ? 1 : 0);
+    motions_.push_back(rigid_motion<Real>(b.motion));
+    moving_.push_back(b.motion.active ? 1 : 0);
   }
 
   convert_vec(x_, s.x);
@@ -132,32 +129,15 @@ void CpuBackend<Real>::upload(const ParticleState& s, const SimParams& p, double
   porous_table_.clear();
   handle_motions_.clear();
   for (const auto& m : p.solids) {
-    solid_table_.push_back({static_cast<Real>(m.density), static_cast<Real>(m.bulk),
-                            static_cast<Real>(m.shear), static_cast<Real>(m.critical_stretch),
-                            static_cast<Real>(m.yield_stretch), static_cast<Real>(m.horizon),
-                            static_cast<Real>(p_wave_speed(m.bulk, m.shear, m.density)),
-                            static_cast<Real>(m.damping_time), handle_motions_.size()});
-    PorousTable pt;
-    pt.active = m.porous.active;
-    if (pt.active) {
-      pt.porosity0 = static_cast<Real>(m.porous.porosity);
-      pt.change = static_cast<Real>(m.porous.porosity_change);
-      pt.compressibility = static_cast<Real>(m.porous.pore_compressibility);
-      pt.p0 = static_cast<Real>(m.porous.pore_pressure);
-      pt.min_stiffness = static_cast<Real>(m.porous.min_stiffness);
-      pt.capillary = static_cast<Real>(m.porous.capillary);
-      pt.pore_drag = static_cast<Real>(m.porous.pore_drag);
-      convert(pt.permeability, m.porous.permeability);
-      convert(pt.softening, m.porous.softening);
-      convert(pt.swelling, m.porous.swelling);
-      convert(pt.initial_saturation, m.porous.initial_saturation);
-    }
-    porous_table_.push_back(pt);
-    for (const Motion& h : m.handles)
-      handle_motions_.push_back({V3(h.velocity), V3(h.axis), V3(h.center),
-                                 static_cast<Real>(h.angular_velocity), static_cast<Real>(h.start),
-                                 static_cast<Real>(std::min(h.end, 1e30))});
+    solid_table_.push_back(solid_table<Real>(m, static_cast<int>(handle_motions_.size())));
+    porous_table_.push_back(porous_table<Real>(m.porous));
+    for (const Motion& h : m.handles) handle_motions_.push_back(rigid_motion<Real>(h));
   }
+  // Softening and swelling follow from the saturation the state holds (as pec_material
+  // left them), so a resumed or re-uploaded state carries on where it was.
+  for (std::size_t i = 0; i < x_.size(); ++i)
+    if (is_porous(i) && kind_[i] == static_cast<std::uint8_t>(Kind::Solid))
+      set_pec_material(i, false);
   update_index_of_id();
   const std::size_t n = x_.size();
   dgamma_.assign(n, 0);

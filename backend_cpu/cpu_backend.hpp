@@ -8,6 +8,7 @@
 
 #include "backend_cpu/neighbor_grid.hpp"
 #include "core/backend.hpp"
+#include "core/physics/material_tables.hpp"
 #include "core/physics/motion.hpp"
 #include "core/physics/porous.hpp"
 
@@ -73,6 +74,16 @@ class CpuBackend final : public Backend {
   void solid_bond_update();
   void solid_velocity_update(Real h);
   void solid_position_update(Real h, Real t_end);
+  // Solid particle i's end of its bond e (core/physics/peridynamics.hpp).
+  PdBondEnd<Real> bond_end(std::size_t i, std::uint64_t e) const {
+    const std::size_t id = static_cast<std::size_t>(id_[i]);
+    return {weighted_volume_[id],
+            shear_factor_[id],
+            dilation_[i],
+            bond_plastic_[e],
+            porous() ? soft_[i] : Real(1),
+            porous() ? swell_[i] : Real(0)};
+  }
   // dgamma_i/dt = sum_j V_j (v_i - v_j) . gradW_ij for every fluid particle, into dgamma_.
   void compute_compression_rate();
   // v_i += -dt sum_j (V_j / rho0_i)(kappa_i + kappa_j) gradW_ij (walls: kappa_i alone), for
@@ -125,34 +136,21 @@ class CpuBackend final : public Backend {
   std::vector<Real> bond_rest_, bond_plastic_, weighted_volume_, shear_factor_;
   std::vector<std::uint32_t> index_of_id_;
   std::vector<std::uint32_t> solids_;  // positions of the solid particles (after a reorder)
-  struct SolidTable {
-    Real density, bulk, shear, critical_stretch, yield_stretch, horizon, wave_speed, damping_time;
-    std::size_t first_handle;
-  };
-  std::vector<SolidTable> solid_table_;
-  // porous solid (backend_cpu/porous.cpp): per solid material, per-phase entries phase-major
-  struct PorousTable {
-    bool active = false;
-    Real porosity0 = 0, change = 0, compressibility = 0, p0 = 0, min_stiffness = 1;
-    Real capillary = 0, pore_drag = 0;
-    std::vector<Real> permeability, softening, swelling, initial_saturation;
-  };
-  std::vector<PorousTable> porous_table_;
+  std::vector<SolidTable<Real>> solid_table_;
+  // porous solid (backend_cpu/porous.cpp), per solid material
+  std::vector<PorousTable<Real>> porous_table_;
   // porous: saturation (phases_ per particle: fluid S_f,k, porous S_p,k), porosity, pore
   // pressure, and for solid_forces the softening s_p (Eq. 13) and swelling theta^PEC (Eq. 14)
   std::vector<Real> sat_, porosity_, pore_p_, soft_, swell_;
   // fluid: V_R / V^0 = sum_k R_k (Eq. 18), and the absorption rate dS_k/dt (darcy_flux)
   std::vector<Real> residual_, absorption_rate_;
   std::vector<Real> support_count_;  // neighbours, porous ones weighted by the residual
-  // darcy_momentum, per fluid particle: its capillary momentum change, its drag coupling
-  // (sum_k b_fk, sum_k b_fk v_fk, c_fk) and its sum of kernel weights over porous neighbours
-  struct PoreCoupling {
-    V3 capillary_momentum, drag_momentum;
-    Real drag_mass = 0, weight = 0;
-    Real drag[kMaxPhases] = {0, 0, 0, 0};
-  };
-  std::vector<PoreCoupling> pore_coupling_;
+  // darcy_momentum: each fluid particle's coupling to its porous neighbours
+  std::vector<PoreCoupling<Real>> pore_coupling_;
   void set_residual(std::size_t i);
+  // Softening and swelling of porous particle p from its saturation (Eq. 13, 14); with
+  // `porosity`, its porosity from its pore pressure too (Eq. 16).
+  void set_pec_material(std::size_t p, bool porosity);
   bool porous() const { return !porosity_.empty(); }
   bool is_porous(std::size_t i) const { return porous() && porosity_[i] > Real(0); }
   // The share of neighbour j's volume that fluid particle f's pressure terms count: the

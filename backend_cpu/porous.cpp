@@ -26,7 +26,7 @@ void CpuBackend<Real>::pore_pressure() {
   for (std::int64_t a = 0; a < ns; ++a) {
     const std::uint32_t p = solids_[a];
     if (!is_porous(p)) continue;
-    const PorousTable& m = porous_table_[material_[p]];
+    const PorousTable<Real>& m = porous_table_[material_[p]];
     Real* sp = &sat_[std::size_t(p) * np];
     for (int k = 0; k < np; ++k) sp[k] = m.initial_saturation[k];
     if (lists)
@@ -42,19 +42,20 @@ void CpuBackend<Real>::pore_pressure() {
 }
 
 template <typename Real>
+void CpuBackend<Real>::set_pec_material(std::size_t p, bool with_porosity) {
+  const PorousTable<Real>& m = porous_table_[material_[p]];
+  const Real* sp = &sat_[p * phases_];
+  soft_[p] = softening_factor(m.softening, sp, phases_, m.min_stiffness);               // Eq. (13)
+  swell_[p] = swelling_dilation(m.swelling, sp, phases_);                               // Eq. (14)
+  if (with_porosity) porosity_[p] = porosity(m.porosity0, m.change, pore_p_[p], m.p0);  // Eq. (16)
+}
+
+template <typename Real>
 void CpuBackend<Real>::pec_material() {
-  const int np = phases_;
   const std::int64_t ns = static_cast<std::int64_t>(solids_.size());
 #pragma omp parallel for schedule(static)
-  for (std::int64_t a = 0; a < ns; ++a) {
-    const std::uint32_t p = solids_[a];
-    if (!is_porous(p)) continue;
-    const PorousTable& m = porous_table_[material_[p]];
-    const Real* sp = &sat_[std::size_t(p) * np];
-    soft_[p] = softening_factor(m.softening.data(), sp, np, m.min_stiffness);  // Eq. (13)
-    swell_[p] = swelling_dilation(m.swelling.data(), sp, np);                  // Eq. (14)
-    porosity_[p] = porosity(m.porosity0, m.change, pore_p_[p], m.p0);          // Eq. (16)
-  }
+  for (std::int64_t a = 0; a < ns; ++a)
+    if (is_porous(solids_[a])) set_pec_material(solids_[a], true);
 }
 
 template <typename Real>
@@ -78,7 +79,7 @@ void CpuBackend<Real>::darcy_flux() {
     Real* rate = &absorption_rate_[f * np];
     for_each_neighbor(f, [&](std::uint32_t p) {
       if (!is_porous(p)) return;
-      const PorousTable& m = porous_table_[material_[p]];
+      const PorousTable<Real>& m = porous_table_[material_[p]];
       const V3 r = x_[f] - x_[p];
       const Real weight = laplacian_weight(r, kern.gradW(r), h_);
       const Real kappa = kozeny_carman(porosity_[p], m.porosity0);  // Eq. (15)
@@ -145,47 +146,27 @@ void CpuBackend<Real>::darcy_momentum(double dt_d) {
   const std::int64_t n = static_cast<std::int64_t>(x_.size());
   if (nb_offset_.size() != x_.size() + 1) return;
   if (multiphase()) sync_phase_velocities();
-  pore_coupling_.assign(n, PoreCoupling());
-  auto phase_velocity = [&](std::size_t f, int k) -> V3& {
-    return np == 1 ? v_[f] : phase_v_[f * np + k];
+  pore_coupling_.assign(n, PoreCoupling<Real>());
+  auto phases_of = [&](std::size_t f) {
+    return phase_view(np, np > 1 ? &frac_[f * np] : nullptr, phase_rho_.data(), phase_mu_.data(),
+                      rho_[f], mu_[f], &v_[f], np > 1 ? &phase_v_[f * np] : nullptr);
   };
-  auto phase_density = [&](std::size_t f, int k) { return np == 1 ? rho_[f] : phase_rho_[k]; };
 #pragma omp parallel for schedule(static)
   for (std::int64_t f = 0; f < n; ++f) {
     if (!is_fluid(f) || residual_[f] >= Real(1)) continue;  // nothing absorbed
+    PhaseView<Real> fp = phases_of(f);
     V3 cap[kMaxPhases];
     Real drag[kMaxPhases] = {0, 0, 0, 0}, wsum = 0;
     for_each_neighbor(f, [&](std::uint32_t p) {
       if (!is_porous(p)) return;
-      const PorousTable& m = porous_table_[material_[p]];
+      const PorousTable<Real>& m = porous_table_[material_[p]];
       const V3 r = x_[f] - x_[p];
-      const Real w = kern.W(norm(r));
-      const Real kappa = kozeny_carman(porosity_[p], m.porosity0);
-      wsum += w;
-      for (int k = 0; k < np; ++k) {
-        cap[k] +=
-            (m.capillary * (Real(1) - sat_[std::size_t(p) * np + k]) * volume_[p]) * kern.gradW(r);
-        drag[k] += w * pore_drag_rate(m.pore_drag, np == 1 ? mu_[f] : phase_mu_[k], porosity_[p],
-                                      phase_density(f, k), m.permeability[k], kappa);
-      }
+      pore_coupling_gather(m, fp, &sat_[std::size_t(p) * np], volume_[p], porosity_[p],
+                           kozeny_carman(porosity_[p], m.porosity0), kern.W(norm(r)), kern.gradW(r),
+                           cap, drag, wsum);
     });
-    if (!(wsum > Real(0))) continue;
-    PoreCoupling& pc = pore_coupling_[f];
-    pc.weight = wsum;
-    for (int k = 0; k < np; ++k) {
-      const std::size_t fk = std::size_t(f) * np + k;
-      const Real alpha = np == 1 ? Real(1) : frac_[fk];
-      if (!(alpha > Real(0)) || !(sat_[fk] > Real(0))) continue;
-      const Real mk = alpha * phase_density(f, k) * volume_[f];
-      const V3 dv = (dt * sat_[fk] / alpha) * cap[k];
-      phase_velocity(f, k) += dv;
-      pc.capillary_momentum += mk * dv;
-      const Real c = phase_density(f, k) * volume_[f] * sat_[fk] * drag[k] / wsum;
-      pc.drag[k] = c;
-      const Real bk = dt * c * mk / (mk + dt * c);
-      pc.drag_mass += bk;
-      pc.drag_momentum += bk * phase_velocity(f, k);
-    }
+    pore_coupling_[f] =
+        pore_coupling_finish(fp, &sat_[std::size_t(f) * np], volume_[f], dt, cap, drag, wsum);
   }
   const std::int64_t ns = static_cast<std::int64_t>(solids_.size());
   std::vector<V3>& v_new = acc_;  // scratch: the porous particles' new velocities
@@ -197,7 +178,7 @@ void CpuBackend<Real>::darcy_momentum(double dt_d) {
     V3 momentum = mass_[p] * v_[p];
     Real mass = mass_[p];
     for_each_neighbor(p, [&](std::uint32_t f) {
-      const PoreCoupling& pc = pore_coupling_[f];
+      const PoreCoupling<Real>& pc = pore_coupling_[f];
       if (!is_fluid(f) || !(pc.weight > Real(0))) return;
       const Real share = kern.W(norm(x_[f] - x_[p])) / pc.weight;
       momentum += share * (pc.drag_momentum - pc.capillary_momentum);
@@ -207,25 +188,14 @@ void CpuBackend<Real>::darcy_momentum(double dt_d) {
   }
 #pragma omp parallel for schedule(static)
   for (std::int64_t f = 0; f < n; ++f) {
-    const PoreCoupling& pc = pore_coupling_[f];
+    const PoreCoupling<Real>& pc = pore_coupling_[f];
     if (!is_fluid(f) || !(pc.weight > Real(0))) continue;
     V3 vs;
     for_each_neighbor(f, [&](std::uint32_t p) {
       if (is_porous(p)) vs += kern.W(norm(x_[f] - x_[p])) * v_new[p];
     });
-    vs = vs / pc.weight;
-    V3 v;
-    for (int k = 0; k < np; ++k) {
-      const std::size_t fk = std::size_t(f) * np + k;
-      const Real alpha = np == 1 ? Real(1) : frac_[fk];
-      const Real c = pc.drag[k];
-      if (c > Real(0)) {
-        const Real mk = alpha * phase_density(f, k) * volume_[f];
-        V3& vk = phase_velocity(f, k);
-        vk = (mk * vk + (dt * c) * vs) / (mk + dt * c);
-      }
-      v += alpha * phase_velocity(f, k);
-    }
+    PhaseView<Real> fp = phases_of(f);
+    const V3 v = pore_drag_relax(fp, pc, volume_[f], dt, vs / pc.weight);
     if (np > 1) v_[f] = v;
   }
 #pragma omp parallel for schedule(static)
@@ -240,6 +210,8 @@ template void CpuBackend<double>::set_residual(std::size_t);
 template void CpuBackend<double>::darcy_flux();
 template void CpuBackend<double>::update_saturation(double);
 template void CpuBackend<double>::darcy_momentum(double);
+template void CpuBackend<float>::set_pec_material(std::size_t, bool);
+template void CpuBackend<double>::set_pec_material(std::size_t, bool);
 template void CpuBackend<float>::pore_pressure();
 template void CpuBackend<float>::pec_material();
 template void CpuBackend<double>::pore_pressure();

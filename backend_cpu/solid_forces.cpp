@@ -40,7 +40,7 @@ void CpuBackend<Real>::solid_bond_update() {
 #pragma omp parallel for schedule(static)
   for (std::int64_t a = 0; a < ns; ++a) {
     const std::uint32_t i = solids_[a];
-    const SolidTable& mat = solid_table_[material_[i]];
+    const SolidTable<Real>& mat = solid_table_[material_[i]];
     const std::size_t id = static_cast<std::size_t>(id_[i]);
     std::uint64_t broken = 0;
     for (std::uint64_t e = bonds_.offset[id]; e < bonds_.offset[id + 1]; ++e) {
@@ -70,35 +70,19 @@ void CpuBackend<Real>::solid_velocity_update(Real h) {
   for (std::int64_t a = 0; a < ns; ++a) {
     const std::uint32_t i = solids_[a];
     if (handle_[i] >= 0) continue;
-    const SolidTable& mi = solid_table_[material_[i]];
+    const SolidTable<Real>& mi = solid_table_[material_[i]];
     const std::size_t id = static_cast<std::size_t>(id_[i]);
     V3 f;
     for (std::uint64_t e = bonds_.offset[id]; e < bonds_.offset[id + 1]; ++e) {
       if (bonds_.broken[e]) continue;
       const std::size_t qid = static_cast<std::size_t>(bonds_.partner[e]);
       const std::uint32_t q = index_of_id_[qid];
-      const SolidTable& mq = solid_table_[material_[q]];
+      const SolidTable<Real>& mq = solid_table_[material_[q]];
       const V3 r = x_[q] - x_[i];
-      const Real y = norm(r), x = bond_rest_[e];
+      const Real y = norm(r);
       if (!(y > 0)) continue;
-      // A porous particle's moduli are softened (Eq. 13) and its stress-free dilation is its
-      // swelling strain (Eq. 14); 1 and 0 for a dry or non-porous one.
-      const Real si = porous() ? soft_[i] : Real(1), sq = porous() ? soft_[q] : Real(1);
-      const Real wi = porous() ? swell_[i] : Real(0), wq = porous() ? swell_[q] : Real(0);
-      const Real t_iq =
-          pd_force_state(mi.bulk * si, mi.shear * si, weighted_volume_[id], shear_factor_[id],
-                         dilation_[i], mi.horizon, x, y, bond_plastic_[e], wi);
-      const Real t_qi =
-          pd_force_state(mq.bulk * sq, mq.shear * sq, weighted_volume_[qid], shear_factor_[qid],
-                         dilation_[q], mq.horizon, x, y, bond_plastic_[bonds_.reverse[e]], wq);
-      Real t = t_iq + t_qi;
-      if (mi.damping_time > 0 || mq.damping_time > 0) {
-        const Real rate = dot(v_[q] - v_[i], r) / y;
-        t += pd_damping_state(mi.shear * si, weighted_volume_[id], shear_factor_[id], mi.horizon, x,
-                              rate, mi.damping_time) +
-             pd_damping_state(mq.shear * sq, weighted_volume_[qid], shear_factor_[qid], mq.horizon,
-                              x, rate, mq.damping_time);
-      }
+      const Real t = pd_bond_state(mi, bond_end(i, e), mq, bond_end(q, bonds_.reverse[e]),
+                                   bond_rest_[e], y, dot(v_[q] - v_[i], r) / y);
       f += (t * volume_[q] / y) * r;
     }
     const Real rho = mass_[i] / volume_[i];

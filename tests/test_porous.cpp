@@ -167,9 +167,9 @@ TEST(PorousPasses, SaturationGatherAndPorePressureByHand) {
         water += 0.5 * out.rest_volume[f] * k.W(norm(out.x[f] - out.x[p])) / 0.6;
     EXPECT_NEAR(out.saturation[2 * p], water, 1e-12);
     EXPECT_DOUBLE_EQ(out.saturation[2 * p + 1], 0.25);
-    // dilation 0 at rest, theta_pec = 0.2 * 0.25 before pec_material ran: p^D uses the last
-    // step's swelling (0 here)
-    EXPECT_NEAR(out.pore_pressure[p], 1000.0 * (water + 0.25), 1e-9);
+    // Eq. (12) with dilation 0 at rest and the swelling theta_pec = 0.2 * 0.25 the upload
+    // derived from the oil the pores hold (pore_pressure runs before pec_material updates it)
+    EXPECT_NEAR(out.pore_pressure[p], 1000.0 * (water + 0.25) + 0.2 * 0.25 * 2e4, 1e-9);
     checked += water > 0;
   }
   EXPECT_GT(checked, 0);  // some porous particles see the pool

@@ -18,6 +18,13 @@
 
 namespace pec {
 
+// A solid material in a backend's precision (core/physics/material_tables.hpp builds it).
+template <typename T>
+struct SolidTable {
+  T density, bulk, shear, critical_stretch, yield_stretch, horizon, wave_speed, damping_time;
+  int first_handle;  // this body's first entry in the backend's handle motions
+};
+
 // Bulk and shear moduli from Young's modulus and Poisson's ratio.
 inline double bulk_modulus(double young, double poisson) {
   return young / (3.0 * (1.0 - 2.0 * poisson));
@@ -108,6 +115,29 @@ PEC_HD inline T pd_plastic_update(T theta_p, T x, T y, T plastic, T yield_stretc
   if (elastic > limit) return ed - limit;
   if (elastic < -limit) return ed + limit;
   return plastic;
+}
+
+// One end of a bond as the pair force needs it: the particle's weighted volume m, shear
+// factor c, dilation theta, this end's plastic extension, and for a porous particle its
+// softening s (Eq. 13) and swelling strain theta^PEC (Eq. 14); 1 and 0 when dry.
+template <typename T>
+struct PdBondEnd {
+  T m, c, theta, plastic, soft, swell;
+};
+
+// The scalar t_pq + t_qp of a bond of rest length x, length y and extension rate
+// de/dt = rate (Eq. 9 at each end's softened moduli, plus each end's bond damping).
+template <typename T>
+PEC_HD inline T pd_bond_state(const SolidTable<T>& mp, const PdBondEnd<T>& p,
+                              const SolidTable<T>& mq, const PdBondEnd<T>& q, T x, T y, T rate) {
+  T t = pd_force_state(mp.bulk * p.soft, mp.shear * p.soft, p.m, p.c, p.theta, mp.horizon, x, y,
+                       p.plastic, p.swell) +
+        pd_force_state(mq.bulk * q.soft, mq.shear * q.soft, q.m, q.c, q.theta, mq.horizon, x, y,
+                       q.plastic, q.swell);
+  if (mp.damping_time > T(0) || mq.damping_time > T(0))
+    t += pd_damping_state(mp.shear * p.soft, p.m, p.c, mp.horizon, x, rate, mp.damping_time) +
+         pd_damping_state(mq.shear * q.soft, q.m, q.c, mq.horizon, x, rate, mq.damping_time);
+  return t;
 }
 
 }  // namespace pec

@@ -6,8 +6,19 @@
 #include <cmath>
 
 #include "core/math.hpp"
+#include "core/scene/scene.hpp"  // kMaxPhases
 
 namespace pec {
+
+// A porous solid material in a backend's precision (core/physics/material_tables.hpp builds
+// it); per-phase entries by phase.
+template <typename T>
+struct PorousTable {
+  bool active;
+  T porosity0, change, compressibility, p0, min_stiffness, capillary, pore_drag;
+  T permeability[kMaxPhases], softening[kMaxPhases], swelling[kMaxPhases],
+      initial_saturation[kMaxPhases];
+};
 
 // Eq. (12): p^D = p_0 sum_k S_p,k - (theta_p - theta_PEC) M. The mechanical part counts the
 // dilation away from the swollen rest state: a body that swelled freely has no extra pore
@@ -94,6 +105,96 @@ PEC_HD inline T absorption_rate(T mobility, T kappa, T vol_p, T weight, T p0, T 
   const T dp = p0 - pore_p;
   const T w = dp > T(0) ? residual_fk + sat_pk : sat_fk;
   return mobility * kappa * vol_p * weight * dp * w;
+}
+
+// The phases of fluid particle f as the porous passes see them: one phase is the particle
+// itself (fraction 1, its own density, viscosity and velocity), a mixture its phases.
+template <typename T>
+struct PhaseView {
+  int n;
+  T alpha[kMaxPhases], rho[kMaxPhases], mu[kMaxPhases];
+  Vec3<T>* v;  // n velocities
+};
+
+template <typename T>
+PEC_HD inline PhaseView<T> phase_view(int phases, const T* frac_f, const T* phase_rho,
+                                      const T* phase_mu, T rho_f, T mu_f, Vec3<T>* v_f,
+                                      Vec3<T>* phase_v_f) {
+  PhaseView<T> pv;
+  pv.n = phases;
+  for (int k = 0; k < phases; ++k) {
+    pv.alpha[k] = phases == 1 ? T(1) : frac_f[k];
+    pv.rho[k] = phases == 1 ? rho_f : phase_rho[k];
+    pv.mu[k] = phases == 1 ? mu_f : phase_mu[k];
+  }
+  pv.v = phases == 1 ? v_f : phase_v_f;
+  return pv;
+}
+
+// Eq. (8) between one fluid particle f and its porous neighbours (docs/physics.md, "Pore
+// momentum"). darcy_momentum gathers, per phase, the capillary sum psi_c sum_p (1 - S_p,k)
+// V_p gradW_fp and the kernel-weighted drag rate sum_p W_fp lambda_p,k, then
+// pore_coupling_finish applies the capillary change and returns f's drag coupling; the porous
+// neighbours take share W_fp / weight of its momenta.
+template <typename T>
+struct PoreCoupling {
+  Vec3<T> capillary_momentum, drag_momentum;
+  T drag_mass = 0, weight = 0;        // sum_k b_fk; weight = sum_p W_fp (0: no coupling)
+  T drag[kMaxPhases] = {0, 0, 0, 0};  // c_fk
+};
+
+// One porous neighbour p of f: r = x_f - x_p, w = W(|r|), gw = gradW(r), kappa of Eq. (15).
+template <typename T>
+PEC_HD inline void pore_coupling_gather(const PorousTable<T>& m, const PhaseView<T>& f,
+                                        const T* sat_p, T vol_p, T phi_p, T kappa, T w,
+                                        const Vec3<T>& gw, Vec3<T>* cap, T* drag, T& weight) {
+  weight += w;
+  for (int k = 0; k < f.n; ++k) {
+    cap[k] += (m.capillary * (T(1) - sat_p[k]) * vol_p) * gw;
+    drag[k] += w * pore_drag_rate(m.pore_drag, f.mu[k], phi_p, f.rho[k], m.permeability[k], kappa);
+  }
+}
+
+// The capillary velocity change dt (S / alpha) cap_k on the absorbed part of each phase (its
+// momentum kept for the matrix's reaction) and the drag coupling c_fk = rho_k V S_f,k
+// drag_k / weight with b_fk = dt c_fk m_fk / (m_fk + dt c_fk).
+template <typename T>
+PEC_HD inline PoreCoupling<T> pore_coupling_finish(PhaseView<T>& f, const T* sat_f, T vol_f, T dt,
+                                                   const Vec3<T>* cap, const T* drag, T weight) {
+  PoreCoupling<T> pc;
+  if (!(weight > T(0))) return pc;
+  pc.weight = weight;
+  for (int k = 0; k < f.n; ++k) {
+    if (!(f.alpha[k] > T(0)) || !(sat_f[k] > T(0))) continue;
+    const T mk = f.alpha[k] * f.rho[k] * vol_f;
+    const Vec3<T> dv = (dt * sat_f[k] / f.alpha[k]) * cap[k];
+    f.v[k] += dv;
+    pc.capillary_momentum += mk * dv;
+    const T c = f.rho[k] * vol_f * sat_f[k] * drag[k] / weight;
+    pc.drag[k] = c;
+    const T bk = dt * c * mk / (mk + dt * c);
+    pc.drag_mass += bk;
+    pc.drag_momentum += bk * f.v[k];
+  }
+  return pc;
+}
+
+// The fluid side of the implicit drag: each coupled phase relaxes toward the matrix velocity
+// vs (the Shepard average of its porous neighbours' new velocities); returns the mixture
+// velocity sum_k alpha_k v_k.
+template <typename T>
+PEC_HD inline Vec3<T> pore_drag_relax(PhaseView<T>& f, const PoreCoupling<T>& pc, T vol_f, T dt,
+                                      const Vec3<T>& vs) {
+  Vec3<T> v;
+  for (int k = 0; k < f.n; ++k) {
+    const T c = pc.drag[k];
+    if (c > T(0)) {
+      const T mk = f.alpha[k] * f.rho[k] * vol_f;
+      f.v[k] = (mk * f.v[k] + (dt * c) * vs) / (mk + dt * c);
+    }
+    v += f.alpha[k] * f.v[k];
+  }
+  return v;
 }
 
 }  // namespace pec

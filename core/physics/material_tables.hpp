@@ -1,0 +1,58 @@
+#pragma once
+// The per-material tables (SolidTable, PorousTable) and rigid motions of the backends, in
+// their precision, built from SimParams once per upload. The structs are flat (fixed arrays,
+// no pointers): the CPU reference keeps them in a std::vector, the CUDA backend copies the
+// same bytes to the device.
+
+#include <algorithm>
+
+#include "core/backend.hpp"
+#include "core/physics/motion.hpp"
+#include "core/physics/peridynamics.hpp"
+#include "core/physics/porous.hpp"
+
+namespace pec {
+
+template <typename T>
+RigidMotion<T> rigid_motion(const Motion& m) {
+  return {Vec3<T>(m.velocity),     Vec3<T>(m.axis),
+          Vec3<T>(m.center),       static_cast<T>(m.angular_velocity),
+          static_cast<T>(m.start), static_cast<T>(std::min(m.end, 1e30))};
+}
+
+template <typename T>
+SolidTable<T> solid_table(const SimParams::SolidMaterial& m, int first_handle) {
+  return {static_cast<T>(m.density),
+          static_cast<T>(m.bulk),
+          static_cast<T>(m.shear),
+          static_cast<T>(m.critical_stretch),
+          static_cast<T>(m.yield_stretch),
+          static_cast<T>(m.horizon),
+          static_cast<T>(p_wave_speed(m.bulk, m.shear, m.density)),
+          static_cast<T>(m.damping_time),
+          first_handle};
+}
+
+template <typename T>
+PorousTable<T> porous_table(const PorousMaterial& m) {
+  PorousTable<T> t{};
+  t.active = m.active;
+  t.min_stiffness = T(1);
+  if (!m.active) return t;
+  t.porosity0 = static_cast<T>(m.porosity);
+  t.change = static_cast<T>(m.porosity_change);
+  t.compressibility = static_cast<T>(m.pore_compressibility);
+  t.p0 = static_cast<T>(m.pore_pressure);
+  t.min_stiffness = static_cast<T>(m.min_stiffness);
+  t.capillary = static_cast<T>(m.capillary);
+  t.pore_drag = static_cast<T>(m.pore_drag);
+  for (std::size_t k = 0; k < m.permeability.size() && k < kMaxPhases; ++k) {
+    t.permeability[k] = static_cast<T>(m.permeability[k]);
+    t.softening[k] = static_cast<T>(m.softening[k]);
+    t.swelling[k] = static_cast<T>(m.swelling[k]);
+    t.initial_saturation[k] = static_cast<T>(m.initial_saturation[k]);
+  }
+  return t;
+}
+
+}  // namespace pec
