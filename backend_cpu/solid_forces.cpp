@@ -94,8 +94,13 @@ void CpuBackend<Real>::solid_velocity_update(Real h) {
           contact += wall_contact_acceleration(x_[i] - x_[j], v_[i] - v_[j], reach, omega);
       });
     }
-    v_[i] += h * (f / rho + g + contact);
+    acc_[i] = f / rho + g + contact;
   }
+  // Applied after every acceleration is known: the bond damping reads the partners'
+  // velocities, which an in-place update would mix from before and after.
+#pragma omp parallel for schedule(static)
+  for (std::int64_t a = 0; a < ns; ++a)
+    if (handle_[solids_[a]] < 0) v_[solids_[a]] += h * acc_[solids_[a]];
 }
 
 template <typename Real>

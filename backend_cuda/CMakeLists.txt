@@ -5,7 +5,9 @@ if(PEC_HAVE_CUDA)
     neighbor_search.cu
     dfsph.cu
     fluid_forces.cu
-    mixture.cu)
+    mixture.cu
+    solid_forces.cu
+    porous.cu)
   target_compile_options(pec_cuda PRIVATE
     $<$<COMPILE_LANGUAGE:CUDA>:--expt-relaxed-constexpr -diag-suppress=20012 -Xcompiler=-fopenmp>)
   set_target_properties(pec_cuda PROPERTIES CUDA_SEPARABLE_COMPILATION OFF)

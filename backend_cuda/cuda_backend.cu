@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cub/device/device_scan.cuh>
 
 #include "backend_cuda/cuda_backend.cuh"
 #include "backend_cuda/cuda_backend.hpp"
@@ -56,6 +57,22 @@ __global__ void boundary_kinematics_kernel(Particles<Real> p, const RigidMotion<
 }
 
 template <typename Real>
+__global__ void index_of_id_kernel(Particles<Real> p, std::uint32_t* index_of_id,
+                                   std::uint32_t* solid_flag) {
+  const std::int64_t i = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
+  if (i >= p.n) return;
+  index_of_id[p.id[i]] = static_cast<std::uint32_t>(i);
+  solid_flag[i] = p.solid(i) ? 1u : 0u;
+}
+
+template <typename Real>
+__global__ void solid_list_kernel(Particles<Real> p, const std::uint32_t* slot,
+                                  std::uint32_t* solids) {
+  const std::int64_t i = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
+  if (i < p.n && p.solid(i)) solids[slot[i]] = static_cast<std::uint32_t>(i);
+}
+
+template <typename Real>
 __global__ void advect_kernel(Particles<Real> p, Real dt) {
   const std::int64_t i = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
   if (i < p.n && p.fluid(i)) p.x[i] += dt * p.v[i];
@@ -64,6 +81,9 @@ __global__ void advect_kernel(Particles<Real> p, Real dt) {
 struct StateSums {
   double mass, ke, px, py, pz, comp, nf, vmax2, wmax2, emax;
   double pv[kMaxPhases];  // sum V alpha_k per phase (multiphase)
+  // porous: porous particles, absorbed volume, compression inside (holding absorbed fluid)
+  // and outside, fluid particles inside
+  double n_porous, absorbed, comp_in, comp_out, n_in;
 };
 
 struct StateSumsOp {
@@ -78,7 +98,12 @@ struct StateSumsOp {
                 fmax(a.vmax2, b.vmax2),
                 fmax(a.wmax2, b.wmax2),
                 fmax(a.emax, b.emax),
-                {}};
+                {},
+                a.n_porous + b.n_porous,
+                a.absorbed + b.absorbed,
+                a.comp_in + b.comp_in,
+                a.comp_out + b.comp_out,
+                a.n_in + b.n_in};
     for (std::size_t k = 0; k < kMaxPhases; ++k) r.pv[k] = a.pv[k] + b.pv[k];
     return r;
   }
@@ -92,13 +117,22 @@ struct StateSumsGen {
   const Real* phase_rho;
   __device__ StateSums operator()(std::int64_t i) const {
     const Vec3d v(p.v[i]);
-    StateSums s{0, 0, 0, 0, 0, 0, 0, 0, 0, -1e300, {}};
+    StateSums s{0, 0, 0, 0, 0, 0, 0, 0, 0, -1e300, {}, 0, 0, 0, 0, 0};
     if (!p.fluid(i)) {
       s.wmax2 = norm2(v);
+      s.n_porous = p.is_porous(i) ? 1.0 : 0.0;
       return s;
     }
     const double e = static_cast<double>(p.gamma[i]) - 1.0;
     s.comp = fmax(e, 0.0);
+    const double held = p.porous ? 1.0 - double(p.residual[i]) : 0.0;
+    s.absorbed = double(p.volume[i]) * held;
+    if (held > 0) {
+      s.comp_in = s.comp;
+      s.n_in = 1.0;
+    } else {
+      s.comp_out = s.comp;
+    }
     s.nf = 1.0;
     s.emax = e;
     s.vmax2 = norm2(v);
@@ -128,6 +162,7 @@ enum BadField : int {
   kFactor,
   kKappa,
   kKappaV,
+  kSaturation,
   kPhase,
   kSpeed
 };
@@ -145,6 +180,8 @@ const char* bad_field_name(int code) {
       return "kappa";
     case kKappaV:
       return "kappa_v";
+    case kSaturation:
+      return "saturation";
     case kPhase:
       return "phase fraction or velocity";
     case kSpeed:
@@ -164,6 +201,11 @@ struct BadFieldGen {
         return false;
     return true;
   }
+  __device__ bool saturation_finite(std::int64_t i) const {
+    for (int k = 0; k < p.phases; ++k)
+      if (!isfinite(p.sat[i * p.phases + k])) return false;
+    return true;
+  }
   __device__ std::int64_t operator()(std::int64_t i) const {
     int code = kNone;
     if (!is_finite(p.x[i]))
@@ -179,6 +221,8 @@ struct BadFieldGen {
         code = kKappa;
       else if (!isfinite(p.kappa_v[i]))
         code = kKappaV;
+      else if (p.porous && !saturation_finite(i))
+        code = kSaturation;
       else if (p.phases > 1 && !phases_finite(i))
         code = kPhase;
       else if (norm2(p.v[i]) > vmax2)
@@ -219,17 +263,24 @@ Particles<Real> CudaBackend<Real>::particles() {
           mu_.data(),
           frac_.data(),
           phase_v_.data(),
+          dilation_.data(),
+          damage_.data(),
+          handle_.data(),
+          sat_.data(),
+          porosity_.data(),
+          pore_p_.data(),
+          soft_.data(),
+          swell_.data(),
+          residual_.data(),
+          support_count_.data(),
           phases_,
+          porous_,
           n_};
 }
 
 template <typename Real>
 void CudaBackend<Real>::upload(const ParticleState& s, const SimParams& p, double time) {
   pass_ = "upload";
-  if (s.count(Kind::Solid) > 0)
-    throw std::invalid_argument(
-        "--backend cuda: the CUDA backend has no solid (peridynamic) passes yet; run scenes "
-        "with solids on --backend cpu");
   params_ = p;
   phases_ = p.phases.empty() ? 1 : static_cast<int>(p.phases.size());
   if (s.n_phases != phases_)
@@ -260,12 +311,9 @@ void CudaBackend<Real>::upload(const ParticleState& s, const SimParams& p, doubl
   any_moving_ = false;
   for (const auto& b : p.boundaries) {
     wmu.push_back(static_cast<Real>(b.viscosity));
-    const Motion& m = b.motion;
-    motions.push_back({V3(m.velocity), V3(m.axis), V3(m.center),
-                       static_cast<Real>(m.angular_velocity), static_cast<Real>(m.start),
-                       static_cast<Real>(std::min(m.end, 1e30))});
-    moving.push_back(m.active ? 1 : 0);
-    any_moving_ = any_moving_ || m.active;
+    motions.push_back(rigid_motion<Real>(b.motion));
+    moving.push_back(b.motion.active ? 1 : 0);
+    any_moving_ = any_moving_ || b.motion.active;
   }
   // Empty tables still get one element, so every pointer a kernel sees is valid.
   if (rho0.empty()) rho0 = mu = {Real(0)};
@@ -287,6 +335,22 @@ void CudaBackend<Real>::upload(const ParticleState& s, const SimParams& p, doubl
   wall_mu_.upload(wmu, pass_, "wall viscosities");
   motions_.upload(motions, pass_, "boundary motions");
   moving_.upload(moving, pass_, "boundary motion flags");
+  std::vector<SolidTable<Real>> solids;
+  std::vector<PorousTable<Real>> porous;
+  std::vector<RigidMotion<Real>> handles;
+  for (const auto& m : p.solids) {
+    solids.push_back(solid_table<Real>(m, static_cast<int>(handles.size())));
+    porous.push_back(porous_table<Real>(m.porous));
+    for (const Motion& h : m.handles) handles.push_back(rigid_motion<Real>(h));
+  }
+  if (solids.empty()) {
+    solids.resize(1);
+    porous.resize(1);
+  }
+  if (handles.empty()) handles.resize(1);
+  solid_table_.upload(solids, pass_, "solid materials");
+  porous_table_.upload(porous, pass_, "porous materials");
+  handle_motions_.upload(handles, pass_, "handle motions");
 
   upload_particles(s);
   cell_start_.resize(static_cast<std::size_t>(grid_.cell_count()), pass_, "grid cell starts");
@@ -341,8 +405,48 @@ void CudaBackend<Real>::upload_particles(const ParticleState& s) {
   mu_.upload(mu, pass_, "viscosities");
   frac_.upload(frac, pass_, "phase fractions");
   phase_v_.upload(converted_vec<Real>(s.phase_velocity), pass_, "phase velocities");
+  dilation_.upload(converted<Real>(s.dilation), pass_, "dilation");
+  damage_.upload(converted<Real>(s.damage), pass_, "damage");
+  handle_.upload(s.handle, pass_, "handle");
+  upload_bonds(s.bonds);
+  // Porous: the residual volume of each fluid particle from its saturation (as the CPU
+  // reference's set_residual); softening and swelling follow below from the pores' content.
+  porous_ = s.porous;
+  const std::vector<Real> sat = converted<Real>(s.saturation);
+  std::vector<Real> residual(porous_ ? n : 0, Real(1));
+  for (std::size_t i = 0; i < residual.size(); ++i) {
+    if (s.kind[i] != static_cast<std::uint8_t>(Kind::Fluid)) continue;
+    Real absorbed = 0;
+    for (int k = 0; k < phases_; ++k) absorbed += sat[i * phases_ + k];
+    residual[i] = Real(1) - absorbed;
+  }
+  sat_.upload(sat, pass_, "saturation");
+  porosity_.upload(converted<Real>(s.porosity), pass_, "porosity");
+  pore_p_.upload(converted<Real>(s.pore_pressure), pass_, "pore pressure");
+  residual_.upload(residual, pass_, "residual volume");
+  soft_.upload(std::vector<Real>(porous_ ? n : 0, Real(1)), pass_, "softening");
+  swell_.upload(std::vector<Real>(porous_ ? n : 0, Real(0)), pass_, "swelling");
+  support_count_.upload(std::vector<Real>(porous_ ? n : 0, Real(0)), pass_, "support count");
   n_fluid_ = s.count(Kind::Fluid);
+  n_solid_ = static_cast<std::int64_t>(s.count(Kind::Solid));
+  max_id_ = 0;
+  for (const std::int64_t id : s.id) max_id_ = std::max(max_id_, id);
   resize_scratch();
+  index_solids();
+  set_pec_material(false);
+}
+
+template <typename Real>
+void CudaBackend<Real>::upload_bonds(const Bonds& b) {
+  host_bonds_ = b;
+  bond_offset_.upload(b.offset, pass_, "bond offsets");
+  bond_partner_.upload(b.partner, pass_, "bond partners");
+  bond_reverse_.upload(b.reverse, pass_, "reverse bonds");
+  bond_rest_.upload(converted<Real>(b.rest_length), pass_, "bond rest lengths");
+  bond_broken_.upload(b.broken, pass_, "broken bonds");
+  bond_plastic_.upload(converted<Real>(b.plastic), pass_, "plastic extensions");
+  weighted_volume_.upload(converted<Real>(b.weighted_volume), pass_, "weighted volumes");
+  shear_factor_.upload(converted<Real>(b.shear_factor), pass_, "shear factors");
 }
 
 template <typename Real>
@@ -404,6 +508,14 @@ void CudaBackend<Real>::add_particles(const ParticleState& extra) {
   copy(s.kappa_v, extra.kappa_v, 1);
   copy(s.pressure, extra.pressure, 1);
   copy(s.neighbor_count, extra.neighbor_count, 1);
+  copy(s.dilation, extra.dilation, 1);
+  copy(s.damage, extra.damage, 1);
+  copy(s.handle, extra.handle, 1);
+  if (s.porous && extra.porous) {
+    copy(s.saturation, extra.saturation, static_cast<std::size_t>(phases_));
+    copy(s.porosity, extra.porosity, 1);
+    copy(s.pore_pressure, extra.pore_pressure, 1);
+  }
   if (s.multiphase()) {
     copy(s.fraction, extra.fraction, static_cast<std::size_t>(phases_));
     copy(s.phase_velocity, extra.phase_velocity, static_cast<std::size_t>(phases_));
@@ -439,6 +551,40 @@ void CudaBackend<Real>::download(ParticleState& s) {
   s.n_phases = phases_;
   download_as(frac_, s.fraction, "phase fractions");
   download_vec_as(phase_v_, s.phase_velocity, "phase velocities");
+  download_as(dilation_, s.dilation, "dilation");
+  download_as(damage_, s.damage, "damage");
+  handle_.download(s.handle, "download", "handle");
+  s.bonds = host_bonds_;
+  bond_broken_.download(s.bonds.broken, "download", "broken bonds");
+  download_as(bond_plastic_, s.bonds.plastic, "plastic extensions");
+  s.porous = porous_;
+  download_as(sat_, s.saturation, "saturation");
+  download_as(porosity_, s.porosity, "porosity");
+  download_as(pore_p_, s.pore_pressure, "pore pressure");
+}
+
+// index_of_id for the bonds, and the solid positions in ascending order (a scan of the solid
+// flags gives each its slot), so solid kernels run over the solids alone.
+template <typename Real>
+void CudaBackend<Real>::index_solids() {
+  if (n_solid_ == 0) return;
+  index_of_id_.resize(static_cast<std::size_t>(max_id_ + 1), pass_, "index of id");
+  const std::size_t n = static_cast<std::size_t>(n_);
+  solid_flag_.resize(n, pass_, "solid flags");
+  solid_slot_.resize(n, pass_, "solid slots");
+  solids_.resize(static_cast<std::size_t>(n_solid_), pass_, "solid list");
+  index_of_id_kernel<<<blocks_for(n_, 256), 256>>>(particles(), index_of_id_.data(),
+                                                   solid_flag_.data());
+  check_launch(pass_, "index_of_id_kernel");
+  std::size_t bytes = 0;
+  check(cub::DeviceScan::ExclusiveSum(nullptr, bytes, solid_flag_.data(), solid_slot_.data(), n_),
+        pass_, "solid scan (size query)");
+  temp_.resize(bytes, pass_, "scan temporary storage");
+  check(cub::DeviceScan::ExclusiveSum(temp_.data(), bytes, solid_flag_.data(), solid_slot_.data(),
+                                      n_),
+        pass_, "solid scan");
+  solid_list_kernel<<<blocks_for(n_, 256), 256>>>(particles(), solid_slot_.data(), solids_.data());
+  check_launch(pass_, "solid_list_kernel");
 }
 
 template <typename Real>
@@ -468,7 +614,7 @@ void CudaBackend<Real>::integrate(double dt, double t_new) {
 template <typename Real>
 Reductions CudaBackend<Real>::reduce() {
   pass_ = "reduce";
-  const StateSums zero{0, 0, 0, 0, 0, 0, 0, 0, 0, -1e300, {}};
+  const StateSums zero{0, 0, 0, 0, 0, 0, 0, 0, 0, -1e300, {}, 0, 0, 0, 0, 0};
   const StateSums s = device_reduce(n_, StateSumsGen<Real>{particles(), phase_rho_.data()},
                                     StateSumsOp{}, zero, reduce_scratch_, pass_);
   Reductions r;
@@ -480,7 +626,10 @@ Reductions CudaBackend<Real>::reduce() {
   r.max_wall_speed = std::sqrt(s.wmax2);
   r.max_density_error = r.n_fluid ? s.emax : 0.0;
   r.avg_compression = r.n_fluid ? s.comp / s.nf : 0.0;
-  r.avg_compression_outside = r.avg_compression;  // no porous body on CUDA yet
+  r.n_porous = static_cast<std::size_t>(s.n_porous);
+  r.absorbed_volume = s.absorbed;
+  r.avg_compression_inside = s.n_in > 0 ? s.comp_in / s.n_in : 0.0;
+  r.avg_compression_outside = s.nf > s.n_in ? s.comp_out / (s.nf - s.n_in) : 0.0;
   if (phases_ > 1) r.phase_volume.assign(s.pv, s.pv + phases_);
   return r;
 }

@@ -11,6 +11,7 @@
 #include "backend_cuda/device_array.cuh"
 #include "core/backend.hpp"
 #include "core/grid_index.hpp"
+#include "core/physics/material_tables.hpp"
 #include "core/physics/motion.hpp"
 
 namespace pec::cuda {
@@ -41,15 +42,53 @@ struct Particles {
   Real* mu;
   Real* frac;
   V3* phase_v;
+  // peridynamic solid
+  Real* dilation;
+  Real* damage;
+  std::int32_t* handle;
+  // porous scenes (null otherwise): saturation (phases per particle), porosity and pore
+  // pressure; softening and swelling of porous particles; for fluid the residual volume
+  // V_R / V^0 (Eq. 18) and the neighbour count that holds it up
+  Real* sat;
+  Real* porosity;
+  Real* pore_p;
+  Real* soft;
+  Real* swell;
+  Real* residual;
+  Real* support_count;
   int phases;
+  bool porous;
   std::int64_t n;
 
   __device__ bool fluid(std::int64_t i) const {
     return kind[i] == static_cast<std::uint8_t>(Kind::Fluid);
   }
+  __device__ bool solid(std::int64_t i) const {
+    return kind[i] == static_cast<std::uint8_t>(Kind::Solid);
+  }
+  __device__ bool is_porous(std::int64_t i) const { return porous && porosity[i] > Real(0); }
+  // The share of j's volume that fluid particle f's pressure terms count (Eq. 17-18), as
+  // CpuBackend::pair_share.
+  __device__ Real pair_share(std::int64_t f, std::int64_t j) const {
+    return is_porous(j) ? matrix_weight(residual[f], porosity[j]) : Real(1);
+  }
 };
 
-// CSR neighbour lists (fluid particles only) and the per-material tables.
+// Peridynamic bonds by particle id (core/state.hpp) and where each id sits now.
+template <typename Real>
+struct BondsView {
+  const std::uint64_t* offset;
+  const std::int64_t* partner;
+  const std::uint64_t* reverse;
+  const Real* rest;
+  std::uint8_t* broken;
+  Real* plastic;
+  const Real* weighted_volume;
+  const Real* shear_factor;
+  const std::uint32_t* index_of_id;
+};
+
+// CSR neighbour lists (fluid and solid particles) and the per-material tables.
 template <typename Real>
 struct Neighbors {
   const std::uint64_t* offset;
@@ -63,6 +102,9 @@ struct Materials {
   const Real* wall_mu;
   const Real* phase_rho;  // multiphase: rho_k, mu_k
   const Real* phase_mu;
+  const SolidTable<Real>* solid;
+  const PorousTable<Real>* porous;
+  const RigidMotion<Real>* handle_motion;
 };
 
 template <typename Real>
@@ -87,6 +129,12 @@ class CudaBackend final : public Backend {
   SolveInfo density_solve(double dt) override;
   void integrate(double dt, double t_new) override;
 
+  void solid_forces(double t, double dt) override;
+  void pore_pressure() override;
+  void darcy_flux() override;
+  void update_saturation(double dt) override;
+  void darcy_momentum(double dt) override;
+  void pec_material() override;
   void split_pressure_to_phases() override;
   void phase_transport(double dt) override;
   void add_particles(const ParticleState& extra) override;
@@ -98,12 +146,27 @@ class CudaBackend final : public Backend {
   Particles<Real> particles();
   Neighbors<Real> neighbors() const { return {nb_offset_.data(), nb_index_.data()}; }
   Materials<Real> materials() const {
-    return {fluid_rho0_.data(), fluid_mu_.data(), wall_mu_.data(), phase_rho_.data(),
-            phase_mu_.data()};
+    return {fluid_rho0_.data(), fluid_mu_.data(),    wall_mu_.data(),      phase_rho_.data(),
+            phase_mu_.data(),   solid_table_.data(), porous_table_.data(), handle_motions_.data()};
   }
+  BondsView<Real> bonds() {
+    return {bond_offset_.data(),     bond_partner_.data(), bond_reverse_.data(),
+            bond_rest_.data(),       bond_broken_.data(),  bond_plastic_.data(),
+            weighted_volume_.data(), shear_factor_.data(), index_of_id_.data()};
+  }
+  bool porous() const { return porous_; }
+  // Where each id sits and the positions of the solid particles, after every reorder.
+  void index_solids();
+  // The solid substeps (backend_cuda/solid_forces.cu).
+  void solid_pressure_impulse(Real dt);
+  void solid_dilation();
+  // Softening and swelling (Eq. 13, 14) of every porous particle, with `with_porosity` its
+  // porosity too (Eq. 16).
+  void set_pec_material(bool with_porosity);
   void reorder_by_cell();
   // Uploads every per-particle field of s (upload and add_particles).
   void upload_particles(const ParticleState& s);
+  void upload_bonds(const Bonds& b);
   void sync_phase_velocities();  // backend_cuda/mixture.cu
   void resize_scratch();
   void set_boundary_kinematics(Real t);
@@ -137,6 +200,24 @@ class CudaBackend final : public Backend {
   DeviceArray<std::int64_t> id_;
   DeviceArray<Real> rho_, rho_solve_, mu_, frac_, spare_frac_;
   DeviceArray<V3> phase_v_, spare_phase_v_;
+  // peridynamic solid: per particle, then the bonds by id (only broken and plastic change)
+  DeviceArray<Real> dilation_, damage_;
+  DeviceArray<std::int32_t> handle_;
+  Bonds host_bonds_;  // the bonds' constant part, for download
+  DeviceArray<std::uint64_t> bond_offset_, bond_reverse_;
+  DeviceArray<std::int64_t> bond_partner_;
+  DeviceArray<Real> bond_rest_, bond_plastic_, weighted_volume_, shear_factor_;
+  DeviceArray<std::uint8_t> bond_broken_;
+  DeviceArray<std::uint32_t> index_of_id_, solids_, solid_flag_, solid_slot_;
+  std::int64_t n_solid_ = 0, max_id_ = 0;
+  DeviceArray<SolidTable<Real>> solid_table_;
+  DeviceArray<PorousTable<Real>> porous_table_;
+  DeviceArray<RigidMotion<Real>> handle_motions_;
+  // porous (backend_cuda/porous.cu)
+  bool porous_ = false;
+  DeviceArray<Real> sat_, spare_sat_, porosity_, pore_p_, soft_, swell_, residual_, support_count_;
+  DeviceArray<Real> absorption_rate_;
+  DeviceArray<PoreCoupling<Real>> pore_coupling_;
   // mixture transport scratch (backend_cuda/mixture.cu)
   DeviceArray<Real> frac_out_, frac_in_;
   DeviceArray<V3> phase_inflow_;

@@ -7,6 +7,7 @@
 #include "backend_cuda/reduce.cuh"
 #include "core/kernels.hpp"
 #include "core/physics/dfsph.hpp"
+#include "core/physics/porous.hpp"
 
 namespace pec::cuda {
 
@@ -21,18 +22,22 @@ __global__ void density_kernel(Particles<Real> p, Neighbors<Real> nb, Materials<
   const Real vi = p.volume[i];
   Real gamma = vi * k.W(Real(0));
   Vec3<Real> sum_grad;
-  Real sum2 = 0;
+  Real sum2 = 0, count = 0;
+  // Eq. (17)-(18): a porous neighbour counts by the share of it that excludes i.
   for (std::uint64_t a = nb.offset[i]; a < nb.offset[i + 1]; ++a) {
     const std::uint32_t j = nb.index[a];
     const Vec3<Real> r = xi - p.x[j];
-    const Real vj = p.volume[j];
+    const Real wj = p.pair_share(i, j);
+    const Real vj = wj * p.volume[j];
+    count += wj;
     gamma += vj * k.W(norm(r));
     const Vec3<Real> gw = k.gradW(r);
     sum_grad += vj * gw;
-    if (p.fluid(j)) sum2 += vi * vj / p.rho_solve[j] * norm2(gw);
+    if (p.fluid(j)) sum2 += vi * p.volume[j] / p.rho_solve[j] * norm2(gw);
   }
   p.gamma[i] = gamma;
   p.alpha[i] = dfsph_factor(sum_grad, sum2, p.rho_solve[i]);
+  if (p.porous) p.support_count[i] = count;
 }
 
 // Residual of the density (density = true) or divergence solve into dgamma, and the Jacobi
@@ -54,7 +59,7 @@ __global__ void residual_kernel(Particles<Real> p, Neighbors<Real> nb, Real h, R
   Real rate = 0;
   for (std::uint64_t a = nb.offset[i]; a < nb.offset[i + 1]; ++a) {
     const std::uint32_t j = nb.index[a];
-    rate += p.volume[j] * dot(vi - p.v[j], k.gradW(xi - p.x[j]));
+    rate += (p.pair_share(i, j) * p.volume[j]) * dot(vi - p.v[j], k.gradW(xi - p.x[j]));
   }
   if (density) {
     const Real e = p.gamma[i] + dt * rate - Real(1);
@@ -63,8 +68,10 @@ __global__ void residual_kernel(Particles<Real> p, Neighbors<Real> nb, Real h, R
     dgamma[i] = density_residual(e, total[i], projected);
   } else {  // a free-surface particle's expansion is physical: its divergence is not corrected
     // (x < 0 ? 0 : x) is std::max(x, 0) of the reference, NaN passing through alike.
+    // Absorbed fluid is held up by its fluid neighbours only (Eq. 17).
+    const Real count = p.porous ? p.support_count[i] : static_cast<Real>(p.neighbor_count[i]);
     const Real e =
-        p.neighbor_count[i] < free_surface_threshold ? Real(0) : (rate < Real(0) ? Real(0) : rate);
+        count < Real(free_surface_threshold) ? Real(0) : (rate < Real(0) ? Real(0) : rate);
     dgamma[i] = e;
     dkappa[i] = divergence_kappa(e, p.alpha[i], dt);
   }
@@ -82,10 +89,13 @@ __global__ void pressure_velocity_kernel(Particles<Real> p, Neighbors<Real> nb, 
   const CubicSpline<Real> k(h);
   const Vec3<Real> xi = p.x[i];
   const Real ki = kap[i];
+  const Real ri = p.porous ? p.residual[i] : Real(1);
   Vec3<Real> acc;
   for (std::uint64_t a = nb.offset[i]; a < nb.offset[i + 1]; ++a) {
     const std::uint32_t j = nb.index[a];
-    const Real kj = p.fluid(j) ? ki + kap[j] : ki;
+    const Real kj = p.fluid(j)       ? ki + kap[j]
+                    : p.is_porous(j) ? matrix_weight(ri, p.porosity[j]) * ki
+                                     : ki;
     acc -= (p.volume[j] * kj) * k.gradW(xi - p.x[j]);
   }
   p.v[i] += (dt / p.rho_solve[i]) * acc;

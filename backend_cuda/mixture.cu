@@ -79,8 +79,10 @@ struct NewFlagGen {
   __device__ std::int64_t operator()(std::int64_t i) const {
     if (!p.fluid(i) || flag[i]) return 0;
     const std::int64_t i0 = i * p.phases;
-    if (!transport_flagged(p.frac + i0, out + i0, in + i0, static_cast<const Real*>(nullptr),
-                           p.phases, max_change))
+    // Absorbed fluid sits in the pores: only the residual R = alpha - S drifts.
+    if (!transport_flagged(p.frac + i0, out + i0, in + i0,
+                           p.porous ? static_cast<const Real*>(p.sat + i0) : nullptr, p.phases,
+                           max_change))
       return 0;
     flag[i] = 1;
     return 1;

@@ -1,7 +1,8 @@
 // Neighbour search on the device: cell keys (cell, id) sorted by a radix sort, every particle
-// array gathered into that order, cell ranges marked, then CSR neighbour lists for fluid
-// particles (count, exclusive scan, fill). Sorting at every build keeps neighbours close in
-// memory; sorting on (cell, id) makes the order a function of the positions alone.
+// array gathered into that order, cell ranges marked, then CSR neighbour lists for fluid and
+// solid particles (count, exclusive scan, fill), as the CPU reference. Sorting at every build keeps
+// neighbours close in memory; sorting on (cell, id) makes the order a function of the positions
+// alone.
 
 #include <cub/device/device_radix_sort.cuh>
 #include <cub/device/device_scan.cuh>
@@ -43,7 +44,7 @@ __global__ void neighbor_count_kernel(Particles<Real> p, GridIndex g, const std:
                                       const std::uint32_t* end, Real h2, std::uint64_t* count) {
   const std::int64_t i = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
   if (i > p.n) return;
-  if (i == p.n || !p.fluid(i)) {
+  if (i == p.n || !(p.fluid(i) || p.solid(i))) {
     count[i] = 0;  // count[n] = 0 makes the exclusive scan's last entry the total
     return;
   }
@@ -61,7 +62,7 @@ __global__ void neighbor_fill_kernel(Particles<Real> p, GridIndex g, const std::
                                      std::uint32_t* index) {
   const std::int64_t i = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
   if (i >= p.n) return;
-  if (!p.fluid(i)) {
+  if (!(p.fluid(i) || p.solid(i))) {
     p.neighbor_count[i] = 0;
     return;
   }
@@ -140,11 +141,21 @@ void CudaBackend<Real>::reorder_by_cell() {
   permute(mu_, spare_real_, order_, n_, pass_);
   permute_blocks(frac_, spare_frac_, order_, n_, phases_, pass_);
   permute_blocks(phase_v_, spare_phase_v_, order_, n_, phases_, pass_);
+  permute(dilation_, spare_real_, order_, n_, pass_);
+  permute(damage_, spare_real_, order_, n_, pass_);
+  permute(handle_, spare_i32_, order_, n_, pass_);
+  if (porous_) {
+    permute_blocks(sat_, spare_sat_, order_, n_, phases_, pass_);
+    for (DeviceArray<Real>* a :
+         {&porosity_, &pore_p_, &soft_, &swell_, &residual_, &support_count_})
+      permute(*a, spare_real_, order_, n_, pass_);
+  }
   check(cudaMemset(cell_start_.data(), 0xff, cell_start_.size() * sizeof(std::uint32_t)), pass_,
         "cell start reset");
   cell_range_kernel<<<blocks_for(n_, 256), 256>>>(keys_sorted_.data(), id_bits_, n_,
                                                   cell_start_.data(), cell_end_.data());
   check_launch(pass_, "cell_range_kernel");
+  index_solids();
 }
 
 template <typename Real>

@@ -93,6 +93,46 @@ TEST(CrossCompare, MixtureCpuAgainstItselfWithAnotherParticleOrder) {
   EXPECT_LE(r.growth.back().v_rel_l2, 1e-12);
 }
 
+TEST(CrossCompare, PorousCpuAgainstItselfWithAnotherParticleOrder) {
+  for (const bool mixture : {false, true}) {
+    const auto c = pec::validation::random_porous_state(3, mixture);
+    const CrossResult r = cpu_against_itself(c);
+    bool saw[5] = {false, false, false, false, false};
+    for (const FieldDiff& d : r.passes) {
+      saw[0] = saw[0] || d.pass == "solid_forces";
+      saw[1] = saw[1] || d.pass == "darcy_momentum";
+      saw[2] = saw[2] || d.field == "saturation";
+      saw[3] = saw[3] || d.field == "pore_pressure";
+      saw[4] = saw[4] || d.field == "damage";
+    }
+    for (const bool b : saw) EXPECT_TRUE(b) << c.name;
+    expect_within(r.passes, 1e-12, "cpu/cpu " + c.name);
+    EXPECT_LE(r.growth.back().v_rel_l2, 1e-12) << c.name;
+  }
+}
+
+TEST(CrossCompare, PorousStateHasItsEdgeCases) {
+  const auto c = pec::validation::random_porous_state(1, true);
+  const pec::ParticleState& s = c.state;
+  std::size_t broken = 0, dry = 0, full = 0, soaked_near = 0, handled = 0;
+  for (std::size_t e = 0; e < s.bonds.size(); ++e) broken += s.bonds.broken[e];
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    handled += s.handle[i] >= 0;
+    if (s.kind[i] != static_cast<std::uint8_t>(pec::Kind::Fluid)) continue;
+    const double held = s.saturation[2 * i] + s.saturation[2 * i + 1];
+    dry += held == 0.0;
+    full += held == 1.0;
+    soaked_near += s.x[i].x > 0.18 && held > 0.0;  // within reach of the porous block
+  }
+  EXPECT_GT(broken, 0u);
+  EXPECT_GT(dry, 0u);
+  EXPECT_GT(full, 0u);
+  EXPECT_GT(soaked_near, 0u);
+  EXPECT_GT(handled, 0u);
+  EXPECT_EQ(c.scene.solids.size(), 2u);
+  EXPECT_TRUE(c.scene.solids[0].porous.active);
+}
+
 TEST(CrossCompare, RandomStateHasItsEdgeCases) {
   const auto c = pec::validation::random_cross_state(1);
   const pec::Vec3d hi = c.scene.domain_max;
@@ -109,9 +149,10 @@ class CudaCross : public ::testing::TestWithParam<Precision> {};
 TEST_P(CudaCross, EveryPassMatchesTheCpuOnThePlantedRandomState) {
   if (!have_gpu()) GTEST_SKIP() << pec::cuda::device_summary();
   const Precision p = GetParam();
-  for (const int variant : {0, 1, 2}) {
-    auto c = variant == 2 ? pec::validation::random_mixture_state(1)
-                          : pec::validation::random_cross_state(1, variant == 1);
+  for (const int variant : {0, 1, 2, 3, 4}) {
+    auto c = variant == 2   ? pec::validation::random_mixture_state(1)
+             : variant >= 3 ? pec::validation::random_porous_state(1, variant == 4)
+                            : pec::validation::random_cross_state(1, variant == 1);
     auto ref = pec::make_backend("cpu", p);
     auto test = pec::make_backend("cuda", p);
     CrossOptions o;

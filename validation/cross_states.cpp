@@ -127,14 +127,121 @@ CrossState random_mixture_state(unsigned seed) {
   return c;
 }
 
+CrossState random_porous_state(unsigned seed, bool mixture) {
+  CrossState c;
+  c.name = mixture ? "random_porous_mixture" : "random_porous";
+  const double dx = 0.02;
+  nlohmann::json perm = mixture ? nlohmann::json{{"water", 1e-8}} : nlohmann::json(1e-8);
+  nlohmann::json j = {
+      {"name", c.name},
+      {"spacing", dx},
+      {"domain", {{"min", {-0.06, -0.06, -0.06}}, {"max", {0.46, 0.5, 0.3}}}},
+      {"time", {{"end", 1.0}, {"frame_dt", 0.1}, {"dt_max", 0.001}}},
+      {"fluids",
+       {{{"name", "pool"},
+         {"density", 1000.0},
+         {"viscosity", 1e-3},
+         {"shape", {{"type", "box"}, {"min", {0, 0, 0}}, {"max", {0.2, 0.12, 0.2}}}}}}},
+      {"boundaries",
+       {{{"name", "tank"},
+         {"layers", 2},
+         {"viscosity", 0.01},
+         {"shape", {{"type", "box_container"}, {"min", {0, 0, 0}}, {"max", {0.4, 0.4, 0.24}}}}}}},
+      {"solids",
+       {{{"name", "sponge"},
+         {"density", 600.0},
+         {"young", 2e5},
+         {"poisson", 0.3},
+         {"damping", 0.1},
+         {"critical_stretch", 0.05},
+         {"shape", {{"type", "box"}, {"min", {0.22, 0, 0.02}}, {"max", {0.36, 0.12, 0.16}}}},
+         {"porous",
+          {{"porosity", 0.5},
+           {"permeability", perm},
+           {"softening", 0.5},
+           {"swelling", 0.1},
+           {"initial_saturation", 0.05},
+           {"porosity_change", 1e-4},
+           {"pore_compressibility", 1e4},
+           {"capillary", 0.5}}}},
+        {{"name", "bar"},
+         {"density", 1200.0},
+         {"young", 1e6},
+         {"critical_stretch", 0.03},
+         {"yield_stretch", 0.01},
+         {"shape", {{"type", "box"}, {"min", {0.04, 0.16, 0.04}}, {"max", {0.16, 0.22, 0.12}}}},
+         {"handles",
+          {{{"region", {{"type", "box"}, {"min", {0.03, 0.15, 0.03}}, {"max", {0.07, 0.23, 0.13}}}},
+            {"motion", {{"velocity", {0, 0.2, 0}}, {"angular_velocity", 1.0}}}}}}}}},
+  };
+  if (mixture) {
+    j["phases"] = {{{"name", "water"}, {"density", 1000.0}, {"viscosity", 1e-3}},
+                   {{"name", "oil"}, {"density", 800.0}, {"viscosity", 0.05}}};
+    j["mixture"] = {{"drift", 0.8}, {"relaxation_time", 0.05}};
+    for (auto& f : j["fluids"]) {
+      f.erase("density");
+      f.erase("viscosity");
+      f["fractions"] = {{"water", 0.7}, {"oil", 0.3}};
+    }
+  }
+  c.scene = load_scene(j, "validation:" + c.name);
+  c.state = build_particles(c.scene);
+  ParticleState& s = c.state;
+  const int K = s.n_phases;
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-1.0, 1.0), a(0.0, 1.0);
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    if (s.kind[i] == static_cast<std::uint8_t>(Kind::Boundary)) continue;
+    if (s.kind[i] == static_cast<std::uint8_t>(Kind::Solid)) {
+      // Small enough that no bond starts near its critical stretch (a rounding-level
+      // difference must not decide a fracture); the planted breaks are below.
+      s.x[i] += Vec3d(u(rng), u(rng), u(rng)) * (0.003 * dx);
+      s.v[i] = Vec3d(u(rng), u(rng), u(rng)) * 0.05;
+      if (s.porosity[i] > 0) {
+        double left = 1.0;
+        for (int k = 0; k < K; ++k) left -= (s.saturation[i * K + k] = a(rng) * left);
+        s.porosity[i] = 0.4 + 0.2 * a(rng);
+        s.pore_pressure[i] = 1500.0 * a(rng);
+      }
+      continue;
+    }
+    s.x[i] += Vec3d(u(rng), u(rng), u(rng)) * (0.2 * dx);
+    // Fractions: random (a mixture), then the absorbed share of each phase: dry, full, or
+    // in between, by thirds.
+    double sum = 0, w[2] = {1.0, 0.0};
+    if (mixture) {
+      for (int k = 0; k < K; ++k) sum += (w[k] = 0.1 + a(rng));
+      s.mass[i] = 0;
+      s.v[i] = Vec3d();
+    }
+    for (int k = 0; k < K; ++k) {
+      const double alpha = mixture ? w[k] / sum : 1.0;
+      if (mixture) {
+        s.fraction[i * K + k] = alpha;
+        s.phase_velocity[i * K + k] = Vec3d(u(rng), u(rng), u(rng)) * 0.1;
+        s.v[i] += alpha * s.phase_velocity[i * K + k];
+        s.mass[i] += alpha * c.scene.phases[k].density * s.rest_volume[i];
+      }
+      const double share = i % 3 == 0 ? 0.0 : i % 3 == 1 ? 1.0 : 0.5 * a(rng);
+      s.saturation[i * K + k] = share * alpha;
+    }
+    if (!mixture) s.v[i] = Vec3d(u(rng), u(rng), u(rng)) * 0.1;
+  }
+  // Broken bonds (both directions) and plastic extensions.
+  Bonds& b = s.bonds;
+  for (std::size_t e = 0; e < b.size(); ++e) {
+    if (e % 11 == 0) b.broken[e] = b.broken[b.reverse[e]] = 1;
+    b.plastic[e] = 1e-4 * dx * u(rng);
+  }
+  return c;
+}
+
 std::vector<CrossState> builtin_cross_states() {
   std::vector<CrossState> out;
   for (const std::string& name : builtin_scene_names()) {
     CrossState c;
     c.name = name;
     c.scene = load_scene(nlohmann::json::parse(*builtin_scene_text(name)), "builtin:" + name);
-    // Until the CUDA backend has the solid and porous passes (issue 6).
-    if (!c.scene.solids.empty()) continue;
     c.state = build_particles(c.scene);
     out.push_back(std::move(c));
   }

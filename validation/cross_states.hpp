@@ -26,6 +26,12 @@ CrossState random_cross_state(unsigned seed, bool projected = false);
 // random fractions (some phases absent) and phase velocities, and a few particles whose
 // drift must be flagged, so every branch of the mixture passes is compared.
 CrossState random_mixture_state(unsigned seed);
+// Solids next to fluid: a porous, softening, swelling, breakable block (permeable to water
+// only in the mixture variant) beside a pool holding absorbed fluid, and a plastic, breakable bar
+// held by a moving handle, in a tank. Planted: jittered solids (stretched bonds), broken bonds and
+// plastic extensions, fluid particles dry, saturated and in between, random pore contents,
+// porosities and pore pressures. `mixture`: two phases (water, oil), else one (water).
+CrossState random_porous_state(unsigned seed, bool mixture);
 
 // Every built-in scene at its own resolution, as `pec run` starts it.
 std::vector<CrossState> builtin_cross_states();
