@@ -85,6 +85,20 @@ std::vector<FieldDiff> compare_states(const std::string& pass, const ParticleSta
   const auto fr = ref.fields(), ft = test.fields();
   for (std::size_t k = 0; k < fr.size(); ++k)
     if (fr[k].name != "id") out.push_back(diff_field(pass, fr[k], ft[k], map));
+  // Bonds are indexed by particle id, so the same bond sits at the same index on both sides.
+  if (ref.bonds.size() > 0) {
+    if (test.bonds.size() != ref.bonds.size())
+      throw std::runtime_error("cross comparison after '" + pass + "': " +
+                               std::to_string(ref.bonds.size()) + " bonds against " +
+                               std::to_string(test.bonds.size()));
+    std::vector<std::size_t> same(ref.bonds.size());
+    for (std::size_t e = 0; e < same.size(); ++e) same[e] = e;
+    using T = FieldView::Type;
+    out.push_back(diff_field(pass, {"bond_broken", T::UInt8, 1, ref.bonds.broken.data()},
+                             {"bond_broken", T::UInt8, 1, test.bonds.broken.data()}, same));
+    out.push_back(diff_field(pass, {"bond_plastic", T::Float64, 1, ref.bonds.plastic.data()},
+                             {"bond_plastic", T::Float64, 1, test.bonds.plastic.data()}, same));
+  }
   return out;
 }
 

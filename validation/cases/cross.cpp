@@ -24,6 +24,8 @@ CaseResult run_cross(const CaseOptions& opt) {
   states.push_back(random_cross_state(1));
   states.push_back(random_cross_state(1, true));
   states.push_back(random_mixture_state(1));
+  states.push_back(random_porous_state(1, false));
+  states.push_back(random_porous_state(1, true));
   for (CrossState& c : builtin_cross_states()) states.push_back(std::move(c));
 
   auto ref = make_backend("cpu", opt.precision);
