@@ -34,15 +34,46 @@ __global__ void non_pressure_kernel(Particles<Real> p, Neighbors<Real> nb, Mater
       const Real mu = Real(0.5) * (mu_i + p.mu[j]);
       if (mu > 0) force += viscous_pair_force(mu, vol_i, vol_j, r, vi - vj, gw, h);
       smooth += xsph_pair_term(mass_i, p.mass[j], Real(0.5) * (vol_i + vol_j), vj - vi, w);
+    } else if (p.solid(j)) {  // smooths like fluid and takes the reaction (solid_xsph_kernel)
+      smooth += xsph_pair_term(mass_i, p.mass[j], Real(0.5) * (vol_i + p.volume[j]), vj - vi, w);
     } else {
-      const Real mu = p.kind[j] == static_cast<std::uint8_t>(Kind::Boundary)
-                          ? m.wall_mu[p.material[j]]
-                          : Real(0);
+      const Real mu = m.wall_mu[p.material[j]];
       if (mu > 0) force += viscous_pair_force(mu, vol_i, p.volume[j], r, vi - vj, gw, h);
       smooth += xsph_wall_term(p.volume[j], vj - vi, w);
     }
   }
   acc[i] = (g + force / mass_i) * dt + eps * smooth;
+}
+
+// The solid's side of the fluid-solid XSPH pairs, m_f dv_f = -m_s dv_s (handles follow their
+// script).
+template <typename Real>
+__global__ void solid_xsph_kernel(Particles<Real> p, Neighbors<Real> nb,
+                                  const std::uint32_t* solids, std::int64_t ns, Real h, Real eps,
+                                  Vec3<Real>* acc) {
+  const std::int64_t a = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
+  if (a >= ns) return;
+  const std::uint32_t s = solids[a];
+  Vec3<Real> smooth;
+  if (p.handle[s] < 0) {
+    const CubicSpline<Real> k(h);
+    const Vec3<Real> xs = p.x[s], vs = p.v[s];
+    for (std::uint64_t c = nb.offset[s]; c < nb.offset[s + 1]; ++c) {
+      const std::uint32_t j = nb.index[c];
+      if (!p.fluid(j)) continue;
+      const Real vol_j = p.volume[j] / p.gamma[j];
+      smooth += xsph_pair_term(p.mass[s], p.mass[j], Real(0.5) * (vol_j + p.volume[s]), p.v[j] - vs,
+                               k.W(norm(p.x[j] - xs)));
+    }
+  }
+  acc[s] = eps * smooth;
+}
+
+template <typename Real>
+__global__ void solid_add_kernel(Particles<Real> p, const std::uint32_t* solids, std::int64_t ns,
+                                 const Vec3<Real>* acc) {
+  const std::int64_t a = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
+  if (a < ns) p.v[solids[a]] += acc[solids[a]];
 }
 
 // Every phase takes the non-pressure change alike, then the interphase drag (M^I of Eq. 7).
@@ -68,10 +99,21 @@ void CudaBackend<Real>::fluid_non_pressure(double dt) {
       particles(), neighbors(), materials(), h_, static_cast<Real>(dt), V3(params_.gravity),
       static_cast<Real>(params_.solver.xsph), acc_.data());
   check_launch(pass_, "non_pressure_kernel");
+  if (n_solid_ > 0) {
+    solid_xsph_kernel<<<blocks_for(n_solid_, 128), 128>>>(
+        particles(), neighbors(), solids_.data(), n_solid_, h_,
+        static_cast<Real>(params_.solver.xsph), acc_.data());
+    check_launch(pass_, "solid_xsph_kernel");
+  }
   add_velocity_kernel<<<blocks_for(n_, 256), 256>>>(
       particles(), materials(), acc_.data(), static_cast<Real>(dt),
       static_cast<Real>(params_.mixture.relaxation_time));
   check_launch(pass_, "add_velocity_kernel");
+  if (n_solid_ > 0) {
+    solid_add_kernel<<<blocks_for(n_solid_, 256), 256>>>(particles(), solids_.data(), n_solid_,
+                                                         acc_.data());
+    check_launch(pass_, "solid_add_kernel");
+  }
 }
 
 template void CudaBackend<float>::fluid_non_pressure(double);
