@@ -69,7 +69,6 @@ class CpuBackend final : public Backend {
   void predict_phase_transport(Real dt);
   bool multiphase() const { return phases_ > 1; }
   // The solid substeps of solid_forces (backend_cpu/solid_forces.cpp).
-  void solid_pressure_impulse(Real dt);
   void solid_dilation();
   void solid_bond_update();
   void solid_velocity_update(Real h);
@@ -89,6 +88,11 @@ class CpuBackend final : public Backend {
   // v_i += -dt sum_j (V_j / rho0_i)(kappa_i + kappa_j) gradW_ij (walls: kappa_i alone), for
   // the stiffness field k.
   void apply_pressure_velocity(const std::vector<Real>& k, Real dt);
+  // The free solid particles' reaction to the fluid's push with stiffness k (Eq. 17b).
+  void solid_pressure_reaction(const std::vector<Real>& k, Real dt);
+  bool is_free_solid(std::size_t i) const {
+    return kind_[i] == static_cast<std::uint8_t>(Kind::Solid) && handle_[i] < 0;
+  }
   // Residual of the density (predicted compression) or divergence solve into dgamma_ and the
   // stiffness increment it asks for into dkappa_ (cheb: this iteration's Chebyshev weight);
   // returns the residual's mean over fluid particles.

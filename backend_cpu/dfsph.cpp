@@ -34,7 +34,10 @@ void CpuBackend<Real>::compute_density() {
       gamma += vj * k.W(norm(r));
       const V3 gw = k.gradW(r);
       sum_grad += vj * gw;
-      if (is_fluid(j)) sum2 += vi * volume_[j] / rho_solve_[j] * norm2(gw);
+      if (is_fluid(j))
+        sum2 += vi * volume_[j] / rho_solve_[j] * norm2(gw);
+      else if (is_free_solid(j))  // it yields to i's pressure too (solid_pressure_reaction)
+        sum2 += vi * wj * wj * volume_[j] * volume_[j] / mass_[j] * norm2(gw);
     });
     gamma_[i] = gamma;
     alpha_[i] = dfsph_factor(sum_grad, sum2, rho_solve_[i]);
@@ -75,6 +78,32 @@ void CpuBackend<Real>::apply_pressure_velocity(const std::vector<Real>& kap, Rea
       acc -= (volume_[j] * kj) * k.gradW(x_[i] - x_[j]);
     });
     v_[i] += (dt / rho_solve_[i]) * acc;
+  }
+  solid_pressure_reaction(kap, dt);
+}
+
+// Two-way coupling, the solid's side of seed Eq. (17b), inside every solver update: each
+// fluid particle f pushes the solid particle s with F_fs = -V_f V_s kappa_f gradW(x_f - x_s)
+// (the wall form of apply_pressure_velocity); s takes the opposite impulse at once, so the
+// next iteration's compression rate sees the solid yield, and fluid + solid momentum is
+// conserved. Applying it after the solve instead (the first version) let the fluid push a
+// light solid as if it were a wall and then move it all at once: a sponge of density 300
+// in water went unstable at 5 mm spacing (the added-mass instability of staggered coupling).
+template <typename Real>
+void CpuBackend<Real>::solid_pressure_reaction(const std::vector<Real>& kap, Real dt) {
+  if (nb_offset_.size() != x_.size() + 1) return;  // no neighbour search: no fluid in reach
+  const CubicSpline<Real> k(h_);
+  const std::int64_t ns = static_cast<std::int64_t>(solids_.size());
+#pragma omp parallel for schedule(static)
+  for (std::int64_t a = 0; a < ns; ++a) {
+    const std::uint32_t s = solids_[a];
+    if (handle_[s] >= 0) continue;
+    V3 impulse;
+    for_each_neighbor(s, [&](std::uint32_t j) {
+      if (!is_fluid(j)) return;
+      impulse += (pair_share(j, s) * volume_[j] * kap[j]) * k.gradW(x_[j] - x_[s]);  // Eq. (17b)
+    });
+    v_[s] += (dt * volume_[s] / mass_[s]) * impulse;
   }
 }
 
@@ -177,6 +206,8 @@ SolveInfo CpuBackend<Real>::density_solve(double dt) {
   return info;
 }
 
+template void CpuBackend<float>::solid_pressure_reaction(const std::vector<float>&, float);
+template void CpuBackend<double>::solid_pressure_reaction(const std::vector<double>&, double);
 template void CpuBackend<float>::compute_density();
 template void CpuBackend<float>::compute_compression_rate();
 template void CpuBackend<float>::apply_pressure_velocity(const std::vector<float>&, float);

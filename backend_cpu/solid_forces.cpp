@@ -118,33 +118,9 @@ void CpuBackend<Real>::solid_position_update(Real h, Real t_end) {
   }
 }
 
-// Two-way coupling, the solid's side of seed Eq. (17b): each fluid particle f pushed the
-// solid particle s with F_fs = -V_f V_s kappa_f gradW(x_f - x_s) in every solver update of
-// this step (the wall form of backend_cpu/dfsph.cpp); s takes the opposite impulse, summed
-// over the divergence and density solves' totals, so fluid + solid momentum is conserved.
-template <typename Real>
-void CpuBackend<Real>::solid_pressure_impulse(Real dt) {
-  if (nb_offset_.size() != x_.size() + 1) return;  // no neighbour search: no fluid in reach
-  const CubicSpline<Real> k(h_);
-  const std::int64_t ns = static_cast<std::int64_t>(solids_.size());
-#pragma omp parallel for schedule(static)
-  for (std::int64_t a = 0; a < ns; ++a) {
-    const std::uint32_t i = solids_[a];
-    if (handle_[i] >= 0) continue;
-    V3 impulse;
-    for_each_neighbor(i, [&](std::uint32_t j) {
-      if (!is_fluid(j)) return;
-      const Real vj = pair_share(j, i) * volume_[j];  // Eq. (17b)
-      impulse += (vj * (dkappa_total_[j] + kappa_v_[j])) * k.gradW(x_[j] - x_[i]);
-    });
-    v_[i] += (dt * volume_[i] / mass_[i]) * impulse;
-  }
-}
-
 template <typename Real>
 void CpuBackend<Real>::solid_forces(double t, double dt) {
   if (solids_.empty()) return;
-  solid_pressure_impulse(static_cast<Real>(dt));
   const double step = params_.solid_substep();
   const int n = std::max(1, static_cast<int>(std::ceil(dt / step - 1e-9)));
   const Real h = static_cast<Real>(dt / n);
@@ -157,13 +133,12 @@ void CpuBackend<Real>::solid_forces(double t, double dt) {
   solid_dilation();  // the dilation written out belongs to the final positions
 }
 
-#define PEC_INSTANTIATE(R)                                   \
-  template void CpuBackend<R>::solid_dilation();             \
-  template void CpuBackend<R>::solid_bond_update();          \
-  template void CpuBackend<R>::solid_velocity_update(R);     \
-  template void CpuBackend<R>::solid_position_update(R, R);  \
-  template void CpuBackend<R>::solid_forces(double, double); \
-  template void CpuBackend<R>::solid_pressure_impulse(R);
+#define PEC_INSTANTIATE(R)                                  \
+  template void CpuBackend<R>::solid_dilation();            \
+  template void CpuBackend<R>::solid_bond_update();         \
+  template void CpuBackend<R>::solid_velocity_update(R);    \
+  template void CpuBackend<R>::solid_position_update(R, R); \
+  template void CpuBackend<R>::solid_forces(double, double);
 PEC_INSTANTIATE(float)
 PEC_INSTANTIATE(double)
 #undef PEC_INSTANTIATE

@@ -158,7 +158,6 @@ class CudaBackend final : public Backend {
   // Where each id sits and the positions of the solid particles, after every reorder.
   void index_solids();
   // The solid substeps (backend_cuda/solid_forces.cu).
-  void solid_pressure_impulse(Real dt);
   void solid_dilation();
   // Softening and swelling (Eq. 13, 14) of every porous particle, with `with_porosity` its
   // porosity too (Eq. 16).

@@ -33,7 +33,10 @@ __global__ void density_kernel(Particles<Real> p, Neighbors<Real> nb, Materials<
     gamma += vj * k.W(norm(r));
     const Vec3<Real> gw = k.gradW(r);
     sum_grad += vj * gw;
-    if (p.fluid(j)) sum2 += vi * p.volume[j] / p.rho_solve[j] * norm2(gw);
+    if (p.fluid(j))
+      sum2 += vi * p.volume[j] / p.rho_solve[j] * norm2(gw);
+    else if (p.solid(j) && p.handle[j] < 0)  // it yields too (solid_reaction_kernel)
+      sum2 += vi * wj * wj * p.volume[j] * p.volume[j] / p.mass[j] * norm2(gw);
   }
   p.gamma[i] = gamma;
   p.alpha[i] = dfsph_factor(sum_grad, sum2, p.rho_solve[i]);
@@ -106,6 +109,27 @@ __global__ void pressure_velocity_kernel(Particles<Real> p, Neighbors<Real> nb, 
   }
 }
 
+// The free solid particles' reaction to the push of stiffness kap (Eq. 17b), in the same
+// update (CpuBackend::solid_pressure_reaction says why).
+template <typename Real>
+__global__ void solid_reaction_kernel(Particles<Real> p, Neighbors<Real> nb,
+                                      const std::uint32_t* solids, std::int64_t ns, Real h, Real dt,
+                                      const Real* kap) {
+  const std::int64_t a = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
+  if (a >= ns) return;
+  const std::uint32_t s = solids[a];
+  if (p.handle[s] >= 0) return;
+  const CubicSpline<Real> k(h);
+  const Vec3<Real> xs = p.x[s];
+  Vec3<Real> impulse;
+  for (std::uint64_t c = nb.offset[s]; c < nb.offset[s + 1]; ++c) {
+    const std::uint32_t j = nb.index[c];
+    if (!p.fluid(j)) continue;
+    impulse += (p.pair_share(j, s) * p.volume[j] * kap[j]) * k.gradW(p.x[j] - xs);
+  }
+  p.v[s] += (dt * p.volume[s] / p.mass[s]) * impulse;
+}
+
 template <typename Real>
 __global__ void warm_start_kernel(Particles<Real> p, Real beta, Real* kap, Real* total,
                                   Real* previous) {
@@ -145,6 +169,11 @@ void CudaBackend<Real>::apply_pressure_velocity(const Real* kap, Real* kap_acc, 
   pressure_velocity_kernel<<<blocks_for(n_, kThreads), kThreads>>>(
       particles(), neighbors(), materials(), h_, dt, kap, kap_acc, total_acc, kappa_prev_.data());
   check_launch(pass_, "pressure_velocity_kernel");
+  if (n_solid_ > 0) {
+    solid_reaction_kernel<<<blocks_for(n_solid_, kThreads), kThreads>>>(
+        particles(), neighbors(), solids_.data(), n_solid_, h_, dt, kap);
+    check_launch(pass_, "solid_reaction_kernel");
+  }
 }
 
 template <typename Real>

@@ -28,27 +28,6 @@ __device__ PdBondEnd<Real> bond_end(const Particles<Real>& p, const BondsView<Re
           p.porous ? p.swell[i] : Real(0)};
 }
 
-// Two-way coupling, the solid's side of Eq. (17b): the opposite of every fluid neighbour's
-// pressure push during this step's solves (totals of the density and divergence solves).
-template <typename Real>
-__global__ void pressure_impulse_kernel(Particles<Real> p, Neighbors<Real> nb,
-                                        const std::uint32_t* solids, std::int64_t ns, Real h,
-                                        Real dt, const Real* total) {
-  const std::int64_t a = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
-  if (a >= ns) return;
-  const std::uint32_t i = solids[a];
-  if (p.handle[i] >= 0) return;
-  const CubicSpline<Real> k(h);
-  Vec3<Real> impulse;
-  for (std::uint64_t c = nb.offset[i]; c < nb.offset[i + 1]; ++c) {
-    const std::uint32_t j = nb.index[c];
-    if (!p.fluid(j)) continue;
-    const Real vj = p.pair_share(j, i) * p.volume[j];
-    impulse += (vj * (total[j] + p.kappa_v[j])) * k.gradW(p.x[j] - p.x[i]);
-  }
-  p.v[i] += (dt * p.volume[i] / p.mass[i]) * impulse;
-}
-
 template <typename Real>
 __global__ void dilation_kernel(Particles<Real> p, BondsView<Real> b, Materials<Real> m,
                                 const std::uint32_t* solids, std::int64_t ns) {
@@ -156,13 +135,6 @@ __global__ void solid_position_kernel(Particles<Real> p, Materials<Real> m,
 }  // namespace
 
 template <typename Real>
-void CudaBackend<Real>::solid_pressure_impulse(Real dt) {
-  pressure_impulse_kernel<<<blocks_for(n_solid_, kThreads), kThreads>>>(
-      particles(), neighbors(), solids_.data(), n_solid_, h_, dt, dkappa_total_.data());
-  check_launch(pass_, "pressure_impulse_kernel");
-}
-
-template <typename Real>
 void CudaBackend<Real>::solid_dilation() {
   dilation_kernel<<<blocks_for(n_solid_, kThreads), kThreads>>>(particles(), bonds(), materials(),
                                                                 solids_.data(), n_solid_);
@@ -174,7 +146,6 @@ template <typename Real>
 void CudaBackend<Real>::solid_forces(double t, double dt) {
   pass_ = "solid_forces";
   if (n_solid_ == 0) return;
-  solid_pressure_impulse(static_cast<Real>(dt));
   const double step = params_.solid_substep();
   const int n = std::max(1, static_cast<int>(std::ceil(dt / step - 1e-9)));
   const Real h = static_cast<Real>(dt / n);
@@ -198,9 +169,8 @@ void CudaBackend<Real>::solid_forces(double t, double dt) {
   solid_dilation();  // the dilation written out belongs to the final positions
 }
 
-#define PEC_INSTANTIATE(R)                                 \
-  template void CudaBackend<R>::solid_pressure_impulse(R); \
-  template void CudaBackend<R>::solid_dilation();          \
+#define PEC_INSTANTIATE(R)                        \
+  template void CudaBackend<R>::solid_dilation(); \
   template void CudaBackend<R>::solid_forces(double, double);
 PEC_INSTANTIATE(float)
 PEC_INSTANTIATE(double)

@@ -79,11 +79,20 @@ void Pipeline::check(const std::string& pass) {
   const std::size_t i = static_cast<std::size_t>(bad.index);
   std::ostringstream m;
   m.precision(9);
+  const char* kind = s.kind[i] == static_cast<std::uint8_t>(Kind::Fluid)    ? "fluid"
+                     : s.kind[i] == static_cast<std::uint8_t>(Kind::Solid) ? "solid"
+                                                                           : "boundary";
   m << "pass '" << pass << "' produced a bad " << bad.field << " at particle id " << s.id[i] << " ("
-    << (s.kind[i] == static_cast<std::uint8_t>(Kind::Fluid) ? "fluid" : "boundary") << ", material "
-    << s.material[i] << "): x = (" << s.x[i].x << ", " << s.x[i].y << ", " << s.x[i].z << "), v = ("
-    << s.v[i].x << ", " << s.v[i].y << ", " << s.v[i].z << "), density = " << s.density[i]
-    << ", kappa = " << s.kappa[i] << ", neighbours = " << s.neighbor_count[i];
+    << kind << ", material " << s.material[i] << "): x = (" << s.x[i].x << ", " << s.x[i].y << ", "
+    << s.x[i].z << "), v = (" << s.v[i].x << ", " << s.v[i].y << ", " << s.v[i].z
+    << "), density = " << s.density[i] << ", factor = " << s.factor[i] << ", kappa = " << s.kappa[i]
+    << ", neighbours = " << s.neighbor_count[i];
+  if (s.porous) {
+    m << ", saturation = (";
+    for (int k = 0; k < s.n_phases; ++k)
+      m << (k ? ", " : "") << s.saturation[i * static_cast<std::size_t>(s.n_phases) + k];
+    m << ")";
+  }
   throw NonFiniteError(m.str(), pass, s.id[i]);
 }
 
