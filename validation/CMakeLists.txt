@@ -8,6 +8,7 @@ add_library(pec_validation STATIC
   cases/hydrostatic.cpp
   cases/mixture.cpp
   cases/porous.cpp
+  cases/washburn.cpp
   cases/dam_break.cpp
   cases/solid.cpp)
 target_link_libraries(pec_validation

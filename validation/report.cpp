@@ -70,6 +70,10 @@ const std::vector<CaseInfo>& cases() {
       {"compression",
        "water soaking into a block: mean compression of the fluid inside and outside < 0.01",
        run_compression, true, ""},
+      {"washburn",
+       "water drawn into a horizontal porous column from a reservoir: front L ~ t^(1/2) and "
+       "the Green-Ampt rate 2 k (P_c + rho g h) / (eta phi)",
+       run_washburn, true, ""},
       {"phase_conservation",
        "two phases mixing in a tank for 500 steps: each phase's volume and the mass drift",
        run_phase_conservation, true, ""},

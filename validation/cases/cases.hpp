@@ -37,6 +37,7 @@ CaseResult run_absorption_conservation(const CaseOptions& opt);
 CaseResult run_impermeable(const CaseOptions& opt);
 CaseResult run_darcy(const CaseOptions& opt);
 CaseResult run_compression(const CaseOptions& opt);
+CaseResult run_washburn(const CaseOptions& opt);
 
 // Multiphase mixture cases (validation/cases/mixture.cpp).
 CaseResult run_phase_conservation(const CaseOptions& opt);
