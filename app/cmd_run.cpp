@@ -7,6 +7,7 @@
 
 #include "app/commands.hpp"
 #include "core/io/atomic_file.hpp"
+#include "core/io/checkpoint.hpp"
 #include "core/io/stats_csv.hpp"
 #include "core/io/vtu_writer.hpp"
 #include "core/scene/particles.hpp"
@@ -57,20 +58,30 @@ int cmd_run(const RunArgs& a) {
   Scene scene;
   ParticleState initial;
   std::unique_ptr<Backend> backend;
+  Checkpoint resume;
+  const fs::path resume_file = a.resume.empty() || fs::is_regular_file(a.resume)
+                                   ? fs::path(a.resume)
+                                   : fs::path(a.resume) / "checkpoint.pec";
   try {
     scene = resolve_scene(a.scene);
     initial = build_particles(scene);
     backend =
         make_backend(a.backend, a.precision == "float" ? Precision::Float : Precision::Double);
+    if (!a.resume.empty()) resume = read_checkpoint(resume_file);
   } catch (const SceneError& e) {
     std::cerr << "pec run: error in scene '" << a.scene << "': " << e.what() << "\n";
     return kExitBadInput;
   } catch (const std::invalid_argument& e) {
     std::cerr << "pec run: " << e.what() << "\n";
     return kExitBadInput;
+  } catch (const CheckpointError& e) {
+    std::cerr << "pec run: --resume: " << e.what() << "\n";
+    return kExitBadInput;
   }
 
-  const fs::path out = a.out.empty() ? fs::path("out") / scene.name : fs::path(a.out);
+  const fs::path out = !a.out.empty()      ? fs::path(a.out)
+                       : !a.resume.empty() ? resume_file.parent_path()
+                                           : fs::path("out") / scene.name;
   try {
     fs::create_directories(out / "frames");
   } catch (const fs::filesystem_error& e) {
@@ -80,10 +91,22 @@ int cmd_run(const RunArgs& a) {
   }
 
   Simulation sim(scene, *backend, initial);
+  int first_frame = 0;
+  if (!a.resume.empty()) {
+    try {
+      sim.resume(resume);
+    } catch (const std::invalid_argument& e) {
+      std::cerr << "pec run: --resume " << resume_file.string() << ": " << e.what() << "\n";
+      return kExitBadInput;
+    }
+    first_frame = resume.next_frame;
+    resume.state = ParticleState();
+  }
   RunOptions opt;
   opt.frames = a.frames;
   opt.steps = a.steps;
   opt.progress = !a.quiet;
+  opt.checkpoint_every = a.checkpoint_every;
   if (!a.quiet)
     std::fprintf(stderr, "pec run: %s, %zu particles (%zu fluid), backend %s/%s, output %s\n",
                  scene.name.c_str(), initial.size(), initial.count(Kind::Fluid),
@@ -91,15 +114,19 @@ int cmd_run(const RunArgs& a) {
   std::string status = "completed";
   int code = kExitOk;
   try {
-    StatsCsv stats((out / "stats.csv").string(), scene.phase_count());
+    if (!a.resume.empty()) StatsCsv::keep_frames_before((out / "stats.csv").string(), first_frame);
+    StatsCsv stats((out / "stats.csv").string(), scene.phase_count(), !a.resume.empty());
     std::vector<Vec3d> colors;
     for (const Phase& ph : scene.phases) colors.push_back(ph.color);
-    sim.run(opt, [&](const ParticleState& s, const FrameInfo& f) {
-      char name[32];
-      std::snprintf(name, sizeof name, "frame_%04d.vtu", f.frame);
-      write_vtu(out / "frames" / name, s, f.time, colors);
-      stats.row(f, s.size());
-    });
+    sim.run(
+        opt,
+        [&](const ParticleState& s, const FrameInfo& f) {
+          char name[32];
+          std::snprintf(name, sizeof name, "frame_%04d.vtu", f.frame);
+          write_vtu(out / "frames" / name, s, f.time, colors);
+          stats.row(f, s.size());
+        },
+        [&](const Checkpoint& c) { write_checkpoint(out / "checkpoint.pec", c); });
   } catch (const NonFiniteError& e) {
     std::cerr << "pec run: stopped: " << e.what() << "\n"
               << "pec run: the frames written so far in " << out.string() << " are all good\n";

@@ -18,6 +18,8 @@ struct RunArgs {
   std::int64_t steps = -1;
   int threads = 0;
   bool quiet = false;
+  std::int64_t checkpoint_every = 0;  // steps between checkpoints (OUT/checkpoint.pec)
+  std::string resume;                 // a run's directory (or checkpoint file) to continue
 };
 
 struct ValidateArgs {

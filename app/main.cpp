@@ -52,6 +52,13 @@ int main(int argc, char** argv) {
   c_run->add_option("--threads", run.threads, "OpenMP threads (default: all cores)")
       ->check(CLI::Range(1, 4096));
   c_run->add_flag("--quiet", run.quiet, "no progress line");
+  c_run
+      ->add_option("--checkpoint-every", run.checkpoint_every,
+                   "write OUT/checkpoint.pec every N steps (atomically; the last one stays)")
+      ->check(CLI::PositiveNumber);
+  c_run->add_option("--resume", run.resume,
+                    "continue the run whose directory (or checkpoint file) this is; frames and "
+                    "stats.csv continue in --out (default: that directory)");
 
   std::string check_scene;
   auto* c_check =

@@ -43,6 +43,9 @@ class CpuBackend final : public Backend {
   void phase_transport(double dt) override;
   void add_particles(const ParticleState& extra) override;
 
+  std::int64_t neighbor_builds() const override { return builds_; }
+  void set_neighbor_builds(std::int64_t n) override { builds_ = n; }
+
   Reductions reduce() override;
   NonFinite find_non_finite() override;
 

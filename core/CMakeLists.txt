@@ -20,6 +20,7 @@ add_library(pec_core STATIC
   scene/emitter.cpp
   scene/builtin_scenes.cpp
   io/atomic_file.cpp
+  io/checkpoint.cpp
   io/vtu_writer.cpp
   io/stats_csv.cpp
   ${PEC_BUILTIN_CPP})

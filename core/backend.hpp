@@ -152,6 +152,12 @@ class Backend {
   // must be new.
   virtual void add_particles(const ParticleState& extra);
 
+  // Neighbour builds since upload: the CPU backend reorders its particles every few builds,
+  // so a resumed run restores the count to continue the same schedule (and the same sums);
+  // the CUDA backend reorders at every build and ignores it.
+  virtual std::int64_t neighbor_builds() const { return 0; }
+  virtual void set_neighbor_builds(std::int64_t) {}
+
   virtual Reductions reduce() = 0;
   virtual NonFinite find_non_finite() = 0;
 };

@@ -52,6 +52,7 @@ class Pipeline {
 
   std::vector<std::string> pass_names() const;
   const EmitterState& emitters() const { return emitters_; }
+  EmitterState& emitters() { return emitters_; }
   const std::vector<PassTimer>& timers() const { return timers_; }
   // Check every pass's output for NaN/Inf and runaway speed (on by default).
   void set_check_finite(bool on) { check_finite_ = on; }

@@ -4,14 +4,25 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <stdexcept>
 
 namespace pec {
 
 Simulation::Simulation(const Scene& scene, Backend& backend, const ParticleState& initial)
-    : scene_(scene),
-      backend_(backend),
-      pipeline_(backend, scene, first_free_id(initial)) {
+    : scene_(scene), backend_(backend), pipeline_(backend, scene, first_free_id(initial)) {
   backend_.upload(initial, SimParams::from_scene(scene));
+}
+
+void Simulation::resume(const Checkpoint& c) {
+  if (c.scene != scene_.name)
+    throw std::invalid_argument("the checkpoint is of scene '" + c.scene + "', not '" +
+                                scene_.name + "'");
+  backend_.upload(c.state, SimParams::from_scene(scene_), c.time);
+  backend_.set_neighbor_builds(c.neighbor_builds);
+  pipeline_.emitters().restore(c.next_id, c.travel);
+  start_ = c;
+  start_.state = ParticleState();
+  resumed_ = true;
 }
 
 std::int64_t first_free_id(const ParticleState& s) {
@@ -48,7 +59,8 @@ void print_progress(const FrameInfo& f, std::size_t n, double steps_per_s, doubl
 }
 }  // namespace
 
-RunTotals Simulation::run(const RunOptions& opt, const FrameCallback& on_frame) {
+RunTotals Simulation::run(const RunOptions& opt, const FrameCallback& on_frame,
+                          const CheckpointCallback& on_checkpoint) {
   const auto start = std::chrono::steady_clock::now();
   auto wall = [&] {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -73,15 +85,40 @@ RunTotals Simulation::run(const RunOptions& opt, const FrameCallback& on_frame) 
     ++tot.frames;
   };
 
-  // Densities of the initial state, so frame 0 shows them too.
-  backend_.build_neighbors();
-  backend_.compute_density();
-  emit(0, 0.0);
-
   double t = 0;
   std::int64_t iters_p = 0, iters_v = 0, steps_in_frame = 0;
+  int first_frame = 1;
+  if (resumed_) {
+    t = start_.time;
+    tot.steps = start_.step;
+    tot.frames = first_frame = start_.next_frame;
+    steps_in_frame = start_.frame_steps;
+    iters_p = start_.frame_density_iterations;
+    iters_v = start_.frame_divergence_iterations;
+  } else {
+    // Densities of the initial state, so frame 0 shows them too.
+    backend_.build_neighbors();
+    backend_.compute_density();
+    emit(0, 0.0);
+  }
+  auto checkpoint = [&](int next_frame) {
+    Checkpoint c;
+    c.scene = scene_.name;
+    c.time = t;
+    c.step = tot.steps;
+    c.next_frame = next_frame;
+    c.frame_steps = steps_in_frame;
+    c.frame_density_iterations = iters_p;
+    c.frame_divergence_iterations = iters_v;
+    c.next_id = pipeline_.emitters().next_id();
+    c.travel = pipeline_.emitters().travel();
+    c.neighbor_builds = backend_.neighbor_builds();
+    backend_.download(c.state);
+    on_checkpoint(c);
+  };
+
   bool stop = false;
-  for (int frame = 1; frame < frames && !stop; ++frame) {
+  for (int frame = first_frame; frame < frames && !stop; ++frame) {
     const double t_frame = frame * frame_dt;
     while (t < t_frame - 1e-12 * frame_dt) {
       const Reductions red = backend_.reduce();
@@ -100,6 +137,8 @@ RunTotals Simulation::run(const RunOptions& opt, const FrameCallback& on_frame) 
       iters_v += info.divergence.iterations;
       f.dt = dt;
       f.step = tot.steps;
+      if (opt.checkpoint_every > 0 && on_checkpoint && tot.steps % opt.checkpoint_every == 0)
+        checkpoint(frame);
       if (opt.steps > 0 && tot.steps >= opt.steps) {
         stop = true;
         break;

@@ -6,6 +6,7 @@
 #include <functional>
 
 #include "core/backend.hpp"
+#include "core/io/checkpoint.hpp"
 #include "core/pipeline.hpp"
 #include "core/scene/scene.hpp"
 #include "core/state.hpp"
@@ -14,8 +15,9 @@ namespace pec {
 
 struct RunOptions {
   int frames = 0;           // frames to produce, the initial state included; 0: from the scene
-  std::int64_t steps = -1;  // > 0: stop after this many steps (a last frame is written)
+  std::int64_t steps = -1;  // > 0: stop after this many steps in all (a last frame is written)
   bool progress = false;    // a progress line on stderr after every frame
+  std::int64_t checkpoint_every = 0;  // > 0: a checkpoint after every this many steps
 };
 
 struct FrameInfo {
@@ -50,7 +52,13 @@ class Simulation {
   Simulation(const Scene& scene, Backend& backend, const ParticleState& initial);
 
   using FrameCallback = std::function<void(const ParticleState&, const FrameInfo&)>;
-  RunTotals run(const RunOptions& opt, const FrameCallback& on_frame);
+  using CheckpointCallback = std::function<void(const Checkpoint&)>;
+  RunTotals run(const RunOptions& opt, const FrameCallback& on_frame,
+                const CheckpointCallback& on_checkpoint = {});
+
+  // Continues from a checkpoint of this scene instead of the initial state: the next run()
+  // starts at its time, step and frame (throws std::invalid_argument for another scene).
+  void resume(const Checkpoint& c);
 
   Pipeline& pipeline() { return pipeline_; }
   // Totals so far: kept up to date during run(), so a run stopped by an exception can
@@ -63,6 +71,8 @@ class Simulation {
   Backend& backend_;
   Pipeline pipeline_;
   RunTotals totals_;
+  bool resumed_ = false;
+  Checkpoint start_;  // where a resumed run starts (its state is uploaded, then dropped)
 };
 
 }  // namespace pec

@@ -13,7 +13,8 @@ add_executable(pec_tests
   test_solid.cpp
   test_mixture.cpp
   test_porous.cpp
-  test_validation_cases.cpp)
+  test_validation_cases.cpp
+  test_checkpoint.cpp)
 target_link_libraries(pec_tests PRIVATE pec_validation GTest::gtest_main
   SuiteSparse::CHOLMOD Eigen3::Eigen)
 target_compile_definitions(pec_tests PRIVATE

@@ -1,6 +1,7 @@
 #include "core/io/stats_csv.hpp"
 
 #include <cstdio>
+#include <filesystem>
 
 #include "core/io/atomic_file.hpp"
 
@@ -13,8 +14,13 @@ const char* StatsCsv::header() {
          "divergence_iterations,dt,max_speed";
 }
 
-StatsCsv::StatsCsv(const std::string& path, int phases) : path_(path), phases_(phases), out_(path) {
+StatsCsv::StatsCsv(const std::string& path, int phases, bool append)
+    : path_(path), phases_(phases) {
+  std::error_code ec;
+  const bool fresh = !append || std::filesystem::file_size(path, ec) == 0 || ec;
+  out_.open(path, append ? std::ios::app : std::ios::trunc);
   if (!out_) throw IoError("cannot write '" + path + "'");
+  if (!fresh) return;
   out_ << header();
   for (int k = 0; k < (phases_ > 1 ? phases_ : 0); ++k) out_ << ",phase_volume_" << k;
   out_ << '\n';
@@ -41,6 +47,20 @@ void StatsCsv::row(const FrameInfo& f, std::size_t n_particles) {
   out_ << '\n';
   out_.flush();
   if (!out_) throw IoError("cannot write '" + path_ + "' (disk full?)");
+}
+
+void StatsCsv::keep_frames_before(const std::string& path, int next_frame) {
+  std::ifstream in(path);
+  if (!in) return;
+  std::string line, kept;
+  bool first = true;
+  while (std::getline(in, line)) {
+    if (first || (!line.empty() && std::stoll(line.substr(0, line.find(','))) < next_frame))
+      kept += line + '\n';
+    first = false;
+  }
+  in.close();
+  write_file_atomic(path, kept);
 }
 
 }  // namespace pec

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
+#include <string>
 
 namespace pec {
 
@@ -58,6 +60,14 @@ ParticleState EmitterState::emit(double t, double dt) {
     }
   }
   return out;
+}
+
+void EmitterState::restore(std::int64_t next_id, const std::vector<double>& travel) {
+  if (travel.size() != travel_.size())
+    throw std::invalid_argument("the checkpoint has " + std::to_string(travel.size()) +
+                                " emitters, the scene " + std::to_string(travel_.size()));
+  next_id_ = next_id;
+  travel_ = travel;
 }
 
 }  // namespace pec

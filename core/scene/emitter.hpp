@@ -26,6 +26,9 @@ class EmitterState {
   // Distance each emitter's column has advanced beyond its last layer [m] (a checkpoint
   // keeps it).
   const std::vector<double>& travel() const { return travel_; }
+  // Continues from a checkpoint's next id and travel (one entry per emitter); throws
+  // std::invalid_argument if the emitter count differs.
+  void restore(std::int64_t next_id, const std::vector<double>& travel);
 
  private:
   const Scene& scene_;

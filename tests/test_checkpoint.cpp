@@ -1,0 +1,218 @@
+// Checkpoints (issue 10): a run resumed from a checkpoint continues bit-identically on the
+// CPU backend in double, and the reader turns every damaged file into a clear error.
+
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "backend_cpu/cpu_backend.hpp"
+#include "core/io/checkpoint.hpp"
+#include "core/scene/particles.hpp"
+#include "core/scene/scene_loader.hpp"
+#include "core/simulation.hpp"
+
+namespace {
+
+pec::Scene builtin(const std::string& name) {
+  return pec::load_scene(nlohmann::json::parse(*pec::builtin_scene_text(name)), "builtin:" + name);
+}
+
+// The state after `steps` steps: straight, or resumed from the checkpoint taken at `split`
+// (sent through the byte format, so the file round trip is part of what is compared).
+pec::ParticleState run(const pec::Scene& scene, std::int64_t steps, std::int64_t split) {
+  const pec::ParticleState initial = pec::build_particles(scene);
+  std::string bytes;
+  if (split > 0) {
+    pec::cpu::CpuBackend<double> b;
+    pec::Simulation sim(scene, b, initial);
+    pec::RunOptions o;
+    o.steps = split;
+    o.checkpoint_every = split;
+    sim.run(
+        o, [](const pec::ParticleState&, const pec::FrameInfo&) {},
+        [&](const pec::Checkpoint& c) { bytes = pec::serialize_checkpoint(c); });
+  }
+  pec::cpu::CpuBackend<double> b;
+  pec::Simulation sim(scene, b, initial);
+  if (split > 0) sim.resume(pec::parse_checkpoint(bytes, "test"));
+  pec::RunOptions o;
+  o.steps = steps;
+  pec::ParticleState last;
+  sim.run(o, [&](const pec::ParticleState& s, const pec::FrameInfo&) { last = s; });
+  return last;
+}
+
+void expect_identical(const pec::ParticleState& a, const pec::ParticleState& b,
+                      const std::string& what) {
+  ASSERT_EQ(a.size(), b.size()) << what;
+  const auto fa = a.fields(), fb = b.fields();
+  ASSERT_EQ(fa.size(), fb.size()) << what;
+  auto bytes = [](const pec::FieldView& f, std::size_t n) {
+    const std::size_t e =
+        f.type == pec::FieldView::Type::Float64 || f.type == pec::FieldView::Type::Int64 ? 8
+        : f.type == pec::FieldView::Type::Int32                                          ? 4
+                                                                                         : 1;
+    return n * static_cast<std::size_t>(f.components) * e;
+  };
+  EXPECT_EQ(std::memcmp(a.x.data(), b.x.data(), a.size() * sizeof(pec::Vec3d)), 0) << what;
+  for (std::size_t k = 0; k < fa.size(); ++k)
+    EXPECT_EQ(std::memcmp(fa[k].data, fb[k].data, bytes(fa[k], a.size())), 0)
+        << what << ": field " << fa[k].name << " differs";
+  EXPECT_EQ(a.bonds.broken, b.bonds.broken) << what;
+  EXPECT_EQ(a.bonds.plastic, b.bonds.plastic) << what;
+}
+
+TEST(Checkpoint, ResumeContinuesBitIdenticallyWithEmitterAndMixture) {
+  const pec::Scene scene = builtin("syrup_pour");  // emitter layers, two phases
+  expect_identical(run(scene, 60, 0), run(scene, 60, 25), "syrup_pour");
+}
+
+TEST(Checkpoint, ResumeContinuesBitIdenticallyWithPorousSolid) {
+  const pec::Scene scene = builtin("sponge_soak");  // bonds, handles, saturation, swelling
+  expect_identical(run(scene, 24, 0), run(scene, 24, 11), "sponge_soak");
+}
+
+TEST(Checkpoint, RoundTripKeepsEveryField) {
+  pec::Checkpoint c;
+  c.scene = "s";
+  c.time = 0.25;
+  c.step = 7;
+  c.next_frame = 3;
+  c.travel = {0.001, 0.002};
+  c.next_id = 99;
+  c.neighbor_builds = 5;
+  c.state = pec::build_particles(builtin("sponge_soak"));
+  const pec::Checkpoint d = pec::parse_checkpoint(pec::serialize_checkpoint(c), "test");
+  EXPECT_EQ(d.scene, "s");
+  EXPECT_EQ(d.time, 0.25);
+  EXPECT_EQ(d.step, 7);
+  EXPECT_EQ(d.next_frame, 3);
+  EXPECT_EQ(d.travel, c.travel);
+  EXPECT_EQ(d.next_id, 99);
+  EXPECT_EQ(d.neighbor_builds, 5);
+  expect_identical(c.state, d.state, "round trip");
+  EXPECT_EQ(d.state.bonds.partner, c.state.bonds.partner);
+}
+
+void expect_rejected(const std::string& bytes, const std::string& says) {
+  try {
+    pec::parse_checkpoint(bytes, "'f'");
+    FAIL() << "accepted; expected: " << says;
+  } catch (const pec::CheckpointError& e) {
+    EXPECT_NE(std::string(e.what()).find(says), std::string::npos) << e.what();
+  }
+}
+
+TEST(Checkpoint, DamagedFilesAreClearErrors) {
+  pec::Checkpoint c;
+  c.scene = "s";
+  c.state = pec::build_particles(builtin("sponge_soak"));
+  const std::string good = pec::serialize_checkpoint(c);
+  expect_rejected("", "not a pecsph checkpoint");
+  expect_rejected("PECCKPT", "not a pecsph checkpoint");
+  expect_rejected(good.substr(0, good.size() / 2), "truncated");
+  expect_rejected(good + "x", "truncated or extended");
+  std::string flipped = good;
+  flipped[flipped.size() / 2] ^= 0x10;
+  expect_rejected(flipped, "checksum mismatch");
+  std::string version = good;
+  version[8] = 7;
+  expect_rejected(version, "format version 7");
+  // A consistent checksum over an inconsistent state (a forged or buggy writer): the
+  // arrays' sizes are checked too.
+  pec::Checkpoint bad = c;
+  bad.state.mass.pop_back();
+  expect_rejected(pec::serialize_checkpoint(bad), "mass has");
+  bad = c;
+  bad.state.bonds.partner[0] = 1 << 30;
+  expect_rejected(pec::serialize_checkpoint(bad), "does not exist");
+}
+
+TEST(Checkpoint, FilesAreWrittenAtomicallyAndReadBack) {
+  const auto dir = std::filesystem::temp_directory_path() / "pec_checkpoint_test";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  pec::Checkpoint c;
+  c.scene = "s";
+  c.step = 3;
+  c.state = pec::build_particles(builtin("syrup_pour"));
+  pec::write_checkpoint(dir / "checkpoint.pec", c);
+  EXPECT_FALSE(std::filesystem::exists(dir / "checkpoint.pec.tmp"));
+  EXPECT_EQ(pec::read_checkpoint(dir / "checkpoint.pec").step, 3);
+  EXPECT_THROW(pec::read_checkpoint(dir / "missing.pec"), pec::CheckpointError);
+  std::filesystem::remove_all(dir);
+}
+
+std::string slurp(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// stats.csv without its wall_s column (the only one that differs between runs).
+std::string stats_without_wall(const std::filesystem::path& p) {
+  std::istringstream in(slurp(p));
+  std::string line, out;
+  while (std::getline(in, line)) {
+    std::vector<std::string> cols;
+    std::stringstream ls(line);
+    for (std::string c; std::getline(ls, c, ',');) cols.push_back(c);
+    for (std::size_t k = 0; k < cols.size(); ++k)
+      if (k != 3) out += cols[k] + ",";
+    out += "\n";
+  }
+  return out;
+}
+
+TEST(Checkpoint, CliResumeWritesTheSameFramesAndStatsAsOneRun) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / "pec_cli_resume";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const nlohmann::json scene = {
+      {"name", "tiny"},
+      {"spacing", 0.02},
+      {"domain", {{"min", {-0.05, -0.05, -0.05}}, {"max", {0.25, 0.3, 0.15}}}},
+      {"time", {{"end", 0.2}, {"frame_dt", 0.02}}},
+      {"fluids",
+       {{{"name", "water"},
+         {"shape", {{"type", "box"}, {"min", {0, 0, 0}}, {"max", {0.1, 0.16, 0.1}}}}}}},
+      {"boundaries",
+       {{{"name", "tank"},
+         {"shape", {{"type", "box_container"}, {"min", {0, 0, 0}}, {"max", {0.2, 0.2, 0.1}}}}}}}};
+  std::ofstream(dir / "tiny.json") << scene.dump();
+  const char* env = std::getenv("PEC_BINARY");
+  const std::string pec =
+      std::string(env ? env : PEC_BINARY) + " run '" + (dir / "tiny.json").string() + "' --quiet ";
+  auto sh = [](const std::string& cmd) {
+    const int st = std::system((cmd + " > /dev/null 2>&1").c_str());
+    return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  };
+  ASSERT_EQ(sh(pec + "--out '" + (dir / "one").string() + "'"), 0);
+  ASSERT_EQ(sh(pec + "--steps 17 --checkpoint-every 17 --out '" + (dir / "two").string() + "'"), 0);
+  ASSERT_TRUE(fs::exists(dir / "two" / "checkpoint.pec"));
+  ASSERT_EQ(sh(pec + "--resume '" + (dir / "two").string() + "'"), 0);
+  std::size_t frames = 0;
+  for (const auto& e : fs::directory_iterator(dir / "one" / "frames")) {
+    const fs::path other = dir / "two" / "frames" / e.path().filename();
+    ASSERT_TRUE(fs::exists(other)) << other;
+    EXPECT_EQ(slurp(e.path()), slurp(other)) << e.path().filename();
+    ++frames;
+  }
+  EXPECT_EQ(frames, 11u);
+  EXPECT_EQ(stats_without_wall(dir / "one" / "stats.csv"),
+            stats_without_wall(dir / "two" / "stats.csv"));
+  // Another scene's checkpoint, or a damaged one, is refused with exit code 2.
+  std::ofstream(dir / "bad.pec") << "not a checkpoint";
+  EXPECT_EQ(sh(pec + "--resume '" + (dir / "bad.pec").string() + "'"), 2);
+  fs::remove_all(dir);
+}
+
+}  // namespace
