@@ -1,5 +1,6 @@
 #include <omp.h>
 
+#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -19,6 +20,9 @@ namespace pec::app {
 namespace fs = std::filesystem;
 
 namespace {
+volatile std::sig_atomic_t g_interrupt = 0;
+extern "C" void on_sigint(int) { g_interrupt = 1; }
+
 nlohmann::json summary_json(const Scene& scene, const Backend& b, const ParticleState& s,
                             const RunTotals& tot, const Pipeline& pipe, const std::string& status) {
   nlohmann::json j;
@@ -107,6 +111,11 @@ int cmd_run(const RunArgs& a) {
   opt.steps = a.steps;
   opt.progress = !a.quiet;
   opt.checkpoint_every = a.checkpoint_every;
+  // Ctrl-C (SIGINT) or SIGTERM: finish the step, write a checkpoint and a last frame, stop.
+  g_interrupt = 0;
+  opt.interrupt = &g_interrupt;
+  std::signal(SIGINT, on_sigint);
+  std::signal(SIGTERM, on_sigint);
   if (!a.quiet)
     std::fprintf(stderr, "pec run: %s, %zu particles (%zu fluid), backend %s/%s, output %s\n",
                  scene.name.c_str(), initial.size(), initial.count(Kind::Fluid),
@@ -114,7 +123,13 @@ int cmd_run(const RunArgs& a) {
   std::string status = "completed";
   int code = kExitOk;
   try {
-    if (!a.resume.empty()) StatsCsv::keep_frames_before((out / "stats.csv").string(), first_frame);
+    if (!a.resume.empty()) {
+      // A run killed while writing leaves NAME.tmp beside the intact NAME; clear them.
+      for (const fs::path& d : {out, out / "frames"})
+        for (const auto& e : fs::directory_iterator(d))
+          if (e.path().extension() == ".tmp") fs::remove(e.path());
+      StatsCsv::keep_frames_before((out / "stats.csv").string(), first_frame);
+    }
     StatsCsv stats((out / "stats.csv").string(), scene.phase_count(), !a.resume.empty());
     std::vector<Vec3d> colors;
     for (const Phase& ph : scene.phases) colors.push_back(ph.color);
@@ -141,7 +156,16 @@ int cmd_run(const RunArgs& a) {
     status = std::string("stopped: ") + e.what();
     code = kExitRunError;
   }
+  std::signal(SIGINT, SIG_DFL);
+  std::signal(SIGTERM, SIG_DFL);
   const RunTotals& tot = sim.totals();
+  if (tot.interrupted && code == kExitOk) {
+    status = "interrupted";
+    code = kExitInterrupted;
+    std::cerr << "pec run: interrupted after step " << tot.steps
+              << "; checkpoint and last frame in " << out.string() << " (continue with --resume "
+              << out.string() << ")\n";
+  }
   try {
     write_file_atomic(
         out / "summary.json",

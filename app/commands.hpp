@@ -1,13 +1,15 @@
 #pragma once
 // The `pec` subcommands. Exit codes: 0 success, 1 a validation case failed, 2 bad input (scene
-// or command line), 3 the run failed (non-finite state, I/O error).
+// or command line), 3 the run failed (non-finite state, I/O error), 130 interrupted (SIGINT
+// or SIGTERM; a checkpoint was written).
 
 #include <cstdint>
 #include <string>
 
 namespace pec::app {
 
-constexpr int kExitOk = 0, kExitFailed = 1, kExitBadInput = 2, kExitRunError = 3;
+constexpr int kExitOk = 0, kExitFailed = 1, kExitBadInput = 2, kExitRunError = 3,
+              kExitInterrupted = 130;
 
 struct RunArgs {
   std::string scene;

@@ -137,8 +137,14 @@ RunTotals Simulation::run(const RunOptions& opt, const FrameCallback& on_frame,
       iters_v += info.divergence.iterations;
       f.dt = dt;
       f.step = tot.steps;
-      if (opt.checkpoint_every > 0 && on_checkpoint && tot.steps % opt.checkpoint_every == 0)
+      const bool interrupted = opt.interrupt && *opt.interrupt;
+      if (on_checkpoint &&
+          (interrupted || (opt.checkpoint_every > 0 && tot.steps % opt.checkpoint_every == 0)))
         checkpoint(frame);
+      if (interrupted) {
+        tot.interrupted = stop = true;
+        break;
+      }
       if (opt.steps > 0 && tot.steps >= opt.steps) {
         stop = true;
         break;

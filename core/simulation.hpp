@@ -2,6 +2,7 @@
 // The time loop: CFL-adaptive (or fixed) steps that land exactly on frame times, a callback
 // per frame, the progress line.
 
+#include <csignal>
 #include <cstdint>
 #include <functional>
 
@@ -18,6 +19,9 @@ struct RunOptions {
   std::int64_t steps = -1;  // > 0: stop after this many steps in all (a last frame is written)
   bool progress = false;    // a progress line on stderr after every frame
   std::int64_t checkpoint_every = 0;  // > 0: a checkpoint after every this many steps
+  // Set (by a signal handler) to stop after the current step: a checkpoint (when there is a
+  // checkpoint callback) and a last frame are written, and run() returns with interrupted.
+  const volatile std::sig_atomic_t* interrupt = nullptr;
 };
 
 struct FrameInfo {
@@ -34,6 +38,7 @@ struct FrameInfo {
 };
 
 struct RunTotals {
+  bool interrupted = false;
   std::int64_t steps = 0;
   int frames = 0;
   double sim_time = 0;

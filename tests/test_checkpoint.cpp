@@ -171,16 +171,14 @@ std::string stats_without_wall(const std::filesystem::path& p) {
   return out;
 }
 
-TEST(Checkpoint, CliResumeWritesTheSameFramesAndStatsAsOneRun) {
-  namespace fs = std::filesystem;
-  const fs::path dir = fs::temp_directory_path() / "pec_cli_resume";
-  fs::remove_all(dir);
-  fs::create_directories(dir);
+// A small tank (a few hundred particles) ending at `end` seconds, written into dir; returns
+// the start of a `pec run` command line for it.
+std::string tiny_run(const std::filesystem::path& dir, double end) {
   const nlohmann::json scene = {
       {"name", "tiny"},
       {"spacing", 0.02},
       {"domain", {{"min", {-0.05, -0.05, -0.05}}, {"max", {0.25, 0.3, 0.15}}}},
-      {"time", {{"end", 0.2}, {"frame_dt", 0.02}}},
+      {"time", {{"end", end}, {"frame_dt", 0.02}}},
       {"fluids",
        {{{"name", "water"},
          {"shape", {{"type", "box"}, {"min", {0, 0, 0}}, {"max", {0.1, 0.16, 0.1}}}}}}},
@@ -189,12 +187,21 @@ TEST(Checkpoint, CliResumeWritesTheSameFramesAndStatsAsOneRun) {
          {"shape", {{"type", "box_container"}, {"min", {0, 0, 0}}, {"max", {0.2, 0.2, 0.1}}}}}}}};
   std::ofstream(dir / "tiny.json") << scene.dump();
   const char* env = std::getenv("PEC_BINARY");
-  const std::string pec =
-      std::string(env ? env : PEC_BINARY) + " run '" + (dir / "tiny.json").string() + "' --quiet ";
-  auto sh = [](const std::string& cmd) {
-    const int st = std::system((cmd + " > /dev/null 2>&1").c_str());
-    return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-  };
+  return std::string(env ? env : PEC_BINARY) + " run '" + (dir / "tiny.json").string() +
+         "' --quiet ";
+}
+
+int sh(const std::string& cmd) {
+  const int st = std::system((cmd + " > /dev/null 2>&1").c_str());
+  return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+
+TEST(Checkpoint, CliResumeWritesTheSameFramesAndStatsAsOneRun) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / "pec_cli_resume";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string pec = tiny_run(dir, 0.2);
   ASSERT_EQ(sh(pec + "--out '" + (dir / "one").string() + "'"), 0);
   ASSERT_EQ(sh(pec + "--steps 17 --checkpoint-every 17 --out '" + (dir / "two").string() + "'"), 0);
   ASSERT_TRUE(fs::exists(dir / "two" / "checkpoint.pec"));
@@ -212,6 +219,38 @@ TEST(Checkpoint, CliResumeWritesTheSameFramesAndStatsAsOneRun) {
   // Another scene's checkpoint, or a damaged one, is refused with exit code 2.
   std::ofstream(dir / "bad.pec") << "not a checkpoint";
   EXPECT_EQ(sh(pec + "--resume '" + (dir / "bad.pec").string() + "'"), 2);
+  fs::remove_all(dir);
+}
+
+// SIGKILL while a checkpoint is written every step: the checkpoint on disk is complete, and
+// the resumed run clears the temporaries and finishes. SIGINT: a clean stop with exit code
+// 130, a checkpoint and status "interrupted".
+TEST(Checkpoint, KilledAndInterruptedRunsResume) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / "pec_cli_kill";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string pec = tiny_run(dir, 20.0);
+  const fs::path out = dir / "run";
+  for (const std::string sig : {"KILL", "INT"}) {
+    fs::remove_all(out);
+    const std::string cmd = "(" + pec + "--checkpoint-every 1 --out '" + out.string() +
+                            "' > /dev/null 2>&1 & p=$!; sleep 1.5; kill -" + sig +
+                            " $p; wait $p; exit $?) 2> /dev/null";
+    const int st = std::system(cmd.c_str());
+    const int code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+    EXPECT_EQ(code, sig == "KILL" ? 128 + 9 : 130) << sig;
+    if (sig == "INT")
+      EXPECT_NE(slurp(out / "summary.json").find("\"interrupted\""), std::string::npos);
+    ASSERT_TRUE(fs::exists(out / "checkpoint.pec")) << sig;
+    const pec::Checkpoint c = pec::read_checkpoint(out / "checkpoint.pec");
+    EXPECT_GT(c.step, 0) << sig;
+    ASSERT_EQ(sh(pec + "--resume '" + out.string() + "' --steps " + std::to_string(c.step + 5)), 0)
+        << sig;
+    for (const fs::path& d : {out, out / "frames"})
+      for (const auto& e : fs::directory_iterator(d))
+        EXPECT_NE(e.path().extension(), ".tmp") << e.path();
+  }
   fs::remove_all(dir);
 }
 
