@@ -1,6 +1,7 @@
 // pec: the command line of DESIGN.md §5.
 
 #include <CLI/CLI.hpp>
+#include <csignal>
 #include <cstdio>
 #include <iostream>
 #include <nlohmann/json.hpp>
@@ -30,6 +31,9 @@ int cmd_scenes() {
 
 int main(int argc, char** argv) {
   using namespace pec::app;
+  // A file-size limit (ulimit -f) must make a write fail with EFBIG, reported like a full
+  // disk, rather than kill the process with SIGXFSZ.
+  std::signal(SIGXFSZ, SIG_IGN);
   CLI::App app{"pecsph: poro-elasto-capillary SPH of fluids soaking into soft porous solids"};
   app.require_subcommand(0, 1);
   bool version = false;

@@ -254,4 +254,28 @@ TEST(Checkpoint, KilledAndInterruptedRunsResume) {
   fs::remove_all(dir);
 }
 
+// A disk that fills up (here a file-size limit) is an I/O error naming the file, exit code 3,
+// never a crash; the frames written before it stay whole.
+TEST(Checkpoint, AFullDiskIsAClearErrorAndLeavesWholeFiles) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / "pec_cli_full";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string pec = tiny_run(dir, 0.2);
+  const fs::path out = dir / "run";
+  const std::string cmd = "(ulimit -f 64; " + pec + "--checkpoint-every 5 --out '" + out.string() +
+                          "') > /dev/null 2> '" + (dir / "err.txt").string() + "'";
+  const int st = std::system(cmd.c_str());
+  EXPECT_EQ(WIFEXITED(st) ? WEXITSTATUS(st) : -1, 3);
+  const std::string err = slurp(dir / "err.txt");
+  EXPECT_NE(err.find("File too large"), std::string::npos) << err;
+  for (const auto& e : fs::directory_iterator(out / "frames")) {
+    EXPECT_NE(e.path().extension(), ".tmp") << e.path();
+    EXPECT_NE(slurp(e.path()).find("</VTKFile>"), std::string::npos) << e.path();
+  }
+  if (fs::exists(out / "checkpoint.pec"))
+    EXPECT_NO_THROW(pec::read_checkpoint(out / "checkpoint.pec"));
+  fs::remove_all(dir);
+}
+
 }  // namespace
