@@ -153,6 +153,16 @@ TEST_F(BadInput, ShapeSamplesNoParticle) {
   expect_rejected(run_json(j), "fluids[0].shape", "samples no particle at spacing");
 }
 
+TEST_F(BadInput, NumbersAtTheEdgeAreNamedShortly) {
+  json j = valid_scene();
+  j["spacing"] = 1e308;  // messages print 1e+308, not its 309 digits
+  expect_rejected(run_json(j), "boundaries[0].shape", "lattice of inf points at spacing 1e+308 (");
+  j["spacing"] = -0.0;
+  expect_rejected(run_json(j), "spacing", "must be in (0, inf), got -0");
+  j["spacing"] = 1e-5;
+  expect_rejected(run_json(j), "domain", "grid cells of 2e-05 m");
+}
+
 TEST_F(BadInput, DomainExcludesEveryParticle) {
   json j = valid_scene();
   j["domain"] = {{"min", {5, 5, 5}}, {"max", {6, 6, 6}}};

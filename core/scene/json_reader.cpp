@@ -5,14 +5,12 @@
 
 namespace pec::json_read {
 
-namespace {
-std::string fmt(double v) {
+std::string number_text(double v) {
   if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
   std::ostringstream s;
   s << v;
   return s.str();
 }
-}  // namespace
 
 bool Range::contains(double v) const {
   if (!std::isfinite(v)) return false;
@@ -22,7 +20,8 @@ bool Range::contains(double v) const {
 }
 
 std::string Range::text() const {
-  return std::string(lo_open ? "(" : "[") + fmt(lo) + ", " + fmt(hi) + (hi_open ? ")" : "]");
+  return std::string(lo_open ? "(" : "[") + number_text(lo) + ", " + number_text(hi) +
+         (hi_open ? ")" : "]");
 }
 
 Range any() { return Range{}; }
@@ -86,7 +85,7 @@ double to_number(const json& v, const std::string& p, Range r) {
   if (!v.is_number())
     throw SceneError(p, "expected a number in " + r.text() + ", got " + type_name(v));
   const double d = v.get<double>();
-  if (!r.contains(d)) throw SceneError(p, "must be in " + r.text() + ", got " + fmt(d));
+  if (!r.contains(d)) throw SceneError(p, "must be in " + r.text() + ", got " + number_text(d));
   return d;
 }
 Vec3d to_vec3(const json& v, const std::string& p) {
@@ -116,7 +115,7 @@ int integer(const json& obj, const std::string& path, const char* key, int fallb
   if (!v.is_number_integer())
     throw SceneError(p, "expected an integer in " + r.text() + ", got " + type_name(v));
   const double d = static_cast<double>(v.get<long long>());
-  if (!r.contains(d)) throw SceneError(p, "must be in " + r.text() + ", got " + fmt(d));
+  if (!r.contains(d)) throw SceneError(p, "must be in " + r.text() + ", got " + number_text(d));
   return static_cast<int>(d);
 }
 

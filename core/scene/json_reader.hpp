@@ -32,6 +32,8 @@ Range closed_open(double lo, double hi);  // [lo, hi)
 std::string key_path(const std::string& parent, const std::string& key);
 std::string index_path(const std::string& parent, std::size_t i);
 std::string type_name(const json& j);
+// A number for a message: shortest form (1e+308, not 308 digits), "inf" for infinity.
+std::string number_text(double v);
 
 // Throws SceneError unless j is an object whose keys are all in `allowed`.
 void expect_object(const json& j, const std::string& path,

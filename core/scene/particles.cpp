@@ -72,15 +72,15 @@ void expect_sampleable(const Shape& shape, int layers, const char* list, std::si
   for (int k = 0; k < 3; ++k) cells *= std::ceil((hi[k] - lo[k]) / dx) + 1;
   if (!(cells <= kMaxLatticePoints))
     throw SceneError(json_read::index_path(list, i) + ".shape",
-                     "would be sampled on a lattice of " + std::to_string(cells) +
-                         " points at spacing " + std::to_string(dx) +
+                     "would be sampled on a lattice of " + json_read::number_text(cells) +
+                         " points at spacing " + json_read::number_text(dx) +
                          " (limit 2e8): raise the spacing or shrink the shape");
 }
 
 void expect_samples(const std::vector<Vec3d>& pts, const char* list, std::size_t i, double dx) {
   if (pts.empty())
     throw SceneError(json_read::index_path(list, i) + ".shape",
-                     "samples no particle at spacing " + std::to_string(dx) +
+                     "samples no particle at spacing " + json_read::number_text(dx) +
                          " (make the shape larger than one spacing)");
 }
 

@@ -288,8 +288,8 @@ Scene load_scene(const json& j, const std::string& source) {
     for (int k = 0; k < 3; ++k)
       cells *= std::ceil((s.domain_max[k] - s.domain_min[k]) / s.support_radius());
     if (!(cells <= 4e8))
-      throw SceneError("domain", "needs " + std::to_string(cells) + " grid cells of " +
-                                     std::to_string(s.support_radius()) +
+      throw SceneError("domain", "needs " + json_read::number_text(cells) + " grid cells of " +
+                                     json_read::number_text(s.support_radius()) +
                                      " m (limit 4e8): shrink the domain or raise the spacing");
   }
 
