@@ -14,6 +14,8 @@ set(PEC_WITH_CUDA AUTO CACHE STRING "Build the CUDA backend: AUTO (when nvcc is 
 set_property(CACHE PEC_WITH_CUDA PROPERTY STRINGS AUTO ON OFF)
 option(PEC_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(PEC_BUILD_BENCH "Build the Google Benchmark programs" ON)
+# libFuzzer targets for the scene parser and the checkpoint reader (clang; scripts/fuzz).
+option(PEC_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
 
 # --- dependencies (Debian 12 packages, see scripts/setup) ---------------------
 find_package(Eigen3 3.4 REQUIRED CONFIG)
@@ -67,4 +69,7 @@ if(PEC_BUILD_TESTS)
 endif()
 if(PEC_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(PEC_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()

@@ -34,7 +34,7 @@ class Writer {
   void put_vector(const std::vector<T>& v) {
     static_assert(std::is_trivially_copyable_v<T>);
     put(static_cast<std::uint64_t>(v.size()));
-    out_.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
+    if (!v.empty()) out_.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
   }
   void put_string(const std::string& s) {
     put(static_cast<std::uint64_t>(s.size()));
@@ -65,7 +65,7 @@ class Reader {
       fail(std::string(field) + " claims " + std::to_string(n) +
            " elements, more than the file holds");
     v.resize(static_cast<std::size_t>(n));
-    std::memcpy(v.data(), b_.data() + pos_, v.size() * sizeof(T));
+    if (n > 0) std::memcpy(v.data(), b_.data() + pos_, v.size() * sizeof(T));  // (null if empty)
     pos_ += v.size() * sizeof(T);
   }
   std::string get_string(const char* field) {

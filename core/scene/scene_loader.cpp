@@ -460,18 +460,26 @@ Scene load_scene(const json& j, const std::string& source) {
 }
 
 namespace {
+json parse_json_text(const std::string& text, const std::string& source) {
+  try {
+    return json::parse(text);
+  } catch (const json::exception& e) {  // parse errors and number overflow (1e309)
+    throw SceneError(source, std::string("not valid JSON: ") + e.what());
+  }
+}
+
 json parse_json_file(const std::string& path) {
   std::ifstream in(path);
   if (!in) throw SceneError(path, std::string("cannot open scene file: ") + std::strerror(errno));
   std::stringstream text;
   text << in.rdbuf();
-  try {
-    return json::parse(text.str());
-  } catch (const json::exception& e) {  // parse errors and number overflow (1e309)
-    throw SceneError(path, std::string("not valid JSON: ") + e.what());
-  }
+  return parse_json_text(text.str(), path);
 }
 }  // namespace
+
+Scene load_scene_text(const std::string& text, const std::string& source) {
+  return load_scene(parse_json_text(text, source), source);
+}
 
 Scene load_scene_file(const std::string& path) { return load_scene(parse_json_file(path), path); }
 

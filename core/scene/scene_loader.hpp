@@ -11,6 +11,8 @@
 namespace pec {
 
 Scene load_scene(const nlohmann::json& j, const std::string& source);
+// Parses JSON text; text that is not JSON is a SceneError naming `source`.
+Scene load_scene_text(const std::string& text, const std::string& source);
 // Parses a file; a missing file or text that is not JSON is a SceneError naming the file.
 Scene load_scene_file(const std::string& path);
 // SCENE of the command line: an existing file, else a built-in scene name.
