@@ -9,6 +9,7 @@ add_library(pec_validation STATIC
   cases/mixture.cpp
   cases/porous.cpp
   cases/washburn.cpp
+  cases/duck.cpp
   cases/dam_break.cpp
   cases/solid.cpp)
 target_link_libraries(pec_validation

@@ -74,6 +74,10 @@ const std::vector<CaseInfo>& cases() {
        "water drawn into a horizontal porous column from a reservoir: front L ~ t^(1/2) and "
        "the Green-Ampt rate 2 k (P_c + rho g h) / (eta phi)",
        run_washburn, true, ""},
+      {"duck",
+       "a porous block of density 500 floats while impermeable, drinks and sinks when "
+       "permeable; its carried mass grows by the absorbed mass",
+       run_duck, true, ""},
       {"phase_conservation",
        "two phases mixing in a tank for 500 steps: each phase's volume and the mass drift",
        run_phase_conservation, true, ""},

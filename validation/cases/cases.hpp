@@ -2,6 +2,7 @@
 // The analytic validation cases, and what they share: build a scene from JSON, run it on
 // the chosen backend, hand every frame to the case.
 
+#include <chrono>
 #include <nlohmann/json.hpp>
 
 #include "core/simulation.hpp"
@@ -15,6 +16,11 @@ CaseResult run_dam_break(const CaseOptions& opt);
 CaseResult run_cross(const CaseOptions& opt);
 // The relative L2 error the cross comparison allows: 1e-10 in double, 1e-4 in float.
 double cross_limit(Precision p);
+
+// Wall seconds since t0 (each case's wall_s).
+inline double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
 
 // Loads the scene (through the same validation as a scene file), samples it, runs it and
 // calls on_frame for every frame; writes NAME/stats.csv under opt.out_dir when it is set.
@@ -38,6 +44,7 @@ CaseResult run_impermeable(const CaseOptions& opt);
 CaseResult run_darcy(const CaseOptions& opt);
 CaseResult run_compression(const CaseOptions& opt);
 CaseResult run_washburn(const CaseOptions& opt);
+CaseResult run_duck(const CaseOptions& opt);
 
 // Multiphase mixture cases (validation/cases/mixture.cpp).
 CaseResult run_phase_conservation(const CaseOptions& opt);

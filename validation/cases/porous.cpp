@@ -13,9 +13,6 @@ namespace {
 
 using nlohmann::json;
 
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
 // A tank with a pool around a porous block resting on the floor. `phases` empty: one water
 // phase; else the fluid is `fractions` of them. `porous` is the block's porous object.

@@ -13,9 +13,6 @@ namespace pec::validation {
 
 namespace {
 
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
 bool is_solid(const ParticleState& s, std::size_t i) {
   return s.kind[i] == static_cast<std::uint8_t>(Kind::Solid);
