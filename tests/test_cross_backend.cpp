@@ -3,7 +3,6 @@
 
 #include <gtest/gtest.h>
 
-#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -59,33 +58,6 @@ TEST(CompareStates, MatchesParticlesByIdAndMeasuresTheDifference) {
   }
   b.id[1] = 99;
   EXPECT_THROW(pec::validation::compare_states("p", a, b), std::runtime_error);
-}
-
-TEST(CompareStates, AResolutionFloorJudgesANearZeroFieldAgainstWhatItCanResolve) {
-  pec::ParticleState a;
-  for (int i = 0; i < 4; ++i)
-    a.push_back(pec::Vec3d(i, 0, 0), pec::Vec3d(), 1.0, 1.0, pec::Kind::Solid, 0);
-  for (int i = 0; i < 4; ++i) a.dilation[i] = 1e-7;  // a solid at rest: rounding-level dilation
-  pec::ParticleState b = a;
-  b.dilation[0] = 3e-7;
-  auto rel = [&](const pec::validation::ResolutionFloors& f) {
-    for (const FieldDiff& d : pec::validation::compare_states("p", a, b, f))
-      if (d.field == "dilation") return d.rel_l2;
-    return -1.0;
-  };
-  EXPECT_DOUBLE_EQ(rel({}), 2e-7 / 2e-7);  // ||dt|| = 2e-7 against ||ref|| = 2e-7
-  // with a floor of 1e-5: 2e-7 / sqrt(4e-14 + 4e-10)
-  EXPECT_NEAR(rel({{"dilation", 1e-5}}), 2e-7 / std::sqrt(4e-14 + 4e-10), 1e-15);
-  // the floor follows from float positions: 4 eps max|x| / spacing; none in double
-  pec::Scene sc;
-  sc.spacing = 0.01;
-  sc.domain_min = pec::Vec3d(-0.1, 0, 0);
-  sc.domain_max = pec::Vec3d(0.3, 0.5, 0.2);
-  const auto f = pec::validation::resolution_floors(sc, Precision::Float);
-  ASSERT_EQ(f.size(), 1u);
-  EXPECT_EQ(f[0].first, "dilation");
-  EXPECT_NEAR(f[0].second, 4 * 1.1920929e-7 * 0.5 / 0.01, 1e-12);
-  EXPECT_TRUE(pec::validation::resolution_floors(sc, Precision::Double).empty());
 }
 
 // Two CPU backends that reorder at different builds sum neighbours in different orders:

@@ -1,7 +1,6 @@
 #include "validation/compare.hpp"
 
 #include <algorithm>
-#include <cfloat>
 #include <cmath>
 #include <map>
 #include <stdexcept>
@@ -42,7 +41,7 @@ double element(const FieldView& f, std::size_t k) {
 }
 
 FieldDiff diff_field(const std::string& pass, const FieldView& fr, const FieldView& ft,
-                     const std::vector<std::size_t>& map, double floor = 0) {
+                     const std::vector<std::size_t>& map) {
   FieldDiff d{pass, fr.name};
   const int c = fr.components;
   double num = 0, den = 0;
@@ -59,23 +58,14 @@ FieldDiff diff_field(const std::string& pass, const FieldView& fr, const FieldVi
     num += e2;
     den += r2;
   }
-  den += static_cast<double>(map.size()) * floor * floor;
   d.rel_l2 = den > 0 ? std::sqrt(num / den) : std::sqrt(num);
   return d;
 }
 
 }  // namespace
 
-ResolutionFloors resolution_floors(const Scene& scene, Precision p) {
-  if (p == Precision::Double) return {};
-  double extent = 0;
-  for (int a = 0; a < 3; ++a)
-    extent = std::max({extent, std::abs(scene.domain_min[a]), std::abs(scene.domain_max[a])});
-  return {{"dilation", 4.0 * FLT_EPSILON * extent / scene.spacing}};
-}
-
 std::vector<FieldDiff> compare_states(const std::string& pass, const ParticleState& ref,
-                                      const ParticleState& test, const ResolutionFloors& floors) {
+                                      const ParticleState& test) {
   if (ref.size() != test.size())
     throw std::runtime_error("cross comparison after '" + pass +
                              "': " + std::to_string(ref.size()) + " particles against " +
@@ -93,18 +83,13 @@ std::vector<FieldDiff> compare_states(const std::string& pass, const ParticleSta
   out.push_back(diff_field(pass, {"position", FieldView::Type::Float64, 3, ref.x.data()},
                            {"position", FieldView::Type::Float64, 3, test.x.data()}, map));
   const auto fr = ref.fields(), ft = test.fields();
-  for (std::size_t k = 0; k < fr.size(); ++k) {
-    if (fr[k].name == "id") continue;
-    double floor = 0;
-    for (const auto& [name, f] : floors)
-      if (name == fr[k].name) floor = f;
-    out.push_back(diff_field(pass, fr[k], ft[k], map, floor));
-  }
+  for (std::size_t k = 0; k < fr.size(); ++k)
+    if (fr[k].name != "id") out.push_back(diff_field(pass, fr[k], ft[k], map));
   // Bonds are indexed by particle id, so the same bond sits at the same index on both sides.
   if (ref.bonds.size() > 0) {
     if (test.bonds.size() != ref.bonds.size())
-      throw std::runtime_error("cross comparison after '" + pass +
-                               "': " + std::to_string(ref.bonds.size()) + " bonds against " +
+      throw std::runtime_error("cross comparison after '" + pass + "': " +
+                               std::to_string(ref.bonds.size()) + " bonds against " +
                                std::to_string(test.bonds.size()));
     std::vector<std::size_t> same(ref.bonds.size());
     for (std::size_t e = 0; e < same.size(); ++e) same[e] = e;
@@ -137,7 +122,6 @@ CrossResult cross_compare(Backend& ref, Backend& test, const Scene& scene_in,
   const double dt =
       opt.dt > 0 ? opt.dt : choose_time_step(scene, std::max(red.max_speed, red.max_wall_speed));
 
-  const ResolutionFloors floors = resolution_floors(scene, test.precision());
   CrossResult result;
   ParticleState a, b;
   double t = 0;
@@ -154,8 +138,7 @@ CrossResult cross_compare(Backend& ref, Backend& test, const Scene& scene_in,
       pt.run_pass(k, t, dt, it);
       ref.download(a);
       test.download(b);
-      for (FieldDiff& d : compare_states(names[k], a, b, floors))
-        result.passes.push_back(std::move(d));
+      for (FieldDiff& d : compare_states(names[k], a, b)) result.passes.push_back(std::move(d));
       s = a;
     }
     t += dt;

@@ -18,10 +18,8 @@ namespace pec::validation {
 struct FieldDiff {
   std::string pass;
   std::string field;
-  double max_abs = 0;  // max_i |test_i - ref_i| (vector fields: Euclidean norm)
-  // ||test - ref||_2 / ||ref||_2 (||ref|| = 0: the absolute norm); a field with a resolution
-  // floor f (below) is measured against sqrt(||ref||^2 + N f^2) instead
-  double rel_l2 = 0;
+  double max_abs = 0;           // max_i |test_i - ref_i| (vector fields: Euclidean norm)
+  double rel_l2 = 0;            // ||test - ref||_2 / ||ref||_2 (||ref|| = 0: the absolute norm)
   std::int64_t mismatches = 0;  // integer fields: particles that differ
 };
 
@@ -44,19 +42,10 @@ struct CrossResult {
   std::vector<StepDiff> growth;   // multi-step mode
 };
 
-// The smallest value a field can resolve, per field name (absent: 0). In float the positions
-// carry ulp(|x|) ~ 1e-8 m, so a length difference, and with it the solid's dilation
-// theta = (3/m) sum omega x (y - x) V, is resolved only to ~eps |x|_max / spacing (1e-5 at
-// 0.35 m and 1 cm): a solid at rest has theta of that size on both sides, and its relative
-// error would compare noise with noise.
-using ResolutionFloors = std::vector<std::pair<std::string, double>>;
-ResolutionFloors resolution_floors(const Scene& scene, Precision p);
-
 // Every field of `test` against `ref` (same particles, any order); throws std::runtime_error
 // when the particle sets differ.
 std::vector<FieldDiff> compare_states(const std::string& pass, const ParticleState& ref,
-                                      const ParticleState& test,
-                                      const ResolutionFloors& floors = {});
+                                      const ParticleState& test);
 
 // Pass-by-pass: before each pass both backends get the reference's state (so a pass is
 // judged on the same input), run the neighbour search, then the pass; the reference's output
