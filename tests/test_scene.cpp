@@ -163,6 +163,20 @@ TEST_F(BadInput, NumbersAtTheEdgeAreNamedShortly) {
   expect_rejected(run_json(j), "domain", "grid cells of 2e-05 m");
 }
 
+TEST_F(BadInput, ManyBodiesThatFitAloneButNotTogether) {
+  // Three fluid boxes of 1.5e8 lattice points each: each under the per-body limit of 2e8,
+  // together over the total of 4e8, refused before any is sampled.
+  json j = valid_scene();
+  j.erase("boundaries");
+  j["spacing"] = 0.0002;
+  j["domain"] = {{"min", {-0.01, -0.01, -0.01}}, {"max", {0.12, 0.12, 0.12}}};
+  const json box = {{"type", "box"}, {"min", {0, 0, 0}}, {"max", {0.1064, 0.1064, 0.1064}}};
+  j["fluids"] = json::array();
+  for (int k = 0; k < 3; ++k)
+    j["fluids"].push_back({{"name", "w" + std::to_string(k)}, {"shape", box}});
+  expect_rejected(run_json(j), "spacing", "lattice points in all");
+}
+
 TEST_F(BadInput, DomainExcludesEveryParticle) {
   json j = valid_scene();
   j["domain"] = {{"min", {5, 5, 5}}, {"max", {6, 6, 6}}};

@@ -62,19 +62,39 @@ bool in_domain(const Scene& s, const Vec3d& p) {
 }
 
 // Sampling is refused before it starts when a body's lattice would hold more points than
-// this: the host state alone would then need tens of GB.
+// this, or all bodies' lattices together more than the total: the host state alone would
+// then need tens of GB (about 250 B per particle with the backend's copy).
 constexpr double kMaxLatticePoints = 2e8;
+constexpr double kMaxTotalLatticePoints = 4e8;
 
-void expect_sampleable(const Shape& shape, int layers, const char* list, std::size_t i, double dx) {
+double lattice_points(const Shape& shape, int layers, double dx) {
   Vec3d lo, hi;
   shape_bounds(shape, dx, layers, lo, hi);
   double cells = 1;
   for (int k = 0; k < 3; ++k) cells *= std::ceil((hi[k] - lo[k]) / dx) + 1;
+  return cells;
+}
+
+void expect_sampleable(const Shape& shape, int layers, const char* list, std::size_t i, double dx) {
+  const double cells = lattice_points(shape, layers, dx);
   if (!(cells <= kMaxLatticePoints))
     throw SceneError(json_read::index_path(list, i) + ".shape",
                      "would be sampled on a lattice of " + json_read::number_text(cells) +
                          " points at spacing " + json_read::number_text(dx) +
                          " (limit 2e8): raise the spacing or shrink the shape");
+}
+
+void expect_total_sampleable(const Scene& scene) {
+  double total = 0;
+  for (const auto& b : scene.boundaries) total += lattice_points(b.shape, b.layers, scene.spacing);
+  for (const auto& b : scene.solids) total += lattice_points(b.shape, 0, scene.spacing);
+  for (const auto& b : scene.fluids) total += lattice_points(b.shape, 0, scene.spacing);
+  if (!(total <= kMaxTotalLatticePoints))
+    throw SceneError("spacing",
+                     "the bodies would be sampled on " + json_read::number_text(total) +
+                         " lattice points in all at spacing " +
+                         json_read::number_text(scene.spacing) +
+                         " (limit 4e8, ~100 GB): raise the spacing or shrink the bodies");
 }
 
 void expect_samples(const std::vector<Vec3d>& pts, const char* list, std::size_t i, double dx) {
@@ -203,11 +223,18 @@ ParticleState build_particles(const Scene& scene, SamplingReport* report) {
     return kept;
   };
 
+  for (std::size_t b = 0; b < scene.boundaries.size(); ++b)
+    expect_sampleable(scene.boundaries[b].shape, scene.boundaries[b].layers, "boundaries", b, dx);
+  for (std::size_t b = 0; b < scene.solids.size(); ++b)
+    expect_sampleable(scene.solids[b].shape, 0, "solids", b, dx);
+  for (std::size_t b = 0; b < scene.fluids.size(); ++b)
+    expect_sampleable(scene.fluids[b].shape, 0, "fluids", b, dx);
+  expect_total_sampleable(scene);
+
   std::vector<Vec3d> wall;
   std::vector<std::int32_t> wall_body;
   for (std::size_t b = 0; b < scene.boundaries.size(); ++b) {
     const BoundaryBody& body = scene.boundaries[b];
-    expect_sampleable(body.shape, body.layers, "boundaries", b, dx);
     const auto pts = sample_boundary(body.shape, dx, body.layers);
     expect_samples(pts, "boundaries", b, dx);
     rep.boundary_counts.push_back(keep_in_domain(pts, b, wall, wall_body));
@@ -218,7 +245,6 @@ ParticleState build_particles(const Scene& scene, SamplingReport* report) {
   std::vector<std::int32_t> solid_body;
   for (std::size_t b = 0; b < scene.solids.size(); ++b) {
     const SolidBody& body = scene.solids[b];
-    expect_sampleable(body.shape, 0, "solids", b, dx);
     const auto pts = sample_volume(body.shape, dx);
     expect_samples(pts, "solids", b, dx);
     rep.solid_counts.push_back(keep_in_domain(pts, b, solid, solid_body));
@@ -231,7 +257,6 @@ ParticleState build_particles(const Scene& scene, SamplingReport* report) {
   s.porous = scene.has_porous();
   for (std::size_t f = 0; f < scene.fluids.size(); ++f) {
     const FluidBody& body = scene.fluids[f];
-    expect_sampleable(body.shape, 0, "fluids", f, dx);
     const auto pts = sample_volume(body.shape, dx);
     expect_samples(pts, "fluids", f, dx);
     std::size_t kept = 0;
