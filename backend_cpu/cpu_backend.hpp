@@ -155,6 +155,8 @@ class CpuBackend final : public Backend {
   // darcy_momentum: each fluid particle's coupling to its porous neighbours
   std::vector<PoreCoupling<Real>> pore_coupling_;
   void set_residual(std::size_t i);
+  // Fluid particle f's phases for the porous passes (core/physics/porous.hpp).
+  PhaseView<Real> phases_of(std::size_t f);
   // Softening and swelling of porous particle p from its saturation (Eq. 13, 14); with
   // `porosity`, its porosity from its pore pressure too (Eq. 16).
   void set_pec_material(std::size_t p, bool porosity);

@@ -59,10 +59,15 @@ void CpuBackend<Real>::pec_material() {
 }
 
 template <typename Real>
+PhaseView<Real> CpuBackend<Real>::phases_of(std::size_t f) {
+  const int np = phases_;
+  return phase_view(np, np > 1 ? &frac_[f * np] : nullptr, phase_rho_.data(), phase_mu_.data(),
+                    rho_[f], mu_[f], &v_[f], np > 1 ? &phase_v_[f * np] : nullptr);
+}
+
+template <typename Real>
 void CpuBackend<Real>::set_residual(std::size_t f) {
-  Real absorbed = 0;
-  for (int k = 0; k < phases_; ++k) absorbed += sat_[f * phases_ + k];
-  residual_[f] = Real(1) - absorbed;  // V_R / V^0 = sum_k R_k, Eq. (18)
+  residual_[f] = residual_fraction(&sat_[f * phases_], phases_);  // Eq. (18)
 }
 
 template <typename Real>
@@ -76,51 +81,32 @@ void CpuBackend<Real>::darcy_flux() {
 #pragma omp parallel for schedule(static)
   for (std::int64_t f = 0; f < n; ++f) {
     if (!is_fluid(f)) continue;
+    const PhaseView<Real> fp = phases_of(static_cast<std::size_t>(f));
+    const Real* sf = &sat_[std::size_t(f) * np];
     Real* rate = &absorption_rate_[f * np];
     for_each_neighbor(f, [&](std::uint32_t p) {
       if (!is_porous(p)) return;
       const PorousTable<Real>& m = porous_table_[material_[p]];
       const V3 r = x_[f] - x_[p];
-      const Real weight = laplacian_weight(r, kern.gradW(r), h_);
-      const Real kappa = kozeny_carman(porosity_[p], m.porosity0);  // Eq. (15)
-      for (int k = 0; k < np; ++k) {
-        if (m.permeability[k] <= Real(0)) continue;  // impermeable to this phase
-        const std::size_t fk = std::size_t(f) * np + k;
-        const Real alpha = np == 1 ? Real(1) : frac_[fk];
-        const Real eta = std::max(np == 1 ? mu_[f] : phase_mu_[k], Real(1e-6));
-        // Eq. (22): each porous neighbour brings its own permeability into the pair.
-        rate[k] +=
-            absorption_rate(m.permeability[k] / eta, kappa, volume_[p], weight, m.p0, pore_p_[p],
-                            alpha - sat_[fk], sat_[std::size_t(p) * np + k], sat_[fk]);
-      }
+      add_pair_absorption(m, fp, sf, &sat_[std::size_t(p) * np], volume_[p],
+                          laplacian_weight(r, kern.gradW(r), h_),
+                          kozeny_carman(porosity_[p], m.porosity0), pore_p_[p], rate);
     });
   }
 }
 
-// Sec. 5.2 for absorption: a particle whose saturation would change by more than the
-// threshold in this step has its rate scaled down to it (the scaling factor in (0, 1]), so
-// a large step cannot turn free fluid into absorbed fluid at once.
+// Eq. (6) with the Sec. 5.2 rate limit (update_fluid_saturation).
 template <typename Real>
 void CpuBackend<Real>::update_saturation(double dt_d) {
   const int np = phases_;
   const Real dt = static_cast<Real>(dt_d);
-  Real limit = 1;
-  for (const auto& m : params_.solids)
-    if (m.porous.active) limit = std::min(limit, static_cast<Real>(m.porous.max_saturation_change));
+  const Real limit = static_cast<Real>(params_.max_saturation_change());
   const std::int64_t n = static_cast<std::int64_t>(x_.size());
 #pragma omp parallel for schedule(static)
   for (std::int64_t f = 0; f < n; ++f) {
     if (!is_fluid(f)) continue;
-    Real largest = 0;
-    for (int k = 0; k < np; ++k)
-      largest = std::max(largest, std::abs(dt * absorption_rate_[f * np + k]));
-    const Real scale = largest > limit ? limit / largest : Real(1);
-    for (int k = 0; k < np; ++k) {
-      const std::size_t fk = std::size_t(f) * np + k;
-      const Real alpha = np == 1 ? Real(1) : frac_[fk];
-      sat_[fk] = std::clamp(sat_[fk] + scale * dt * absorption_rate_[fk], Real(0), alpha);
-    }
-    set_residual(static_cast<std::size_t>(f));
+    residual_[f] = update_fluid_saturation(&sat_[f * np], &absorption_rate_[f * np],
+                                           np > 1 ? &frac_[f * np] : nullptr, np, dt, limit);
   }
 }
 
@@ -147,10 +133,6 @@ void CpuBackend<Real>::darcy_momentum(double dt_d) {
   if (nb_offset_.size() != x_.size() + 1) return;
   if (multiphase()) sync_phase_velocities();
   pore_coupling_.assign(n, PoreCoupling<Real>());
-  auto phases_of = [&](std::size_t f) {
-    return phase_view(np, np > 1 ? &frac_[f * np] : nullptr, phase_rho_.data(), phase_mu_.data(),
-                      rho_[f], mu_[f], &v_[f], np > 1 ? &phase_v_[f * np] : nullptr);
-  };
 #pragma omp parallel for schedule(static)
   for (std::int64_t f = 0; f < n; ++f) {
     if (!is_fluid(f) || residual_[f] >= Real(1)) continue;  // nothing absorbed
@@ -202,6 +184,8 @@ void CpuBackend<Real>::darcy_momentum(double dt_d) {
   for (std::int64_t a = 0; a < ns; ++a) v_[solids_[a]] = v_new[solids_[a]];
 }
 
+template PhaseView<float> CpuBackend<float>::phases_of(std::size_t);
+template PhaseView<double> CpuBackend<double>::phases_of(std::size_t);
 template void CpuBackend<float>::set_residual(std::size_t);
 template void CpuBackend<float>::darcy_flux();
 template void CpuBackend<float>::update_saturation(double);

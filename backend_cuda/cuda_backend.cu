@@ -414,12 +414,9 @@ void CudaBackend<Real>::upload_particles(const ParticleState& s) {
   porous_ = s.porous;
   const std::vector<Real> sat = converted<Real>(s.saturation);
   std::vector<Real> residual(porous_ ? n : 0, Real(1));
-  for (std::size_t i = 0; i < residual.size(); ++i) {
-    if (s.kind[i] != static_cast<std::uint8_t>(Kind::Fluid)) continue;
-    Real absorbed = 0;
-    for (int k = 0; k < phases_; ++k) absorbed += sat[i * phases_ + k];
-    residual[i] = Real(1) - absorbed;
-  }
+  for (std::size_t i = 0; i < residual.size(); ++i)
+    if (s.kind[i] == static_cast<std::uint8_t>(Kind::Fluid))
+      residual[i] = residual_fraction(&sat[i * phases_], phases_);
   sat_.upload(sat, pass_, "saturation");
   porosity_.upload(converted<Real>(s.porosity), pass_, "porosity");
   pore_p_.upload(converted<Real>(s.pore_pressure), pass_, "pore pressure");

@@ -76,47 +76,29 @@ __global__ void darcy_flux_kernel(Particles<Real> p, Neighbors<Real> nb, Materia
   Real r_k[kMaxPhases] = {0, 0, 0, 0};
   if (p.fluid(f)) {
     const CubicSpline<Real> kern(h);
+    const PhaseView<Real> fp = phases_of(p, m, f);
     const Vec3<Real> xf = p.x[f];
     for (std::uint64_t c = nb.offset[f]; c < nb.offset[f + 1]; ++c) {
       const std::uint32_t j = nb.index[c];
       if (!p.is_porous(j)) continue;
       const PorousTable<Real>& mat = m.porous[p.material[j]];
       const Vec3<Real> r = xf - p.x[j];
-      const Real weight = laplacian_weight(r, kern.gradW(r), h);
-      const Real kappa = kozeny_carman(p.porosity[j], mat.porosity0);
-      for (int k = 0; k < np; ++k) {
-        if (mat.permeability[k] <= Real(0)) continue;
-        const std::int64_t fk = f * np + k;
-        const Real alpha = np == 1 ? Real(1) : p.frac[fk];
-        const Real mu = np == 1 ? p.mu[f] : m.phase_mu[k];
-        const Real eta = mu > Real(1e-6) ? mu : Real(1e-6);
-        r_k[k] += absorption_rate(mat.permeability[k] / eta, kappa, p.volume[j], weight, mat.p0,
-                                  p.pore_p[j], alpha - p.sat[fk], p.sat[std::int64_t(j) * np + k],
-                                  p.sat[fk]);
-      }
+      add_pair_absorption(mat, fp, p.sat + f * np, p.sat + std::int64_t(j) * np, p.volume[j],
+                          laplacian_weight(r, kern.gradW(r), h),
+                          kozeny_carman(p.porosity[j], mat.porosity0), p.pore_p[j], r_k);
     }
   }
   for (int k = 0; k < np; ++k) rate[f * np + k] = r_k[k];
 }
 
-// Sec. 5.2 rate scaling, S clamped to [0, alpha], then the residual volume of Eq. (18).
+// Eq. (6) with the Sec. 5.2 rate limit, then the residual volume of Eq. (18).
 template <typename Real>
 __global__ void update_saturation_kernel(Particles<Real> p, const Real* rate, Real dt, Real limit) {
   const std::int64_t f = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
   if (f >= p.n || !p.fluid(f)) return;
   const int np = p.phases;
-  Real largest = 0;
-  for (int k = 0; k < np; ++k) largest = fmax(largest, fabs(dt * rate[f * np + k]));
-  const Real scale = largest > limit ? limit / largest : Real(1);
-  Real absorbed = 0;
-  for (int k = 0; k < np; ++k) {
-    const std::int64_t fk = f * np + k;
-    const Real alpha = np == 1 ? Real(1) : p.frac[fk];
-    const Real s = p.sat[fk] + scale * dt * rate[fk];
-    p.sat[fk] = s < Real(0) ? Real(0) : (s > alpha ? alpha : s);
-  }
-  for (int k = 0; k < np; ++k) absorbed += p.sat[f * np + k];
-  p.residual[f] = Real(1) - absorbed;
+  p.residual[f] = update_fluid_saturation(p.sat + f * np, rate + f * np,
+                                          np > 1 ? p.frac + f * np : nullptr, np, dt, limit);
 }
 
 // darcy_momentum, fluid side first: the capillary change and the drag coupling of f.
@@ -238,9 +220,7 @@ template <typename Real>
 void CudaBackend<Real>::update_saturation(double dt) {
   pass_ = "update_saturation";
   if (n_ == 0 || !porous()) return;
-  Real limit = 1;
-  for (const auto& m : params_.solids)
-    if (m.porous.active) limit = std::min(limit, static_cast<Real>(m.porous.max_saturation_change));
+  const Real limit = static_cast<Real>(params_.max_saturation_change());
   update_saturation_kernel<<<blocks_for(n_, 256), 256>>>(particles(), absorption_rate_.data(),
                                                          static_cast<Real>(dt), limit);
   check_launch(pass_, "update_saturation_kernel");

@@ -44,6 +44,13 @@ double SimParams::solid_substep() const {
   return c > 0 ? solid_cfl * spacing / c : 0.0;
 }
 
+double SimParams::max_saturation_change() const {
+  double limit = 1;
+  for (const SolidMaterial& m : solids)
+    if (m.porous.active) limit = std::min(limit, m.porous.max_saturation_change);
+  return limit;
+}
+
 SimParams SimParams::from_scene(const Scene& s) {
   SimParams p;
   p.spacing = s.spacing;

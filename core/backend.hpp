@@ -55,6 +55,9 @@ struct SimParams {
 
   // The explicit solid substep: solid_cfl * spacing / (fastest P-wave speed); 0 if no solid.
   double solid_substep() const;
+  // Sec. 5.2 for absorption: the smallest max_saturation_change of the porous materials (1 if
+  // none).
+  double max_saturation_change() const;
 
   static SimParams from_scene(const Scene& s);
 };

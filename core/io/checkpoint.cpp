@@ -13,16 +13,6 @@ namespace {
 
 constexpr char kMagic[8] = {'P', 'E', 'C', 'C', 'K', 'P', 'T', '\0'};
 
-// FNV-1a, 64 bit: detects any flipped or missing byte of the payload (not an adversary).
-std::uint64_t fnv1a(const char* p, std::size_t n) {
-  std::uint64_t h = 1469598103934665603ull;
-  for (std::size_t i = 0; i < n; ++i) {
-    h ^= static_cast<unsigned char>(p[i]);
-    h *= 1099511628211ull;
-  }
-  return h;
-}
-
 class Writer {
  public:
   template <typename T>
@@ -182,6 +172,15 @@ void check_consistent(const ParticleState& s, const Reader& r) {
 
 }  // namespace
 
+std::uint64_t checkpoint_checksum(const char* p, std::size_t n) {
+  std::uint64_t h = 1469598103934665603ull;
+  for (std::size_t i = 0; i < n; ++i) {
+    h ^= static_cast<unsigned char>(p[i]);
+    h *= 1099511628211ull;
+  }
+  return h;
+}
+
 std::string serialize_checkpoint(const Checkpoint& c) {
   Writer w;
   w.put_string(c.scene);
@@ -203,7 +202,7 @@ std::string serialize_checkpoint(const Checkpoint& c) {
   Writer head;
   head.put(Checkpoint::kVersion);
   head.put(static_cast<std::uint64_t>(payload.size()));
-  head.put(fnv1a(payload.data(), payload.size()));
+  head.put(checkpoint_checksum(payload.data(), payload.size()));
   out += head.bytes();
   out += payload;
   return out;
@@ -224,7 +223,7 @@ Checkpoint parse_checkpoint(const std::string& bytes, const std::string& what) {
   if (size != bytes.size() - start)
     r.fail("payload of " + std::to_string(bytes.size() - start) + " bytes, the header says " +
            std::to_string(size) + " (truncated or extended)");
-  if (fnv1a(bytes.data() + start, static_cast<std::size_t>(size)) != sum)
+  if (checkpoint_checksum(bytes.data() + start, static_cast<std::size_t>(size)) != sum)
     r.fail("checksum mismatch (the file is corrupt)");
   Checkpoint c;
   c.scene = r.get_string("scene");

@@ -34,6 +34,10 @@ struct Checkpoint {
   ParticleState state;
 };
 
+// The payload checksum (FNV-1a, 64 bit): detects any flipped or missing byte, not an
+// adversary. Public so the fuzz target can forge headers and reach the checks behind it.
+std::uint64_t checkpoint_checksum(const char* payload, std::size_t n);
+
 std::string serialize_checkpoint(const Checkpoint& c);
 // Throws CheckpointError naming what is wrong (`what` names the source in the message).
 Checkpoint parse_checkpoint(const std::string& bytes, const std::string& what);

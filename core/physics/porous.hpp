@@ -107,6 +107,35 @@ PEC_HD inline T absorption_rate(T mobility, T kappa, T vol_p, T weight, T p0, T 
   return mobility * kappa * vol_p * weight * dp * w;
 }
 
+// Eq. (18): V_R / V^0 = sum_k R_k = 1 - sum_k S_f,k, the free part of fluid particle f.
+template <typename T>
+PEC_HD inline T residual_fraction(const T* sat_f, int phases) {
+  T absorbed = 0;
+  for (int k = 0; k < phases; ++k) absorbed += sat_f[k];
+  return T(1) - absorbed;
+}
+
+// Eq. (6) with Sec. 5.2 for one fluid particle: S_k += scale dt rate_k within [0, alpha_k],
+// the rates scaled by one factor in (0, 1] so that no S changes by more than `limit` in the
+// step (a large step cannot turn free fluid into absorbed fluid at once). alpha: the phase
+// fractions (null: one phase, alpha = 1). Returns the new residual fraction (Eq. 18).
+template <typename T>
+PEC_HD inline T update_fluid_saturation(T* sat_f, const T* rate_f, const T* alpha, int phases, T dt,
+                                        T limit) {
+  T largest = 0;
+  for (int k = 0; k < phases; ++k) {
+    const T change = dt * rate_f[k] < T(0) ? -dt * rate_f[k] : dt * rate_f[k];
+    largest = change > largest ? change : largest;
+  }
+  const T scale = largest > limit ? limit / largest : T(1);
+  for (int k = 0; k < phases; ++k) {
+    const T hi = alpha ? alpha[k] : T(1);
+    const T s = sat_f[k] + scale * dt * rate_f[k];
+    sat_f[k] = s < T(0) ? T(0) : (s > hi ? hi : s);
+  }
+  return residual_fraction(sat_f, phases);
+}
+
 // The phases of fluid particle f as the porous passes see them: one phase is the particle
 // itself (fraction 1, its own density, viscosity and velocity), a mixture its phases.
 template <typename T>
@@ -129,6 +158,21 @@ PEC_HD inline PhaseView<T> phase_view(int phases, const T* frac_f, const T* phas
   }
   pv.v = phases == 1 ? v_f : phase_v_f;
   return pv;
+}
+
+// Eq. (10), (11), (15), (22) for one pair: adds to rate[k] the absorption rate of each phase
+// of f that p's material lets through (k_p,k > 0), with p's own permeability (Eq. 22) and
+// Kozeny-Carman factor kappa. A phase of zero viscosity is given 1e-6 Pa s.
+template <typename T>
+PEC_HD inline void add_pair_absorption(const PorousTable<T>& m, const PhaseView<T>& f,
+                                       const T* sat_f, const T* sat_p, T vol_p, T weight, T kappa,
+                                       T pore_p, T* rate) {
+  for (int k = 0; k < f.n; ++k) {
+    if (m.permeability[k] <= T(0)) continue;  // impermeable to this phase
+    const T eta = f.mu[k] > T(1e-6) ? f.mu[k] : T(1e-6);
+    rate[k] += absorption_rate(m.permeability[k] / eta, kappa, vol_p, weight, m.p0, pore_p,
+                               f.alpha[k] - sat_f[k], sat_p[k], sat_f[k]);
+  }
 }
 
 // Eq. (8) between one fluid particle f and its porous neighbours (docs/physics.md, "Pore

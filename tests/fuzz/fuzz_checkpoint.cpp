@@ -9,17 +9,6 @@
 
 #include "core/io/checkpoint.hpp"
 
-namespace {
-std::uint64_t fnv1a(const char* p, std::size_t n) {
-  std::uint64_t h = 1469598103934665603ull;
-  for (std::size_t i = 0; i < n; ++i) {
-    h ^= static_cast<unsigned char>(p[i]);
-    h *= 1099511628211ull;
-  }
-  return h;
-}
-}  // namespace
-
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   std::string bytes(reinterpret_cast<const char*>(data), size);
   constexpr std::size_t head = 8 + 4 + 8 + 8;
@@ -27,7 +16,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     // Forge a valid header over whatever payload follows: magic, version, size, checksum.
     std::memcpy(bytes.data(), "PECCKPT", 8);
     const std::uint32_t v = pec::Checkpoint::kVersion;
-    const std::uint64_t n = size - head, sum = fnv1a(bytes.data() + head, n);
+    const std::uint64_t n = size - head, sum = pec::checkpoint_checksum(bytes.data() + head, n);
     std::memcpy(bytes.data() + 8, &v, 4);
     std::memcpy(bytes.data() + 12, &n, 8);
     std::memcpy(bytes.data() + 20, &sum, 8);
