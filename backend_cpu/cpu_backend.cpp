@@ -59,6 +59,7 @@ std::string CpuBackend<Real>::device() const {
 
 template <typename Real>
 void CpuBackend<Real>::upload(const ParticleState& s, const SimParams& p, double time) {
+  s.check_displacement();
   params_ = p;
   h_ = static_cast<Real>(p.support_radius);
   free_surface_threshold_ = free_surface_neighbor_threshold(p.support_radius / p.spacing);
@@ -90,6 +91,7 @@ void CpuBackend<Real>::upload(const ParticleState& s, const SimParams& p, double
   convert_vec(x_, s.x);
   convert_vec(v_, s.v);
   convert_vec(x_rest_, s.x_rest);
+  convert_vec(u_, s.displacement);
   convert(mass_, s.mass);
   convert(volume_, s.rest_volume);
   kind_ = s.kind;
@@ -156,6 +158,7 @@ void CpuBackend<Real>::download(ParticleState& s) {
   convert_vec(s.x, x_);
   convert_vec(s.v, v_);
   convert_vec(s.x_rest, x_rest_);
+  convert_vec(s.displacement, u_);
   convert(s.mass, mass_);
   convert(s.rest_volume, volume_);
   s.kind = kind_;
@@ -200,6 +203,7 @@ void CpuBackend<Real>::reorder_by_cell() {
   permute(x_, order);
   permute(v_, order);
   permute(x_rest_, order);
+  permute(u_, order);
   permute(mass_, order);
   permute(volume_, order);
   permute(kind_, order);

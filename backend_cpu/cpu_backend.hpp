@@ -76,6 +76,11 @@ class CpuBackend final : public Backend {
   void solid_bond_update();
   void solid_velocity_update(Real h);
   void solid_position_update(Real h, Real t_end);
+  // Bond e from i to q: its deformed vector, length and extension from the rest vector and
+  // the displacement difference (core/physics/peridynamics.hpp).
+  PdBondGeometry<Real> bond_geometry(std::size_t i, std::size_t q, std::uint64_t e) const {
+    return pd_bond_geometry(x_rest_[q] - x_rest_[i], u_[q] - u_[i], bond_rest_[e]);
+  }
   // Solid particle i's end of its bond e (core/physics/peridynamics.hpp).
   PdBondEnd<Real> bond_end(std::size_t i, std::uint64_t e) const {
     const std::size_t id = static_cast<std::size_t>(id_[i]);
@@ -120,6 +125,7 @@ class CpuBackend final : public Backend {
 
   // particle arrays (structure of arrays)
   std::vector<V3> x_, v_, x_rest_;
+  std::vector<V3> u_;  // solid displacement from x_rest_ (ParticleState::displacement)
   std::vector<Real> mass_, volume_;
   std::vector<std::uint8_t> kind_;
   std::vector<std::int32_t> material_;

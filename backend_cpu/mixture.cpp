@@ -165,6 +165,7 @@ void CpuBackend<Real>::add_particles(const ParticleState& e) {
     x_.push_back(V3(e.x[a]));
     v_.push_back(V3(e.v[a]));
     x_rest_.push_back(V3(e.x_rest[a]));
+    u_.push_back(V3(e.displacement[a]));
     mass_.push_back(static_cast<Real>(e.mass[a]));
     volume_.push_back(static_cast<Real>(e.rest_volume[a]));
     kind_.push_back(e.kind[a]);

@@ -2,6 +2,7 @@
 // bond forces, gravity, and the solid's own symplectic Euler substeps. Formulas:
 // core/physics/peridynamics.hpp; choices and the derivation of K and mu: docs/physics.md.
 // Bonds are stored by particle id, so each loop maps a bond's partner id to its position.
+// Bond lengths come from rest positions and displacements (pd_bond_geometry), never from x.
 
 #include <algorithm>
 #include <cmath>
@@ -25,7 +26,7 @@ void CpuBackend<Real>::solid_dilation() {
     for (std::uint64_t e = bonds_.offset[id]; e < bonds_.offset[id + 1]; ++e) {
       if (bonds_.broken[e]) continue;
       const std::uint32_t q = index_of_id_[static_cast<std::size_t>(bonds_.partner[e])];
-      sum += pd_dilation_term(delta, bond_rest_[e], norm(x_[q] - x_[i]), volume_[q]);
+      sum += pd_dilation_term(delta, bond_rest_[e], bond_geometry(i, q, e).e, volume_[q]);
     }
     const Real m = weighted_volume_[id];
     dilation_[i] = m > 0 ? Real(3) / m * sum : Real(0);
@@ -46,12 +47,12 @@ void CpuBackend<Real>::solid_bond_update() {
     for (std::uint64_t e = bonds_.offset[id]; e < bonds_.offset[id + 1]; ++e) {
       if (!bonds_.broken[e]) {
         const std::uint32_t q = index_of_id_[static_cast<std::size_t>(bonds_.partner[e])];
-        const Real x = bond_rest_[e], y = norm(x_[q] - x_[i]);
-        if (y / x - Real(1) > mat.critical_stretch)
+        const Real x = bond_rest_[e], ext = bond_geometry(i, q, e).e;
+        if (ext / x > mat.critical_stretch)
           bonds_.broken[e] = 1;
         else if (std::isfinite(mat.yield_stretch))
           bond_plastic_[e] =
-              pd_plastic_update(dilation_[i], x, y, bond_plastic_[e], mat.yield_stretch);
+              pd_plastic_update(dilation_[i], x, ext, bond_plastic_[e], mat.yield_stretch);
       }
       broken += bonds_.broken[e];
     }
@@ -78,12 +79,11 @@ void CpuBackend<Real>::solid_velocity_update(Real h) {
       const std::size_t qid = static_cast<std::size_t>(bonds_.partner[e]);
       const std::uint32_t q = index_of_id_[qid];
       const SolidTable<Real>& mq = solid_table_[material_[q]];
-      const V3 r = x_[q] - x_[i];
-      const Real y = norm(r);
-      if (!(y > 0)) continue;
+      const PdBondGeometry<Real> b = bond_geometry(i, q, e);
+      if (!(b.y > 0)) continue;
       const Real t = pd_bond_state(mi, bond_end(i, e), mq, bond_end(q, bonds_.reverse[e]),
-                                   bond_rest_[e], y, dot(v_[q] - v_[i], r) / y);
-      f += (t * volume_[q] / y) * r;
+                                   bond_rest_[e], b.e, dot(v_[q] - v_[i], b.r) / b.y);
+      f += (t * volume_[q] / b.y) * b.r;
     }
     const Real rho = mass_[i] / volume_[i];
     V3 contact;
@@ -112,8 +112,10 @@ void CpuBackend<Real>::solid_position_update(Real h, Real t_end) {
     if (handle_[i] >= 0) {
       const std::size_t k = solid_table_[material_[i]].first_handle + handle_[i];
       rigid_motion_pose(handle_motions_[k], x_rest_[i], t_end, x_[i], v_[i]);
+      u_[i] = x_[i] - x_rest_[i];
     } else {
-      x_[i] += h * v_[i];
+      u_[i] += h * v_[i];
+      x_[i] = x_rest_[i] + u_[i];
     }
   }
 }

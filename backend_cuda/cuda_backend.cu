@@ -244,43 +244,23 @@ Precision CudaBackend<Real>::precision() const {
 
 template <typename Real>
 Particles<Real> CudaBackend<Real>::particles() {
-  return {x_.data(),
-          v_.data(),
-          x_rest_.data(),
-          mass_.data(),
-          volume_.data(),
-          kind_.data(),
-          material_.data(),
-          id_.data(),
-          gamma_.data(),
-          alpha_.data(),
-          kappa_.data(),
-          kappa_v_.data(),
-          pressure_.data(),
-          neighbor_count_.data(),
-          rho_.data(),
-          rho_solve_.data(),
-          mu_.data(),
-          frac_.data(),
-          phase_v_.data(),
-          dilation_.data(),
-          damage_.data(),
-          handle_.data(),
-          sat_.data(),
-          porosity_.data(),
-          pore_p_.data(),
-          soft_.data(),
-          swell_.data(),
-          residual_.data(),
-          support_count_.data(),
-          phases_,
-          porous_,
-          n_};
+  return {x_.data(),        v_.data(),         x_rest_.data(),
+          u_.data(),        mass_.data(),      volume_.data(),
+          kind_.data(),     material_.data(),  id_.data(),
+          gamma_.data(),    alpha_.data(),     kappa_.data(),
+          kappa_v_.data(),  pressure_.data(),  neighbor_count_.data(),
+          rho_.data(),      rho_solve_.data(), mu_.data(),
+          frac_.data(),     phase_v_.data(),   dilation_.data(),
+          damage_.data(),   handle_.data(),    sat_.data(),
+          porosity_.data(), pore_p_.data(),    soft_.data(),
+          swell_.data(),    residual_.data(),  support_count_.data(),
+          phases_,          porous_,           n_};
 }
 
 template <typename Real>
 void CudaBackend<Real>::upload(const ParticleState& s, const SimParams& p, double time) {
   pass_ = "upload";
+  s.check_displacement();
   params_ = p;
   phases_ = p.phases.empty() ? 1 : static_cast<int>(p.phases.size());
   if (s.n_phases != phases_)
@@ -366,6 +346,7 @@ void CudaBackend<Real>::upload_particles(const ParticleState& s) {
   x_.upload(converted_vec<Real>(s.x), pass_, "x");
   v_.upload(converted_vec<Real>(s.v), pass_, "v");
   x_rest_.upload(converted_vec<Real>(s.x_rest), pass_, "x_rest");
+  u_.upload(converted_vec<Real>(s.displacement), pass_, "displacement");
   mass_.upload(converted<Real>(s.mass), pass_, "mass");
   volume_.upload(converted<Real>(s.rest_volume), pass_, "rest_volume");
   kind_.upload(s.kind, pass_, "kind");
@@ -494,6 +475,7 @@ void CudaBackend<Real>::add_particles(const ParticleState& extra) {
   copy(s.x, extra.x, 1);
   copy(s.v, extra.v, 1);
   copy(s.x_rest, extra.x_rest, 1);
+  copy(s.displacement, extra.displacement, 1);
   copy(s.mass, extra.mass, 1);
   copy(s.rest_volume, extra.rest_volume, 1);
   copy(s.kind, extra.kind, 1);
@@ -534,6 +516,7 @@ void CudaBackend<Real>::download(ParticleState& s) {
   download_vec_as(x_, s.x, "x");
   download_vec_as(v_, s.v, "v");
   download_vec_as(x_rest_, s.x_rest, "x_rest");
+  download_vec_as(u_, s.displacement, "displacement");
   download_as(mass_, s.mass, "mass");
   download_as(volume_, s.rest_volume, "rest_volume");
   kind_.download(s.kind, "download", "kind");

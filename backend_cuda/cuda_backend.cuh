@@ -23,6 +23,7 @@ struct Particles {
   V3* x;
   V3* v;
   V3* x_rest;
+  V3* u;  // solid displacement from x_rest (ParticleState::displacement)
   Real* mass;
   Real* volume;
   std::uint8_t* kind;
@@ -192,7 +193,7 @@ class CudaBackend final : public Backend {
   DeviceArray<std::uint8_t> moving_;
 
   // particle fields
-  DeviceArray<V3> x_, v_, x_rest_;
+  DeviceArray<V3> x_, v_, x_rest_, u_;
   DeviceArray<Real> mass_, volume_, gamma_, alpha_, kappa_, kappa_v_, pressure_;
   DeviceArray<std::uint8_t> kind_;
   DeviceArray<std::int32_t> material_, neighbor_count_;

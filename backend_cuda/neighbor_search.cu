@@ -125,6 +125,7 @@ void CudaBackend<Real>::reorder_by_cell() {
   permute(x_, spare_v3_, order_, n_, pass_);
   permute(v_, spare_v3_, order_, n_, pass_);
   permute(x_rest_, spare_v3_, order_, n_, pass_);
+  permute(u_, spare_v3_, order_, n_, pass_);
   permute(mass_, spare_real_, order_, n_, pass_);
   permute(volume_, spare_real_, order_, n_, pass_);
   permute(gamma_, spare_real_, order_, n_, pass_);

@@ -1,7 +1,8 @@
 // The peridynamic solid on the device: the passes of backend_cpu/solid_forces.cpp (seed
 // Eq. 9, 14; the reasons are written there), one thread per solid particle over the compact
 // list of solid positions, formulas from core/physics/peridynamics.hpp. Bonds are stored by
-// id; each kernel maps a partner's id to its position with index_of_id.
+// id; each kernel maps a partner's id to its position with index_of_id. Bond lengths come
+// from rest positions and displacements (pd_bond_geometry), never from x.
 
 #include <cmath>
 
@@ -29,6 +30,12 @@ __device__ PdBondEnd<Real> bond_end(const Particles<Real>& p, const BondsView<Re
 }
 
 template <typename Real>
+__device__ PdBondGeometry<Real> bond_geometry(const Particles<Real>& p, const BondsView<Real>& b,
+                                              std::uint32_t i, std::uint32_t q, std::uint64_t e) {
+  return pd_bond_geometry(p.x_rest[q] - p.x_rest[i], p.u[q] - p.u[i], b.rest[e]);
+}
+
+template <typename Real>
 __global__ void dilation_kernel(Particles<Real> p, BondsView<Real> b, Materials<Real> m,
                                 const std::uint32_t* solids, std::int64_t ns) {
   const std::int64_t a = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
@@ -36,12 +43,11 @@ __global__ void dilation_kernel(Particles<Real> p, BondsView<Real> b, Materials<
   const std::uint32_t i = solids[a];
   const std::int64_t id = p.id[i];
   const Real delta = m.solid[p.material[i]].horizon;
-  const Vec3<Real> xi = p.x[i];
   Real sum = 0;
   for (std::uint64_t e = b.offset[id]; e < b.offset[id + 1]; ++e) {
     if (b.broken[e]) continue;
     const std::uint32_t q = b.index_of_id[b.partner[e]];
-    sum += pd_dilation_term(delta, b.rest[e], norm(p.x[q] - xi), p.volume[q]);
+    sum += pd_dilation_term(delta, b.rest[e], bond_geometry(p, b, i, q, e).e, p.volume[q]);
   }
   const Real mp = b.weighted_volume[id];
   p.dilation[i] = mp > 0 ? Real(3) / mp * sum : Real(0);
@@ -56,16 +62,15 @@ __global__ void bond_update_kernel(Particles<Real> p, BondsView<Real> b, Materia
   const std::uint32_t i = solids[a];
   const SolidTable<Real> mat = m.solid[p.material[i]];
   const std::int64_t id = p.id[i];
-  const Vec3<Real> xi = p.x[i];
   std::uint64_t broken = 0;
   for (std::uint64_t e = b.offset[id]; e < b.offset[id + 1]; ++e) {
     if (!b.broken[e]) {
       const std::uint32_t q = b.index_of_id[b.partner[e]];
-      const Real x = b.rest[e], y = norm(p.x[q] - xi);
-      if (y / x - Real(1) > mat.critical_stretch)
+      const Real x = b.rest[e], ext = bond_geometry(p, b, i, q, e).e;
+      if (ext / x > mat.critical_stretch)
         b.broken[e] = 1;
       else if (isfinite(mat.yield_stretch))
-        b.plastic[e] = pd_plastic_update(p.dilation[i], x, y, b.plastic[e], mat.yield_stretch);
+        b.plastic[e] = pd_plastic_update(p.dilation[i], x, ext, b.plastic[e], mat.yield_stretch);
     }
     broken += b.broken[e];
   }
@@ -88,13 +93,12 @@ __global__ void solid_velocity_kernel(Particles<Real> p, BondsView<Real> b, Mate
   for (std::uint64_t e = b.offset[id]; e < b.offset[id + 1]; ++e) {
     if (b.broken[e]) continue;
     const std::uint32_t q = b.index_of_id[b.partner[e]];
-    const Vec3<Real> r = p.x[q] - xi;
-    const Real y = norm(r);
-    if (!(y > 0)) continue;
+    const PdBondGeometry<Real> g = bond_geometry(p, b, i, q, e);
+    if (!(g.y > 0)) continue;
     const Real t =
         pd_bond_state(mi, bond_end(p, b, i, e), m.solid[p.material[q]],
-                      bond_end(p, b, q, b.reverse[e]), b.rest[e], y, dot(p.v[q] - vi, r) / y);
-    f += (t * p.volume[q] / y) * r;
+                      bond_end(p, b, q, b.reverse[e]), b.rest[e], g.e, dot(p.v[q] - vi, g.r) / g.y);
+    f += (t * p.volume[q] / g.y) * g.r;
   }
   const Real rho = p.mass[i] / p.volume[i];
   Vec3<Real> contact;
@@ -127,8 +131,10 @@ __global__ void solid_position_kernel(Particles<Real> p, Materials<Real> m,
   if (p.handle[i] >= 0) {
     const int k = m.solid[p.material[i]].first_handle + p.handle[i];
     rigid_motion_pose(m.handle_motion[k], p.x_rest[i], t_end, p.x[i], p.v[i]);
+    p.u[i] = p.x[i] - p.x_rest[i];
   } else {
-    p.x[i] += h * p.v[i];
+    p.u[i] += h * p.v[i];
+    p.x[i] = p.x_rest[i] + p.u[i];
   }
 }
 

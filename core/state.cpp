@@ -1,6 +1,8 @@
 #include "core/state.hpp"
 
 #include <algorithm>
+#include <stdexcept>
+#include <string>
 
 namespace pec {
 
@@ -8,6 +10,7 @@ void ParticleState::resize(std::size_t n) {
   x.resize(n);
   v.resize(n);
   x_rest.resize(n);
+  displacement.resize(n);
   mass.resize(n, 0.0);
   rest_volume.resize(n, 0.0);
   kind.resize(n, 0);
@@ -50,11 +53,29 @@ void ParticleState::push_back(const Vec3d& pos, const Vec3d& vel, double m, doub
   id[i] = static_cast<std::int64_t>(i);
 }
 
+void ParticleState::check_displacement() const {
+  if (displacement.size() != size())
+    throw std::invalid_argument("state: displacement has " + std::to_string(displacement.size()) +
+                                " entries for " + std::to_string(size()) + " particles");
+  for (std::size_t i = 0; i < size(); ++i) {
+    if (kind[i] != static_cast<std::uint8_t>(Kind::Solid)) continue;
+    const Vec3d d = x[i] - (x_rest[i] + displacement[i]);
+    // A float backend rounds x = x_rest + u once: half an ulp of |x| per component.
+    const double tol = 4e-7 * (norm(x[i]) + norm(displacement[i])) + 1e-300;
+    if (!(norm(d) <= tol))
+      throw std::invalid_argument(
+          "state: solid particle " + std::to_string(i) + " (id " + std::to_string(id[i]) +
+          ") has a position x that is not x_rest + displacement (off by " +
+          std::to_string(norm(d)) + " m); move a solid through its displacement");
+  }
+}
+
 std::vector<FieldView> ParticleState::fields() const {
   using T = FieldView::Type;
   std::vector<FieldView> f = {
       {"velocity", T::Float64, 3, v.data()},
       {"rest_position", T::Float64, 3, x_rest.data()},
+      {"displacement", T::Float64, 3, displacement.data()},
       {"mass", T::Float64, 1, mass.data()},
       {"rest_volume", T::Float64, 1, rest_volume.data()},
       {"kind", T::UInt8, 1, kind.data()},

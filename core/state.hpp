@@ -39,9 +39,13 @@ struct FieldView {
 };
 
 struct ParticleState {
-  std::vector<Vec3d> x;                // position [m]
-  std::vector<Vec3d> v;                // velocity [m/s]
-  std::vector<Vec3d> x_rest;           // rest position (kinematic motion is evaluated from it)
+  std::vector<Vec3d> x;       // position [m]
+  std::vector<Vec3d> v;       // velocity [m/s]
+  std::vector<Vec3d> x_rest;  // rest position (kinematic motion is evaluated from it)
+  // Solid: displacement u from x_rest, the solid's own position state (x = x_rest + u is
+  // kept for the neighbour search and the fluid). Bonds stretch by differences of u, which
+  // float resolves far below the rounding of x (docs/validation.md). Zero for other kinds.
+  std::vector<Vec3d> displacement;
   std::vector<double> mass;            // [kg]; boundary: rho_0 of the fluid times rest_volume
   std::vector<double> rest_volume;     // V^0 [m^3]; boundary: Akinci et al. 2012 volume
   std::vector<std::uint8_t> kind;      // Kind
@@ -84,6 +88,16 @@ struct ParticleState {
   // Appends one particle with every per-particle field at its default.
   void push_back(const Vec3d& pos, const Vec3d& vel, double m, double volume, Kind k,
                  std::int32_t mat);
+
+  // Moves particle i by d; a solid moves through its displacement, so x = x_rest + u holds.
+  void displace(std::size_t i, const Vec3d& d) {
+    x[i] += d;
+    if (kind[i] == static_cast<std::uint8_t>(Kind::Solid)) displacement[i] += d;
+  }
+
+  // Throws std::invalid_argument naming the first solid particle whose x is not
+  // x_rest + displacement (to float rounding): a caller that moved x alone.
+  void check_displacement() const;
 
   // Every per-particle array, in a fixed order (the VTU writer and the comparator use it).
   std::vector<FieldView> fields() const;

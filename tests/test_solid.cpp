@@ -69,7 +69,7 @@ TEST(Peridynamics, UniformExpansionGivesDilationThreeEpsilonEverywhereAndNoForce
   const double dx = 0.01, eps = 1e-3;
   const pec::Scene sc = block_scene(dx, 12);
   pec::ParticleState s = pec::build_particles(sc);
-  for (auto& x : s.x) x = x * (1 + eps);  // about the origin; x_rest stays
+  for (std::size_t i = 0; i < s.size(); ++i) s.displace(i, s.x[i] * eps);  // about the origin
   pec::cpu::CpuBackend<double> b;
   b.upload(s, pec::SimParams::from_scene(sc));
   b.solid_forces(0.0, 1e-7);  // one tiny substep: forces act, positions barely move
@@ -89,16 +89,48 @@ TEST(Peridynamics, UniformExpansionGivesDilationThreeEpsilonEverywhereAndNoForce
   EXPECT_GT(v_corner, 1e-6);
 }
 
+TEST(Peridynamics, UploadRefusesASolidMovedWithoutItsDisplacement) {
+  const pec::Scene sc = block_scene(0.01, 4);
+  pec::ParticleState s = pec::build_particles(sc);
+  s.x[5].x += 1e-4;  // x alone: the bonds would not see it
+  pec::cpu::CpuBackend<double> b;
+  try {
+    b.upload(s, pec::SimParams::from_scene(sc));
+    FAIL() << "no error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("solid particle 5"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("displacement"), std::string::npos) << e.what();
+  }
+  s.displacement[5].x += 1e-4;
+  EXPECT_NO_THROW(b.upload(s, pec::SimParams::from_scene(sc)));
+}
+
 TEST(Peridynamics, ForceStateAndPlasticityByHand) {
   // t = (3 K theta / m) w x + (15 mu c / m) w (e^d - e^p), w = delta / x
-  const double K = 2.0, mu = 3.0, m = 5.0, c = 1.0, theta = 0.1, delta = 2.0, x = 1.0, y = 1.2;
+  const double K = 2.0, mu = 3.0, m = 5.0, c = 1.0, theta = 0.1, delta = 2.0, x = 1.0, e = 0.2;
   const double ed = 0.2 - theta / 3;
-  EXPECT_NEAR(pec::pd_force_state(K, mu, m, c, theta, delta, x, y, 0.0),
+  EXPECT_NEAR(pec::pd_force_state(K, mu, m, c, theta, delta, x, e, 0.0),
               3 * K * theta / m * 2 + 15 * mu / m * 2 * ed, 1e-14);
   // yield 0.05: the elastic deviatoric part is held at +-0.05 x
-  EXPECT_NEAR(pec::pd_plastic_update(theta, x, y, 0.0, 0.05), ed - 0.05, 1e-14);
-  EXPECT_NEAR(pec::pd_plastic_update(theta, x, y, ed - 0.01, 0.05), ed - 0.01, 1e-14);
-  EXPECT_NEAR(pec::pd_plastic_update(theta, x, 0.7, 0.0, 0.05), (-0.3 - theta / 3) + 0.05, 1e-14);
+  EXPECT_NEAR(pec::pd_plastic_update(theta, x, e, 0.0, 0.05), ed - 0.05, 1e-14);
+  EXPECT_NEAR(pec::pd_plastic_update(theta, x, e, ed - 0.01, 0.05), ed - 0.01, 1e-14);
+  EXPECT_NEAR(pec::pd_plastic_update(theta, x, -0.3, 0.0, 0.05), (-0.3 - theta / 3) + 0.05, 1e-14);
+}
+
+TEST(Peridynamics, BondExtensionFromDisplacementsKeepsTinyStretchesInFloat) {
+  // A bond of 1 cm whose ends sit 100 m from the origin, stretched by 1e-9 m: y - x of the
+  // float positions is all rounding (ulp(100) = 7.6e-6), du . (2 xi + du) / (y + x) of the
+  // displacements keeps the stretch to float precision.
+  const pec::Vec3<float> xi(0.01f, 0.0f, 0.0f), du(1e-9f, 0.0f, 0.0f);
+  const auto g = pec::pd_bond_geometry(xi, du, 0.01f);
+  EXPECT_NEAR(g.e, 1e-9f, 1e-15f);
+  EXPECT_NEAR(g.y, 0.01f, 1e-9f);
+  const pec::Vec3<float> p(100.0f, 0.0f, 0.0f), q = p + xi + du;
+  EXPECT_GT(std::abs((pec::norm(q - p) - 0.01f) - 1e-9f), 1e-7f);  // the old form fails
+  // a rotation carries no extension at any size of displacement
+  const double c = std::cos(0.3), s = std::sin(0.3);
+  const pec::Vec3d xr(0.01, 0.004, 0.0), rot(c * xr.x - s * xr.y, s * xr.x + c * xr.y, 0.0);
+  EXPECT_NEAR(pec::pd_bond_geometry(xr, rot - xr, pec::norm(xr)).e, 0.0, 1e-18);
 }
 
 TEST(Peridynamics, HandlesFollowTheirScript) {

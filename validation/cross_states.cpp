@@ -195,7 +195,7 @@ CrossState random_porous_state(unsigned seed, bool mixture) {
     if (s.kind[i] == static_cast<std::uint8_t>(Kind::Solid)) {
       // Small enough that no bond starts near its critical stretch (a rounding-level
       // difference must not decide a fracture); the planted breaks are below.
-      s.x[i] += Vec3d(u(rng), u(rng), u(rng)) * (0.003 * dx);
+      s.displace(i, Vec3d(u(rng), u(rng), u(rng)) * (0.003 * dx));
       s.v[i] = Vec3d(u(rng), u(rng), u(rng)) * 0.05;
       if (s.porosity[i] > 0) {
         double left = 1.0;

@@ -85,6 +85,7 @@ void for_each_array(State& s, F&& f) {
   f(s.x, "x");
   f(s.v, "v");
   f(s.x_rest, "x_rest");
+  f(s.displacement, "displacement");
   f(s.mass, "mass");
   f(s.rest_volume, "rest_volume");
   f(s.kind, "kind");
@@ -124,6 +125,7 @@ void check_consistent(const ParticleState& s, const Reader& r) {
   };
   per(s.v.size(), n, "v");
   per(s.x_rest.size(), n, "x_rest");
+  per(s.displacement.size(), n, "displacement");
   per(s.mass.size(), n, "mass");
   per(s.rest_volume.size(), n, "rest_volume");
   per(s.kind.size(), n, "kind");
@@ -148,6 +150,11 @@ void check_consistent(const ParticleState& s, const Reader& r) {
   for (std::size_t i = 0; i < n; ++i) {
     if (s.kind[i] > static_cast<std::uint8_t>(Kind::Solid)) r.fail("a particle of unknown kind");
     if (s.id[i] < 0) r.fail("a negative particle id");
+  }
+  try {
+    s.check_displacement();
+  } catch (const std::invalid_argument& e) {
+    r.fail(e.what());
   }
   const Bonds& b = s.bonds;
   const std::size_t m = b.partner.size();

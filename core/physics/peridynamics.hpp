@@ -42,10 +42,27 @@ PEC_HD inline T pd_influence(T h, T x) {
   return h / x;
 }
 
-// One bond's contribution to theta_p (before the factor 3 / m_p).
+// A bond's deformed vector r = xi + du, length y and extension e = y - x, from its rest
+// vector xi and the difference du = u_q - u_p of its ends' displacements. e is evaluated as
+// du . (2 xi + du) / (y + x), not as y - x: a solid near rest has extensions many orders
+// below its coordinates, and y - x of two rounded lengths would keep only the rounding
+// (docs/validation.md, "float dilation").
 template <typename T>
-PEC_HD inline T pd_dilation_term(T h, T x, T y, T volume_q) {
-  return pd_influence(h, x) * x * (y - x) * volume_q;
+struct PdBondGeometry {
+  Vec3<T> r;
+  T y, e;
+};
+template <typename T>
+PEC_HD inline PdBondGeometry<T> pd_bond_geometry(const Vec3<T>& xi, const Vec3<T>& du, T x) {
+  const Vec3<T> r = xi + du;
+  const T y = norm(r);
+  return {r, y, dot(du, xi + xi + du) / (y + x)};
+}
+
+// One bond's contribution to theta_p (before the factor 3 / m_p); e its extension.
+template <typename T>
+PEC_HD inline T pd_dilation_term(T h, T x, T e, T volume_q) {
+  return pd_influence(h, x) * x * e * volume_q;
 }
 
 // Scalar force state t_pq of Eq. (9); c_p is the particle's shear factor (below). A porous
@@ -53,10 +70,10 @@ PEC_HD inline T pd_dilation_term(T h, T x, T y, T volume_q) {
 // isotropic term: a uniform stretch with theta_p = theta_pec carries no force (its
 // deviatoric extension is zero too).
 template <typename T>
-PEC_HD inline T pd_force_state(T bulk, T shear, T m_p, T c_p, T theta_p, T h, T x, T y, T plastic,
+PEC_HD inline T pd_force_state(T bulk, T shear, T m_p, T c_p, T theta_p, T h, T x, T e, T plastic,
                                T theta_pec = T(0)) {
   const T w = pd_influence(h, x);
-  const T ed = (y - x) - theta_p * x / T(3);
+  const T ed = e - theta_p * x / T(3);
   return (T(3) * bulk * (theta_p - theta_pec) / m_p) * w * x +
          (T(15) * shear * c_p / m_p) * w * (ed - plastic);
 }
@@ -85,8 +102,7 @@ inline T pd_shear_factor(T h, T m_p, const Bonds& bonds) {
       return e / norm(xi);
     };
     T theta = 0;
-    for (const auto& [xi, vol] : bonds)
-      theta += pd_dilation_term(h, norm(xi), norm(xi) + extension(xi), vol);
+    for (const auto& [xi, vol] : bonds) theta += pd_dilation_term(h, norm(xi), extension(xi), vol);
     theta *= T(3) / m_p;
     for (const auto& [xi, vol] : bonds) {
       const T x = norm(xi);
@@ -108,8 +124,8 @@ PEC_HD inline T pd_damping_state(T shear, T m_p, T c_p, T delta, T x, T rate, T 
 // Per-bond plasticity: the elastic part of the deviatoric extension is held within
 // +-yield_stretch * x; beyond it the bond flows (return mapping on e^p).
 template <typename T>
-PEC_HD inline T pd_plastic_update(T theta_p, T x, T y, T plastic, T yield_stretch) {
-  const T ed = (y - x) - theta_p * x / T(3);
+PEC_HD inline T pd_plastic_update(T theta_p, T x, T e, T plastic, T yield_stretch) {
+  const T ed = e - theta_p * x / T(3);
   const T limit = yield_stretch * x;
   const T elastic = ed - plastic;
   if (elastic > limit) return ed - limit;
@@ -125,14 +141,14 @@ struct PdBondEnd {
   T m, c, theta, plastic, soft, swell;
 };
 
-// The scalar t_pq + t_qp of a bond of rest length x, length y and extension rate
+// The scalar t_pq + t_qp of a bond of rest length x, extension e and extension rate
 // de/dt = rate (Eq. 9 at each end's softened moduli, plus each end's bond damping).
 template <typename T>
 PEC_HD inline T pd_bond_state(const SolidTable<T>& mp, const PdBondEnd<T>& p,
-                              const SolidTable<T>& mq, const PdBondEnd<T>& q, T x, T y, T rate) {
-  T t = pd_force_state(mp.bulk * p.soft, mp.shear * p.soft, p.m, p.c, p.theta, mp.horizon, x, y,
+                              const SolidTable<T>& mq, const PdBondEnd<T>& q, T x, T e, T rate) {
+  T t = pd_force_state(mp.bulk * p.soft, mp.shear * p.soft, p.m, p.c, p.theta, mp.horizon, x, e,
                        p.plastic, p.swell) +
-        pd_force_state(mq.bulk * q.soft, mq.shear * q.soft, q.m, q.c, q.theta, mq.horizon, x, y,
+        pd_force_state(mq.bulk * q.soft, mq.shear * q.soft, q.m, q.c, q.theta, mq.horizon, x, e,
                        q.plastic, q.swell);
   if (mp.damping_time > T(0) || mq.damping_time > T(0))
     t += pd_damping_state(mp.shear * p.soft, p.m, p.c, mp.horizon, x, rate, mp.damping_time) +
