@@ -4,18 +4,24 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <functional>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "backend_cpu/cpu_backend.hpp"
+#include "backend_cuda/device_query.hpp"
+#include "core/backend.hpp"
 #include "core/io/checkpoint.hpp"
 #include "core/scene/particles.hpp"
 #include "core/scene/scene_loader.hpp"
 #include "core/simulation.hpp"
+#include "validation/compare.hpp"
 
 namespace {
 
@@ -24,13 +30,17 @@ pec::Scene builtin(const std::string& name) {
 }
 
 // The state after `steps` steps: straight, or resumed from the checkpoint taken at `split`
-// (sent through the byte format, so the file round trip is part of what is compared).
-pec::ParticleState run(const pec::Scene& scene, std::int64_t steps, std::int64_t split) {
+// (sent through the byte format, so the file round trip is part of what is compared), on
+// the CPU in double or on the backend `make` builds.
+using MakeBackend = std::function<std::unique_ptr<pec::Backend>()>;
+pec::ParticleState run(
+    const pec::Scene& scene, std::int64_t steps, std::int64_t split,
+    const MakeBackend& make = [] { return std::make_unique<pec::cpu::CpuBackend<double>>(); }) {
   const pec::ParticleState initial = pec::build_particles(scene);
   std::string bytes;
   if (split > 0) {
-    pec::cpu::CpuBackend<double> b;
-    pec::Simulation sim(scene, b, initial);
+    const auto b = make();
+    pec::Simulation sim(scene, *b, initial);
     pec::RunOptions o;
     o.steps = split;
     o.checkpoint_every = split;
@@ -38,8 +48,8 @@ pec::ParticleState run(const pec::Scene& scene, std::int64_t steps, std::int64_t
         o, [](const pec::ParticleState&, const pec::FrameInfo&) {},
         [&](const pec::Checkpoint& c) { bytes = pec::serialize_checkpoint(c); });
   }
-  pec::cpu::CpuBackend<double> b;
-  pec::Simulation sim(scene, b, initial);
+  const auto b = make();
+  pec::Simulation sim(scene, *b, initial);
   if (split > 0) sim.resume(pec::parse_checkpoint(bytes, "test"));
   pec::RunOptions o;
   o.steps = steps;
@@ -76,6 +86,28 @@ TEST(Checkpoint, ResumeContinuesBitIdenticallyWithEmitterAndMixture) {
 TEST(Checkpoint, ResumeContinuesBitIdenticallyWithPorousSolid) {
   const pec::Scene scene = builtin("sponge_soak");  // bonds, handles, saturation, swelling
   expect_identical(run(scene, 24, 0), run(scene, 24, 11), "sponge_soak");
+}
+
+// The CUDA backend resumes too: its kernels gather in a fixed order and its sort is stable
+// on (cell, id), so a resumed run sees the same particle order and sums; the bound allows
+// float rounding should a reduction's order ever depend on the launch.
+TEST(Checkpoint, CudaResumeContinuesWithinRounding) {
+  if (pec::cuda::device_count() == 0) GTEST_SKIP() << pec::cuda::device_summary();
+  const pec::Scene scene = builtin("sponge_soak");
+  for (const auto prec : {pec::Precision::Double, pec::Precision::Float}) {
+    const MakeBackend make = [prec] { return pec::make_backend("cuda", prec); };
+    const pec::ParticleState a = run(scene, 24, 0, make), b = run(scene, 24, 11, make);
+    const double bound = prec == pec::Precision::Double ? 1e-10 : 1e-4;
+    for (const auto& d : pec::validation::compare_states("resume", a, b)) {
+      EXPECT_LE(d.rel_l2, bound) << d.field
+                                 << (prec == pec::Precision::Double ? " double" : " float");
+      EXPECT_EQ(d.mismatches, 0) << d.field;
+      if (d.max_abs > 0)
+        std::printf("cuda resume %s: %s max_abs %.3g rel_l2 %.3g\n",
+                    prec == pec::Precision::Double ? "double" : "float", d.field.c_str(), d.max_abs,
+                    d.rel_l2);
+    }
+  }
 }
 
 TEST(Checkpoint, RoundTripKeepsEveryField) {
