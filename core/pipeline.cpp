@@ -85,7 +85,7 @@ void Pipeline::check(const std::string& pass) {
   m << "pass '" << pass << "' produced a bad " << bad.field << " at particle id " << s.id[i] << " ("
     << kind << ", material " << s.material[i] << "): x = (" << s.x[i].x << ", " << s.x[i].y << ", "
     << s.x[i].z << "), v = (" << s.v[i].x << ", " << s.v[i].y << ", " << s.v[i].z
-    << "), density = " << s.density[i] << ", factor = " << s.factor[i] << ", kappa = " << s.kappa[i]
+    << ") (|v| = " << norm(s.v[i]) << " m/s), density = " << s.density[i] << ", factor = " << s.factor[i] << ", kappa = " << s.kappa[i]
     << ", neighbours = " << s.neighbor_count[i];
   if (s.porous) {
     m << ", saturation = (";

@@ -205,10 +205,12 @@ std::string stats_without_wall(const std::filesystem::path& p) {
 
 // A small tank (a few hundred particles) ending at `end` seconds, written into dir; returns
 // the start of a `pec run` command line for it.
-std::string tiny_run(const std::filesystem::path& dir, double end) {
+std::string tiny_run(const std::filesystem::path& dir, double end, double max_speed = 100.0,
+                     const std::string& file = "tiny.json") {
   const nlohmann::json scene = {
       {"name", "tiny"},
       {"spacing", 0.02},
+      {"max_speed", max_speed},
       {"domain", {{"min", {-0.05, -0.05, -0.05}}, {"max", {0.25, 0.3, 0.15}}}},
       {"time", {{"end", end}, {"frame_dt", 0.02}}},
       {"fluids",
@@ -217,10 +219,9 @@ std::string tiny_run(const std::filesystem::path& dir, double end) {
       {"boundaries",
        {{{"name", "tank"},
          {"shape", {{"type", "box_container"}, {"min", {0, 0, 0}}, {"max", {0.2, 0.2, 0.1}}}}}}}};
-  std::ofstream(dir / "tiny.json") << scene.dump();
+  std::ofstream(dir / file) << scene.dump();
   const char* env = std::getenv("PEC_BINARY");
-  return std::string(env ? env : PEC_BINARY) + " run '" + (dir / "tiny.json").string() +
-         "' --quiet ";
+  return std::string(env ? env : PEC_BINARY) + " run '" + (dir / file).string() + "' --quiet ";
 }
 
 int sh(const std::string& cmd) {
@@ -251,6 +252,42 @@ TEST(Checkpoint, CliResumeWritesTheSameFramesAndStatsAsOneRun) {
   // Another scene's checkpoint, or a damaged one, is refused with exit code 2.
   std::ofstream(dir / "bad.pec") << "not a checkpoint";
   EXPECT_EQ(sh(pec + "--resume '" + (dir / "bad.pec").string() + "'"), 2);
+  fs::remove_all(dir);
+}
+
+// The guard stops a run whose particle passes the scene's speed limit: exit code 3, the pass
+// and the particle named, every frame and the checkpoint on disk whole; the same scene with
+// a sane limit resumes from that checkpoint and finishes.
+TEST(Checkpoint, AGuardedStopKeepsTheLastGoodFrameAndCheckpoint) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / "pec_cli_guard";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const fs::path out = dir / "run";
+  const std::string strict = tiny_run(dir, 0.4, 0.5, "strict.json");
+  const int st = std::system((strict + "--checkpoint-every 5 --out '" + out.string() +
+                              "' > /dev/null 2> '" + (dir / "err.txt").string() + "'")
+                                 .c_str());
+  ASSERT_TRUE(WIFEXITED(st));
+  EXPECT_EQ(WEXITSTATUS(st), 3);
+  const std::string err = slurp(dir / "err.txt");
+  EXPECT_NE(err.find("pass '"), std::string::npos) << err;
+  EXPECT_NE(err.find("particle id"), std::string::npos) << err;
+  EXPECT_NE(err.find("speed"), std::string::npos) << err;
+  EXPECT_NE(slurp(out / "summary.json").find("stopped after pass"), std::string::npos);
+  std::size_t frames = 0;
+  for (const auto& e : fs::directory_iterator(out / "frames")) {
+    EXPECT_EQ(e.path().extension(), ".vtu") << e.path();
+    const std::string f = slurp(e.path());
+    EXPECT_NE(f.find("</VTKFile>"), std::string::npos) << e.path();
+    ++frames;
+  }
+  EXPECT_GE(frames, 2u);  // the initial frame and at least one of the fall
+  const pec::Checkpoint c = pec::read_checkpoint(out / "checkpoint.pec");
+  EXPECT_GT(c.step, 0);
+  const std::string sane = tiny_run(dir, 0.4, 100.0, "sane.json");
+  EXPECT_EQ(sh(sane + "--resume '" + out.string() + "'"), 0);
+  EXPECT_NE(slurp(out / "summary.json").find("\"completed\""), std::string::npos);
   fs::remove_all(dir);
 }
 
