@@ -40,4 +40,29 @@ std::string device_summary() {
   return buf;
 }
 
+DeviceMemoryHold::DeviceMemoryHold(std::size_t leave) {
+  if (device_count() == 0) return;
+  // Blocks of halving size: one allocation of nearly all free memory may fail on
+  // fragmentation where several succeed.
+  for (std::size_t block = std::size_t(1) << 34; block >= (std::size_t(1) << 20);) {
+    std::size_t free = 0, total = 0;
+    if (cudaMemGetInfo(&free, &total) != cudaSuccess || free <= leave + block) {
+      block /= 2;
+      continue;
+    }
+    void* p = nullptr;
+    if (cudaMalloc(&p, block) != cudaSuccess) {
+      cudaGetLastError();
+      block /= 2;
+      continue;
+    }
+    blocks_.push_back(p);
+    held_ += block;
+  }
+}
+
+DeviceMemoryHold::~DeviceMemoryHold() {
+  for (void* p : blocks_) cudaFree(p);
+}
+
 }  // namespace pec::cuda

@@ -2,15 +2,19 @@
 // CUDA backend against the CPU reference pass by pass (skips without a GPU).
 
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 
 #include "backend_cpu/cpu_backend.hpp"
 #include "backend_cuda/device_query.hpp"
 #include "core/pipeline.hpp"
+#include "core/scene/particles.hpp"
+#include "core/scene/scene_loader.hpp"
 #include "validation/cases/cases.hpp"
 #include "validation/compare.hpp"
 #include "validation/cross_states.hpp"
@@ -274,6 +278,55 @@ TEST(CudaBackend, RunsEveryBuiltinSceneEndToEnd) {
     EXPECT_NE(text.find("\"cuda\""), std::string::npos) << text.substr(0, 400);
     std::filesystem::remove_all(out);
   }
+}
+
+// Device memory running out is an error naming the pass and the array, in the library and
+// as exit code 3 from the CLI, never a crash. The card is filled first (DeviceMemoryHold), so
+// this holds on a card of any size.
+TEST(CudaBackend, OutOfMemoryIsAClearError) {
+  if (!have_gpu()) GTEST_SKIP() << pec::cuda::device_summary();
+  const pec::Scene scene = pec::load_scene(
+      nlohmann::json::parse(*pec::builtin_scene_text("sponge_soak")), "builtin:sponge_soak");
+  const pec::ParticleState state = pec::build_particles(scene);
+  {
+    const auto backend = pec::make_backend("cuda", pec::Precision::Double);
+    const pec::cuda::DeviceMemoryHold hold(std::size_t(2) << 20);
+    ASSERT_GT(hold.held(), 0u);
+    try {
+      backend->upload(state, pec::SimParams::from_scene(scene));
+      FAIL() << "upload into a full card did not fail";
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find("CUDA out of memory in pass 'upload'"),
+                std::string::npos)
+          << e.what();
+    }
+  }
+  // The CLI in another process, with room for its context and not for 4M particles.
+  const auto dir = std::filesystem::temp_directory_path() / "pec_cuda_oom";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  nlohmann::json big = {
+      {"name", "big"},
+      {"spacing", 0.004},
+      {"domain", {{"min", {-0.05, -0.05, -0.05}}, {"max", {0.7, 0.7, 0.7}}}},
+      {"time", {{"end", 0.01}}},
+      {"fluids",
+       {{{"name", "water"},
+         {"shape", {{"type", "box"}, {"min", {0, 0, 0}}, {"max", {0.64, 0.64, 0.64}}}}}}}};
+  std::ofstream(dir / "big.json") << big.dump();
+  const pec::cuda::DeviceMemoryHold hold(std::size_t(1) << 30);
+  const char* env = std::getenv("PEC_BINARY");
+  const std::string cmd = std::string(env ? env : PEC_BINARY) + " run '" +
+                          (dir / "big.json").string() +
+                          "' --backend cuda --steps 1 --quiet --out '" + (dir / "out").string() +
+                          "' > /dev/null 2> '" + (dir / "err.txt").string() + "'";
+  const int st = std::system(cmd.c_str());
+  ASSERT_TRUE(WIFEXITED(st)) << cmd;
+  EXPECT_EQ(WEXITSTATUS(st), 3) << cmd;
+  std::ifstream f(dir / "err.txt");
+  const std::string err((std::istreambuf_iterator<char>(f)), {});
+  EXPECT_NE(err.find("CUDA out of memory in pass"), std::string::npos) << err;
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace
