@@ -9,6 +9,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "backend_cpu/blocked_reduce.hpp"
 #include "core/physics/dfsph.hpp"
 #include "core/physics/peridynamics.hpp"
 
@@ -295,66 +296,88 @@ void CpuBackend<Real>::integrate(double dt, double t_new) {
   set_boundary_kinematics(time_);
 }
 
+namespace {
+// The sums and maxima of CpuBackend::reduce over one block of particles.
+struct StepSums {
+  double mass = 0, ke = 0, px = 0, py = 0, pz = 0, comp = 0, absorbed = 0, comp_in = 0,
+         comp_out = 0, vmax2 = 0, wmax2 = 0, emax = -1e300;
+  double pv[kMaxPhases] = {0, 0, 0, 0};
+  std::size_t nf = 0, n_in = 0, n_por = 0;
+  void merge(const StepSums& o) {
+    mass += o.mass;
+    ke += o.ke;
+    px += o.px;
+    py += o.py;
+    pz += o.pz;
+    comp += o.comp;
+    absorbed += o.absorbed;
+    comp_in += o.comp_in;
+    comp_out += o.comp_out;
+    for (int k = 0; k < kMaxPhases; ++k) pv[k] += o.pv[k];
+    vmax2 = std::max(vmax2, o.vmax2);
+    wmax2 = std::max(wmax2, o.wmax2);
+    emax = std::max(emax, o.emax);
+    nf += o.nf;
+    n_in += o.n_in;
+    n_por += o.n_por;
+  }
+};
+}  // namespace
+
 template <typename Real>
 Reductions CpuBackend<Real>::reduce() {
   Reductions r;
-  double mass = 0, ke = 0, px = 0, py = 0, pz = 0, vmax2 = 0, wmax2 = 0, emax = -1e300, comp = 0;
-  double absorbed = 0, comp_in = 0, comp_out = 0;
-  double pv[kMaxPhases] = {0, 0, 0, 0};
-  std::size_t nf = 0, n_in = 0, n_por = 0;
   const int np = phases_;
   const std::int64_t n = static_cast<std::int64_t>(x_.size());
-#pragma omp parallel for schedule(static)                                               \
-    reduction(+ : mass, ke, px, py, pz, comp, nf, absorbed, comp_in, comp_out, n_in, n_por, \
-                  pv[:kMaxPhases]) reduction(max : vmax2, wmax2, emax)
-  for (std::int64_t i = 0; i < n; ++i) {
+  const StepSums t = blocked_reduce<StepSums>(n, [&](std::int64_t i, StepSums& a) {
     if (!is_fluid(i)) {
-      wmax2 = std::max(wmax2, norm2(Vec3d(v_[i])));
-      if (is_porous(i)) ++n_por;
-      continue;
+      a.wmax2 = std::max(a.wmax2, norm2(Vec3d(v_[i])));
+      if (is_porous(i)) ++a.n_por;
+      return;
     }
-    ++nf;
+    ++a.nf;
     // One phase: the particle; a mixture: each phase with its mass and velocity (the phases
     // also bound the time step, as the fractions move with them).
     for (int k = 0; k < np; ++k) {
       const double m = np == 1 ? double(mass_[i])
                                : double(frac_[i * np + k]) * phase_rho_[k] * double(volume_[i]);
       const Vec3d v(np == 1 ? v_[i] : phase_v_[i * np + k]);
-      mass += m;
-      ke += 0.5 * m * norm2(v);
-      px += m * v.x;
-      py += m * v.y;
-      pz += m * v.z;
-      vmax2 = std::max(vmax2, norm2(v));
-      if (np > 1) pv[k] += double(volume_[i]) * double(frac_[i * np + k]);
+      a.mass += m;
+      a.ke += 0.5 * m * norm2(v);
+      a.px += m * v.x;
+      a.py += m * v.y;
+      a.pz += m * v.z;
+      a.vmax2 = std::max(a.vmax2, norm2(v));
+      if (np > 1) a.pv[k] += double(volume_[i]) * double(frac_[i * np + k]);
     }
-    vmax2 = std::max(vmax2, norm2(Vec3d(v_[i])));
+    a.vmax2 = std::max(a.vmax2, norm2(Vec3d(v_[i])));
     const double e = static_cast<double>(gamma_[i]) - 1.0;
-    emax = std::max(emax, e);
-    comp += std::max(e, 0.0);
+    a.emax = std::max(a.emax, e);
+    a.comp += std::max(e, 0.0);
     // Porous scenes: "inside" is fluid holding absorbed fluid.
     const double held = porous() ? 1.0 - double(residual_[i]) : 0.0;
-    absorbed += double(volume_[i]) * held;
+    a.absorbed += double(volume_[i]) * held;
     if (held > 0) {
-      comp_in += std::max(e, 0.0);
-      ++n_in;
+      a.comp_in += std::max(e, 0.0);
+      ++a.n_in;
     } else {
-      comp_out += std::max(e, 0.0);
+      a.comp_out += std::max(e, 0.0);
     }
-  }
+  });
+  const std::size_t nf = t.nf;
   r.n_fluid = nf;
-  r.fluid_mass = mass;
-  r.kinetic_energy = ke;
-  r.momentum = Vec3d(px, py, pz);
-  r.max_speed = std::sqrt(vmax2);
-  r.max_wall_speed = std::sqrt(wmax2);
-  r.max_density_error = nf ? emax : 0.0;
-  r.avg_compression = nf ? comp / static_cast<double>(nf) : 0.0;
-  r.n_porous = n_por;
-  r.absorbed_volume = absorbed;
-  r.avg_compression_inside = n_in ? comp_in / double(n_in) : 0.0;
-  r.avg_compression_outside = nf > n_in ? comp_out / double(nf - n_in) : 0.0;
-  if (np > 1) r.phase_volume.assign(pv, pv + np);
+  r.fluid_mass = t.mass;
+  r.kinetic_energy = t.ke;
+  r.momentum = Vec3d(t.px, t.py, t.pz);
+  r.max_speed = std::sqrt(t.vmax2);
+  r.max_wall_speed = std::sqrt(t.wmax2);
+  r.max_density_error = nf ? t.emax : 0.0;
+  r.avg_compression = nf ? t.comp / static_cast<double>(nf) : 0.0;
+  r.n_porous = t.n_por;
+  r.absorbed_volume = t.absorbed;
+  r.avg_compression_inside = t.n_in ? t.comp_in / double(t.n_in) : 0.0;
+  r.avg_compression_outside = nf > t.n_in ? t.comp_out / double(nf - t.n_in) : 0.0;
+  if (np > 1) r.phase_volume.assign(t.pv, t.pv + np);
   return r;
 }
 

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 
+#include "backend_cpu/blocked_reduce.hpp"
 #include "backend_cpu/cpu_backend.hpp"
 #include "core/kernels.hpp"
 
@@ -114,13 +115,18 @@ double CpuBackend<Real>::residual(Real dt, bool density, Real cheb) {
   const bool projected = density && s.density_scheme == DensityScheme::Projected;
   const Real omega = density ? static_cast<Real>(s.relaxation) : Real(1);
   const std::int64_t n = static_cast<std::int64_t>(x_.size());
-  double sum = 0;
-  std::size_t nf = 0;
-#pragma omp parallel for schedule(static) reduction(+ : sum, nf)
-  for (std::int64_t i = 0; i < n; ++i) {
+  struct Mean {
+    double sum = 0;
+    std::size_t n = 0;
+    void merge(const Mean& o) {
+      sum += o.sum;
+      n += o.n;
+    }
+  };
+  const Mean mean = blocked_reduce<Mean>(n, [&](std::int64_t i, Mean& acc) {
     if (!is_fluid(i)) {
       dkappa_[i] = 0;
-      continue;
+      return;
     }
     if (density) {  // the compression predicted at the end of the step
       const Real e = gamma_[i] + dt * dgamma_[i] - Real(1);
@@ -134,10 +140,10 @@ double CpuBackend<Real>::residual(Real dt, bool density, Real cheb) {
       dgamma_[i] = count < Real(free_surface_threshold_) ? Real(0) : std::max(dgamma_[i], Real(0));
       dkappa_[i] = divergence_kappa(dgamma_[i], alpha_[i], dt);
     }
-    sum += dgamma_[i];
-    ++nf;
-  }
-  return nf ? sum / static_cast<double>(nf) : 0.0;
+    acc.sum += dgamma_[i];
+    ++acc.n;
+  });
+  return mean.n ? mean.sum / static_cast<double>(mean.n) : 0.0;
 }
 
 // Both solves are the Jacobi iterations of Bender & Koschier (2017): the stiffness of each

@@ -1,6 +1,7 @@
 // The fluid passes of the CPU reference against hand-computed values and conservation laws.
 
 #include <gtest/gtest.h>
+#include <omp.h>
 
 #include <cmath>
 #include <random>
@@ -342,3 +343,37 @@ TEST(TimeStep, MovingWallsLimitTheStep) {
 }
 
 }  // namespace
+
+// Every sum of the CPU backend is blocked (backend_cpu/blocked_reduce.hpp): a step's state
+// and reductions are the same bits with 1 thread as with 5, so a run (and a resumed run)
+// repeats exactly on a machine with any number of cores.
+TEST(CpuBackend, AStepDoesNotDependOnTheThreadCount) {
+  auto j = nlohmann::json::parse(*pec::builtin_scene_text("sponge_soak"));
+  const pec::Scene scene = pec::load_scene(j, "test");
+  const auto state = pec::build_particles(scene);
+  auto step = [&](int threads, pec::Reductions& red) {
+    const int before = omp_get_max_threads();
+    omp_set_num_threads(threads);
+    pec::cpu::CpuBackend<double> b;
+    b.upload(state, pec::SimParams::from_scene(scene));
+    pec::Pipeline pipe(b, scene);
+    for (int k = 0; k < 3; ++k) pipe.step(k * 2e-3, 2e-3);
+    red = b.reduce();
+    pec::ParticleState out;
+    b.download(out);
+    omp_set_num_threads(before);
+    return out;
+  };
+  pec::Reductions r1, r5;
+  const pec::ParticleState a = step(1, r1), c = step(5, r5);
+  EXPECT_EQ(r1.kinetic_energy, r5.kinetic_energy);
+  EXPECT_EQ(r1.momentum.x, r5.momentum.x);
+  EXPECT_EQ(r1.avg_compression, r5.avg_compression);
+  EXPECT_EQ(r1.absorbed_volume, r5.absorbed_volume);
+  ASSERT_EQ(a.size(), c.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    ASSERT_EQ(a.x[i].x, c.x[i].x) << i;
+    ASSERT_EQ(a.v[i].y, c.v[i].y) << i;
+    ASSERT_EQ(a.pressure[i], c.pressure[i]) << i;
+  }
+}
