@@ -15,7 +15,7 @@ namespace pec::cpu {
 // S_p,k = S^0_p,k + (1 / phi_p) sum_f S_f,k V_f W_pf: the pores' initial content plus the
 // absorbed volume of phase k per unit volume around p, over the pore volume fraction (our
 // reading of Eq. 23: a fraction of the pore volume, so that a full REV has S_p = 1 and
-// more fluid raises p^D above p_0). Then p^D of Eq. (12).
+// more fluid raises p^D above p_0: saturation_from_fill). Then p^D of Eq. (12).
 template <typename Real>
 void CpuBackend<Real>::pore_pressure() {
   const int np = phases_;
@@ -35,9 +35,8 @@ void CpuBackend<Real>::pore_pressure() {
         const Real w = volume_[f] * kern.W(norm(x_[p] - x_[f])) / porosity_[p];
         for (int k = 0; k < np; ++k) sp[k] += sat_[std::size_t(f) * np + k] * w;
       });
-    Real total = 0;
-    for (int k = 0; k < np; ++k) total += sp[k];
-    pore_p_[p] = pec::pore_pressure(m.p0, total, dilation_[p], swell_[p], m.compressibility);
+    const Real fill = saturation_from_fill(sp, np);
+    pore_p_[p] = pec::pore_pressure(m.p0, fill, dilation_[p], swell_[p], m.compressibility);
   }
 }
 

@@ -21,7 +21,7 @@ __device__ PhaseView<Real> phases_of(const Particles<Real>& p, const Materials<R
                     p.mu[f], p.v + f, np > 1 ? p.phase_v + f * np : nullptr);
 }
 
-// Eq. (23) gather of S_p,k, then p^D of Eq. (12).
+// Eq. (23) gather of S_p,k (saturation_from_fill), then p^D of Eq. (12).
 template <typename Real>
 __global__ void pore_pressure_kernel(Particles<Real> p, Neighbors<Real> nb, Materials<Real> m,
                                      const std::uint32_t* solids, std::int64_t ns, Real h) {
@@ -42,12 +42,9 @@ __global__ void pore_pressure_kernel(Particles<Real> p, Neighbors<Real> nb, Mate
     const Real w = p.volume[f] * kern.W(norm(xi - p.x[f])) / phi;
     for (int k = 0; k < np; ++k) sp[k] += p.sat[std::int64_t(f) * np + k] * w;
   }
-  Real total = 0;
-  for (int k = 0; k < np; ++k) {
-    p.sat[std::int64_t(i) * np + k] = sp[k];
-    total += sp[k];
-  }
-  p.pore_p[i] = pec::pore_pressure(mat.p0, total, p.dilation[i], p.swell[i], mat.compressibility);
+  const Real fill = saturation_from_fill(sp, np);
+  for (int k = 0; k < np; ++k) p.sat[std::int64_t(i) * np + k] = sp[k];
+  p.pore_p[i] = pec::pore_pressure(mat.p0, fill, p.dilation[i], p.swell[i], mat.compressibility);
 }
 
 // Eq. (13), (14), and with `with_porosity` Eq. (16).

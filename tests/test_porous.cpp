@@ -42,6 +42,19 @@ TEST(PorousLaws, HandComputedValues) {
   EXPECT_DOUBLE_EQ(pec::swelling_dilation(eps_e, S, 2), 0.04 + 0.06);
 }
 
+TEST(PorousLaws, OverfullPoresKeepSaturationsAtOneAndTheFillAsPressure) {
+  double under[2] = {0.3, 0.5};
+  EXPECT_DOUBLE_EQ(pec::saturation_from_fill(under, 2), 0.8);
+  EXPECT_DOUBLE_EQ(under[0], 0.3);  // within the pores: unchanged
+  EXPECT_DOUBLE_EQ(under[1], 0.5);
+  double over[2] = {0.9, 0.3};
+  const double fill = pec::saturation_from_fill(over, 2);
+  EXPECT_DOUBLE_EQ(fill, 1.2);               // Eq. (12) sees the whole fill ...
+  EXPECT_DOUBLE_EQ(over[0] + over[1], 1.0);  // ... the saturations sum to one,
+  EXPECT_DOUBLE_EQ(over[0] / over[1], 3.0);  // in the phases' proportion
+  EXPECT_GT(pec::pore_pressure(1000.0, fill, 0.0, 0.0, 0.0), 1000.0);  // and press out
+}
+
 TEST(PorousLaws, SwollenRestStateCarriesNoForce) {
   // A uniform stretch s has theta = 3 s on any bond set (Eq. 14) and zero deviatoric
   // extension: with theta_pec = 3 s the force state vanishes, without it it pulls back.

@@ -28,6 +28,19 @@ PEC_HD inline T pore_pressure(T p0, T saturation_sum, T theta, T theta_pec, T co
   return p0 * saturation_sum - (theta - theta_pec) * compressibility;
 }
 
+// The pores' fill f_k (pore_fill_weight sums) as saturations: S_p,k = f_k while sum_k f_k <= 1,
+// else scaled to sum 1 in proportion (a saturation is a fraction of the pore volume).
+// Returns the fill's total, which Eq. (12) takes unclamped: fluid beyond the pore volume is
+// pressure that presses it out again, not more saturation (docs/physics.md, Eq. 23).
+template <typename T>
+PEC_HD inline T saturation_from_fill(T* fill, int phases) {
+  T total = 0;
+  for (int k = 0; k < phases; ++k) total += fill[k];
+  if (total > T(1))
+    for (int k = 0; k < phases; ++k) fill[k] /= total;
+  return total;
+}
+
 // Eq. (16): phi = min(1, phi_0 exp(r' (p^D - p_0))), and at least 1e-6 of phi_0 (the
 // exponential cannot reach 0, but can underflow; a REV keeps some pore space).
 template <typename T>
