@@ -32,10 +32,14 @@ int cmd_validate(const ValidateArgs& a) {
   }
 
   std::vector<const validation::CaseInfo*> selected;
+  // "stability": the stability suite, every stability_* case.
+  const bool suite = a.name == "stability";
   for (const auto& c : validation::cases())
-    if ((a.name == "all" && c.in_all) || a.name == c.name) selected.push_back(&c);
+    if ((a.name == "all" && c.in_all) || a.name == c.name ||
+        (suite && c.name.rfind("stability_", 0) == 0))
+      selected.push_back(&c);
   if (selected.empty()) {
-    std::cerr << "pec validate: unknown case '" << a.name << "' (cases: all";
+    std::cerr << "pec validate: unknown case '" << a.name << "' (cases: all, stability";
     for (const auto& c : validation::cases()) std::cerr << ", " << c.name;
     std::cerr << ")\n";
     return kExitBadInput;

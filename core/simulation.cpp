@@ -46,6 +46,14 @@ double choose_time_step(const Scene& scene, double max_speed) {
   const double h = scene.support_radius();
   if (scene.phase_count() > 1 && scene.mixture.diffusion > 0)
     dt = std::min(dt, 0.05 * h * h / scene.mixture.diffusion);
+  // Explicit viscosity is stable for dt <= 0.125 l^2 / nu (Morris et al. 1997, l the
+  // smoothing length, here h / 2): 100 Pa s water at h = 2 cm needs 1.25e-4 s, and without
+  // this bound the stability suite's viscosity_100 blew up in its first step.
+  auto viscous = [&](double mu, double rho) {
+    if (mu > 0 && rho > 0) dt = std::min(dt, 0.125 * 0.25 * h * h * rho / mu);
+  };
+  for (const FluidBody& f : scene.fluids) viscous(f.viscosity, f.density);
+  for (const Phase& ph : scene.phases) viscous(ph.viscosity, ph.density);
   return std::clamp(dt, t.dt_min, t.dt_max);
 }
 

@@ -3,6 +3,9 @@
 
 #include <gtest/gtest.h>
 
+#include <stdexcept>
+#include <string>
+
 #include "validation/cases/cases.hpp"
 
 TEST(HydrostaticCase, PressureAndDensityMeetTheirLimits) {
@@ -12,4 +15,26 @@ TEST(HydrostaticCase, PressureAndDensityMeetTheirLimits) {
   EXPECT_LT(r.metrics.at("avg_density_error"), r.limits.at("avg_density_error"));
   EXPECT_LT(r.metrics.at("bottom_pressure_error"), r.limits.at("bottom_pressure_error"));
   EXPECT_NEAR(r.metrics.at("fluid_height"), 0.2, 1e-12);  // no fluid lost or gained
+}
+
+// The stability suite's harness: a probe that survives reports every health metric within
+// its limit, one that blows up (4 x the CFL step) is caught as non-finite with the pass
+// named, not as a crash.
+TEST(StabilitySuite, SeesASurvivorAndABlowUp) {
+  pec::validation::CaseOptions opt;
+  opt.quick = true;
+  auto find = [](const std::string& name) {
+    for (const auto& c : pec::validation::stability_cases())
+      if (c.name == name) return c;
+    throw std::runtime_error("no case " + name);
+  };
+  const pec::validation::CaseResult ok = find("stability_impact_20").run(opt);
+  EXPECT_TRUE(ok.passed) << ok.note;
+  EXPECT_EQ(ok.metrics.at("non_finite"), 0.0);
+  EXPECT_EQ(ok.metrics.at("escaped_particles"), 0.0);
+  EXPECT_GT(ok.metrics.at("frames"), 20.0);
+  const pec::validation::CaseResult bad = find("stability_dt_4x").run(opt);
+  EXPECT_FALSE(bad.passed);
+  EXPECT_EQ(bad.metrics.at("non_finite"), 1.0);
+  EXPECT_NE(bad.note.find("stopped: pass '"), std::string::npos) << bad.note;
 }

@@ -10,6 +10,7 @@ add_library(pec_validation STATIC
   cases/porous.cpp
   cases/washburn.cpp
   cases/duck.cpp
+  cases/stability.cpp
   cases/dam_break.cpp
   cases/solid.cpp)
 target_link_libraries(pec_validation

@@ -46,6 +46,10 @@ CaseResult run_compression(const CaseOptions& opt);
 CaseResult run_washburn(const CaseOptions& opt);
 CaseResult run_duck(const CaseOptions& opt);
 
+// The stability suite, one case per probe, named stability_* (validation/cases/stability.cpp;
+// `pec validate stability` runs them all).
+std::vector<CaseInfo> stability_cases();
+
 // Multiphase mixture cases (validation/cases/mixture.cpp).
 CaseResult run_phase_conservation(const CaseOptions& opt);
 CaseResult run_phase_bounds(const CaseOptions& opt);
