@@ -222,6 +222,33 @@ TEST(CudaBackend, ReductionsMatchTheCpu) {
   EXPECT_NEAR(a.avg_compression, b.avg_compression, 1e-12);
 }
 
+// The same at the size of a production scene, where the reduction's first stage has
+// hundreds of blocks: the 2026-12-13 device soak reported a CUDA fluid mass of 61 % (108,800
+// particles) and 13 % (627,552) of the CPU's for the same state, with the fluid count right.
+TEST(CudaBackend, ReductionsMatchTheCpuOnALargeState) {
+  if (!have_gpu()) GTEST_SKIP() << pec::cuda::device_summary();
+  auto j = nlohmann::json::parse(*pec::builtin_scene_text("dam_break"));
+  j["spacing"] = 0.5 * j["spacing"].get<double>();
+  const pec::Scene scene = pec::load_scene(j, "test");
+  const pec::ParticleState state = pec::build_particles(scene);
+  ASSERT_GT(state.size(), 100000u);
+  const auto params = pec::SimParams::from_scene(scene);
+  for (const auto prec : {Precision::Double, Precision::Float}) {
+    auto ref = pec::make_backend("cpu", prec);
+    auto test = pec::make_backend("cuda", prec);
+    for (auto* b : {ref.get(), test.get()}) {
+      b->upload(state, params);
+      b->build_neighbors();
+      b->compute_density();
+    }
+    const pec::Reductions a = ref->reduce(), b = test->reduce();
+    const double tol = prec == Precision::Double ? 1e-12 : 1e-6;
+    EXPECT_EQ(a.n_fluid, b.n_fluid);
+    EXPECT_NEAR(a.fluid_mass, b.fluid_mass, tol * a.fluid_mass);
+    EXPECT_NEAR(a.avg_compression, b.avg_compression, 1e-5);
+  }
+}
+
 TEST(CudaBackend, NonFiniteGuardNamesTheFirstBadParticleAndField) {
   if (!have_gpu()) GTEST_SKIP() << pec::cuda::device_summary();
   auto c = pec::validation::random_cross_state(2);
