@@ -92,11 +92,13 @@ int cmd_validate(const ValidateArgs& a) {
     std::filesystem::create_directories(a.out);
     write_file_atomic(std::filesystem::path(a.out) / "report.json",
                       validation::report_json(results, opt).dump(2) + "\n");
+    write_file_atomic(std::filesystem::path(a.out) / "report.md",
+                      validation::report_markdown(results, opt));
   } catch (const std::exception& e) {
     std::cerr << "pec validate: " << e.what() << "\n";
     return kExitRunError;
   }
-  std::printf("%zu passed, %zu failed; report in %s/report.json\n",
+  std::printf("%zu passed, %zu failed; report in %s/report.json and report.md\n",
               static_cast<std::size_t>(
                   std::count_if(results.begin(), results.end(), [](auto& r) { return r.passed; })),
               static_cast<std::size_t>(

@@ -38,3 +38,22 @@ TEST(StabilitySuite, SeesASurvivorAndABlowUp) {
   EXPECT_EQ(bad.metrics.at("non_finite"), 1.0);
   EXPECT_NE(bad.note.find("stopped: pass '"), std::string::npos) << bad.note;
 }
+
+TEST(Report, MarkdownTableMarksTheFailingMetric) {
+  pec::validation::CaseResult good, bad;
+  good.name = "alpha";
+  good.bound("error", 0.01, 0.1);
+  good.note = "a note | with a bar";
+  good.decide();
+  bad.name = "beta";
+  bad.bound("error", 0.5, 0.1);
+  bad.bound_below("reach", 2.0, 1.0);
+  bad.decide();
+  const std::string md = pec::validation::report_markdown({good, bad}, {});
+  EXPECT_NE(md.find("1 of 2 cases pass"), std::string::npos) << md;
+  EXPECT_NE(md.find("| `alpha` | pass |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| `beta` | **fail** |"), std::string::npos) << md;
+  EXPECT_NE(md.find("**`error` 0.5 < 0.1**"), std::string::npos) << md;
+  EXPECT_NE(md.find("`reach` 2 >= 1"), std::string::npos) << md;
+  EXPECT_NE(md.find("- `alpha`: a note   with a bar"), std::string::npos) << md;  // no table break
+}

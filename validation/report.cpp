@@ -1,6 +1,8 @@
 #include "validation/report.hpp"
 
 #include <cmath>
+#include <cstdio>
+#include <string>
 
 #include "validation/cases/cases.hpp"
 
@@ -125,6 +127,54 @@ nlohmann::json report_json(const std::vector<CaseResult>& results, const CaseOpt
   }
   j["passed"] = all;
   return j;
+}
+
+namespace {
+std::string number(double v) {
+  if (!std::isfinite(v)) return "n/a";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.4g", v);
+  return buf;
+}
+}  // namespace
+
+std::string report_markdown(const std::vector<CaseResult>& results, const CaseOptions& opt) {
+  std::size_t passed = 0;
+  for (const CaseResult& r : results) passed += r.passed ? 1 : 0;
+  std::string md = "# pec validate\n\nbackend " + opt.backend + ", precision " +
+                   precision_name(opt.precision) + ", " + (opt.quick ? "quick" : "full") +
+                   " sizes: " + std::to_string(passed) + " of " + std::to_string(results.size()) +
+                   " cases pass.\n\n| case | result | wall s | metrics against their limits |\n"
+                   "| --- | --- | --- | --- |\n";
+  for (const CaseResult& r : results) {
+    std::string cells;
+    auto add = [&](const std::string& k, double v, const std::string& rel, double lim, bool ok) {
+      if (!cells.empty()) cells += ", ";
+      const std::string item = "`" + k + "` " + number(v) + " " + rel + " " + number(lim);
+      cells += ok ? item : "**" + item + "**";
+    };
+    for (const auto& [k, lim] : r.limits) {
+      const auto it = r.metrics.find(k);
+      const double v = it == r.metrics.end() ? NAN : it->second;
+      add(k, v, "<", lim, std::isfinite(v) && v < lim);
+    }
+    for (const auto& [k, lo] : r.minimums) {
+      const auto it = r.metrics.find(k);
+      const double v = it == r.metrics.end() ? NAN : it->second;
+      add(k, v, ">=", lo, std::isfinite(v) && v >= lo);
+    }
+    md += "| `" + r.name + "` | " + (r.passed ? "pass" : "**fail**") + " | " + number(r.wall_s) +
+          " | " + (cells.empty() ? "-" : cells) + " |\n";
+  }
+  md += "\n";
+  for (const CaseResult& r : results) {
+    if (r.note.empty()) continue;
+    std::string note = r.note;
+    for (char& c : note)
+      if (c == '\n' || c == '|') c = ' ';
+    md += "- `" + r.name + "`: " + note + "\n";
+  }
+  return md;
 }
 
 }  // namespace pec::validation

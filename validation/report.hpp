@@ -51,4 +51,9 @@ const std::vector<CaseInfo>& cases();
 
 nlohmann::json report_json(const std::vector<CaseResult>& results, const CaseOptions& opt);
 
+// The same results as report.md: a header (backend, precision, size), one table row per
+// case (result, wall time, every bounded metric against its limit, the failing ones in
+// bold), then each case's note.
+std::string report_markdown(const std::vector<CaseResult>& results, const CaseOptions& opt);
+
 }  // namespace pec::validation
