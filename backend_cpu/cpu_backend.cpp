@@ -313,7 +313,7 @@ struct StepSums {
     absorbed += o.absorbed;
     comp_in += o.comp_in;
     comp_out += o.comp_out;
-    for (int k = 0; k < kMaxPhases; ++k) pv[k] += o.pv[k];
+    for (std::size_t k = 0; k < kMaxPhases; ++k) pv[k] += o.pv[k];
     vmax2 = std::max(vmax2, o.vmax2);
     wmax2 = std::max(wmax2, o.wmax2);
     emax = std::max(emax, o.emax);

@@ -13,6 +13,7 @@
 #include "core/kernels.hpp"
 #include "core/scene/particles.hpp"
 #include "core/scene/scene_loader.hpp"
+#include "scene_errors.hpp"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -346,3 +347,35 @@ TEST(SceneLoader, BoundaryVolumesMatchBruteForceAroundTheOrigin) {
 }
 
 }  // namespace
+
+TEST(SceneShapes, EllipsoidAndUnionKeysAreValidated) {
+  using nlohmann::json;
+  auto scene = [](const json& shape) {
+    json fluid = {{"name", "w"}};
+    fluid["shape"] = shape;
+    json j = {{"spacing", 0.01}, {"domain", {{"min", {-1, -1, -1}}, {"max", {1, 1, 1}}}}};
+    j["fluids"] = json::array({fluid});
+    return j;
+  };
+  json ell = {{"type", "ellipsoid"}};
+  ell["center"] = json::array({0, 0, 0});
+  ell["radii"] = json::array({0.1, 0.05, 0.1});
+  EXPECT_NO_THROW(pec::load_scene(scene(ell), "test"));
+  json bad = ell;
+  bad["radii"] = json::array({0.1, -0.05, 0.1});
+  pec::test::expect_scene_error(scene(bad), "fluids[0].shape.radii", "positive");
+  json u = {{"type", "union"}};
+  u["parts"] = json::array();
+  pec::test::expect_scene_error(scene(u), "fluids[0].shape.parts", "at least one part");
+  json tank = {{"type", "box_container"}};
+  tank["min"] = json::array({0, 0, 0});
+  tank["max"] = json::array({1, 1, 1});
+  u["parts"] = json::array({ell, tank});
+  pec::test::expect_scene_error(scene(u), "fluids[0].shape.parts[1].type", "solid shapes");
+  json ball = {{"type", "sphere"}, {"radius", 0.05}};
+  ball["center"] = json::array({0.1, 0, 0});
+  u["parts"] = json::array({ell, ball});
+  EXPECT_NO_THROW(pec::load_scene(scene(u), "test"));
+  u["color"] = 1;
+  pec::test::expect_scene_error(scene(u), "fluids[0].shape.color", "");
+}

@@ -501,3 +501,58 @@ TEST(ShapesBoundary, SolidBoxShell) {
 
 }  // namespace
 }  // namespace pec
+
+namespace pec {
+namespace {
+
+Shape make_ellipsoid(Vec3d c, Vec3d r) {
+  Shape s;
+  s.type = ShapeType::Ellipsoid;
+  s.center = c;
+  s.radii = r;
+  return s;
+}
+
+TEST(ShapesSdf, EllipsoidIsExactOnItsAxesAndSurface) {
+  const Shape e = make_ellipsoid({1, 2, 3}, {0.3, 0.2, 0.1});
+  EXPECT_NEAR(signed_distance(e, {1.4, 2, 3}), 0.1, 1e-12);     // along x: exact
+  EXPECT_NEAR(signed_distance(e, {1, 2, 2.95}), -0.05, 1e-12);  // along z, inside
+  EXPECT_LT(signed_distance(e, {1, 2, 3}), 0.0);                // the centre
+  const double c = std::cos(0.7), s = std::sin(0.7);            // a surface point
+  EXPECT_NEAR(signed_distance(e, {1 + 0.3 * c, 2 + 0.2 * s, 3}), 0.0, 1e-12);
+  EXPECT_GT(signed_distance(e, {1 + 0.31 * c, 2 + 0.21 * s, 3}), 0.0);
+}
+
+TEST(ShapesSample, EllipsoidHoldsItsVolumeAndAUnionItsParts) {
+  const double h = 0.01;
+  const Shape e = make_ellipsoid({0, 0, 0}, {0.2, 0.1, 0.15});
+  const double volume = 4.0 / 3.0 * M_PI * 0.2 * 0.1 * 0.15;
+  const auto pts = sample_volume(e, h);
+  EXPECT_NEAR(pts.size() * h * h * h / volume, 1.0, 0.03);
+  for (const Vec3d& p : pts) EXPECT_LT(signed_distance(e, p), 0.0);
+  // A union of two overlapping spheres: no point twice, every point inside one of them,
+  // fewer points than the two apart.
+  Shape u;
+  u.type = ShapeType::Union;
+  u.parts = {make_sphere({0, 0, 0}, 0.1), make_sphere({0.1, 0, 0}, 0.1)};
+  const auto both = sample_volume(u, h);
+  const auto one = sample_volume(u.parts[0], h);
+  EXPECT_GT(both.size(), one.size());
+  EXPECT_LT(both.size(), 2 * one.size());
+  std::set<std::array<long long, 3>> seen;
+  for (const Vec3d& p : both) {
+    EXPECT_LT(std::min(signed_distance(u.parts[0], p), signed_distance(u.parts[1], p)), 0.0);
+    EXPECT_TRUE(seen.insert({std::llround(p.x / h * 2), std::llround(p.y / h * 2),
+                             std::llround(p.z / h * 2)})
+                    .second);
+  }
+  Vec3d lo, hi;
+  shape_bounds(u, h, 0, lo, hi);
+  EXPECT_NEAR(lo.x, -0.1, 1e-12);
+  EXPECT_NEAR(hi.x, 0.2, 1e-12);
+  EXPECT_STREQ(shape_type_name(ShapeType::Union), "union");
+  EXPECT_FALSE(is_container(ShapeType::Ellipsoid));
+}
+
+}  // namespace
+}  // namespace pec

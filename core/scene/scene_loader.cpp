@@ -32,6 +32,8 @@ void expect_min_below_max(const Vec3d& lo, const Vec3d& hi, const std::string& p
                            std::to_string(lo[k]) + ", max " + std::to_string(hi[k]) + ")");
 }
 
+const json& array_at(const json& j, const std::string& path, const char* key, bool required);
+
 Shape parse_shape(const json& j, const std::string& path) {
   if (!j.is_object()) throw SceneError(path, "expected an object, got " + type_name(j));
   const std::string type = required_string(j, path, "type");
@@ -75,6 +77,33 @@ Shape parse_shape(const json& j, const std::string& path) {
     s.p0 = required_vec3(j, path, "p0");
     s.p1 = required_vec3(j, path, "p1");
     s.radius = required_number(j, path, "radius", positive());
+  } else if (type == "ellipsoid") {
+    s.type = ShapeType::Ellipsoid;
+    expect_object(j, path, {"type", "center", "radii"});
+    s.center = required_vec3(j, path, "center");
+    s.radii = required_vec3(j, path, "radii");
+    for (int k = 0; k < 3; ++k)
+      if (!(s.radii[k] > 0) || !std::isfinite(s.radii[k]))
+        throw SceneError(key_path(path, "radii"),
+                         "every semi-axis must be positive and finite (axis " + std::to_string(k) +
+                             ": " + std::to_string(s.radii[k]) + ")");
+  } else if (type == "union") {
+    s.type = ShapeType::Union;
+    expect_object(j, path, {"type", "parts"});
+    const json& parts = array_at(j, path, "parts", true);
+    if (parts.empty()) throw SceneError(key_path(path, "parts"), "a union needs at least one part");
+    if (parts.size() > 64)
+      throw SceneError(key_path(path, "parts"),
+                       "at most 64 parts, got " + std::to_string(parts.size()));
+    for (std::size_t k = 0; k < parts.size(); ++k) {
+      const std::string pp = index_path(key_path(path, "parts"), k);
+      Shape part = parse_shape(parts[k], pp);
+      if (is_container(part.type) || part.type == ShapeType::Union)
+        throw SceneError(key_path(pp, "type"),
+                         "a union's parts are solid shapes (box, sphere, ellipsoid, cylinder, "
+                         "torus, capsule), not containers or unions");
+      s.parts.push_back(std::move(part));
+    }
   } else if (type == "funnel") {
     s.type = ShapeType::Funnel;
     expect_object(j, path, {"type", "center", "axis", "height", "radius_bottom", "radius_top"});
@@ -86,8 +115,8 @@ Shape parse_shape(const json& j, const std::string& path) {
   } else {
     throw SceneError(key_path(path, "type"),
                      "unknown shape '" + type +
-                         "' (allowed: box, sphere, cylinder, torus, capsule, box_container, "
-                         "cylinder_tank, funnel, bowl)");
+                         "' (allowed: box, sphere, ellipsoid, cylinder, torus, capsule, union, "
+                         "box_container, cylinder_tank, funnel, bowl)");
   }
   return s;
 }

@@ -148,8 +148,38 @@ void solid_bounds(const Shape& s, Vec3d& lo, Vec3d& hi) {
         hi[i] = std::max(s.p0[i], s.p1[i]) + s.radius;
       }
       return;
+    case ShapeType::Ellipsoid:
+      lo = s.center - s.radii;
+      hi = s.center + s.radii;
+      return;
+    case ShapeType::Union: {
+      lo = Vec3d(INFINITY, INFINITY, INFINITY);
+      hi = Vec3d(-INFINITY, -INFINITY, -INFINITY);
+      for (const Shape& part : s.parts) {
+        Vec3d a, b;
+        solid_bounds(part, a, b);
+        for (int i = 0; i < 3; ++i) {
+          lo[i] = std::min(lo[i], a[i]);
+          hi[i] = std::max(hi[i], b[i]);
+        }
+      }
+      if (s.parts.empty()) lo = hi = Vec3d{};
+      return;
+    }
   }
   lo = hi = Vec3d{};
+}
+
+// Ellipsoid with semi-axes r about c: the distance estimate k0 (k0 - 1) / k1 with k0 =
+// |q / r|, k1 = |q / r^2| (q = p - c). It is exact on the surface and on the axes, has the
+// right sign everywhere, and is within the ratio of the largest to the smallest semi-axis
+// of the true distance elsewhere: enough to fill the interior and to pick a boundary shell.
+double ellipsoid_sdf(const Vec3d& c, const Vec3d& r, const Vec3d& p) {
+  const Vec3d q = p - c;
+  const Vec3d a{q.x / r.x, q.y / r.y, q.z / r.z}, b{a.x / r.x, a.y / r.y, a.z / r.z};
+  const double k0 = norm(a), k1 = norm(b);
+  if (!(k1 > 0)) return -std::min({r.x, r.y, r.z});  // the centre
+  return k0 * (k0 - 1.0) / k1;
 }
 
 void check_spacing(double spacing) {
@@ -200,6 +230,10 @@ Vec3d solid_lattice_origin(const Shape& s, double spacing) {
       return s.min + Vec3d{0.5 * spacing, 0.5 * spacing, 0.5 * spacing};
     case ShapeType::Capsule:
       return 0.5 * (s.p0 + s.p1);
+    case ShapeType::Union: {
+      // The first part's lattice: a union of pieces that start on one lattice stays on it.
+      return s.parts.empty() ? Vec3d{} : solid_lattice_origin(s.parts.front(), spacing);
+    }
     default:
       return s.center;
   }
@@ -246,6 +280,10 @@ const char* shape_type_name(ShapeType t) {
       return "torus";
     case ShapeType::Capsule:
       return "capsule";
+    case ShapeType::Ellipsoid:
+      return "ellipsoid";
+    case ShapeType::Union:
+      return "union";
     case ShapeType::BoxContainer:
       return "box_container";
     case ShapeType::CylinderTank:
@@ -288,6 +326,13 @@ double signed_distance(const Shape& s, const Vec3d& p) {
     }
     case ShapeType::Funnel:
       return frustum_sdf(s.center, axis, s.radius_bottom, s.radius_top, s.height, p);
+    case ShapeType::Ellipsoid:
+      return ellipsoid_sdf(s.center, s.radii, p);
+    case ShapeType::Union: {
+      double d = std::numeric_limits<double>::infinity();
+      for (const Shape& part : s.parts) d = std::min(d, signed_distance(part, p));
+      return d;
+    }
   }
   return std::numeric_limits<double>::infinity();
 }

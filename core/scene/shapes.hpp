@@ -1,5 +1,6 @@
 #pragma once
-// Shapes a scene fills with particles. Solid shapes (box, sphere, cylinder, torus, capsule)
+// Shapes a scene fills with particles. Solid shapes (box, sphere, ellipsoid, cylinder, torus,
+// capsule, and a union of solid shapes)
 // are filled for fluid bodies, or sampled as a shell `layers` spacings thick for boundary
 // bodies. Containers (box_container, cylinder_tank, funnel, bowl) are walls around a cavity:
 // their particles sit at (k + 1/2) spacing outside the cavity, k = 0 .. layers-1, so a fluid
@@ -18,6 +19,8 @@ enum class ShapeType {
   Cylinder,
   Torus,
   Capsule,
+  Ellipsoid,
+  Union,
   BoxContainer,
   CylinderTank,
   Funnel,
@@ -38,6 +41,8 @@ struct Shape {
   Vec3d p0, p1;                               // capsule segment ends
   double radius_bottom = 0, radius_top = 0;   // funnel cavity radii at the bottom and top
   bool open_top = true;                       // box_container, cylinder_tank
+  Vec3d radii;                                // ellipsoid semi-axes along x, y, z
+  std::vector<Shape> parts;                   // union: solid shapes (no containers)
 };
 
 const char* shape_type_name(ShapeType t);
