@@ -376,6 +376,10 @@ TEST(SceneShapes, EllipsoidAndUnionKeysAreValidated) {
   ball["center"] = json::array({0.1, 0, 0});
   u["parts"] = json::array({ell, ball});
   EXPECT_NO_THROW(pec::load_scene(scene(u), "test"));
+  json nested = u;
+  for (int d = 0; d < 2000; ++d) nested = json{{"type", "union"}, {"parts", json::array({nested})}};
+  pec::test::expect_scene_error(scene(nested), "fluids[0].shape.parts[0].type",
+                                "not containers or unions");
   u["color"] = 1;
   pec::test::expect_scene_error(scene(u), "fluids[0].shape.color", "");
 }

@@ -97,8 +97,13 @@ Shape parse_shape(const json& j, const std::string& path) {
                        "at most 64 parts, got " + std::to_string(parts.size()));
     for (std::size_t k = 0; k < parts.size(); ++k) {
       const std::string pp = index_path(key_path(path, "parts"), k);
+      // Checked before parsing the part, so a union nested in itself never recurses.
+      if (parts[k].is_object() && parts[k].contains("type") && parts[k]["type"] == "union")
+        throw SceneError(key_path(pp, "type"),
+                         "a union's parts are solid shapes (box, sphere, ellipsoid, cylinder, "
+                         "torus, capsule), not containers or unions");
       Shape part = parse_shape(parts[k], pp);
-      if (is_container(part.type) || part.type == ShapeType::Union)
+      if (is_container(part.type))
         throw SceneError(key_path(pp, "type"),
                          "a union's parts are solid shapes (box, sphere, ellipsoid, cylinder, "
                          "torus, capsule), not containers or unions");
