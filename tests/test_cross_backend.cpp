@@ -245,8 +245,19 @@ TEST(CudaBackend, ReductionsMatchTheCpuOnALargeState) {
     const double tol = prec == Precision::Double ? 1e-12 : 1e-6;
     EXPECT_EQ(a.n_fluid, b.n_fluid);
     EXPECT_NEAR(a.fluid_mass, b.fluid_mass, tol * a.fluid_mass);
+    EXPECT_NEAR(a.kinetic_energy, b.kinetic_energy, 1e-6 * a.kinetic_energy + 1e-300);
     EXPECT_NEAR(a.avg_compression, b.avg_compression, 1e-5);
   }
+  // The guard scans every particle: a NaN planted in the last fluid particle is found.
+  pec::ParticleState s = state;
+  std::size_t last = s.size() - 1;
+  while (s.kind[last] != static_cast<std::uint8_t>(pec::Kind::Fluid)) --last;
+  s.v[last].x = NAN;
+  auto test = pec::make_backend("cuda", Precision::Float);
+  test->upload(s, params);
+  const pec::NonFinite bad = test->find_non_finite();
+  EXPECT_EQ(bad.index, static_cast<std::int64_t>(last));
+  EXPECT_EQ(bad.field, "velocity");
 }
 
 TEST(CudaBackend, NonFiniteGuardNamesTheFirstBadParticleAndField) {
