@@ -11,6 +11,7 @@ add_library(pec_validation STATIC
   cases/washburn.cpp
   cases/duck.cpp
   cases/stability.cpp
+  cases/scenes.cpp
   cases/dam_break.cpp
   cases/solid.cpp)
 target_link_libraries(pec_validation

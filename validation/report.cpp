@@ -82,6 +82,9 @@ const std::vector<CaseInfo>& cases() {
          "a porous block of density 500 floats while impermeable, drinks and sinks when "
          "permeable; its carried mass grows by the absorbed mass",
          run_duck, true, ""},
+        {"duck_scene",
+         "the built-in duck (Fig. 12): floats while impermeable, drinks and sinks when permeable",
+         run_duck_scene, true, ""},
         {"phase_conservation",
          "two phases mixing in a tank for 500 steps: each phase's volume and the mass drift",
          run_phase_conservation, true, ""},

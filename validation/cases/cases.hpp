@@ -46,6 +46,9 @@ CaseResult run_compression(const CaseOptions& opt);
 CaseResult run_washburn(const CaseOptions& opt);
 CaseResult run_duck(const CaseOptions& opt);
 
+// The seed paper's experiments as built-in scenes (validation/cases/scenes.cpp).
+CaseResult run_duck_scene(const CaseOptions& opt);
+
 // The stability suite, one case per probe, named stability_* (validation/cases/stability.cpp;
 // `pec validate stability` runs them all).
 std::vector<CaseInfo> stability_cases();
