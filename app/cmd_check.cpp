@@ -4,6 +4,7 @@
 #include <iostream>
 
 #include "app/commands.hpp"
+#include "core/memory_estimate.hpp"
 #include "core/physics/peridynamics.hpp"
 #include "core/pipeline.hpp"
 #include "core/scene/particles.hpp"
@@ -79,14 +80,14 @@ int cmd_check(const std::string& arg) {
     std::printf("  bonds %zu (%.1f per solid particle); solid substep %.3g s\n", s.bonds.size(),
                 double(s.bonds.size()) / double(ns), params.solid_substep());
 
-  // Bytes per particle: the host state, plus the CPU backend's arrays and neighbour lists
-  // (about (4/3) pi (h/dx)^3 neighbours per fluid particle, 4 bytes each).
-  const double host = 3 * 24 + 2 * 8 + 1 + 4 + 8 + 5 * 8 + 4;
-  const double ratio = scene.support_factor;
-  const double nbrs = 4.0 / 3.0 * kPi * ratio * ratio * ratio;
-  const double cpu_double = host + 2 * 8 + 24 + 4 + nbrs * 4 * (double(nf) / double(s.size()));
-  std::printf("  memory (estimate): host state %.1f MiB, cpu backend (double) %.1f MiB\n",
-              host * double(s.size()) / 1048576.0, cpu_double * double(s.size()) / 1048576.0);
+  // Before anything is allocated: the host state exactly, each backend by counting its arrays.
+  const MemoryEstimate mem = estimate_memory(s, scene);
+  const double mib = 1048576.0, n = double(s.size());
+  std::printf(
+      "  memory (estimate): host state %.1f MiB; cpu double %.1f MiB; cuda float %.1f MiB "
+      "(%.0f bytes/particle), cuda double %.1f MiB (%.0f bytes/particle)\n",
+      mem.host_state / mib, mem.cpu_double / mib, mem.cuda_float / mib, mem.cuda_float / n,
+      mem.cuda_double / mib, mem.cuda_double / n);
   std::printf("  time: end %g s, frame every %g s, dt %s\n", scene.time.end, scene.time.frame_dt,
               scene.time.dt > 0 ? std::to_string(scene.time.dt).c_str() : "CFL-adaptive");
 

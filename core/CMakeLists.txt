@@ -10,6 +10,7 @@ add_custom_command(
 
 add_library(pec_core STATIC
   state.cpp
+  memory_estimate.cpp
   backend.cpp
   pipeline.cpp
   simulation.cpp

@@ -13,6 +13,7 @@
 
 #include "core/io/atomic_file.hpp"
 #include "core/io/vtu_writer.hpp"
+#include "core/memory_estimate.hpp"
 #include "core/state.hpp"
 
 namespace fs = std::filesystem;
@@ -324,3 +325,31 @@ TEST_F(VtuFile, WriteVtuWritesTheDocument) {
 }
 
 }  // namespace
+
+// `pec check`'s memory estimate: the host state counted exactly, the backends by their
+// arrays; float below double, bonds counted.
+TEST(MemoryEstimate, HostStateIsExactAndBondsCount) {
+  pec::ParticleState s;
+  for (int i = 0; i < 2; ++i)
+    s.push_back(pec::Vec3d(i, 0, 0), pec::Vec3d(), 1.0, 1.0, pec::Kind::Fluid, 0);
+  pec::Scene scene;
+  scene.spacing = 0.1;
+  scene.domain_min = pec::Vec3d(-1, -1, -1);
+  scene.domain_max = pec::Vec3d(1, 1, 1);
+  const pec::MemoryEstimate a = pec::estimate_memory(s, scene);
+  // 4 vectors (96), 9 doubles (72), kind 1, material, neighbour count, handle 4 each, id 8
+  EXPECT_EQ(a.host_state, 2 * (96 + 72 + 1 + 12 + 8));
+  EXPECT_LT(a.cuda_float, a.cuda_double);
+  EXPECT_GT(a.cpu_double, a.host_state);
+  s.bonds.offset = {0, 1, 2};
+  s.bonds.partner = {1, 0};
+  s.bonds.reverse = {1, 0};
+  s.bonds.rest_length = {1, 1};
+  s.bonds.broken = {0, 0};
+  s.bonds.plastic = {0, 0};
+  s.bonds.weighted_volume = {1, 1};
+  s.bonds.shear_factor = {1, 1};
+  const pec::MemoryEstimate b = pec::estimate_memory(s, scene);
+  EXPECT_EQ(b.host_state - a.host_state, 3 * 8 + 2 * (8 + 8 + 8 + 1 + 8) + 2 * 16);
+  EXPECT_GT(b.cuda_float, a.cuda_float + 2 * 17);
+}

@@ -1,0 +1,69 @@
+#include "core/memory_estimate.hpp"
+
+#include <cmath>
+
+#include "core/math.hpp"
+
+namespace pec {
+
+namespace {
+
+template <typename T>
+double bytes_of(const std::vector<T>& v) {
+  return static_cast<double>(v.size() * sizeof(T));
+}
+
+double host_bytes(const ParticleState& s) {
+  double b = bytes_of(s.x) + bytes_of(s.v) + bytes_of(s.x_rest) + bytes_of(s.displacement) +
+             bytes_of(s.mass) + bytes_of(s.rest_volume) + bytes_of(s.kind) + bytes_of(s.material) +
+             bytes_of(s.id) + bytes_of(s.density) + bytes_of(s.factor) + bytes_of(s.kappa) +
+             bytes_of(s.kappa_v) + bytes_of(s.pressure) + bytes_of(s.neighbor_count) +
+             bytes_of(s.dilation) + bytes_of(s.damage) + bytes_of(s.handle) + bytes_of(s.fraction) +
+             bytes_of(s.phase_velocity) + bytes_of(s.saturation) + bytes_of(s.porosity) +
+             bytes_of(s.pore_pressure);
+  const Bonds& k = s.bonds;
+  b += bytes_of(k.offset) + bytes_of(k.partner) + bytes_of(k.reverse) + bytes_of(k.rest_length) +
+       bytes_of(k.broken) + bytes_of(k.plastic) + bytes_of(k.weighted_volume) +
+       bytes_of(k.shear_factor);
+  return b;
+}
+
+// One backend's arrays at R bytes per real; `cuda` adds its sort keys and reorder spares.
+double backend_bytes(const ParticleState& s, const Scene& scene, double R, bool cuda) {
+  const double n = static_cast<double>(s.size());
+  const double moving = static_cast<double>(s.count(Kind::Fluid) + s.count(Kind::Solid));
+  const double np = s.n_phases, mp = s.multiphase() ? np : 0.0, pp = s.porous ? np : 0.0;
+  double per = 24 * R + 21;  // x, v, x_rest, u, 12 scalars, kind, material, count, id, handle
+  per += 7 * R;              // solver residual, increments, totals, previous; accelerations
+  if (cuda) per += 4 * R + 13 + 16 + 8;  // reorder spares, cell keys (2), sort order (2)
+  per += mp * (4 * R) * (cuda ? 2 : 1) + (mp > 0 ? 5 * R + 1 : 0);   // fractions, phase v
+  per += pp * R * (cuda ? 3 : 2) + (s.porous ? 6 * R + 12 * R : 0);  // saturation, pore coupling
+  const double nbrs = lattice_neighbors(scene.support_factor);
+  double total = per * n + moving * (4 * nbrs) + 16 * n;  // neighbour lists, offsets, counts
+  const double bonds = static_cast<double>(s.bonds.size());
+  const double ids = s.bonds.offset.empty() ? 0 : static_cast<double>(s.bonds.offset.size());
+  total += bonds * (17 + 2 * R) + ids * (12 + 2 * R);
+  // The grid: two 4-byte cell bounds per cell of the support radius.
+  const double h = scene.support_radius();
+  double cells = 1;
+  for (int a = 0; a < 3; ++a)
+    cells *= std::ceil((scene.domain_max[a] - scene.domain_min[a]) / h) + 1;
+  return total + 8 * cells;
+}
+
+}  // namespace
+
+double lattice_neighbors(double support_factor) {
+  return 4.0 / 3.0 * kPi * support_factor * support_factor * support_factor;
+}
+
+MemoryEstimate estimate_memory(const ParticleState& s, const Scene& scene) {
+  MemoryEstimate m;
+  m.host_state = host_bytes(s);
+  m.cpu_double = backend_bytes(s, scene, 8, false);
+  m.cuda_float = backend_bytes(s, scene, 4, true);
+  m.cuda_double = backend_bytes(s, scene, 8, true);
+  return m;
+}
+
+}  // namespace pec
