@@ -248,16 +248,21 @@ TEST(CudaBackend, ReductionsMatchTheCpuOnALargeState) {
     EXPECT_NEAR(a.kinetic_energy, b.kinetic_energy, 1e-6 * a.kinetic_energy + 1e-300);
     EXPECT_NEAR(a.avg_compression, b.avg_compression, 1e-5);
   }
-  // The guard scans every particle: a NaN planted in the last fluid particle is found.
-  pec::ParticleState s = state;
-  std::size_t last = s.size() - 1;
-  while (s.kind[last] != static_cast<std::uint8_t>(pec::Kind::Fluid)) --last;
-  s.v[last].x = NAN;
-  auto test = pec::make_backend("cuda", Precision::Float);
-  test->upload(s, params);
-  const pec::NonFinite bad = test->find_non_finite();
-  EXPECT_EQ(bad.index, static_cast<std::int64_t>(last));
-  EXPECT_EQ(bad.field, "velocity");
+  // The guard scans every particle: a NaN planted in the first or the last fluid particle is
+  // found (a grid-stride loop that kept only each thread's last element would miss the
+  // first: in a 185K state every thread reads two or three elements).
+  std::size_t first = 0, last = state.size() - 1;
+  while (state.kind[first] != static_cast<std::uint8_t>(pec::Kind::Fluid)) ++first;
+  while (state.kind[last] != static_cast<std::uint8_t>(pec::Kind::Fluid)) --last;
+  for (const std::size_t k : {first, last}) {
+    pec::ParticleState s = state;
+    s.v[k].x = NAN;
+    auto test = pec::make_backend("cuda", Precision::Float);
+    test->upload(s, params);
+    const pec::NonFinite bad = test->find_non_finite();
+    EXPECT_EQ(bad.index, static_cast<std::int64_t>(k));
+    EXPECT_EQ(bad.field, "velocity");
+  }
 }
 
 TEST(CudaBackend, NonFiniteGuardNamesTheFirstBadParticleAndField) {
