@@ -14,13 +14,8 @@ double bytes_of(const std::vector<T>& v) {
 }
 
 double host_bytes(const ParticleState& s) {
-  double b = bytes_of(s.x) + bytes_of(s.v) + bytes_of(s.x_rest) + bytes_of(s.displacement) +
-             bytes_of(s.mass) + bytes_of(s.rest_volume) + bytes_of(s.kind) + bytes_of(s.material) +
-             bytes_of(s.id) + bytes_of(s.density) + bytes_of(s.factor) + bytes_of(s.kappa) +
-             bytes_of(s.kappa_v) + bytes_of(s.pressure) + bytes_of(s.neighbor_count) +
-             bytes_of(s.dilation) + bytes_of(s.damage) + bytes_of(s.handle) + bytes_of(s.fraction) +
-             bytes_of(s.phase_velocity) + bytes_of(s.saturation) + bytes_of(s.porosity) +
-             bytes_of(s.pore_pressure);
+  double b = bytes_of(s.x);
+  for (const FieldView& f : s.fields()) b += static_cast<double>(f.bytes(s.size()));
   const Bonds& k = s.bonds;
   b += bytes_of(k.offset) + bytes_of(k.partner) + bytes_of(k.reverse) + bytes_of(k.rest_length) +
        bytes_of(k.broken) + bytes_of(k.plastic) + bytes_of(k.weighted_volume) +

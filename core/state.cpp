@@ -6,6 +6,19 @@
 
 namespace pec {
 
+std::size_t FieldView::element_bytes() const {
+  switch (type) {
+    case Type::Float64:
+    case Type::Int64:
+      return 8;
+    case Type::Int32:
+      return 4;
+    case Type::UInt8:
+      return 1;
+  }
+  return 8;
+}
+
 void ParticleState::resize(std::size_t n) {
   x.resize(n);
   v.resize(n);

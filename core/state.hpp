@@ -36,6 +36,11 @@ struct FieldView {
   Type type;
   int components;    // 1 or 3
   const void* data;  // components * size() elements
+  // Bytes of one element, and of the field over n particles.
+  std::size_t element_bytes() const;
+  std::size_t bytes(std::size_t n) const {
+    return n * element_bytes() * static_cast<std::size_t>(components);
+  }
 };
 
 struct ParticleState {

@@ -63,16 +63,9 @@ void expect_identical(const pec::ParticleState& a, const pec::ParticleState& b,
   ASSERT_EQ(a.size(), b.size()) << what;
   const auto fa = a.fields(), fb = b.fields();
   ASSERT_EQ(fa.size(), fb.size()) << what;
-  auto bytes = [](const pec::FieldView& f, std::size_t n) {
-    const std::size_t e =
-        f.type == pec::FieldView::Type::Float64 || f.type == pec::FieldView::Type::Int64 ? 8
-        : f.type == pec::FieldView::Type::Int32                                          ? 4
-                                                                                         : 1;
-    return n * static_cast<std::size_t>(f.components) * e;
-  };
   EXPECT_EQ(std::memcmp(a.x.data(), b.x.data(), a.size() * sizeof(pec::Vec3d)), 0) << what;
   for (std::size_t k = 0; k < fa.size(); ++k)
-    EXPECT_EQ(std::memcmp(fa[k].data, fb[k].data, bytes(fa[k], a.size())), 0)
+    EXPECT_EQ(std::memcmp(fa[k].data, fb[k].data, fa[k].bytes(a.size())), 0)
         << what << ": field " << fa[k].name << " differs";
   EXPECT_EQ(a.bonds.broken, b.bonds.broken) << what;
   EXPECT_EQ(a.bonds.plastic, b.bonds.plastic) << what;

@@ -93,19 +93,6 @@ const char* type_name(FieldView::Type t) {
   return "Float64";
 }
 
-std::size_t type_size(FieldView::Type t) {
-  switch (t) {
-    case FieldView::Type::Float64:
-    case FieldView::Type::Int64:
-      return 8;
-    case FieldView::Type::Int32:
-      return 4;
-    case FieldView::Type::UInt8:
-      return 1;
-  }
-  return 8;
-}
-
 // Field names are identifiers today, but a quote or ampersand in one would otherwise produce
 // a document ParaView refuses to parse.
 void append_escaped(std::string& out, const std::string& s) {
@@ -168,7 +155,7 @@ std::string vtu_document(const ParticleState& s, double time,
   payload += base64_size(8 + n * sizeof(Vec3d)) + 2 * base64_size(8 + n * 8) + base64_size(8 + n) +
              base64_size(8 + n * sizeof(double)) + base64_size(8 + n * sizeof(Vec3d));
   for (const FieldView& f : fields) {
-    payload += base64_size(8 + n * type_size(f.type) * static_cast<std::size_t>(f.components));
+    payload += base64_size(8 + f.bytes(n));
     ++arrays;
   }
   std::string out;
@@ -190,8 +177,7 @@ std::string vtu_document(const ParticleState& s, double time,
   out += count;
   out += "\">\n      <PointData>\n";
   for (const FieldView& f : fields) {
-    append_array(out, "        ", type_name(f.type), f.name, f.components, f.data,
-                 n * type_size(f.type) * static_cast<std::size_t>(f.components));
+    append_array(out, "        ", type_name(f.type), f.name, f.components, f.data, f.bytes(n));
   }
   {
     std::vector<double> speed(n);
