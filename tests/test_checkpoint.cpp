@@ -217,6 +217,14 @@ std::string tiny_run(const std::filesystem::path& dir, double end, double max_sp
   return std::string(env ? env : PEC_BINARY) + " run '" + (dir / file).string() + "' --quiet ";
 }
 
+// An empty directory of that name under the system's temporary directory.
+std::filesystem::path fresh_dir(const std::string& name) {
+  const auto dir = std::filesystem::temp_directory_path() / name;
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir;
+}
+
 int sh(const std::string& cmd) {
   const int st = std::system((cmd + " > /dev/null 2>&1").c_str());
   return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
@@ -224,9 +232,7 @@ int sh(const std::string& cmd) {
 
 TEST(Checkpoint, CliResumeWritesTheSameFramesAndStatsAsOneRun) {
   namespace fs = std::filesystem;
-  const fs::path dir = fs::temp_directory_path() / "pec_cli_resume";
-  fs::remove_all(dir);
-  fs::create_directories(dir);
+  const fs::path dir = fresh_dir("pec_cli_resume");
   const std::string pec = tiny_run(dir, 0.2);
   ASSERT_EQ(sh(pec + "--out '" + (dir / "one").string() + "'"), 0);
   ASSERT_EQ(sh(pec + "--steps 17 --checkpoint-every 17 --out '" + (dir / "two").string() + "'"), 0);
@@ -253,9 +259,7 @@ TEST(Checkpoint, CliResumeWritesTheSameFramesAndStatsAsOneRun) {
 // a sane limit resumes from that checkpoint and finishes.
 TEST(Checkpoint, AGuardedStopKeepsTheLastGoodFrameAndCheckpoint) {
   namespace fs = std::filesystem;
-  const fs::path dir = fs::temp_directory_path() / "pec_cli_guard";
-  fs::remove_all(dir);
-  fs::create_directories(dir);
+  const fs::path dir = fresh_dir("pec_cli_guard");
   const fs::path out = dir / "run";
   const std::string strict = tiny_run(dir, 0.4, 0.5, "strict.json");
   const int st = std::system((strict + "--checkpoint-every 5 --out '" + out.string() +
@@ -289,9 +293,7 @@ TEST(Checkpoint, AGuardedStopKeepsTheLastGoodFrameAndCheckpoint) {
 // 130, a checkpoint and status "interrupted".
 TEST(Checkpoint, KilledAndInterruptedRunsResume) {
   namespace fs = std::filesystem;
-  const fs::path dir = fs::temp_directory_path() / "pec_cli_kill";
-  fs::remove_all(dir);
-  fs::create_directories(dir);
+  const fs::path dir = fresh_dir("pec_cli_kill");
   const std::string pec = tiny_run(dir, 20.0);
   const fs::path out = dir / "run";
   for (const std::string sig : {"KILL", "INT"}) {
@@ -320,9 +322,7 @@ TEST(Checkpoint, KilledAndInterruptedRunsResume) {
 // never a crash; the frames written before it stay whole.
 TEST(Checkpoint, AFullDiskIsAClearErrorAndLeavesWholeFiles) {
   namespace fs = std::filesystem;
-  const fs::path dir = fs::temp_directory_path() / "pec_cli_full";
-  fs::remove_all(dir);
-  fs::create_directories(dir);
+  const fs::path dir = fresh_dir("pec_cli_full");
   const std::string pec = tiny_run(dir, 0.2);
   const fs::path out = dir / "run";
   const std::string cmd = "(ulimit -f 64; " + pec + "--checkpoint-every 5 --out '" + out.string() +
