@@ -23,6 +23,11 @@ double host_bytes(const ParticleState& s) {
   return b;
 }
 
+// Neighbours per particle of a full lattice neighbourhood at the scene's support factor.
+double lattice_neighbors(double support_factor) {
+  return 4.0 / 3.0 * kPi * support_factor * support_factor * support_factor;
+}
+
 // One backend's arrays at R bytes per real; `cuda` adds its sort keys and reorder spares.
 double backend_bytes(const ParticleState& s, const Scene& scene, double R, bool cuda) {
   const double n = static_cast<double>(s.size());
@@ -47,10 +52,6 @@ double backend_bytes(const ParticleState& s, const Scene& scene, double R, bool 
 }
 
 }  // namespace
-
-double lattice_neighbors(double support_factor) {
-  return 4.0 / 3.0 * kPi * support_factor * support_factor * support_factor;
-}
 
 MemoryEstimate estimate_memory(const ParticleState& s, const Scene& scene) {
   MemoryEstimate m;

@@ -16,9 +16,6 @@ struct MemoryEstimate {
   double cpu_double = 0, cuda_float = 0, cuda_double = 0;  // bytes
 };
 
-// Neighbours per particle of a full lattice neighbourhood at the scene's support factor.
-double lattice_neighbors(double support_factor);
-
 MemoryEstimate estimate_memory(const ParticleState& s, const Scene& scene);
 
 }  // namespace pec
