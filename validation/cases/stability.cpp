@@ -130,9 +130,10 @@ CaseResult run_probe(const Probe& p, const CaseOptions& opt) {
   json scene = stability_scene(dx, end);
   p.edit(scene);
   const Vec3d g(0, -9.81, 0);
-  const int cap = scene.contains("solver") && scene["solver"].contains("max_iterations")
-                      ? scene["solver"]["max_iterations"].get<int>()
-                      : 100;
+  // The cap the run will use: the scene's default unless --solver overrides it.
+  const int cap = opt.solver.is_object() && opt.solver.contains("max_iterations")
+                      ? opt.solver["max_iterations"].get<int>()
+                      : SolverSettings().max_iterations;
   double e0 = NAN, e_ref = 0, e_max = -INFINITY, density_error = 0;
   double sat_out = 0, phi_out = 0, escaped = 0, capped = 0, frames = 0;
   std::string stopped;
