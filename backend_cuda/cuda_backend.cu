@@ -87,25 +87,23 @@ struct StateSums {
 };
 
 struct StateSumsOp {
-  __device__ StateSums operator()(const StateSums& a, const StateSums& b) const {
-    StateSums r{a.mass + b.mass,
-                a.ke + b.ke,
-                a.px + b.px,
-                a.py + b.py,
-                a.pz + b.pz,
-                a.comp + b.comp,
-                a.nf + b.nf,
-                fmax(a.vmax2, b.vmax2),
-                fmax(a.wmax2, b.wmax2),
-                fmax(a.emax, b.emax),
-                {},
-                a.n_porous + b.n_porous,
-                a.absorbed + b.absorbed,
-                a.comp_in + b.comp_in,
-                a.comp_out + b.comp_out,
-                a.n_in + b.n_in};
-    for (std::size_t k = 0; k < kMaxPhases; ++k) r.pv[k] = a.pv[k] + b.pv[k];
-    return r;
+  __device__ void operator()(StateSums& a, const StateSums& b) const {
+    a.mass += b.mass;
+    a.ke += b.ke;
+    a.px += b.px;
+    a.py += b.py;
+    a.pz += b.pz;
+    a.comp += b.comp;
+    a.nf += b.nf;
+    a.vmax2 = fmax(a.vmax2, b.vmax2);
+    a.wmax2 = fmax(a.wmax2, b.wmax2);
+    a.emax = fmax(a.emax, b.emax);
+    for (std::size_t k = 0; k < kMaxPhases; ++k) a.pv[k] += b.pv[k];
+    a.n_porous += b.n_porous;
+    a.absorbed += b.absorbed;
+    a.comp_in += b.comp_in;
+    a.comp_out += b.comp_out;
+    a.n_in += b.n_in;
   }
 };
 

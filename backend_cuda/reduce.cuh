@@ -3,6 +3,12 @@
 // gen(i) for i in [0, n) with op into one partial per block, one block reduces the
 // partials, the result comes back to the host. The same n gives the same order of
 // operations on every run (no atomics).
+//
+// An op combines in place, op(acc, x) with acc <- acc (+) x, rather than returning a new
+// value: with `acc = op(acc, x)` and a struct-valued op that aggregate-initialised its
+// result, the fluid mass of a 108K-particle state came out 40 % low on an H200 (nvcc 13,
+// sm_90), as if each thread kept only its last element. Writing into acc leaves no
+// temporary to alias.
 
 #include <cuda_runtime.h>
 
@@ -22,11 +28,11 @@ __global__ void reduce_blocks(std::int64_t n, Gen gen, Op op, T identity, T* par
   T acc = identity;
   for (std::int64_t i = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x; i < n;
        i += std::int64_t(blockDim.x) * gridDim.x)
-    acc = op(acc, gen(i));
+    op(acc, gen(i));
   s[threadIdx.x] = acc;
   __syncthreads();
   for (unsigned w = blockDim.x / 2; w > 0; w /= 2) {
-    if (threadIdx.x < w) s[threadIdx.x] = op(s[threadIdx.x], s[threadIdx.x + w]);
+    if (threadIdx.x < w) op(s[threadIdx.x], s[threadIdx.x + w]);
     __syncthreads();
   }
   if (threadIdx.x == 0) partial[blockIdx.x] = s[0];
@@ -59,14 +65,14 @@ T device_reduce(std::int64_t n, Gen gen, Op op, T identity, DeviceArray<unsigned
 
 struct SumOp {
   template <typename T>
-  __device__ T operator()(T a, T b) const {
-    return a + b;
+  __device__ void operator()(T& acc, const T& x) const {
+    acc += x;
   }
 };
 struct MinOp {
   template <typename T>
-  __device__ T operator()(T a, T b) const {
-    return b < a ? b : a;
+  __device__ void operator()(T& acc, const T& x) const {
+    if (x < acc) acc = x;
   }
 };
 

@@ -228,10 +228,12 @@ TEST(CudaBackend, ReductionsMatchTheCpu) {
 TEST(CudaBackend, ReductionsMatchTheCpuOnALargeState) {
   if (!have_gpu()) GTEST_SKIP() << pec::cuda::device_summary();
   auto j = nlohmann::json::parse(*pec::builtin_scene_text("dam_break"));
-  j["spacing"] = 0.5 * j["spacing"].get<double>();
+  // 0.3 x the spacing: more particles than the 1024 x 256 threads of the first stage, so
+  // threads of both stages combine several elements.
+  j["spacing"] = 0.3 * j["spacing"].get<double>();
   const pec::Scene scene = pec::load_scene(j, "test");
   const pec::ParticleState state = pec::build_particles(scene);
-  ASSERT_GT(state.size(), 100000u);
+  ASSERT_GT(state.size(), 1024u * 256u);
   const auto params = pec::SimParams::from_scene(scene);
   for (const auto prec : {Precision::Double, Precision::Float}) {
     auto ref = pec::make_backend("cpu", prec);
@@ -250,7 +252,7 @@ TEST(CudaBackend, ReductionsMatchTheCpuOnALargeState) {
   }
   // The guard scans every particle: a NaN planted in the first or the last fluid particle is
   // found (a grid-stride loop that kept only each thread's last element would miss the
-  // first: in a 185K state every thread reads two or three elements).
+  // first).
   std::size_t first = 0, last = state.size() - 1;
   while (state.kind[first] != static_cast<std::uint8_t>(pec::Kind::Fluid)) ++first;
   while (state.kind[last] != static_cast<std::uint8_t>(pec::Kind::Fluid)) --last;
