@@ -6,6 +6,7 @@
 
 #include "app/commands.hpp"
 #include "core/io/atomic_file.hpp"
+#include "validation/plot.hpp"
 #include "validation/report.hpp"
 
 namespace pec::app {
@@ -94,6 +95,8 @@ int cmd_validate(const ValidateArgs& a) {
                       validation::report_json(results, opt).dump(2) + "\n");
     write_file_atomic(std::filesystem::path(a.out) / "report.md",
                       validation::report_markdown(results, opt));
+    for (const std::string& why : validation::draw_case_figures(results, a.out))
+      std::fprintf(stderr, "pec validate: no plot %s\n", why.c_str());
   } catch (const std::exception& e) {
     std::cerr << "pec validate: " << e.what() << "\n";
     return kExitRunError;

@@ -2,11 +2,19 @@
 // tests at the CI size. The full cases (every metric) run with `ctest -L validation`.
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "validation/cases/cases.hpp"
+#include "validation/convergence.hpp"
+#include "validation/plot.hpp"
 
 TEST(HydrostaticCase, PressureAndDensityMeetTheirLimits) {
   pec::validation::CaseOptions opt;
@@ -56,4 +64,71 @@ TEST(Report, MarkdownTableMarksTheFailingMetric) {
   EXPECT_NE(md.find("**`error` 0.5 < 0.1**"), std::string::npos) << md;
   EXPECT_NE(md.find("`reach` 2 >= 1"), std::string::npos) << md;
   EXPECT_NE(md.find("- `alpha`: a note   with a bar"), std::string::npos) << md;  // no table break
+}
+
+TEST(Convergence, ObservedOrderIsTheLogLogSlope) {
+  using pec::validation::observed_order;
+  const std::vector<double> dx = {0.04, 0.02, 0.01, 0.005};
+  std::vector<double> second, first;
+  for (const double h : dx) {
+    second.push_back(3.0 * h * h);
+    first.push_back(0.7 * h);
+  }
+  EXPECT_NEAR(observed_order(dx, second), 2.0, 1e-12);
+  EXPECT_NEAR(observed_order(dx, first), 1.0, 1e-12);
+  // A run without a finite positive error is left out of the fit, not counted as zero.
+  second[1] = NAN;
+  second[2] = 0.0;
+  EXPECT_NEAR(observed_order(dx, second), 2.0, 1e-12);
+  EXPECT_TRUE(std::isnan(observed_order({0.01}, {0.1})));
+  EXPECT_TRUE(std::isnan(observed_order({0.01, 0.01}, {0.1, 0.2})));  // no spread in x
+}
+
+TEST(Convergence, CsvHoldsTheIssueColumns) {
+  pec::validation::ConvergenceRow r;
+  r.name = "darcy";
+  r.backend = "cpu";
+  r.precision = "double";
+  r.dt_mode = "cfl";
+  r.spacing = 0.01;
+  r.across = 20;
+  r.dt = 2e-3;
+  r.particles = 1234;
+  r.steps = 200;
+  r.wall_s = 1.5;
+  r.error = 0.02;
+  const std::string csv = pec::validation::convergence_csv({r});
+  EXPECT_EQ(csv,
+            "case,backend,precision,spacing,particles_across,dt,dt_mode,particles,steps,wall_s,"
+            "error\ndarcy,cpu,double,0.01,20,0.002,cfl,1234,200,1.5,0.02\n");
+}
+
+// The plot is a gnuplot script with its data inlined, beside the PNG gnuplot draws from it
+// (scripts/setup installs gnuplot; without it the script is still written and the reason
+// returned).
+TEST(Plot, DrawWritesTheScriptAndThePng) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("pec_plot_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  pec::validation::Figure f("a title", "t [s]", "it's y");
+  f.logy = true;
+  f.curves.push_back({"measured", "linespoints", {{0.0, 1.0}, {1.0, 0.5}, {2.0, -1.0}}});
+  f.curves.push_back({"law", "lines", {{0.0, 1.0}, {2.0, 0.25}}});
+  const std::string why = pec::validation::draw(f, dir / "fig.png");
+  std::ifstream in(dir / "fig.png.gp");
+  const std::string gp((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_NE(gp.find("$d0 << EOD\n0 1\n1 0.5\nEOD"), std::string::npos) << gp;  // y <= 0 dropped
+  EXPECT_NE(gp.find("'it''s y'"), std::string::npos) << gp;
+  EXPECT_NE(gp.find("set logscale y"), std::string::npos);
+  if (pec::validation::have_gnuplot()) {
+    EXPECT_EQ(why, "");
+    std::ifstream png(dir / "fig.png", std::ios::binary);
+    char magic[4] = {};
+    png.read(magic, 4);
+    EXPECT_EQ(std::string(magic + 1, 3), "PNG");
+  } else {
+    EXPECT_NE(why.find("gnuplot"), std::string::npos);
+  }
+  fs::remove_all(dir);
 }

@@ -2,6 +2,8 @@ add_library(pec_validation STATIC
   factory.cpp
   report.cpp
   compare.cpp
+  convergence.cpp
+  plot.cpp
   cross_states.cpp
   cases/cross.cpp
   cases/run_case.cpp
@@ -9,6 +11,7 @@ add_library(pec_validation STATIC
   cases/mixture.cpp
   cases/porous.cpp
   cases/washburn.cpp
+  cases/jurin.cpp
   cases/duck.cpp
   cases/stability.cpp
   cases/scenes.cpp

@@ -88,8 +88,8 @@ std::vector<FieldDiff> compare_states(const std::string& pass, const ParticleSta
   // Bonds are indexed by particle id, so the same bond sits at the same index on both sides.
   if (ref.bonds.size() > 0) {
     if (test.bonds.size() != ref.bonds.size())
-      throw std::runtime_error("cross comparison after '" + pass + "': " +
-                               std::to_string(ref.bonds.size()) + " bonds against " +
+      throw std::runtime_error("cross comparison after '" + pass +
+                               "': " + std::to_string(ref.bonds.size()) + " bonds against " +
                                std::to_string(test.bonds.size()));
     std::vector<std::size_t> same(ref.bonds.size());
     for (std::size_t e = 0; e < same.size(); ++e) same[e] = e;

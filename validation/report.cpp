@@ -5,6 +5,7 @@
 #include <string>
 
 #include "validation/cases/cases.hpp"
+#include "validation/convergence.hpp"
 
 namespace pec::validation {
 
@@ -78,6 +79,10 @@ const std::vector<CaseInfo>& cases() {
          "water drawn into a horizontal porous column from a reservoir: front L ~ t^(1/2) and "
          "the Green-Ampt rate 2 k (P_c + rho g h) / (eta phi)",
          run_washburn, true, ""},
+        {"jurin",
+         "capillary rise in a vertical porous column against gravity: Jurin's height "
+         "P_c / (rho g) and the Green-Ampt history",
+         run_jurin, true, ""},
         {"duck",
          "a porous block of density 500 floats while impermeable, drinks and sinks when "
          "permeable; its carried mass grows by the absorbed mass",
@@ -95,6 +100,10 @@ const std::vector<CaseInfo>& cases() {
          run_separation, true, ""},
         {"diffusion", "fraction diffusion of a step in a channel against the erf solution",
          run_diffusion, true, ""},
+        {"convergence",
+         "error against run time: hydrostatic, darcy, wave_speed, washburn and jurin at 4 "
+         "resolutions and 3 time steps on every backend and precision (not part of all)",
+         run_convergence, false, ""},
         {"cross", "CUDA against the CPU reference, pass by pass and over whole steps (needs a GPU)",
          run_cross, false, "cuda"},
     };

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "core/backend.hpp"
+#include "core/simulation.hpp"
 
 namespace pec::validation {
 
@@ -19,6 +20,13 @@ struct CaseOptions {
   std::string out_dir;  // per-case outputs (stats.csv) go to out_dir/NAME; empty: none
   int threads = 0;
   nlohmann::json solver;  // keys merged into every case scene's "solver" (validated alike)
+  // The convergence study's knobs (validation/convergence.cpp): > 0 overrides the case's
+  // particle spacing, a fixed time step for every run of the case; cases that take part
+  // read the spacing through case_spacing().
+  double spacing = 0;
+  double dt = 0;
+  // Called after every simulation a case runs, with its particle count and totals.
+  std::function<void(std::size_t particles, const RunTotals&)> on_run;
 };
 
 struct CaseResult {

@@ -22,8 +22,14 @@ inline double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
+// The spacing a case runs at: the convergence study's override, else its quick or full one.
+inline double case_spacing(const CaseOptions& opt, double quick, double full) {
+  return opt.spacing > 0 ? opt.spacing : opt.quick ? quick : full;
+}
+
 // Loads the scene (through the same validation as a scene file), samples it, runs it and
-// calls on_frame for every frame; writes NAME/stats.csv under opt.out_dir when it is set.
+// calls on_frame for every frame (with opt.dt > 0 as the scene's fixed time step; opt.on_run
+// told of the run at its end); writes NAME/stats.csv under opt.out_dir when it is set.
 RunTotals run_case_scene(const nlohmann::json& scene_json, const std::string& name,
                          const CaseOptions& opt, const Simulation::FrameCallback& on_frame,
                          const std::function<void(ParticleState&)>& prepare = {});
@@ -44,6 +50,7 @@ CaseResult run_impermeable(const CaseOptions& opt);
 CaseResult run_darcy(const CaseOptions& opt);
 CaseResult run_compression(const CaseOptions& opt);
 CaseResult run_washburn(const CaseOptions& opt);
+CaseResult run_jurin(const CaseOptions& opt);
 CaseResult run_duck(const CaseOptions& opt);
 
 // The seed paper's experiments as built-in scenes (validation/cases/scenes.cpp).

@@ -37,7 +37,7 @@ CaseResult run_hydrostatic(const CaseOptions& opt) {
   const auto t0 = std::chrono::steady_clock::now();
   CaseResult r;
   r.name = "hydrostatic";
-  const double dx = opt.quick ? 0.01 : 0.005;
+  const double dx = case_spacing(opt, 0.01, 0.005);
   const double w = 0.1, rho = 1000.0, g = 9.81;
   const double h = 2 * dx;
 

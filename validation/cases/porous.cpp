@@ -193,7 +193,7 @@ CaseResult run_darcy(const CaseOptions& opt) {
   const auto t0 = std::chrono::steady_clock::now();
   CaseResult r;
   r.name = "darcy";
-  const double dx = opt.quick ? 0.01 : 0.005, k = 1e-9, eta = 1e-3, rho = 1000, phi = 0.9;
+  const double dx = case_spacing(opt, 0.01, 0.005), k = 1e-9, eta = 1e-3, rho = 1000, phi = 0.9;
   const double w = 0.06, top = 0.3, bottom = 0.1;
   const json scene = {
       {"name", "darcy_column"},

@@ -14,6 +14,7 @@ RunTotals run_case_scene(const nlohmann::json& scene_json, const std::string& na
   nlohmann::json j = scene_json;
   if (opt.solver.is_object())
     for (const auto& [k, v] : opt.solver.items()) j["solver"][k] = v;
+  if (opt.dt > 0) j["time"]["dt"] = opt.dt;
   const Scene scene = load_scene(j, "validation:" + name);
   ParticleState initial = build_particles(scene);
   if (prepare) prepare(initial);
@@ -25,10 +26,12 @@ RunTotals run_case_scene(const nlohmann::json& scene_json, const std::string& na
     std::filesystem::create_directories(dir);
     stats = std::make_unique<StatsCsv>((dir / "stats.csv").string(), scene.phase_count());
   }
-  return sim.run({}, [&](const ParticleState& s, const FrameInfo& f) {
+  const RunTotals totals = sim.run({}, [&](const ParticleState& s, const FrameInfo& f) {
     if (stats) stats->row(f, s.size());
     on_frame(s, f);
   });
+  if (opt.on_run) opt.on_run(initial.size(), totals);
+  return totals;
 }
 
 }  // namespace pec::validation

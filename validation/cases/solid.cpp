@@ -192,7 +192,7 @@ CaseResult run_wave_speed(const CaseOptions& opt) {
   const auto t0 = std::chrono::steady_clock::now();
   CaseResult res;
   res.name = "wave_speed";
-  const double dx = opt.quick ? 0.005 : 0.0025;
+  const double dx = case_spacing(opt, 0.005, 0.0025);
   const BarRun r = run_hanging_bar(dx, opt, "wave_speed");
   double mean = NAN, period = NAN;
   analyse(r, r.tip, mean, period);

@@ -7,11 +7,12 @@
 // and L ~ t^(1/2). The front L is where the column's saturation S_p falls to half its value
 // behind the front; the reservoir level h(t) follows from the absorbed volume.
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <map>
 
 #include "validation/cases/cases.hpp"
+#include "validation/cases/saturation_front.hpp"
 
 namespace pec::validation {
 
@@ -40,8 +41,9 @@ struct ImbibitionRun {
 
 // One run with capillary intensity psi_c; the front series goes into `series`.
 ImbibitionRun imbibition(const CaseOptions& opt, double psi_c, nlohmann::json& series) {
-  const double dx = opt.quick ? 0.005 : 0.0025, end = opt.quick ? 2.0 : 4.0;
-  const double x0 = 0.06, length = 0.32, c = 0.02, w = 0.02, level = 0.08;
+  const double dx = case_spacing(opt, 0.005, 0.0025), end = opt.quick ? 2.0 : 4.0;
+  // The section is 2 cm, at least 4 spacings (the convergence study's coarsest levels).
+  const double x0 = 0.06, length = 0.32, c = std::max(0.02, 4 * dx), w = c, level = 0.08;
   const double phi = 0.5, k = 1e-9, eta = 1e-3, rho = 1000, g = 9.81;
   nlohmann::json scene = {
       {"name", "washburn"},
@@ -73,28 +75,8 @@ ImbibitionRun imbibition(const CaseOptions& opt, double psi_c, nlohmann::json& s
   std::vector<FrontSample> samples;
   series = nlohmann::json::array();
   run_case_scene(scene, "washburn", opt, [&](const ParticleState& s, const FrameInfo& f) {
-    // Mean S_p per slab of one spacing along the column.
-    std::map<long, std::pair<double, int>> slabs;
-    for (std::size_t i = 0; i < s.size(); ++i)
-      if (s.kind[i] == static_cast<std::uint8_t>(Kind::Solid)) {
-        auto& e = slabs[std::lround((s.x[i].x - x0) / dx)];
-        e.first += s.saturation[i * s.n_phases];
-        ++e.second;
-      }
-    std::vector<std::pair<double, double>> profile;
-    for (const auto& [b, e] : slabs) profile.push_back({b * dx, e.first / e.second});
-    double plateau = 0;
-    for (std::size_t j = 1; j < std::min<std::size_t>(profile.size(), 6); ++j)
-      plateau = std::max(plateau, profile[j].second);
-    double front = 0;
-    for (std::size_t j = 0; j + 1 < profile.size() && plateau > 0; ++j) {
-      const auto [xa, sa] = profile[j];
-      const auto [xb, sb] = profile[j + 1];
-      if (sa >= 0.5 * plateau && sb < 0.5 * plateau) {
-        front = xa + (sa - 0.5 * plateau) / (sa - sb) * (xb - xa);
-        break;
-      }
-    }
+    const SaturationFront sf = saturation_front(s, 0, x0, dx, 5);
+    const double front = sf.front, plateau = sf.plateau;
     // The reservoir's level above the column's axis, from what it has lost to the column.
     const double head = level - f.red.absorbed_volume / (x0 * w) - 0.5 * c;
     if (f.time > 0) samples.push_back({f.time, front, head});
@@ -154,7 +136,7 @@ CaseResult run_washburn(const CaseOptions& opt) {
   r.metrics["exponent"] = exponent;  // the one farthest from 1/2
   r.bound("exponent_deviation", worst_n, 0.05);
   r.bound("prefactor_error", worst_p, 0.15);
-  r.metrics["spacing"] = opt.quick ? 0.005 : 0.0025;
+  r.metrics["spacing"] = case_spacing(opt, 0.005, 0.0025);
   r.note =
       "phi = 0.5, k = 1e-9 m^2, psi_c = 1 and 2.5 m^2/s^2 (P_c = 1000, 2500 Pa), reservoir "
       "8 cm deep";

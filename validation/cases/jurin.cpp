@@ -1,0 +1,134 @@
+// `jurin` (issue 7): capillary rise against gravity. A held vertical porous column (porosity
+// phi, permeability k) stands on the floor of a wide thin tank whose water reaches a height h
+// up its side. Green-Ampt for the rise z = L - h of the front above the reservoir's surface,
+// with the model's capillary pressure P_c = rho psi_c (docs/physics.md, "Capillary
+// imbibition"):
+//   phi dz/dt = (k / eta) (P_c - rho g z) / z,   z_eq = P_c / (rho g) = psi_c / g
+// (Jurin's height). Integrated: a t = -zeta - ln(1 - zeta), zeta = z / z_eq,
+// a = k rho g / (eta phi z_eq). The front is where the column's saturation S_p falls to half
+// its value in the submerged part; h(t) follows from the free water left in the tank.
+
+#include <algorithm>
+#include <cmath>
+
+#include "validation/cases/cases.hpp"
+#include "validation/cases/saturation_front.hpp"
+
+namespace pec::validation {
+
+namespace {
+
+// z(t) of the Green-Ampt rise, by inverting a t = -zeta - ln(1 - zeta) with Newton.
+double green_ampt_rise(double t, double a, double z_eq) {
+  const double target = a * t;
+  if (target <= 0) return 0;
+  // Small times: zeta^2 / 2 ~ a t; large: zeta ~ 1 - exp(-1 - a t).
+  double zeta = target < 1 ? std::sqrt(2 * target) : 1 - std::exp(-1 - target);
+  zeta = std::min(zeta, 1 - 1e-15);
+  for (int it = 0; it < 60; ++it) {
+    const double f = -zeta - std::log1p(-zeta) - target;
+    const double df = zeta / (1 - zeta);
+    const double next = std::clamp(zeta - f / df, 0.5 * zeta, 0.5 * (zeta + 1));
+    if (std::abs(next - zeta) < 1e-14) break;
+    zeta = next;
+  }
+  return zeta * z_eq;
+}
+
+}  // namespace
+
+CaseResult run_jurin(const CaseOptions& opt) {
+  const auto t0 = std::chrono::steady_clock::now();
+  CaseResult r;
+  r.name = "jurin";
+  const double dx = case_spacing(opt, 0.005, 0.0025);
+  const double phi = 0.5, k = 1e-8, eta = 1e-3, rho = 1000, g = 9.81, psi_c = 0.981;
+  const double z_eq = psi_c / g, a = k * rho * g / (eta * phi * z_eq);
+  // The column: c x c (2 cm, at least 4 spacings), 0.2 m tall in a tank 0.3 m wide, c deep;
+  // water 3 cm deep.
+  const double c = std::max(0.02, 4 * dx), width = 0.3, height = 0.2, level = 0.03,
+               end = opt.quick ? 2.5 : 3.0;
+  const double cx0 = 0.5 * (width - c), cx1 = 0.5 * (width + c);
+  const nlohmann::json water_box_left = {
+      {"type", "box"}, {"min", {0, 0, 0}}, {"max", {cx0, level, c}}};
+  const nlohmann::json water_box_right = {
+      {"type", "box"}, {"min", {cx1, 0, 0}}, {"max", {width, level, c}}};
+  const nlohmann::json scene = {
+      {"name", "jurin"},
+      {"spacing", dx},
+      {"gravity", {0, -g, 0}},
+      {"domain",
+       {{"min", {-0.02, -0.02, -0.02}}, {"max", {width + 0.02, height + 0.04, c + 0.02}}}},
+      {"time", {{"end", end}, {"frame_dt", end / 50}, {"dt_max", 0.002}}},
+      {"fluids",
+       {{{"name", "water"},
+         {"density", rho},
+         {"viscosity", eta},
+         {"shape", {{"type", "union"}, {"parts", {water_box_left, water_box_right}}}}}}},
+      {"solids",
+       {{{"name", "column"},
+         {"density", 500},
+         {"young", 1e5},
+         {"shape", {{"type", "box"}, {"min", {cx0, 0, 0}}, {"max", {cx1, height, c}}}},
+         {"handles",
+          {{{"region", {{"type", "box"}, {"min", {-1, -1, -1}}, {"max", {1, 1, 1}}}},
+            {"motion", {{"velocity", {0, 0, 0}}}}}}},
+         {"porous", {{"porosity", phi}, {"permeability", k}, {"capillary", psi_c}}}}}},
+      {"boundaries",
+       {{{"name", "tank"},
+         {"layers", 2},
+         {"shape",
+          {{"type", "box_container"}, {"min", {0, 0, 0}}, {"max", {width, height + 0.02, c}}}}}}},
+  };
+  const double reservoir_area = (width - c) * c;
+  double water_volume = -1;
+  nlohmann::json series = nlohmann::json::array();
+  double worst_history = 0, rise = NAN, head = NAN, volume_rise = NAN;
+  run_case_scene(scene, r.name, opt, [&](const ParticleState& s, const FrameInfo& f) {
+    if (water_volume < 0) {
+      water_volume = 0;
+      for (std::size_t i = 0; i < s.size(); ++i)
+        if (s.kind[i] == static_cast<std::uint8_t>(Kind::Fluid)) water_volume += s.rest_volume[i];
+    }
+    head = (water_volume - f.red.absorbed_volume) / reservoir_area;
+    const std::size_t submerged = static_cast<std::size_t>(std::max(1.0, head / dx - 1));
+    const SaturationFront sf = saturation_front(s, 1, 0.0, dx, submerged);
+    rise = sf.front - head;
+    // The rise a sharp front holding the absorbed water would have (the pores below the
+    // surface full).
+    volume_rise = f.red.absorbed_volume / (phi * c * c) - head;
+    const double law = green_ampt_rise(f.time, a, z_eq);
+    if (f.frame == f.frames_total - 1) {
+      r.details["final_profile"] = nlohmann::json::array();
+      for (const auto& [y, sat] : sf.profile)
+        r.details["final_profile"].push_back({{"y", y}, {"saturation", sat}});
+    }
+    // The history is compared once the front has left the submerged part (t >= 5 % of the
+    // run): before that the front is inside the tank's water, not rising against gravity.
+    if (f.time >= 0.05 * end) worst_history = std::max(worst_history, std::abs(rise - law) / z_eq);
+    series.push_back({{"t", f.time},
+                      {"rise", rise},
+                      {"volume_rise", volume_rise},
+                      {"green_ampt_rise", law},
+                      {"head", head},
+                      {"plateau_saturation", sf.plateau},
+                      {"absorbed_volume", f.red.absorbed_volume}});
+  });
+  r.bound("height_error", std::abs(rise - z_eq) / z_eq, 0.05);
+  r.bound("history_error", worst_history, 0.10);
+  r.metrics["rise"] = rise;
+  r.metrics["jurin_height"] = z_eq;
+  r.metrics["volume_rise"] = volume_rise;
+  r.metrics["final_head"] = head;
+  r.metrics["green_ampt_rise_at_end"] = green_ampt_rise(end, a, z_eq);
+  r.metrics["spacing"] = dx;
+  r.details["series"] = series;
+  r.note =
+      "phi = 0.5, k = 1e-8 m^2, psi_c = 0.981 m^2/s^2 (P_c = 981 Pa, Jurin height 0.1 m), "
+      "history_error: the largest |z - z_GreenAmpt| / z_eq from 5 % of the run on";
+  r.wall_s = seconds_since(t0);
+  r.decide();
+  return r;
+}
+
+}  // namespace pec::validation

@@ -1,0 +1,190 @@
+#include "validation/convergence.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <functional>
+#include <map>
+#include <sstream>
+
+#include "backend_cuda/device_query.hpp"
+#include "core/io/atomic_file.hpp"
+#include "validation/cases/cases.hpp"
+#include "validation/plot.hpp"
+
+namespace pec::validation {
+
+namespace {
+
+struct StudyCase {
+  std::string name;
+  CaseResult (*run)(const CaseOptions&);
+  std::string error_metric;
+  double key_length;  // the length "particles across" counts against
+  double coarsest;    // the coarsest spacing; the next levels halve it
+};
+
+// Coarsest levels put 10-20 particles across the key length; the finest 80-160.
+const std::vector<StudyCase>& study() {
+  static const std::vector<StudyCase> s = {
+      {"hydrostatic", run_hydrostatic, "bottom_pressure_error", 0.2, 0.02},  // water depth
+      {"darcy", run_darcy, "flux_error", 0.2, 0.02},                         // column height
+      {"wave_speed", run_wave_speed, "wave_speed_error", 0.2, 0.01},         // bar length
+      {"washburn", run_washburn, "prefactor_error", 0.26, 0.01},             // column length
+      {"jurin", run_jurin, "height_error", 0.1, 0.01},                       // Jurin height
+  };
+  return s;
+}
+
+struct Combo {
+  std::string backend;
+  Precision precision;
+};
+
+std::vector<Combo> combos(const CaseOptions& opt) {
+  if (opt.quick) return {{opt.backend, opt.precision}};
+  std::vector<Combo> c = {{"cpu", Precision::Double}, {"cpu", Precision::Float}};
+  if (cuda::built_with_cuda() && cuda::device_count() > 0) {
+    c.push_back({"cuda", Precision::Double});
+    c.push_back({"cuda", Precision::Float});
+  }
+  return c;
+}
+
+ConvergenceRow run_one(const StudyCase& sc, const Combo& combo, const CaseOptions& base,
+                       double spacing, double dt) {
+  CaseOptions o = base;
+  o.backend = combo.backend;
+  o.precision = combo.precision;
+  o.out_dir.clear();  // the study keeps its rows, not every run's stats.csv
+  o.spacing = spacing;
+  o.dt = dt;
+  ConvergenceRow row;
+  double sim_time = 0;
+  o.on_run = [&](std::size_t particles, const RunTotals& t) {
+    row.particles = std::max(row.particles, particles);
+    row.steps += t.steps;
+    sim_time += t.sim_time;
+  };
+  const auto t0 = std::chrono::steady_clock::now();
+  const CaseResult r = sc.run(o);
+  row.wall_s = seconds_since(t0);
+  row.name = sc.name;
+  row.backend = combo.backend;
+  row.precision = precision_name(combo.precision);
+  row.spacing = spacing;
+  row.across = sc.key_length / spacing;
+  row.dt_mode = dt > 0 ? "fixed" : "cfl";
+  row.dt = dt > 0 ? dt : row.steps > 0 ? sim_time / static_cast<double>(row.steps) : NAN;
+  const auto e = r.metrics.find(sc.error_metric);
+  row.error = e == r.metrics.end() ? NAN : e->second;
+  std::fprintf(stderr,
+               "  %-12s %-4s %-6s dx %-9.4g dt %-9.3g (%s) %8zu particles %7lld steps "
+               "%8.1f s  %s %.4g\n",
+               sc.name.c_str(), row.backend.c_str(), row.precision.c_str(), spacing, row.dt,
+               row.dt_mode.c_str(), row.particles, static_cast<long long>(row.steps), row.wall_s,
+               sc.error_metric.c_str(), row.error);
+  return row;
+}
+
+}  // namespace
+
+double observed_order(const std::vector<double>& x, const std::vector<double>& error) {
+  double n = 0, sx = 0, sy = 0, sxx = 0, sxy = 0;
+  for (std::size_t i = 0; i < x.size() && i < error.size(); ++i) {
+    if (!(error[i] > 0) || !std::isfinite(error[i]) || !(x[i] > 0)) continue;
+    const double lx = std::log(x[i]), ly = std::log(error[i]);
+    n += 1;
+    sx += lx;
+    sy += ly;
+    sxx += lx * lx;
+    sxy += lx * ly;
+  }
+  if (n < 2 || n * sxx - sx * sx <= 0) return NAN;
+  return (n * sxy - sx * sy) / (n * sxx - sx * sx);
+}
+
+std::string convergence_csv(const std::vector<ConvergenceRow>& rows) {
+  std::ostringstream o;
+  o.precision(10);
+  o << "case,backend,precision,spacing,particles_across,dt,dt_mode,particles,steps,wall_s,error\n";
+  for (const ConvergenceRow& r : rows)
+    o << r.name << "," << r.backend << "," << r.precision << "," << r.spacing << "," << r.across
+      << "," << r.dt << "," << r.dt_mode << "," << r.particles << "," << r.steps << "," << r.wall_s
+      << "," << r.error << "\n";
+  return o.str();
+}
+
+CaseResult run_convergence(const CaseOptions& opt) {
+  const auto t0 = std::chrono::steady_clock::now();
+  CaseResult res;
+  res.name = "convergence";
+  // Quick (CI, a check of the study itself): 2 levels, 2 steps at the coarsest, one backend.
+  const int levels = opt.quick ? 2 : 4;
+  const std::size_t time_level = opt.quick ? 0 : 1;
+  std::vector<ConvergenceRow> rows;
+  int failed = 0;
+  for (const StudyCase& sc : study()) {
+    Figure wp{sc.name + ": work-precision (" + sc.error_metric + ")", "wall time [s]",
+              sc.error_metric};
+    wp.logx = wp.logy = true;
+    for (const Combo& combo : combos(opt)) {
+      const std::string tag = sc.name + "_" + combo.backend + "_" + precision_name(combo.precision);
+      std::vector<double> dx, ex, dts, et;
+      Curve curve{combo.backend + " " + precision_name(combo.precision), "linespoints", {}};
+      for (int l = 0; l < levels; ++l) {
+        rows.push_back(run_one(sc, combo, opt, sc.coarsest / std::pow(2.0, l), 0.0));
+        dx.push_back(rows.back().spacing);
+        ex.push_back(rows.back().error);
+        curve.xy.push_back({rows.back().wall_s, rows.back().error});
+        failed += std::isfinite(rows.back().error) ? 0 : 1;
+      }
+      const ConvergenceRow cfl = rows[rows.size() - levels + time_level];
+      for (const double f : {1.0, 0.5, 0.25}) {
+        if (opt.quick && f < 0.5) break;
+        rows.push_back(run_one(sc, combo, opt, cfl.spacing, f * cfl.dt));
+        dts.push_back(rows.back().dt);
+        et.push_back(rows.back().error);
+        failed += std::isfinite(rows.back().error) ? 0 : 1;
+      }
+      res.metrics["order_space_" + tag] = observed_order(dx, ex);
+      res.metrics["order_time_" + tag] = observed_order(dts, et);
+      res.metrics["finest_error_" + tag] = ex.back();
+      wp.curves.push_back(curve);
+    }
+    if (!opt.out_dir.empty()) {
+      std::filesystem::create_directories(opt.out_dir);
+      const std::string why =
+          draw(wp, std::filesystem::path(opt.out_dir) / ("convergence_" + sc.name + ".png"));
+      if (!why.empty()) res.note += (res.note.empty() ? "" : "; ") + why;
+    }
+  }
+  if (!opt.out_dir.empty())
+    write_file_atomic(std::filesystem::path(opt.out_dir) / "convergence.csv",
+                      convergence_csv(rows));
+  nlohmann::json j = nlohmann::json::array();
+  for (const ConvergenceRow& r : rows)
+    j.push_back({{"case", r.name},
+                 {"backend", r.backend},
+                 {"precision", r.precision},
+                 {"spacing", r.spacing},
+                 {"particles_across", r.across},
+                 {"dt", r.dt},
+                 {"dt_mode", r.dt_mode},
+                 {"particles", r.particles},
+                 {"steps", r.steps},
+                 {"wall_s", r.wall_s},
+                 {"error", r.error}});
+  res.details["rows"] = j;
+  // Every run must produce a finite error; the orders are measurements, not bounds (SPH's
+  // errors here mix kernel, boundary and model terms: docs/validation.md discusses them).
+  res.bound("runs_without_error", static_cast<double>(failed), 0.5);
+  res.note = (res.note.empty() ? "" : res.note + "; ") +
+             "rows in convergence.csv; orders are slopes of log(error) against log(spacing) "
+             "and log(dt)";
+  res.wall_s = seconds_since(t0);
+  res.decide();
+  return res;
+}
+
+}  // namespace pec::validation
