@@ -41,9 +41,12 @@ struct Combo {
   Precision precision;
 };
 
+// Quick: the chosen backend and precision. Full: both precisions of every backend there is
+// (--backend cuda: of CUDA only, the CPU's full ladder being hours on a laptop).
 std::vector<Combo> combos(const CaseOptions& opt) {
   if (opt.quick) return {{opt.backend, opt.precision}};
-  std::vector<Combo> c = {{"cpu", Precision::Double}, {"cpu", Precision::Float}};
+  std::vector<Combo> c;
+  if (opt.backend != "cuda") c = {{"cpu", Precision::Double}, {"cpu", Precision::Float}};
   if (cuda::built_with_cuda() && cuda::device_count() > 0) {
     c.push_back({"cuda", Precision::Double});
     c.push_back({"cuda", Precision::Float});
@@ -151,6 +154,17 @@ CaseResult run_convergence(const CaseOptions& opt) {
       res.metrics["order_time_" + tag] = observed_order(dts, et);
       res.metrics["finest_error_" + tag] = ex.back();
       wp.curves.push_back(curve);
+    }
+    // Reference slopes error ~ T^(-p / (d + 1)), d = 3, through the first run's point.
+    if (!wp.curves.empty() && !wp.curves[0].xy.empty()) {
+      const auto [w0, e0] = wp.curves[0].xy.front();
+      double w1 = w0;
+      for (const Curve& c : wp.curves)
+        for (const auto& [w, e] : c.xy) w1 = std::max(w1, w);
+      for (const int p : {1, 2})
+        wp.curves.push_back({"order " + std::to_string(p) + ": T^(-" + std::to_string(p) + "/4)",
+                             "lines",
+                             {{w0, e0}, {w1, e0 * std::pow(w1 / w0, -p / 4.0)}}});
     }
     if (!opt.out_dir.empty()) {
       std::filesystem::create_directories(opt.out_dir);
