@@ -12,6 +12,7 @@ add_library(pec_validation STATIC
   cases/porous.cpp
   cases/washburn.cpp
   cases/jurin.cpp
+  cases/injection.cpp
   cases/duck.cpp
   cases/stability.cpp
   cases/scenes.cpp

@@ -40,7 +40,7 @@ std::string script(const Figure& fig, const std::filesystem::path& png) {
     << "set ylabel " << quoted(fig.ylabel) << "\n"
     << "set grid\nset key below\n";
   if (fig.logx) g << "set logscale x\n";
-  if (fig.logy) g << "set logscale y\n";
+  if (fig.logy) g << "set logscale y\nset format y \"%g\"\n";
   g << "plot ";
   for (std::size_t c = 0; c < fig.curves.size(); ++c)
     g << (c ? ", \\\n     " : "") << "$d" << c << " using 1:2 with " << fig.curves[c].style

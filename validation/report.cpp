@@ -83,6 +83,10 @@ const std::vector<CaseInfo>& cases() {
          "capillary rise in a vertical porous column against gravity: Jurin's height "
          "P_c / (rho g) and the Green-Ampt history",
          run_jurin, true, ""},
+        {"injection_energy",
+         "a jet injected into a permeable slab for 0.5 s, then stopped: the kinetic energy "
+         "settles below 1 % of its peak, nothing leaves the tank (Fig. 14)",
+         run_injection_energy, true, ""},
         {"duck",
          "a porous block of density 500 floats while impermeable, drinks and sinks when "
          "permeable; its carried mass grows by the absorbed mass",

@@ -51,6 +51,7 @@ CaseResult run_darcy(const CaseOptions& opt);
 CaseResult run_compression(const CaseOptions& opt);
 CaseResult run_washburn(const CaseOptions& opt);
 CaseResult run_jurin(const CaseOptions& opt);
+CaseResult run_injection_energy(const CaseOptions& opt);
 CaseResult run_duck(const CaseOptions& opt);
 
 // The seed paper's experiments as built-in scenes (validation/cases/scenes.cpp).
