@@ -34,7 +34,18 @@ struct ValidateArgs {
   std::string solver;  // JSON object merged into every case's "solver"
 };
 
+struct RenderArgs {
+  std::string dir;
+  std::string color = "saturation";
+  std::string out;  // default DIR/render
+  int width = 960, height = 720;
+  double azimuth = 35, elevation = 25, speed_max = 0;
+  bool walls = false, no_movie = false, quiet = false;
+  int threads = 0;
+};
+
 int cmd_run(const RunArgs& a);
+int cmd_render(const RenderArgs& a);
 int cmd_check(const std::string& scene);
 int cmd_validate(const ValidateArgs& a);
 int cmd_scenes();

@@ -81,6 +81,25 @@ int main(int argc, char** argv) {
   c_val->add_option("--solver", val.solver,
                     "JSON object of solver keys for every case, e.g. '{\"chebyshev\": 0.9}'");
 
+  RenderArgs ren;
+  auto* c_ren = app.add_subcommand("render", "draw a run's frames as PNGs (and an MP4 with ffmpeg)");
+  c_ren->add_option("dir", ren.dir, "a run's output directory (holding frames/)")->required();
+  c_ren->add_option("--color", ren.color, "saturation, phase, kind or speed")
+      ->check(CLI::IsMember({"saturation", "phase", "kind", "speed"}));
+  c_ren->add_option("--out", ren.out, "output directory (default DIR/render)");
+  c_ren->add_option("--width", ren.width, "image width [px]")->check(CLI::Range(16, 16384));
+  c_ren->add_option("--height", ren.height, "image height [px]")->check(CLI::Range(16, 16384));
+  c_ren->add_option("--azimuth", ren.azimuth, "camera azimuth about +y [deg]")
+      ->check(CLI::Range(-360.0, 360.0));
+  c_ren->add_option("--elevation", ren.elevation, "camera elevation [deg]")
+      ->check(CLI::Range(-89.0, 89.0));
+  c_ren->add_option("--speed-max", ren.speed_max, "top of the speed colour scale [m/s]")
+      ->check(CLI::PositiveNumber);
+  c_ren->add_flag("--walls", ren.walls, "draw the boundary particles too");
+  c_ren->add_flag("--no-movie", ren.no_movie, "PNGs only, even with ffmpeg");
+  c_ren->add_option("--threads", ren.threads, "OpenMP threads")->check(CLI::Range(1, 4096));
+  c_ren->add_flag("--quiet", ren.quiet, "no progress line");
+
   auto* c_scenes = app.add_subcommand("scenes", "list the built-in scenes");
 
   try {
@@ -97,6 +116,7 @@ int main(int argc, char** argv) {
     if (*c_run) return cmd_run(run);
     if (*c_check) return cmd_check(check_scene);
     if (*c_val) return cmd_validate(val);
+    if (*c_ren) return cmd_render(ren);
     if (*c_scenes) return cmd_scenes();
   } catch (const std::exception& e) {
     std::cerr << "pec: " << e.what() << "\n";
