@@ -34,9 +34,10 @@ int cmd_render(const RenderArgs& a) {
     std::cerr << "pec render: " << e.what() << "\n";
     return kExitBadInput;
   }
-  std::printf("pec render: %zu frames (%zu particles in the last) in %.2f s, %.3f s/frame; "
-              "PNGs in %s\n",
-              s.frames, s.particles_last, s.seconds, s.seconds_per_frame, out.string().c_str());
+  std::printf(
+      "pec render: %zu frames (%zu particles in the last) in %.2f s, %.3f s/frame; "
+      "PNGs in %s\n",
+      s.frames, s.particles_last, s.seconds, s.seconds_per_frame, out.string().c_str());
   if (!s.movie.empty()) std::printf("pec render: movie %s\n", s.movie.c_str());
   if (!s.movie_note.empty()) std::printf("pec render: %s\n", s.movie_note.c_str());
   return kExitOk;

@@ -82,7 +82,8 @@ int main(int argc, char** argv) {
                     "JSON object of solver keys for every case, e.g. '{\"chebyshev\": 0.9}'");
 
   RenderArgs ren;
-  auto* c_ren = app.add_subcommand("render", "draw a run's frames as PNGs (and an MP4 with ffmpeg)");
+  auto* c_ren =
+      app.add_subcommand("render", "draw a run's frames as PNGs (and an MP4 with ffmpeg)");
   c_ren->add_option("dir", ren.dir, "a run's output directory (holding frames/)")->required();
   c_ren->add_option("--color", ren.color, "saturation, phase, kind or speed")
       ->check(CLI::IsMember({"saturation", "phase", "kind", "speed"}));

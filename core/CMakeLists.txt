@@ -23,6 +23,7 @@ add_library(pec_core STATIC
   io/atomic_file.cpp
   io/checkpoint.cpp
   io/vtu_writer.cpp
+  io/vtu_reader.cpp
   io/stats_csv.cpp
   ${PEC_BUILTIN_CPP})
 target_include_directories(pec_core PUBLIC ${PROJECT_SOURCE_DIR})

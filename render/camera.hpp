@@ -15,8 +15,8 @@ struct Camera {
 // Looks at the box [lo, hi] from the direction given by azimuth (about +y, from +z towards
 // +x) and elevation (above the xz plane), far enough that the box's bounding sphere fills
 // the shorter image side (aspect = width / height).
-inline Camera fit_camera(const Vec3d& lo, const Vec3d& hi, double azimuth_deg,
-                         double elevation_deg, double aspect, double fov_deg = 35) {
+inline Camera fit_camera(const Vec3d& lo, const Vec3d& hi, double azimuth_deg, double elevation_deg,
+                         double aspect, double fov_deg = 35) {
   constexpr double kDeg = 3.14159265358979323846 / 180;
   const Vec3d center = 0.5 * (lo + hi);
   const double radius = std::max(0.5 * norm(hi - lo), 1e-6);

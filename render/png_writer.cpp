@@ -31,9 +31,9 @@ void on_warning(png_structp, png_const_charp) {}
 // Everything between setjmp and the end: no C++ object with a destructor lives here.
 bool write_rows(png_structp png, png_infop info, const Image& img) {
   if (setjmp(png_jmpbuf(png))) return false;
-  png_set_IHDR(png, info, static_cast<png_uint_32>(img.width),
-               static_cast<png_uint_32>(img.height), 8, PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE,
-               PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+  png_set_IHDR(png, info, static_cast<png_uint_32>(img.width), static_cast<png_uint_32>(img.height),
+               8, PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT,
+               PNG_FILTER_TYPE_DEFAULT);
   // Level 3 is about 3x faster than the default 6 for a few percent larger frames.
   png_set_compression_level(png, 3);
   png_write_info(png, info);

@@ -23,9 +23,11 @@ Rgb mix(const Rgb& a, const Rgb& b, double t) {
 
 // A perceptually ordered ramp (dark blue, teal, green, yellow), t in [0, 1].
 Rgb ramp(double t) {
-  static const Rgb stops[] = {
-      {0.27f, 0.00f, 0.33f}, {0.23f, 0.32f, 0.55f}, {0.13f, 0.57f, 0.55f},
-      {0.37f, 0.79f, 0.38f}, {0.99f, 0.91f, 0.14f}};
+  static const Rgb stops[] = {{0.27f, 0.00f, 0.33f},
+                              {0.23f, 0.32f, 0.55f},
+                              {0.13f, 0.57f, 0.55f},
+                              {0.37f, 0.79f, 0.38f},
+                              {0.99f, 0.91f, 0.14f}};
   const double s = std::clamp(t, 0.0, 1.0) * 4;
   const int k = std::min(3, static_cast<int>(s));
   return mix(stops[k], stops[k + 1], s - k);
@@ -92,8 +94,8 @@ ColorBy color_by_name(const std::string& name) {
 }
 
 const std::vector<std::string>& render_arrays() {
-  static const std::vector<std::string> a = {"kind",     "rest_volume", "saturation", "porosity",
-                                             "speed",    "color",       "material",   "fraction"};
+  static const std::vector<std::string> a = {"kind",  "rest_volume", "saturation", "porosity",
+                                             "speed", "color",       "material",   "fraction"};
   return a;
 }
 
@@ -193,7 +195,7 @@ RenderSummary render_directory(const std::filesystem::path& dir,
   const auto t0 = std::chrono::steady_clock::now();
   const std::vector<fs::path> frames = find_frames(dir);
   fs::create_directories(out_dir);
-  const double vmax = opt.speed_max > 0                 ? opt.speed_max
+  const double vmax = opt.speed_max > 0             ? opt.speed_max
                       : opt.color == ColorBy::Speed ? run_speed_max(frames)
                                                     : 1.0;
   // One camera for the whole run, fitted to the first frame with its walls, so that the
@@ -218,8 +220,7 @@ RenderSummary render_directory(const std::filesystem::path& dir,
     write_png(out_dir / name, render_frame(f, cam, opt, vmax));
     sum.particles_last = f.points.size();
     ++sum.frames;
-    if (!opt.quiet)
-      std::fprintf(stderr, "\rpec render: frame %zu/%zu", k + 1, frames.size());
+    if (!opt.quiet) std::fprintf(stderr, "\rpec render: frame %zu/%zu", k + 1, frames.size());
   }
   if (!opt.quiet) std::fprintf(stderr, "\n");
   if (opt.movie) {
@@ -227,10 +228,9 @@ RenderSummary render_directory(const std::filesystem::path& dir,
       sum.movie_note = "no ffmpeg on the PATH: PNGs only";
     } else {
       const fs::path movie = out_dir / "movie.mp4";
-      const std::string cmd = "ffmpeg -loglevel error -y -framerate 25 -i '" +
-                              (out_dir / "frame_%04d.png").string() +
-                              "' -pix_fmt yuv420p -vf 'pad=ceil(iw/2)*2:ceil(ih/2)*2' '" +
-                              movie.string() + "'";
+      const std::string cmd =
+          "ffmpeg -loglevel error -y -framerate 25 -i '" + (out_dir / "frame_%04d.png").string() +
+          "' -pix_fmt yuv420p -vf 'pad=ceil(iw/2)*2:ceil(ih/2)*2' '" + movie.string() + "'";
       if (std::system(cmd.c_str()) == 0)
         sum.movie = movie.string();
       else

@@ -21,9 +21,9 @@ struct RenderOptions {
   ColorBy color = ColorBy::Saturation;
   int width = 960, height = 720;
   double azimuth_deg = 35, elevation_deg = 25;
-  bool walls = false;      // draw boundary particles (they hide what is inside a tank)
-  double speed_max = 0;    // colour scale top for ColorBy::Speed [m/s]; 0: from the run
-  bool movie = true;       // an MP4 when ffmpeg is there
+  bool walls = false;    // draw boundary particles (they hide what is inside a tank)
+  double speed_max = 0;  // colour scale top for ColorBy::Speed [m/s]; 0: from the run
+  bool movie = true;     // an MP4 when ffmpeg is there
   bool quiet = false;
 };
 

@@ -15,7 +15,7 @@ namespace pec::render {
 
 struct Sprite {
   Vec3d center;
-  double radius;                // world units
+  double radius;               // world units
   std::array<float, 3> color;  // linear RGB in [0, 1]
 };
 

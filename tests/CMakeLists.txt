@@ -14,8 +14,9 @@ add_executable(pec_tests
   test_mixture.cpp
   test_porous.cpp
   test_validation_cases.cpp
-  test_checkpoint.cpp)
-target_link_libraries(pec_tests PRIVATE pec_validation GTest::gtest_main
+  test_checkpoint.cpp
+  test_render.cpp)
+target_link_libraries(pec_tests PRIVATE pec_validation pec_render GTest::gtest_main
   SuiteSparse::CHOLMOD Eigen3::Eigen)
 target_compile_definitions(pec_tests PRIVATE
   PEC_BINARY="$<TARGET_FILE:pec>" PEC_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")

@@ -167,9 +167,9 @@ VtuFrame parse_vtu(const std::string& doc, const std::string& source,
       if (components != 3) throw fail("Points must have 3 components");
       frame.points.resize(n);
       for (std::size_t i = 0; i < n; ++i)
-        frame.points[i] = Vec3d(element(data + (3 * i) * eb, type),
-                                element(data + (3 * i + 1) * eb, type),
-                                element(data + (3 * i + 2) * eb, type));
+        frame.points[i] =
+            Vec3d(element(data + (3 * i) * eb, type), element(data + (3 * i + 1) * eb, type),
+                  element(data + (3 * i + 2) * eb, type));
     } else {
       VtuArray a;
       a.components = components;
