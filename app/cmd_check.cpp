@@ -12,12 +12,12 @@
 
 namespace pec::app {
 
-int cmd_check(const std::string& arg) {
+int cmd_check(const std::string& arg, double resolution) {
   Scene scene;
   ParticleState s;
   SamplingReport rep;
   try {
-    scene = resolve_scene(arg);
+    scene = resolve_scene(arg, resolution);
     s = build_particles(scene, &rep);
   } catch (const SceneError& e) {
     std::cerr << "pec check: error in scene '" << arg << "': " << e.what() << "\n";

@@ -67,7 +67,7 @@ int cmd_run(const RunArgs& a) {
                                    ? fs::path(a.resume)
                                    : fs::path(a.resume) / "checkpoint.pec";
   try {
-    scene = resolve_scene(a.scene);
+    scene = resolve_scene(a.scene, a.resolution);
     initial = build_particles(scene);
     backend =
         make_backend(a.backend, a.precision == "float" ? Precision::Float : Precision::Double);

@@ -22,6 +22,7 @@ struct RunArgs {
   bool quiet = false;
   std::int64_t checkpoint_every = 0;  // steps between checkpoints (OUT/checkpoint.pec)
   std::string resume;                 // a run's directory (or checkpoint file) to continue
+  double resolution = 1.0;            // particles per length relative to the scene's
 };
 
 struct ValidateArgs {
@@ -46,7 +47,7 @@ struct RenderArgs {
 
 int cmd_run(const RunArgs& a);
 int cmd_render(const RenderArgs& a);
-int cmd_check(const std::string& scene);
+int cmd_check(const std::string& scene, double resolution = 1.0);
 int cmd_validate(const ValidateArgs& a);
 int cmd_scenes();
 std::string version_text();

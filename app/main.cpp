@@ -57,6 +57,10 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 4096));
   c_run->add_flag("--quiet", run.quiet, "no progress line");
   c_run
+      ->add_option("--resolution", run.resolution,
+                   "particles per length relative to the scene's (0.5: 1/8 the particles)")
+      ->check(CLI::Range(1.0 / 64, 16.0));
+  c_run
       ->add_option("--checkpoint-every", run.checkpoint_every,
                    "write OUT/checkpoint.pec every N steps (atomically; the last one stays)")
       ->check(CLI::PositiveNumber);
@@ -68,6 +72,9 @@ int main(int argc, char** argv) {
   auto* c_check =
       app.add_subcommand("check", "validate a scene; print particle counts, memory, passes");
   c_check->add_option("scene", check_scene, "scene file or built-in scene name")->required();
+  double check_resolution = 1.0;
+  c_check->add_option("--resolution", check_resolution, "as for run")
+      ->check(CLI::Range(1.0 / 64, 16.0));
 
   ValidateArgs val;
   auto* c_val = app.add_subcommand("validate", "run validation cases and write report.json");
@@ -115,7 +122,7 @@ int main(int argc, char** argv) {
       return kExitOk;
     }
     if (*c_run) return cmd_run(run);
-    if (*c_check) return cmd_check(check_scene);
+    if (*c_check) return cmd_check(check_scene, check_resolution);
     if (*c_val) return cmd_validate(val);
     if (*c_ren) return cmd_render(ren);
     if (*c_scenes) return cmd_scenes();

@@ -341,3 +341,26 @@ TEST(Checkpoint, AFullDiskIsAClearErrorAndLeavesWholeFiles) {
 }
 
 }  // namespace
+
+// --resolution scales the spacing (1/8 the particles at 0.5), and a checkpoint written at
+// one resolution is refused at another.
+TEST(Checkpoint, ResolutionScalesTheSceneAndGuardsTheResume) {
+  const pec::Scene full = pec::resolve_scene("dam_break");
+  const pec::Scene half = pec::resolve_scene("dam_break", 0.5);
+  EXPECT_DOUBLE_EQ(half.spacing, 2 * full.spacing);
+  const std::size_t nf = pec::build_particles(full).count(pec::Kind::Fluid);
+  const std::size_t nh = pec::build_particles(half).count(pec::Kind::Fluid);
+  EXPECT_NEAR(static_cast<double>(nh) / static_cast<double>(nf), 0.125, 0.02);
+  EXPECT_NE(half.name, full.name);
+  EXPECT_THROW(pec::resolve_scene("dam_break", 0.0), pec::SceneError);
+  EXPECT_THROW(pec::resolve_scene("dam_break", 17.0), pec::SceneError);
+
+  namespace fs = std::filesystem;
+  const fs::path dir = fresh_dir("pec_cli_resolution");
+  const std::string pec = tiny_run(dir, 0.1);
+  ASSERT_EQ(sh(pec + "--resolution 0.5 --steps 5 --checkpoint-every 5 --out '" +
+               (dir / "a").string() + "'"),
+            0);
+  EXPECT_EQ(sh(pec + "--resume '" + (dir / "a").string() + "'"), 2);
+  EXPECT_EQ(sh(pec + "--resolution 0.5 --resume '" + (dir / "a").string() + "'"), 0);
+}

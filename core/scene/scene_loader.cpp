@@ -535,10 +535,26 @@ json resolve_scene_json(const std::string& arg, std::string& source) {
       arg, "no such scene file, and no built-in scene of that name (built-in: " + names + ")");
 }
 
-Scene resolve_scene(const std::string& arg) {
+void scale_resolution(json& j, double resolution, const std::string& source) {
+  if (resolution == 1.0) return;
+  if (!(resolution > 0 && resolution <= 16))
+    throw SceneError(source, "resolution " + std::to_string(resolution) +
+                                 " outside (0, 16] (particles per length relative to the scene)");
+  if (!j.is_object() || !j.contains("spacing") || !j["spacing"].is_number())
+    throw SceneError(source, "spacing: required as a number to scale the resolution");
+  j["spacing"] = j["spacing"].get<double>() / resolution;
+}
+
+Scene resolve_scene(const std::string& arg, double resolution) {
   std::string source;
-  const json j = resolve_scene_json(arg, source);
-  return load_scene(j, source);
+  json j = resolve_scene_json(arg, source);
+  scale_resolution(j, resolution, source);
+  if (resolution == 1.0) return load_scene(j, source);
+  // The name carries the resolution, so that a checkpoint of one resolution is not resumed
+  // at another (Simulation::resume compares names).
+  Scene s = load_scene(j, source + " at resolution " + json(resolution).dump());
+  s.name += " (resolution " + json(resolution).dump() + ")";
+  return s;
 }
 
 }  // namespace pec

@@ -16,7 +16,12 @@ Scene load_scene_text(const std::string& text, const std::string& source);
 // Parses a file; a missing file or text that is not JSON is a SceneError naming the file.
 Scene load_scene_file(const std::string& path);
 // SCENE of the command line: an existing file, else a built-in scene name.
-Scene resolve_scene(const std::string& name_or_path);
+// resolution: particles per length relative to the scene's (the spacing is divided by it;
+// 0.5 samples 1/8 of the particles); 1 leaves the scene as written.
+Scene resolve_scene(const std::string& name_or_path, double resolution = 1.0);
+// The scene JSON with its spacing divided by `resolution` (SceneError for resolution
+// outside (0, 16], or a scene without a numeric spacing to scale).
+void scale_resolution(nlohmann::json& scene, double resolution, const std::string& source);
 nlohmann::json resolve_scene_json(const std::string& name_or_path, std::string& source);
 
 std::vector<std::string> builtin_scene_names();
