@@ -1,4 +1,5 @@
-// `injection_energy` (issue 7, seed paper Fig. 14): a nozzle injects water for 0.5 s into a
+// `injection_energy` (issue 7, seed paper Fig. 14; the built-in scene `injection`): a
+// nozzle injects water for 0.5 s into a
 // high-permeability porous slab (held, k = 1e-7 m^2) that covers the floor of a tank; then
 // the injection stops. The pore drag (Eq. 8) and the pressure solve must take out the
 // energy brought in: the kinetic energy and the momentum settle to a small fraction of
@@ -8,6 +9,7 @@
 #include <cmath>
 
 #include "core/pipeline.hpp"
+#include "core/scene/scene_loader.hpp"
 #include "validation/cases/cases.hpp"
 
 namespace pec::validation {
@@ -17,35 +19,12 @@ CaseResult run_injection_energy(const CaseOptions& opt) {
   CaseResult r;
   r.name = "injection_energy";
   const double dx = case_spacing(opt, 0.01, 0.005), end = opt.quick ? 2.0 : 3.0;
-  const double W = 0.2, H = 0.3, D = 0.1, slab = 0.1, stop = 0.5;
-  const nlohmann::json scene = {
-      {"name", "injection_energy"},
-      {"spacing", dx},
-      {"gravity", {0, -9.81, 0}},
-      {"domain", {{"min", {-0.05, -0.05, -0.05}}, {"max", {W + 0.05, H + 0.05, D + 0.05}}}},
-      {"time", {{"end", end}, {"frame_dt", end / 60}}},
-      {"solids",
-       {{{"name", "slab"},
-         {"density", 500},
-         {"young", 1e5},
-         {"shape", {{"type", "box"}, {"min", {0, 0, 0}}, {"max", {W, slab, D}}}},
-         {"handles",
-          {{{"region", {{"type", "box"}, {"min", {-1, -1, -1}}, {"max", {1, 1, 1}}}},
-            {"motion", {{"velocity", {0, 0, 0}}}}}}},
-         {"porous", {{"porosity", 0.5}, {"permeability", 1e-7}, {"capillary", 1.0}}}}}},
-      {"emitters",
-       {{{"name", "nozzle"},
-         {"center", {0.5 * W, 0.22, 0.5 * D}},
-         {"direction", {0, -1, 0}},
-         {"radius", 0.02},
-         {"speed", 1.0},
-         {"start", 0.0},
-         {"end", stop}}}},
-      {"boundaries",
-       {{{"name", "tank"},
-         {"layers", 2},
-         {"shape", {{"type", "box_container"}, {"min", {0, 0, 0}}, {"max", {W, H, D}}}}}}},
-  };
+  const double W = 0.2, H = 0.3, D = 0.1;  // the tank
+  // The built-in scene `injection` at the case's spacing and length.
+  nlohmann::json scene = nlohmann::json::parse(*builtin_scene_text("injection"));
+  scene["spacing"] = dx;
+  scene["time"]["end"] = end;
+  scene["time"]["frame_dt"] = end / 60;
   double peak_ke = 0, final_ke = NAN, peak_p = 0, final_p = NAN, escaped = 0, absorbed = 0;
   double injected = 0;
   std::string stopped;
