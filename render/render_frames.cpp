@@ -198,20 +198,24 @@ RenderSummary render_directory(const std::filesystem::path& dir,
   const double vmax = opt.speed_max > 0             ? opt.speed_max
                       : opt.color == ColorBy::Speed ? run_speed_max(frames)
                                                     : 1.0;
-  // One camera for the whole run, fitted to the first frame with its walls, so that the
-  // view stays still.
+  // One camera for the whole run, so that the view stays still: fitted to what the first
+  // frame draws (with --walls the walls, else the fluid and solids, 10 % larger).
   Camera cam;
   RenderSummary sum;
   for (std::size_t k = 0; k < frames.size(); ++k) {
     const VtuFrame f = read_vtu(frames[k], render_arrays());
     if (k == 0) {
       Vec3d lo(1e300, 1e300, 1e300), hi(-1e300, -1e300, -1e300);
-      for (const Vec3d& x : f.points)
+      const std::vector<Sprite> drawn = frame_sprites(f, opt, vmax);
+      for (const Sprite& sp : drawn)
         for (int a = 0; a < 3; ++a) {
-          lo[a] = std::min(lo[a], x[a]);
-          hi[a] = std::max(hi[a], x[a]);
+          lo[a] = std::min(lo[a], sp.center[a] - sp.radius);
+          hi[a] = std::max(hi[a], sp.center[a] + sp.radius);
         }
-      if (f.points.empty()) lo = hi = Vec3d();
+      if (drawn.empty()) lo = hi = Vec3d();
+      const Vec3d margin = 0.05 * (hi - lo);
+      lo -= margin;
+      hi += margin;
       cam = fit_camera(lo, hi, opt.azimuth_deg, opt.elevation_deg,
                        static_cast<double>(opt.width) / opt.height);
     }

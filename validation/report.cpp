@@ -94,6 +94,10 @@ const std::vector<CaseInfo>& cases() {
         {"duck_scene",
          "the built-in duck (Fig. 12): floats while impermeable, drinks and sinks when permeable",
          run_duck_scene, true, ""},
+        {"swell_scene",
+         "the built-in swell (Fig. 5): a sponge in shallow water draws it up and swells, its "
+         "wet base wider than its top",
+         run_swell_scene, true, ""},
         {"phase_conservation",
          "two phases mixing in a tank for 500 steps: each phase's volume and the mass drift",
          run_phase_conservation, true, ""},

@@ -46,7 +46,71 @@ DuckTrack track_duck(const CaseOptions& opt, double permeability, double end) {
   return t;
 }
 
+// Extent of the solid particles whose rest height lies in [lo, hi) along x and z [m], and
+// of all of them along y; a spacing added for the particles' own size.
+struct Extents {
+  double x = 0, y = 0, z = 0;
+};
+
+Extents solid_extents(const ParticleState& s, double lo, double hi, double dx) {
+  Vec3d mn(1e300, 1e300, 1e300), mx(-1e300, -1e300, -1e300);
+  double ylo = 1e300, yhi = -1e300;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    if (s.kind[i] != static_cast<std::uint8_t>(Kind::Solid)) continue;
+    ylo = std::min(ylo, s.x[i].y);
+    yhi = std::max(yhi, s.x[i].y);
+    if (s.x_rest[i].y < lo || s.x_rest[i].y >= hi) continue;
+    for (int a = 0; a < 3; ++a) {
+      mn[a] = std::min(mn[a], s.x[i][a]);
+      mx[a] = std::max(mx[a], s.x[i][a]);
+    }
+  }
+  return {mx.x - mn.x + dx, yhi - ylo + dx, mx.z - mn.z + dx};
+}
+
 }  // namespace
+
+// `swell_scene` (seed Fig. 5): the built-in sponge standing in shallow water draws it up and
+// swells (Eq. 14). Its volume (the product of its extents) must grow by at least 3 %, and
+// its wet base must end wider than its dry top (the arc-shaped outline of Fig. 7).
+CaseResult run_swell_scene(const CaseOptions& opt) {
+  const auto t0 = std::chrono::steady_clock::now();
+  CaseResult r;
+  r.name = "swell_scene";
+  const double dx = case_spacing(opt, 0.01, 0.005), end = opt.quick ? 2.0 : 3.0;
+  nlohmann::json j = nlohmann::json::parse(*builtin_scene_text("swell"));
+  j["spacing"] = dx;
+  j["time"]["end"] = end;
+  j["time"]["frame_dt"] = end / 40;
+  // The sponge's rest height is [0, 0.08]: the base is its lowest 2 cm, the top its highest.
+  const double height = 0.08, band = 0.02;
+  double v0 = NAN, strain = NAN, base = NAN, top = NAN, absorbed = 0;
+  r.details["series"] = nlohmann::json::array();
+  run_case_scene(j, r.name, opt, [&](const ParticleState& s, const FrameInfo& f) {
+    const Extents all = solid_extents(s, -1, 1, dx);
+    const double v = all.x * all.y * all.z;
+    if (f.frame == 0) v0 = v;
+    strain = v / v0 - 1;
+    const Extents lo = solid_extents(s, -1, band, dx), hi = solid_extents(s, height - band, 1, dx);
+    base = 0.5 * (lo.x + lo.z);
+    top = 0.5 * (hi.x + hi.z);
+    absorbed = f.red.absorbed_volume;
+    r.details["series"].push_back({{"t", f.time},
+                                   {"volumetric_strain", strain},
+                                   {"base_width", base},
+                                   {"top_width", top},
+                                   {"absorbed_volume", absorbed}});
+  });
+  r.bound_below("volumetric_strain", strain, 0.03);
+  r.bound_below("base_to_top_width", base / top, 1.0 + 1e-3);
+  r.metrics["absorbed_volume"] = absorbed;
+  r.metrics["spacing"] = dx;
+  r.note = "built-in swell at spacing " + std::to_string(dx).substr(0, 5) + " m, " +
+           std::to_string(end).substr(0, 3) + " s; swelling 0.3, porosity 0.8";
+  r.wall_s = seconds_since(t0);
+  r.decide();
+  return r;
+}
 
 // `duck_scene` (seed Fig. 12): the built-in duck. Impermeable, it floats: its centre ends
 // within 1.5 cm of where it settles at first (it was set on the water, not at its draught);
