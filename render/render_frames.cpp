@@ -199,26 +199,21 @@ RenderSummary render_directory(const std::filesystem::path& dir,
                       : opt.color == ColorBy::Speed ? run_speed_max(frames)
                                                     : 1.0;
   // One camera for the whole run, so that the view stays still: fitted to what the first
-  // frame draws (with --walls the walls, else the fluid and solids, 10 % larger).
-  Camera cam;
+  // and the last frame draw (with --walls the walls, else the fluid and solids), so that a
+  // body lifted or an emitted jet stays in view.
+  Vec3d lo(1e300, 1e300, 1e300), hi(-1e300, -1e300, -1e300);
+  for (const fs::path& p : {frames.front(), frames.back()})
+    for (const Sprite& sp : frame_sprites(read_vtu(p, render_arrays()), opt, vmax))
+      for (int a = 0; a < 3; ++a) {
+        lo[a] = std::min(lo[a], sp.center[a] - sp.radius);
+        hi[a] = std::max(hi[a], sp.center[a] + sp.radius);
+      }
+  if (!(lo.x <= hi.x)) lo = hi = Vec3d();
+  const Camera cam = fit_camera(lo - 0.05 * (hi - lo), hi + 0.05 * (hi - lo), opt.azimuth_deg,
+                                opt.elevation_deg, static_cast<double>(opt.width) / opt.height);
   RenderSummary sum;
   for (std::size_t k = 0; k < frames.size(); ++k) {
     const VtuFrame f = read_vtu(frames[k], render_arrays());
-    if (k == 0) {
-      Vec3d lo(1e300, 1e300, 1e300), hi(-1e300, -1e300, -1e300);
-      const std::vector<Sprite> drawn = frame_sprites(f, opt, vmax);
-      for (const Sprite& sp : drawn)
-        for (int a = 0; a < 3; ++a) {
-          lo[a] = std::min(lo[a], sp.center[a] - sp.radius);
-          hi[a] = std::max(hi[a], sp.center[a] + sp.radius);
-        }
-      if (drawn.empty()) lo = hi = Vec3d();
-      const Vec3d margin = 0.05 * (hi - lo);
-      lo -= margin;
-      hi += margin;
-      cam = fit_camera(lo, hi, opt.azimuth_deg, opt.elevation_deg,
-                       static_cast<double>(opt.width) / opt.height);
-    }
     char name[32];
     std::snprintf(name, sizeof name, "frame_%04zu.png", k);
     write_png(out_dir / name, render_frame(f, cam, opt, vmax));

@@ -98,6 +98,10 @@ const std::vector<CaseInfo>& cases() {
          "the built-in swell (Fig. 5): a sponge in shallow water draws it up and swells, its "
          "wet base wider than its top",
          run_swell_scene, true, ""},
+        {"cracker_scene",
+         "the built-in cracker (Fig. 1): dipped into coffee and lifted, its wet part breaks "
+         "off",
+         run_cracker_scene, true, ""},
         {"phase_conservation",
          "two phases mixing in a tank for 500 steps: each phase's volume and the mass drift",
          run_phase_conservation, true, ""},

@@ -8,6 +8,7 @@
 
 #include "core/scene/scene_loader.hpp"
 #include "validation/cases/cases.hpp"
+#include "validation/cases/pieces.hpp"
 
 namespace pec::validation {
 
@@ -107,6 +108,64 @@ CaseResult run_swell_scene(const CaseOptions& opt) {
   r.metrics["spacing"] = dx;
   r.note = "built-in swell at spacing " + std::to_string(dx).substr(0, 5) + " m, " +
            std::to_string(end).substr(0, 3) + " s; swelling 0.3, porosity 0.8";
+  r.wall_s = seconds_since(t0);
+  r.decide();
+  return r;
+}
+
+// `cracker_scene` (seed Fig. 1): the built-in cracker is dipped into coffee for 1.5 s and
+// lifted out. It must break into 2 pieces or more, with more pieces among the particles
+// that were under the coffee's surface at rest (the wet part) than above it, and most
+// broken bonds in the wet part (where softening took the stiffness).
+CaseResult run_cracker_scene(const CaseOptions& opt) {
+  const auto t0 = std::chrono::steady_clock::now();
+  CaseResult r;
+  r.name = "cracker_scene";
+  const double dx = case_spacing(opt, 0.008, 0.004);
+  nlohmann::json j = nlohmann::json::parse(*builtin_scene_text("cracker"));
+  j["spacing"] = dx;
+  j["time"]["frame_dt"] = 0.1;
+  const double level = 0.08;  // the coffee's surface (scene)
+  int pieces = 0, wet_pieces = 0, dry_pieces = 0;
+  double broken = 0, broken_wet = 0, wet_saturation = 0;
+  r.details["series"] = nlohmann::json::array();
+  run_case_scene(j, r.name, opt, [&](const ParticleState& s, const FrameInfo& f) {
+    pieces = count_pieces(s);
+    wet_pieces = count_pieces(s, [&](std::size_t i) { return s.x_rest[i].y < level; });
+    dry_pieces = count_pieces(s, [&](std::size_t i) { return s.x_rest[i].y >= level; });
+    // Broken bonds by the rest height of their midpoint (bonds are indexed by particle id).
+    std::vector<double> rest_y(s.bonds.weighted_volume.size(), 0.0);
+    for (std::size_t i = 0; i < s.size(); ++i)
+      if (s.kind[i] == static_cast<std::uint8_t>(Kind::Solid)) rest_y[s.id[i]] = s.x_rest[i].y;
+    broken = broken_wet = 0;
+    for (std::size_t k = 0; k + 1 < s.bonds.offset.size(); ++k)
+      for (std::uint64_t e = s.bonds.offset[k]; e < s.bonds.offset[k + 1]; ++e)
+        if (s.bonds.broken[e]) {
+          broken += 1;
+          broken_wet += 0.5 * (rest_y[k] + rest_y[s.bonds.partner[e]]) < level ? 1 : 0;
+        }
+    double sat = 0, n = 0;
+    for (std::size_t i = 0; i < s.size(); ++i)
+      if (s.kind[i] == static_cast<std::uint8_t>(Kind::Solid) && s.x_rest[i].y < level) {
+        sat += s.saturation[i * s.n_phases];
+        n += 1;
+      }
+    wet_saturation = n > 0 ? sat / n : 0;
+    r.details["series"].push_back({{"t", f.time},
+                                   {"pieces", pieces},
+                                   {"broken_bonds", broken},
+                                   {"wet_saturation", wet_saturation}});
+  });
+  r.bound_below("pieces", pieces, 2);
+  r.bound_below("wet_minus_dry_pieces", wet_pieces - dry_pieces, 1);
+  r.bound_below("broken_bonds_wet_fraction", broken > 0 ? broken_wet / broken : 0.0, 0.8);
+  r.metrics["wet_pieces"] = wet_pieces;
+  r.metrics["dry_pieces"] = dry_pieces;
+  r.metrics["broken_bonds"] = broken;
+  r.metrics["wet_part_saturation"] = wet_saturation;
+  r.metrics["spacing"] = dx;
+  r.note = "built-in cracker at spacing " + std::to_string(dx).substr(0, 5) +
+           " m: 1.5 s in the coffee, lifted 15 cm in 1 s, 0.5 s hanging";
   r.wall_s = seconds_since(t0);
   r.decide();
   return r;

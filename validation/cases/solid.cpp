@@ -8,11 +8,11 @@
 #include <vector>
 
 #include "validation/cases/cases.hpp"
+#include "validation/cases/pieces.hpp"
 
 namespace pec::validation {
 
 namespace {
-
 
 bool is_solid(const ParticleState& s, std::size_t i) {
   return s.kind[i] == static_cast<std::uint8_t>(Kind::Solid);
@@ -357,22 +357,6 @@ CaseResult run_solid_momentum(const CaseOptions& opt) {
 namespace {
 
 // Connected pieces of the solid over its intact bonds (union-find on ids).
-int count_pieces(const ParticleState& s) {
-  const Bonds& b = s.bonds;
-  std::vector<std::int64_t> parent(b.weighted_volume.size());
-  std::iota(parent.begin(), parent.end(), 0);
-  auto find = [&](std::int64_t a) {
-    while (parent[a] != a) a = parent[a] = parent[parent[a]];
-    return a;
-  };
-  for (std::size_t k = 0; k + 1 < b.offset.size(); ++k)
-    for (std::uint64_t e = b.offset[k]; e < b.offset[k + 1]; ++e)
-      if (!b.broken[e]) parent[find(static_cast<std::int64_t>(k))] = find(b.partner[e]);
-  int pieces = 0;
-  for (std::size_t i = 0; i < s.size(); ++i)
-    if (is_solid(s, i) && find(s.id[i]) == s.id[i]) ++pieces;
-  return pieces;
-}
 
 // A bar of length L along x, its end layers held by two handles that move apart at speed u
 // each for time T: the mean strain reaches 2 u T / L.
