@@ -6,9 +6,9 @@
 //
 // An op combines in place, op(acc, x) with acc <- acc (+) x, rather than returning a new
 // value: with `acc = op(acc, x)` and a struct-valued op that aggregate-initialised its
-// result, the fluid mass of a 108K-particle state came out 40 % low on an H200 (nvcc 13,
-// sm_90), as if each thread kept only its last element. Writing into acc leaves no
-// temporary to alias.
+// result, nvcc 13 (sm_90, -O3) lost elements of each thread's loop (a stand-alone repro on an
+// H100 summed 600,000 elements to 1,048,574 instead of 2,399,995; docs/validation.md, "Long
+// run"). Writing into acc leaves no temporary to alias.
 
 #include <cuda_runtime.h>
 
