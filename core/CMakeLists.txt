@@ -15,6 +15,7 @@ add_library(pec_core STATIC
   pipeline.cpp
   simulation.cpp
   scene/shapes.cpp
+  scene/mesh.cpp
   scene/json_reader.cpp
   scene/scene_loader.cpp
   scene/particles.cpp
@@ -29,5 +30,5 @@ add_library(pec_core STATIC
 target_include_directories(pec_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(pec_core
   PUBLIC nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX
-  PRIVATE pec_warnings)
+  PRIVATE tinyobjloader::tinyobjloader_double pec_warnings)
 target_compile_definitions(pec_core PUBLIC PEC_VERSION="${PROJECT_VERSION}")

@@ -15,7 +15,8 @@ add_executable(pec_tests
   test_porous.cpp
   test_validation_cases.cpp
   test_checkpoint.cpp
-  test_render.cpp)
+  test_render.cpp
+  test_mesh.cpp)
 target_link_libraries(pec_tests PRIVATE pec_validation pec_render GTest::gtest_main
   SuiteSparse::CHOLMOD Eigen3::Eigen)
 target_compile_definitions(pec_tests PRIVATE

@@ -34,6 +34,21 @@ void expect_min_below_max(const Vec3d& lo, const Vec3d& hi, const std::string& p
 
 const json& array_at(const json& j, const std::string& path, const char* key, bool required);
 
+// The directory a scene's relative mesh paths start from: the scene file's, set by
+// load_scene for the time it parses (parse_shape is reached from many places; passing it
+// down each would thread one path through every body parser).
+thread_local std::filesystem::path scene_dir;
+
+struct SceneDirScope {
+  std::filesystem::path saved;
+  explicit SceneDirScope(const std::string& source) : saved(scene_dir) {
+    std::error_code ec;
+    const std::filesystem::path p(source);
+    scene_dir = std::filesystem::is_regular_file(p, ec) ? p.parent_path() : std::filesystem::path();
+  }
+  ~SceneDirScope() { scene_dir = saved; }
+};
+
 Shape parse_shape(const json& j, const std::string& path) {
   if (!j.is_object()) throw SceneError(path, "expected an object, got " + type_name(j));
   const std::string type = required_string(j, path, "type");
@@ -87,6 +102,32 @@ Shape parse_shape(const json& j, const std::string& path) {
         throw SceneError(key_path(path, "radii"),
                          "every semi-axis must be positive and finite (axis " + std::to_string(k) +
                              ": " + std::to_string(s.radii[k]) + ")");
+  } else if (type == "mesh") {
+    s.type = ShapeType::Mesh;
+    expect_object(j, path, {"type", "file", "scale", "translate"});
+    const std::string file = string(j, path, "file", "");
+    if (file.empty()) throw SceneError(key_path(path, "file"), "required: the OBJ file's path");
+    Vec3d scale(1, 1, 1);
+    if (j.contains("scale") && j["scale"].is_number()) {
+      const double k = number(j, path, "scale", 1.0, positive());
+      scale = Vec3d(k, k, k);
+    } else {
+      scale = vec3(j, path, "scale", scale);
+      for (int a = 0; a < 3; ++a)
+        if (!(scale[a] != 0) || !std::isfinite(scale[a]))
+          throw SceneError(key_path(path, "scale"),
+                           "a positive number or a vector of non-zero finite factors");
+    }
+    const Vec3d translate = vec3(j, path, "translate", Vec3d());
+    std::filesystem::path fp(file);
+    if (fp.is_relative() && !scene_dir.empty()) fp = scene_dir / fp;
+    try {
+      s.mesh = load_obj_mesh(fp.string(), scale, translate);
+    } catch (const std::exception& e) {
+      throw SceneError(key_path(path, "file"), e.what());
+    }
+    s.file = fp.string();
+    s.center = 0.5 * (s.mesh->lo() + s.mesh->hi());
   } else if (type == "union") {
     s.type = ShapeType::Union;
     expect_object(j, path, {"type", "parts"});
@@ -101,12 +142,12 @@ Shape parse_shape(const json& j, const std::string& path) {
       if (parts[k].is_object() && parts[k].contains("type") && parts[k]["type"] == "union")
         throw SceneError(key_path(pp, "type"),
                          "a union's parts are solid shapes (box, sphere, ellipsoid, cylinder, "
-                         "torus, capsule), not containers or unions");
+                         "torus, capsule, mesh), not containers or unions");
       Shape part = parse_shape(parts[k], pp);
       if (is_container(part.type))
         throw SceneError(key_path(pp, "type"),
                          "a union's parts are solid shapes (box, sphere, ellipsoid, cylinder, "
-                         "torus, capsule), not containers or unions");
+                         "torus, capsule, mesh), not containers or unions");
       s.parts.push_back(std::move(part));
     }
   } else if (type == "funnel") {
@@ -118,10 +159,11 @@ Shape parse_shape(const json& j, const std::string& path) {
     s.radius_bottom = required_number(j, path, "radius_bottom", positive());
     s.radius_top = required_number(j, path, "radius_top", positive());
   } else {
-    throw SceneError(key_path(path, "type"),
-                     "unknown shape '" + type +
-                         "' (allowed: box, sphere, ellipsoid, cylinder, torus, capsule, union, "
-                         "box_container, cylinder_tank, funnel, bowl)");
+    throw SceneError(
+        key_path(path, "type"),
+        "unknown shape '" + type +
+            "' (allowed: box, sphere, ellipsoid, cylinder, torus, capsule, mesh, union, "
+            "box_container, cylinder_tank, funnel, bowl)");
   }
   return s;
 }
@@ -297,6 +339,7 @@ PorousMaterial parse_porous(const json& o, const std::string& p, const Scene& s)
 }  // namespace
 
 Scene load_scene(const json& j, const std::string& source) {
+  const SceneDirScope dir(source);
   expect_object(
       j, "",
       {"name", "description", "spacing", "support_factor", "gravity", "domain", "max_speed", "time",

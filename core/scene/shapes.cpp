@@ -152,6 +152,10 @@ void solid_bounds(const Shape& s, Vec3d& lo, Vec3d& hi) {
       lo = s.center - s.radii;
       hi = s.center + s.radii;
       return;
+    case ShapeType::Mesh:
+      lo = s.mesh ? s.mesh->lo() : Vec3d();
+      hi = s.mesh ? s.mesh->hi() : Vec3d();
+      return;
     case ShapeType::Union: {
       lo = Vec3d(INFINITY, INFINITY, INFINITY);
       hi = Vec3d(-INFINITY, -INFINITY, -INFINITY);
@@ -282,6 +286,8 @@ const char* shape_type_name(ShapeType t) {
       return "capsule";
     case ShapeType::Ellipsoid:
       return "ellipsoid";
+    case ShapeType::Mesh:
+      return "mesh";
     case ShapeType::Union:
       return "union";
     case ShapeType::BoxContainer:
@@ -328,6 +334,8 @@ double signed_distance(const Shape& s, const Vec3d& p) {
       return frustum_sdf(s.center, axis, s.radius_bottom, s.radius_top, s.height, p);
     case ShapeType::Ellipsoid:
       return ellipsoid_sdf(s.center, s.radii, p);
+    case ShapeType::Mesh:
+      return s.mesh ? s.mesh->signed_distance(p) : std::numeric_limits<double>::infinity();
     case ShapeType::Union: {
       double d = std::numeric_limits<double>::infinity();
       for (const Shape& part : s.parts) d = std::min(d, signed_distance(part, p));

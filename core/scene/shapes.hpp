@@ -1,15 +1,17 @@
 #pragma once
 // Shapes a scene fills with particles. Solid shapes (box, sphere, ellipsoid, cylinder, torus,
-// capsule, and a union of solid shapes)
+// capsule, a triangle mesh from an OBJ file, and a union of solid shapes)
 // are filled for fluid bodies, or sampled as a shell `layers` spacings thick for boundary
 // bodies. Containers (box_container, cylinder_tank, funnel, bowl) are walls around a cavity:
 // their particles sit at (k + 1/2) spacing outside the cavity, k = 0 .. layers-1, so a fluid
 // lattice aligned with the cavity keeps one spacing from the first wall layer.
 
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "core/math.hpp"
+#include "core/scene/mesh.hpp"
 
 namespace pec {
 
@@ -20,6 +22,7 @@ enum class ShapeType {
   Torus,
   Capsule,
   Ellipsoid,
+  Mesh,
   Union,
   BoxContainer,
   CylinderTank,
@@ -43,6 +46,8 @@ struct Shape {
   bool open_top = true;                       // box_container, cylinder_tank
   Vec3d radii;                                // ellipsoid semi-axes along x, y, z
   std::vector<Shape> parts;                   // union: solid shapes (no containers)
+  std::shared_ptr<const TriangleMesh> mesh;   // mesh: the triangles, scaled and placed
+  std::string file;                           // mesh: the OBJ file it came from
 };
 
 const char* shape_type_name(ShapeType t);
