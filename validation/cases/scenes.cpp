@@ -113,19 +113,22 @@ CaseResult run_swell_scene(const CaseOptions& opt) {
   return r;
 }
 
-// `cracker_scene` (seed Fig. 1): the built-in cracker is dipped into coffee for 1.5 s and
-// lifted out. It must break into 2 pieces or more, with more pieces among the particles
-// that were under the coffee's surface at rest (the wet part) than above it, and most
-// broken bonds in the wet part (where softening took the stiffness).
-CaseResult run_cracker_scene(const CaseOptions& opt) {
+namespace {
+
+// A body dipped into coffee and lifted (the built-in `cracker`): it must break
+// into 2 pieces or more, with more pieces among the particles that were under the
+// coffee's surface at rest (the wet part) than above it, and most broken bonds in the wet
+// part (where softening took the stiffness).
+CaseResult dip_and_break(const CaseOptions& opt, const std::string& scene_name,
+                         const std::string& case_name, double quick_dx, double full_dx) {
   const auto t0 = std::chrono::steady_clock::now();
   CaseResult r;
-  r.name = "cracker_scene";
-  const double dx = case_spacing(opt, 0.008, 0.004);
-  nlohmann::json j = nlohmann::json::parse(*builtin_scene_text("cracker"));
+  r.name = case_name;
+  const double dx = case_spacing(opt, quick_dx, full_dx);
+  nlohmann::json j = nlohmann::json::parse(*builtin_scene_text(scene_name));
   j["spacing"] = dx;
   j["time"]["frame_dt"] = 0.1;
-  const double level = 0.08;  // the coffee's surface (scene)
+  const double level = j["fluids"][0]["shape"]["max"][1].get<double>();  // coffee surface
   int pieces = 0, wet_pieces = 0, dry_pieces = 0;
   double broken = 0, broken_wet = 0, wet_saturation = 0;
   r.details["series"] = nlohmann::json::array();
@@ -164,11 +167,18 @@ CaseResult run_cracker_scene(const CaseOptions& opt) {
   r.metrics["broken_bonds"] = broken;
   r.metrics["wet_part_saturation"] = wet_saturation;
   r.metrics["spacing"] = dx;
-  r.note = "built-in cracker at spacing " + std::to_string(dx).substr(0, 5) +
+  r.note = "built-in " + scene_name + " at spacing " + std::to_string(dx).substr(0, 5) +
            " m: 1.5 s in the coffee, lifted 15 cm in 1 s, 0.5 s hanging";
   r.wall_s = seconds_since(t0);
   r.decide();
   return r;
+}
+
+}  // namespace
+
+// `cracker_scene` (seed Fig. 1): the built-in cracker, dipped and lifted, breaks.
+CaseResult run_cracker_scene(const CaseOptions& opt) {
+  return dip_and_break(opt, "cracker", "cracker_scene", 0.008, 0.004);
 }
 
 // `duck_scene` (seed Fig. 12): the built-in duck. Impermeable, it floats: its centre ends
