@@ -102,6 +102,10 @@ const std::vector<CaseInfo>& cases() {
          "the built-in cracker (Fig. 1): dipped into coffee and lifted, its wet part breaks "
          "off",
          run_cracker_scene, true, ""},
+        {"imbibition_scene",
+         "the built-in imbibition (Fig. 11): a sponge with its base in water draws it up; the "
+         "front climbs above the surface",
+         run_imbibition_scene, true, ""},
         {"phase_conservation",
          "two phases mixing in a tank for 500 steps: each phase's volume and the mass drift",
          run_phase_conservation, true, ""},

@@ -9,6 +9,7 @@
 #include "core/scene/scene_loader.hpp"
 #include "validation/cases/cases.hpp"
 #include "validation/cases/pieces.hpp"
+#include "validation/cases/saturation_front.hpp"
 
 namespace pec::validation {
 
@@ -179,6 +180,69 @@ CaseResult dip_and_break(const CaseOptions& opt, const std::string& scene_name,
 // `cracker_scene` (seed Fig. 1): the built-in cracker, dipped and lifted, breaks.
 CaseResult run_cracker_scene(const CaseOptions& opt) {
   return dip_and_break(opt, "cracker", "cracker_scene", 0.008, 0.004);
+}
+
+// `imbibition_scene` (seed Fig. 11): the built-in sponge, its base in water, draws the water
+// up. The infiltration front (where the sponge's S_p falls to half its value at the base)
+// must climb above the water's surface by at least a spacing (resolved); how sharp it is
+// (from 80 % to 20 % of that value) and the Green-Ampt rise for the same time are reported
+// (`jurin` bounds the rise itself).
+CaseResult run_imbibition_scene(const CaseOptions& opt) {
+  const auto t0 = std::chrono::steady_clock::now();
+  CaseResult r;
+  r.name = "imbibition_scene";
+  const double dx = case_spacing(opt, 0.008, 0.004), end = opt.quick ? 2.0 : 3.0;
+  nlohmann::json j = nlohmann::json::parse(*builtin_scene_text("imbibition"));
+  j["spacing"] = dx;
+  j["time"]["end"] = end;
+  j["time"]["frame_dt"] = end / 40;
+  const double base = j["solids"][0]["shape"]["min"][1].get<double>();
+  const double level = j["fluids"][0]["shape"]["max"][1].get<double>();
+  double rise = NAN, width = NAN;
+  r.details["series"] = nlohmann::json::array();
+  run_case_scene(j, r.name, opt, [&](const ParticleState& s, const FrameInfo& f) {
+    const std::size_t submerged = static_cast<std::size_t>(std::max(1.0, (level - base) / dx - 1));
+    const SaturationFront sf = saturation_front(s, 1, base, dx, submerged);
+    rise = base + sf.front - level;
+    // The front's width: from the last slab above 80 % to the first below 20 % of the plateau.
+    double hi80 = NAN, lo20 = NAN;
+    for (const auto& [y, sat] : sf.profile) {
+      if (sat >= 0.8 * sf.plateau) hi80 = y;
+      if (sat < 0.2 * sf.plateau && std::isnan(lo20) && !std::isnan(hi80)) lo20 = y;
+    }
+    width = lo20 - hi80;
+    r.details["series"].push_back({{"t", f.time},
+                                   {"front_rise", rise},
+                                   {"front_width", width},
+                                   {"plateau_saturation", sf.plateau},
+                                   {"absorbed_volume", f.red.absorbed_volume}});
+    if (f.frame == f.frames_total - 1) {
+      r.details["final_profile"] = nlohmann::json::array();
+      for (const auto& [y, sat] : sf.profile)
+        r.details["final_profile"].push_back({{"y", base + y}, {"saturation", sat}});
+    }
+  });
+  r.bound_below("front_rise", rise, dx);
+  r.metrics["front_width"] = width;
+  {
+    const nlohmann::json& por = j["solids"][0]["porous"];
+    const double phi = por["porosity"].get<double>(), k = por["permeability"].get<double>();
+    const double psi_c = por["capillary"].get<double>(), eta = 1e-3, g = 9.81, z_eq = psi_c / g;
+    // Green-Ampt from rest: a t = -zeta - ln(1 - zeta), solved by bisection.
+    const double at = k * 1000 * g / (eta * phi * z_eq) * end;
+    double lo = 0, hi = 1;
+    for (int it = 0; it < 60; ++it) {
+      const double mid = 0.5 * (lo + hi);
+      (-mid - std::log1p(-mid) < at ? lo : hi) = mid;
+    }
+    r.metrics["green_ampt_rise"] = 0.5 * (lo + hi) * z_eq;
+  }
+  r.metrics["spacing"] = dx;
+  r.note = "built-in imbibition at spacing " + std::to_string(dx).substr(0, 5) + " m, " +
+           std::to_string(end).substr(0, 3) + " s; porosity 0.8, k 1e-9 m^2, psi_c 1";
+  r.wall_s = seconds_since(t0);
+  r.decide();
+  return r;
 }
 
 // `duck_scene` (seed Fig. 12): the built-in duck. Impermeable, it floats: its centre ends
