@@ -90,12 +90,18 @@ std::vector<std::pair<std::string, Figure>> case_figures(const CaseResult& r) {
     f.curves.push_back(
         {"Green-Ampt, P_c = rho psi_c", "lines", pairs(d["series"], "t", "green_ampt_rise")});
     figs.push_back({"rise", f});
-    if (d.contains("final_profile")) {
-      Figure p{"jurin: saturation profile at the end", "height y [m]", "mean S_p"};
-      p.curves.push_back(
-          {"S_p per slab", "linespoints", pairs(d["final_profile"], "y", "saturation")});
-      figs.push_back({"profile", p});
-    }
+  }
+  if (d.contains("final_profile")) {
+    Figure p{r.name + ": saturation profile at the end", "height y [m]", "mean S_p"};
+    p.curves.push_back(
+        {"S_p per slab", "linespoints", pairs(d["final_profile"], "y", "saturation")});
+    figs.push_back({"profile", p});
+  }
+  if (r.name == "imbibition_scene" && d.contains("series")) {
+    Figure f{"imbibition: infiltration front above the water's surface", "t [s]", "rise [m]"};
+    f.curves.push_back(
+        {"front (half the base's S_p)", "linespoints", pairs(d["series"], "t", "front_rise")});
+    figs.push_back({"front", f});
   }
   if (r.name == "washburn" && d.contains("runs"))
     for (const auto& [tag, run] : d["runs"].items()) {
