@@ -106,6 +106,10 @@ const std::vector<CaseInfo>& cases() {
          "the built-in imbibition (Fig. 11): a sponge with its base in water draws it up; the "
          "front climbs above the surface",
          run_imbibition_scene, true, ""},
+        {"wring_scene",
+         "the built-in wring (Fig. 16): a faucet wets a sponge, its ends twist and close; the "
+         "absorbed volume falls",
+         run_wring_scene, true, ""},
         {"phase_conservation",
          "two phases mixing in a tank for 500 steps: each phase's volume and the mass drift",
          run_phase_conservation, true, ""},

@@ -245,6 +245,37 @@ CaseResult run_imbibition_scene(const CaseOptions& opt) {
   return r;
 }
 
+// `wring_scene` (seed Fig. 16): a faucet wets the built-in sponge, held by its ends; then
+// the ends twist it and push together. Water must come out: the absorbed volume at the end
+// at least 5 % below its value when the twist starts.
+CaseResult run_wring_scene(const CaseOptions& opt) {
+  const auto t0 = std::chrono::steady_clock::now();
+  CaseResult r;
+  r.name = "wring_scene";
+  const double dx = case_spacing(opt, 0.008, 0.005);
+  nlohmann::json j = nlohmann::json::parse(*builtin_scene_text("wring"));
+  j["spacing"] = dx;
+  j["time"]["frame_dt"] = 0.1;
+  const double twist = j["solids"][0]["handles"][0]["motion"]["start"].get<double>();
+  double before = NAN, after = NAN, peak = 0;
+  r.details["series"] = nlohmann::json::array();
+  run_case_scene(j, r.name, opt, [&](const ParticleState&, const FrameInfo& f) {
+    if (f.time <= twist + 1e-9) before = f.red.absorbed_volume;
+    after = f.red.absorbed_volume;
+    peak = std::max(peak, after);
+    r.details["series"].push_back({{"t", f.time}, {"absorbed_volume", after}});
+  });
+  r.bound_below("released_fraction", before > 0 ? 1 - after / before : NAN, 0.05);
+  r.metrics["absorbed_before_twist"] = before;
+  r.metrics["absorbed_at_end"] = after;
+  r.metrics["spacing"] = dx;
+  r.note = "built-in wring at spacing " + std::to_string(dx).substr(0, 5) +
+           " m: 1 s of faucet, the ends twist +-1.5 rad/s and close 2 cm from t = 1.5 to 2.5 s";
+  r.wall_s = seconds_since(t0);
+  r.decide();
+  return r;
+}
+
 // `duck_scene` (seed Fig. 12): the built-in duck. Impermeable, it floats: its centre ends
 // within 1.5 cm of where it settles at first (it was set on the water, not at its draught);
 // permeable, it drinks and sinks: its centre ends at least 3 cm below the dry duck's.
