@@ -12,7 +12,13 @@ namespace {
 
 void append(png_structp png, png_bytep data, png_size_t n) {
   auto* out = static_cast<std::string*>(png_get_io_ptr(png));
-  out->append(reinterpret_cast<const char*>(data), n);
+  bool ok = true;
+  try {
+    out->append(reinterpret_cast<const char*>(data), n);
+  } catch (...) {  // no C++ exception may cross libpng's C frames
+    ok = false;
+  }
+  if (!ok) png_error(png, "out of memory while encoding");
 }
 
 void no_flush(png_structp) {}

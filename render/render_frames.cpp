@@ -23,6 +23,7 @@ Rgb mix(const Rgb& a, const Rgb& b, double t) {
 
 // A perceptually ordered ramp (dark blue, teal, green, yellow), t in [0, 1].
 Rgb ramp(double t) {
+  if (!std::isfinite(t)) t = 0;  // a NaN speed must not index the table
   static const Rgb stops[] = {{0.27f, 0.00f, 0.33f},
                               {0.23f, 0.32f, 0.55f},
                               {0.13f, 0.57f, 0.55f},
@@ -34,7 +35,9 @@ Rgb ramp(double t) {
 }
 
 // Materials of a multiphase-less run told apart by hue.
-Rgb palette(int k) {
+Rgb palette(double material) {
+  const int k =
+      std::isfinite(material) && std::abs(material) < 1e6 ? static_cast<int>(material) : 0;
   static const Rgb p[] = {{0.20f, 0.45f, 0.85f}, {0.85f, 0.35f, 0.20f}, {0.25f, 0.70f, 0.35f},
                           {0.75f, 0.30f, 0.70f}, {0.95f, 0.70f, 0.15f}, {0.30f, 0.75f, 0.80f}};
   return p[((k % 6) + 6) % 6];
@@ -72,7 +75,8 @@ double run_speed_max(const std::vector<std::filesystem::path>& frames) {
     if (!s) continue;
     std::vector<double> v;
     for (std::size_t i = 0; i < f.points.size(); ++i)
-      if (value(kind, i) != static_cast<double>(Kind::Boundary)) v.push_back(s->values[i]);
+      if (value(kind, i) != static_cast<double>(Kind::Boundary) && std::isfinite(s->values[i]))
+        v.push_back(s->values[i]);
     if (v.empty()) continue;
     const std::size_t q = v.size() * 99 / 100;
     std::nth_element(v.begin(), v.begin() + q, v.end());
@@ -80,6 +84,13 @@ double run_speed_max(const std::vector<std::filesystem::path>& frames) {
   }
   const double top = tops.empty() ? 0 : *std::max_element(tops.begin(), tops.end());
   return top > 0 ? top : 1.0;
+}
+
+// A POSIX shell word: single quotes, each ' written as '\''.
+std::string shell_quoted(const std::string& s) {
+  std::string out = "'";
+  for (const char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return out + "'";
 }
 
 }  // namespace
@@ -107,6 +118,7 @@ std::vector<Sprite> frame_sprites(const VtuFrame& f, const RenderOptions& opt, d
   const VtuArray* phi = find(f, "porosity");
   const VtuArray* speed = find(f, "speed");
   const VtuArray* color = find(f, "color");
+  if (color && color->components != 3) color = nullptr;  // not ours: colour by material
   const VtuArray* material = find(f, "material");
   // Walls carry Akinci volumes, not spacing^3: they take the others' typical radius.
   double typical = 0;
@@ -143,12 +155,12 @@ std::vector<Sprite> frame_sprites(const VtuFrame& f, const RenderOptions& opt, d
                      static_cast<float>(color->values[3 * i + 1]),
                      static_cast<float>(color->values[3 * i + 2])};
         else if (fluid)
-          s.color = palette(static_cast<int>(value(material, i)));
+          s.color = palette(value(material, i));
         else
           s.color = porous ? kDry : kSolid;
         break;
       case ColorBy::Kind:
-        s.color = wall ? kWall : fluid ? palette(0) : porous ? kDry : kSolid;
+        s.color = wall ? kWall : fluid ? palette(0.0) : porous ? kDry : kSolid;
         break;
       case ColorBy::Speed:
         s.color = wall ? kWall : ramp(value(speed, i) / speed_max);
@@ -227,9 +239,12 @@ RenderSummary render_directory(const std::filesystem::path& dir,
       sum.movie_note = "no ffmpeg on the PATH: PNGs only";
     } else {
       const fs::path movie = out_dir / "movie.mp4";
-      const std::string cmd =
-          "ffmpeg -loglevel error -y -framerate 25 -i '" + (out_dir / "frame_%04d.png").string() +
-          "' -pix_fmt yuv420p -vf 'pad=ceil(iw/2)*2:ceil(ih/2)*2' '" + movie.string() + "'";
+      // -frames:v: only this render's frames, not older ones left in the directory.
+      const std::string cmd = "ffmpeg -loglevel error -y -framerate 25 -i " +
+                              shell_quoted((out_dir / "frame_%04d.png").string()) + " -frames:v " +
+                              std::to_string(sum.frames) +
+                              " -pix_fmt yuv420p -vf 'pad=ceil(iw/2)*2:ceil(ih/2)*2' " +
+                              shell_quoted(movie.string());
       if (std::system(cmd.c_str()) == 0)
         sum.movie = movie.string();
       else

@@ -48,14 +48,18 @@ SplatStats splat(const std::vector<Sprite>& sprites, const Camera& cam, Image& i
     const Vec3d d = sprites[i].center - cam.eye;
     const double z = dot(d, fwd);
     Projected& p = proj[i];
-    if (z <= near) {
-      p.pr = -1;
+    if (!(z > near) || !std::isfinite(z) || !std::isfinite(sprites[i].radius)) {
+      p.pr = -1;  // behind the camera, or not a number: not drawn
       continue;
     }
     p.sx = static_cast<float>(0.5 * W + focal * dot(d, right) / z);
     p.sy = static_cast<float>(0.5 * H - focal * dot(d, up) / z);
     p.depth = static_cast<float>(z);
     p.pr = static_cast<float>(focal * sprites[i].radius / z);
+    // Far off screen (or huge just past the near plane): clamped before any cast to int.
+    if (!std::isfinite(p.sx) || !std::isfinite(p.sy) || !std::isfinite(p.pr) ||
+        std::abs(p.sx) > 1e7f || std::abs(p.sy) > 1e7f || p.pr > 1e7f)
+      p.pr = -1;
   }
   std::size_t drawn = 0;
 #pragma omp parallel for schedule(static) reduction(+ : drawn)

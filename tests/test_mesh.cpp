@@ -131,3 +131,20 @@ TEST(Mesh, AMirroringScaleKeepsTheVolumeOutward) {
   EXPECT_NEAR(m->volume(), 1.0, 1e-12);
   EXPECT_TRUE(m->inside(pec::Vec3d(-0.5, 0.5, 0.5)));
 }
+
+// --resolution keeps a scene's relative mesh path relative to the scene file.
+TEST(Mesh, ARelativeMeshPathSurvivesTheResolutionOption) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("pec_mesh_res_" + std::to_string(::getpid()));
+  fs::create_directories(dir / "sub");
+  fs::copy_file(kCube, dir / "sub" / "cube.obj", fs::copy_options::overwrite_existing);
+  const nlohmann::json j = {
+      {"spacing", 0.1},
+      {"domain", {{"min", {-1, -1, -1}}, {"max", {2, 2, 2}}}},
+      {"fluids", {{{"name", "w"}, {"shape", {{"type", "mesh"}, {"file", "cube.obj"}}}}}}};
+  std::ofstream(dir / "sub" / "m.json") << j.dump();
+  const pec::Scene s = pec::resolve_scene((dir / "sub" / "m.json").string(), 0.5);
+  EXPECT_DOUBLE_EQ(s.spacing, 0.2);
+  EXPECT_EQ(pec::build_particles(s).count(pec::Kind::Fluid), 125u);  // 1 m cube at 0.2 m
+  fs::remove_all(dir);
+}

@@ -204,3 +204,23 @@ TEST(RenderCli, DrawsEveryFrameOfARunAndRefusesADirectoryWithout) {
   EXPECT_EQ(sh(pec + " render '" + (dir / "run").string() + "' --color rainbow"), 2);
   fs::remove_all(dir);
 }
+
+// A NaN in a frame (a run that went bad) is drawn as the scale's bottom, never a crash.
+TEST(Splat, ANonFiniteFrameRendersWithoutCrashing) {
+  pec::VtuFrame f;
+  f.points = {pec::Vec3d(0, 0, 0), pec::Vec3d(0.01, 0, 0), pec::Vec3d(NAN, 0, 0)};
+  f.arrays["kind"] = {1, {0, 0, 0}};
+  f.arrays["rest_volume"] = {1, {1e-6, 1e-6, 1e-6}};
+  f.arrays["speed"] = {1, {NAN, 1.0, 0.5}};
+  f.arrays["material"] = {1, {NAN, 1e300, 0}};
+  pec::render::RenderOptions opt;
+  opt.width = 64;
+  opt.height = 48;
+  const Camera cam = pec::render::fit_camera(pec::Vec3d(-0.1, -0.1, -0.1),
+                                             pec::Vec3d(0.1, 0.1, 0.1), 35, 25, 64.0 / 48.0);
+  for (const auto c : {pec::render::ColorBy::Speed, pec::render::ColorBy::Phase}) {
+    opt.color = c;
+    const Image img = pec::render::render_frame(f, cam, opt, 1.0);
+    EXPECT_EQ(img.rgb.size(), 64u * 48u * 3u);
+  }
+}

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "validation/cases/cases.hpp"
+#include "validation/cases/saturation_front.hpp"
 #include "validation/convergence.hpp"
 #include "validation/plot.hpp"
 
@@ -131,4 +132,22 @@ TEST(Plot, DrawWritesTheScriptAndThePng) {
     EXPECT_NE(why.find("gnuplot"), std::string::npos);
   }
   fs::remove_all(dir);
+}
+
+// Lattice layers at origin + (k + 1/2) dx land one per slab, each at its own centre.
+TEST(SaturationFront, OneLayerPerSlabAndTheFrontBetweenThem) {
+  pec::ParticleState s;
+  s.porous = true;
+  s.resize(80);
+  const double dx = 0.0025, origin = 0.03;
+  for (int k = 0; k < 80; ++k) {
+    s.kind[k] = static_cast<std::uint8_t>(pec::Kind::Solid);
+    s.x[k] = pec::Vec3d(0, origin + (k + 0.5) * dx, 0);
+    s.saturation[k] = k < 40 ? 1.0 : 0.0;
+  }
+  const pec::validation::SaturationFront f = pec::validation::saturation_front(s, 1, origin, dx, 3);
+  ASSERT_EQ(f.profile.size(), 80u);
+  for (int k = 0; k < 80; ++k) EXPECT_NEAR(f.profile[k].first, (k + 0.5) * dx, 1e-12);
+  EXPECT_EQ(f.plateau, 1.0);
+  EXPECT_NEAR(f.front, 40 * dx, 1e-12);  // halfway between the last wet and first dry layer
 }

@@ -22,16 +22,19 @@ struct StudyCase {
   std::string error_metric;
   double key_length;  // the length "particles across" counts against
   double coarsest;    // the coarsest spacing; the next levels halve it
+  int quick_levels;   // spacings in the quick check of the study
 };
 
-// Coarsest levels put 10-20 particles across the key length; the finest 80-160.
+// Coarsest levels put 10-50 particles across the key length; the finest 80-400. The
+// imbibition columns are 2 cm across at every level (4 spacings at the coarsest), so that
+// every level solves the same problem; their finer levels are for the device (quick: one).
 const std::vector<StudyCase>& study() {
   static const std::vector<StudyCase> s = {
-      {"hydrostatic", run_hydrostatic, "bottom_pressure_error", 0.2, 0.02},  // water depth
-      {"darcy", run_darcy, "flux_error", 0.2, 0.02},                         // column height
-      {"wave_speed", run_wave_speed, "wave_speed_error", 0.2, 0.01},         // bar length
-      {"washburn", run_washburn, "prefactor_error", 0.26, 0.01},             // column length
-      {"jurin", run_jurin, "height_error", 0.1, 0.01},                       // Jurin height
+      {"hydrostatic", run_hydrostatic, "bottom_pressure_error", 0.2, 0.02, 2},  // water depth
+      {"darcy", run_darcy, "flux_error", 0.2, 0.02, 2},                         // column height
+      {"wave_speed", run_wave_speed, "wave_speed_error", 0.2, 0.01, 2},         // bar length
+      {"washburn", run_washburn, "prefactor_error", 0.26, 0.005, 1},            // column length
+      {"jurin", run_jurin, "height_error", 0.1, 0.005, 1},                      // Jurin height
   };
   return s;
 }
@@ -70,7 +73,13 @@ ConvergenceRow run_one(const StudyCase& sc, const Combo& combo, const CaseOption
     sim_time += t.sim_time;
   };
   const auto t0 = std::chrono::steady_clock::now();
-  const CaseResult r = sc.run(o);
+  CaseResult r;
+  try {
+    r = sc.run(o);
+  } catch (const std::exception& e) {  // a run that blows up is a row without an error
+    std::fprintf(stderr, "  %s at dx %g, dt %g failed: %s\n", sc.name.c_str(), spacing, dt,
+                 e.what());
+  }
   row.wall_s = seconds_since(t0);
   row.name = sc.name;
   row.backend = combo.backend;
@@ -122,8 +131,7 @@ CaseResult run_convergence(const CaseOptions& opt) {
   const auto t0 = std::chrono::steady_clock::now();
   CaseResult res;
   res.name = "convergence";
-  // Quick (CI, a check of the study itself): 2 levels, 2 steps at the coarsest, one backend.
-  const int levels = opt.quick ? 2 : 4;
+  // Quick (a check of the study itself): 1-2 levels, 2 steps at the coarsest, one backend.
   const std::size_t time_level = opt.quick ? 0 : 1;
   std::vector<ConvergenceRow> rows;
   int failed = 0;
@@ -131,6 +139,7 @@ CaseResult run_convergence(const CaseOptions& opt) {
     Figure wp{sc.name + ": work-precision (" + sc.error_metric + ")", "wall time [s]",
               sc.error_metric};
     wp.logx = wp.logy = true;
+    const int levels = opt.quick ? sc.quick_levels : 4;
     for (const Combo& combo : combos(opt)) {
       const std::string tag = sc.name + "_" + combo.backend + "_" + precision_name(combo.precision);
       std::vector<double> dx, ex, dts, et;
@@ -142,9 +151,10 @@ CaseResult run_convergence(const CaseOptions& opt) {
         curve.xy.push_back({rows.back().wall_s, rows.back().error});
         failed += std::isfinite(rows.back().error) ? 0 : 1;
       }
-      const ConvergenceRow cfl = rows[rows.size() - levels + time_level];
+      const ConvergenceRow cfl = rows[rows.size() - static_cast<std::size_t>(levels) + time_level];
       for (const double f : {1.0, 0.5, 0.25}) {
         if (opt.quick && f < 0.5) break;
+        if (!(cfl.dt > 0)) break;  // the CFL run failed: no step to fix
         rows.push_back(run_one(sc, combo, opt, cfl.spacing, f * cfl.dt));
         dts.push_back(rows.back().dt);
         et.push_back(rows.back().error);
@@ -168,6 +178,9 @@ CaseResult run_convergence(const CaseOptions& opt) {
     }
     if (!opt.out_dir.empty()) {
       std::filesystem::create_directories(opt.out_dir);
+      // After every case, so that an interrupted study keeps what it measured.
+      write_file_atomic(std::filesystem::path(opt.out_dir) / "convergence.csv",
+                        convergence_csv(rows));
       const std::string why =
           draw(wp, std::filesystem::path(opt.out_dir) / ("convergence_" + sc.name + ".png"));
       if (!why.empty()) res.note += (res.note.empty() ? "" : "; ") + why;

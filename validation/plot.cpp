@@ -67,7 +67,9 @@ std::string draw(const Figure& fig, const std::filesystem::path& png) {
   gp += ".gp";
   write_file_atomic(gp, script(fig, png));
   if (!have_gnuplot()) return "gnuplot not found (scripts/setup installs gnuplot-nox)";
-  const std::string cmd = "gnuplot " + quoted(gp.string()) + " 2>&1";
+  std::string word = "'";  // the script's path as a POSIX shell word
+  for (const char c : gp.string()) word += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  const std::string cmd = "gnuplot " + word + "' 2>&1";
   std::FILE* p = popen(cmd.c_str(), "r");
   if (!p) return "could not start gnuplot";
   std::string out;

@@ -127,6 +127,13 @@ VtuFrame parse_vtu(const std::string& doc, const std::string& source,
   std::size_t pos = 0;
   while ((pos = doc.find("<DataArray ", pos)) != std::string::npos) {
     const std::size_t tag_end = doc.find('>', pos);
+    if (tag_end != std::string::npos && doc[tag_end - 1] == '/') {
+      // <DataArray .../>: no data (not ours); its closing tag is not the next array's.
+      const std::string name = attribute(doc.substr(pos, tag_end - pos), "Name");
+      if (name == "Points") throw fail("Points has no data");
+      pos = tag_end + 1;
+      continue;
+    }
     const std::size_t close = doc.find("</DataArray>", pos);
     if (tag_end == std::string::npos || close == std::string::npos || close < tag_end)
       throw fail("a DataArray is not closed");

@@ -595,7 +595,9 @@ Scene resolve_scene(const std::string& arg, double resolution) {
   if (resolution == 1.0) return load_scene(j, source);
   // The name carries the resolution, so that a checkpoint of one resolution is not resumed
   // at another (Simulation::resume compares names).
-  Scene s = load_scene(j, source + " at resolution " + json(resolution).dump());
+  // Loaded under the file's own path, so that relative mesh paths still start there.
+  Scene s = load_scene(j, source);
+  s.source += " at resolution " + json(resolution).dump();
   s.name += " (resolution " + json(resolution).dump() + ")";
   return s;
 }

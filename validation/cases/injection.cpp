@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <set>
 
 #include "core/pipeline.hpp"
 #include "core/scene/scene_loader.hpp"
@@ -25,7 +26,8 @@ CaseResult run_injection_energy(const CaseOptions& opt) {
   scene["spacing"] = dx;
   scene["time"]["end"] = end;
   scene["time"]["frame_dt"] = end / 60;
-  double peak_ke = 0, final_ke = NAN, peak_p = 0, final_p = NAN, escaped = 0, absorbed = 0;
+  double peak_ke = 0, final_ke = NAN, peak_p = 0, final_p = NAN, absorbed = 0;
+  std::set<std::int64_t> escaped_ids;  // particles that were ever outside the tank
   double injected = 0;
   std::string stopped;
   r.details["energy_history"] = nlohmann::json::array();
@@ -43,7 +45,7 @@ CaseResult run_injection_energy(const CaseOptions& opt) {
         if (s.kind[i] == static_cast<std::uint8_t>(Kind::Boundary)) continue;
         const Vec3d& x = s.x[i];
         if (x.x < -dx || x.x > W + dx || x.z < -dx || x.z > D + dx || x.y < -dx || x.y > H + dx)
-          ++escaped;
+          escaped_ids.insert(s.id[i]);
       }
       r.details["energy_history"].push_back(
           {{"t", f.time}, {"ke", ke}, {"momentum", p}, {"absorbed_volume", absorbed}});
@@ -53,7 +55,7 @@ CaseResult run_injection_energy(const CaseOptions& opt) {
   }
   r.bound("non_finite", stopped.empty() ? 0.0 : 1.0, 0.5);
   r.bound("final_to_peak_kinetic_energy", peak_ke > 0 ? final_ke / peak_ke : NAN, 0.01);
-  r.bound("escaped_particles", escaped, 0.5);
+  r.bound("escaped_particles", static_cast<double>(escaped_ids.size()), 0.5);
   r.metrics["final_to_peak_momentum"] = peak_p > 0 ? final_p / peak_p : NAN;
   r.metrics["peak_kinetic_energy"] = peak_ke;
   r.metrics["injected_volume"] = injected;

@@ -44,10 +44,8 @@ CaseResult run_jurin(const CaseOptions& opt) {
   const double dx = case_spacing(opt, 0.005, 0.0025);
   const double phi = 0.5, k = 1e-8, eta = 1e-3, rho = 1000, g = 9.81, psi_c = 0.981;
   const double z_eq = psi_c / g, a = k * rho * g / (eta * phi * z_eq);
-  // The column: c x c (2 cm, at least 4 spacings), 0.2 m tall in a tank 0.3 m wide, c deep;
-  // water 3 cm deep.
-  const double c = std::max(0.02, 4 * dx), width = 0.3, height = 0.2, level = 0.03,
-               end = opt.quick ? 2.5 : 3.0;
+  // The column: c x c, 0.2 m tall in a tank 0.3 m wide, c deep; water 3 cm deep.
+  const double c = 0.02, width = 0.3, height = 0.2, level = 0.03, end = opt.quick ? 2.5 : 3.0;
   const double cx0 = 0.5 * (width - c), cx1 = 0.5 * (width + c);
   const nlohmann::json water_box_left = {
       {"type", "box"}, {"min", {0, 0, 0}}, {"max", {cx0, level, c}}};

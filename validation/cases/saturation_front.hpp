@@ -4,6 +4,7 @@
 // where it first falls below half its plateau (the largest slab mean near the inlet).
 
 #include <algorithm>
+#include <cmath>
 #include <map>
 #include <utility>
 #include <vector>
@@ -25,12 +26,14 @@ inline SaturationFront saturation_front(const ParticleState& s, int axis, double
   std::map<long, std::pair<double, int>> slabs;
   for (std::size_t i = 0; i < s.size(); ++i)
     if (s.kind[i] == static_cast<std::uint8_t>(Kind::Solid)) {
-      auto& e = slabs[std::lround((s.x[i][axis] - origin) / dx)];
+      // floor, not round: lattice layers sit at origin + (k + 1/2) dx, where rounding
+      // would split them between slabs k and k + 1 by the last bit.
+      auto& e = slabs[static_cast<long>(std::floor((s.x[i][axis] - origin) / dx))];
       e.first += s.saturation[i * s.n_phases];
       ++e.second;
     }
   SaturationFront out;
-  for (const auto& [b, e] : slabs) out.profile.push_back({b * dx, e.first / e.second});
+  for (const auto& [b, e] : slabs) out.profile.push_back({(b + 0.5) * dx, e.first / e.second});
   for (std::size_t j = 1; j < std::min(out.profile.size(), inlet_slabs + 1); ++j)
     out.plateau = std::max(out.plateau, out.profile[j].second);
   const double half = 0.5 * out.plateau;

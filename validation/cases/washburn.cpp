@@ -42,8 +42,7 @@ struct ImbibitionRun {
 // One run with capillary intensity psi_c; the front series goes into `series`.
 ImbibitionRun imbibition(const CaseOptions& opt, double psi_c, nlohmann::json& series) {
   const double dx = case_spacing(opt, 0.005, 0.0025), end = opt.quick ? 2.0 : 4.0;
-  // The section is 2 cm, at least 4 spacings (the convergence study's coarsest levels).
-  const double x0 = 0.06, length = 0.32, c = std::max(0.02, 4 * dx), w = c, level = 0.08;
+  const double x0 = 0.06, length = 0.32, c = 0.02, w = c, level = 0.08;
   const double phi = 0.5, k = 1e-9, eta = 1e-3, rho = 1000, g = 9.81;
   nlohmann::json scene = {
       {"name", "washburn"},
