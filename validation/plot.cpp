@@ -155,6 +155,11 @@ std::vector<std::pair<std::string, Figure>> case_figures(const CaseResult& r) {
     f.curves.push_back(c);
     figs.push_back({"tip", f});
   }
+  if (r.name == "wring_scene" && d.contains("series")) {
+    Figure f{"wring: absorbed volume", "t [s]", "absorbed volume [m^3]"};
+    f.curves.push_back({"sum V S_f", "linespoints", pairs(d["series"], "t", "absorbed_volume")});
+    figs.push_back({"absorbed", f});
+  }
   if (d.contains("energy_history")) {
     Figure f{r.name + ": kinetic energy", "t [s]", "kinetic energy [J]"};
     f.logy = true;
