@@ -213,9 +213,13 @@ RenderSummary render_directory(const std::filesystem::path& dir,
   // One camera for the whole run, so that the view stays still: fitted to what the first
   // and the last frame draw (with --walls the walls, else the fluid and solids), so that a
   // body lifted or an emitted jet stays in view.
+  // The first and last frames are read once and kept for their own pictures: reading a
+  // large VTU is most of a frame's time.
+  VtuFrame first = read_vtu(frames.front(), render_arrays());
+  VtuFrame last = frames.size() > 1 ? read_vtu(frames.back(), render_arrays()) : VtuFrame();
   Vec3d lo(1e300, 1e300, 1e300), hi(-1e300, -1e300, -1e300);
-  for (const fs::path& p : {frames.front(), frames.back()})
-    for (const Sprite& sp : frame_sprites(read_vtu(p, render_arrays()), opt, vmax))
+  for (const VtuFrame* f : {&first, &last})
+    for (const Sprite& sp : frame_sprites(*f, opt, vmax))
       for (int a = 0; a < 3; ++a) {
         lo[a] = std::min(lo[a], sp.center[a] - sp.radius);
         hi[a] = std::max(hi[a], sp.center[a] + sp.radius);
@@ -225,7 +229,9 @@ RenderSummary render_directory(const std::filesystem::path& dir,
                                 opt.elevation_deg, static_cast<double>(opt.width) / opt.height);
   RenderSummary sum;
   for (std::size_t k = 0; k < frames.size(); ++k) {
-    const VtuFrame f = read_vtu(frames[k], render_arrays());
+    VtuFrame f = k == 0                   ? std::move(first)
+                 : k + 1 == frames.size() ? std::move(last)
+                                          : read_vtu(frames[k], render_arrays());
     char name[32];
     std::snprintf(name, sizeof name, "frame_%04zu.png", k);
     write_png(out_dir / name, render_frame(f, cam, opt, vmax));
