@@ -259,12 +259,31 @@ CaseResult run_wring_scene(const CaseOptions& opt) {
   const double twist = j["solids"][0]["handles"][0]["motion"]["start"].get<double>();
   double before = NAN, after = NAN, peak = 0;
   r.details["series"] = nlohmann::json::array();
-  run_case_scene(j, r.name, opt, [&](const ParticleState&, const FrameInfo& f) {
+  // Absorbed volume held by fluid particles with no solid particle within the support
+  // radius 2 dx: water counted as absorbed outside the sponge (zero once absorbed water is
+  // released where no pore holds it; docs/validation.md, `wring_scene`).
+  double stray = NAN;
+  run_case_scene(j, r.name, opt, [&](const ParticleState& s, const FrameInfo& f) {
     if (f.time <= twist + 1e-9) before = f.red.absorbed_volume;
     after = f.red.absorbed_volume;
     peak = std::max(peak, after);
     r.details["series"].push_back({{"t", f.time}, {"absorbed_volume", after}});
+    if (f.frame != f.frames_total - 1) return;
+    std::vector<Vec3d> solid;
+    for (std::size_t i = 0; i < s.size(); ++i)
+      if (s.kind[i] == static_cast<std::uint8_t>(Kind::Solid)) solid.push_back(s.x[i]);
+    stray = 0;
+    const double reach2 = 4 * dx * dx;
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      if (s.kind[i] != static_cast<std::uint8_t>(Kind::Fluid)) continue;
+      const double held = s.rest_volume[i] * s.saturation[i * s.n_phases];
+      if (!(held > 0)) continue;
+      bool near = false;
+      for (const Vec3d& x : solid) near = near || norm2(x - s.x[i]) < reach2;
+      if (!near) stray += held;
+    }
   });
+  r.metrics["absorbed_outside_the_sponge"] = stray;
   r.bound_below("released_fraction", before > 0 ? 1 - after / before : NAN, 0.05);
   r.metrics["absorbed_before_twist"] = before;
   r.metrics["absorbed_at_end"] = after;
