@@ -12,30 +12,10 @@
 #include <cmath>
 
 #include "validation/cases/cases.hpp"
+#include "validation/cases/green_ampt.hpp"
 #include "validation/cases/saturation_front.hpp"
 
 namespace pec::validation {
-
-namespace {
-
-// z(t) of the Green-Ampt rise, by inverting a t = -zeta - ln(1 - zeta) with Newton.
-double green_ampt_rise(double t, double a, double z_eq) {
-  const double target = a * t;
-  if (target <= 0) return 0;
-  // Small times: zeta^2 / 2 ~ a t; large: zeta ~ 1 - exp(-1 - a t).
-  double zeta = target < 1 ? std::sqrt(2 * target) : 1 - std::exp(-1 - target);
-  zeta = std::min(zeta, 1 - 1e-15);
-  for (int it = 0; it < 60; ++it) {
-    const double f = -zeta - std::log1p(-zeta) - target;
-    const double df = zeta / (1 - zeta);
-    const double next = std::clamp(zeta - f / df, 0.5 * zeta, 0.5 * (zeta + 1));
-    if (std::abs(next - zeta) < 1e-14) break;
-    zeta = next;
-  }
-  return zeta * z_eq;
-}
-
-}  // namespace
 
 CaseResult run_jurin(const CaseOptions& opt) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -43,7 +23,7 @@ CaseResult run_jurin(const CaseOptions& opt) {
   r.name = "jurin";
   const double dx = case_spacing(opt, 0.005, 0.0025);
   const double phi = 0.5, k = 1e-8, eta = 1e-3, rho = 1000, g = 9.81, psi_c = 0.981;
-  const double z_eq = psi_c / g, a = k * rho * g / (eta * phi * z_eq);
+  const double z_eq = psi_c / g, a = green_ampt_rate(phi, k, eta, rho, g, z_eq);
   // The column: c x c, 0.2 m tall in a tank 0.3 m wide, c deep; water 3 cm deep.
   const double c = 0.02, width = 0.3, height = 0.2, level = 0.03, end = opt.quick ? 2.5 : 3.0;
   const double cx0 = 0.5 * (width - c), cx1 = 0.5 * (width + c);

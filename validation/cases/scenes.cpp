@@ -8,6 +8,7 @@
 
 #include "core/scene/scene_loader.hpp"
 #include "validation/cases/cases.hpp"
+#include "validation/cases/green_ampt.hpp"
 #include "validation/cases/pieces.hpp"
 #include "validation/cases/saturation_front.hpp"
 
@@ -228,14 +229,8 @@ CaseResult run_imbibition_scene(const CaseOptions& opt) {
     const nlohmann::json& por = j["solids"][0]["porous"];
     const double phi = por["porosity"].get<double>(), k = por["permeability"].get<double>();
     const double psi_c = por["capillary"].get<double>(), eta = 1e-3, g = 9.81, z_eq = psi_c / g;
-    // Green-Ampt from rest: a t = -zeta - ln(1 - zeta), solved by bisection.
-    const double at = k * 1000 * g / (eta * phi * z_eq) * end;
-    double lo = 0, hi = 1;
-    for (int it = 0; it < 60; ++it) {
-      const double mid = 0.5 * (lo + hi);
-      (-mid - std::log1p(-mid) < at ? lo : hi) = mid;
-    }
-    r.metrics["green_ampt_rise"] = 0.5 * (lo + hi) * z_eq;
+    r.metrics["green_ampt_rise"] =
+        green_ampt_rise(end, green_ampt_rate(phi, k, eta, 1000, g, z_eq), z_eq);
   }
   r.metrics["spacing"] = dx;
   r.note = "built-in imbibition at spacing " + std::to_string(dx).substr(0, 5) + " m, " +

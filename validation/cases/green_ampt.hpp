@@ -1,0 +1,34 @@
+#pragma once
+// Green-Ampt capillary rise against gravity from rest (`jurin`, `imbibition_scene`):
+//   phi dz/dt = (k / eta) (P_c - rho g z) / z,  z_eq = P_c / (rho g),
+// integrated: a t = -zeta - ln(1 - zeta), zeta = z / z_eq, a = k rho g / (eta phi z_eq).
+
+#include <algorithm>
+#include <cmath>
+
+namespace pec::validation {
+
+// z(t), by inverting a t = -zeta - ln(1 - zeta) with Newton.
+inline double green_ampt_rise(double t, double a, double z_eq) {
+  const double target = a * t;
+  if (target <= 0) return 0;
+  // Small times: zeta^2 / 2 ~ a t; large: zeta ~ 1 - exp(-1 - a t).
+  double zeta = target < 1 ? std::sqrt(2 * target) : 1 - std::exp(-1 - target);
+  zeta = std::min(zeta, 1 - 1e-15);
+  for (int it = 0; it < 60; ++it) {
+    const double f = -zeta - std::log1p(-zeta) - target;
+    const double df = zeta / (1 - zeta);
+    const double next = std::clamp(zeta - f / df, 0.5 * zeta, 0.5 * (zeta + 1));
+    if (std::abs(next - zeta) < 1e-14) break;
+    zeta = next;
+  }
+  return zeta * z_eq;
+}
+
+// The rate a of the rise for porosity phi, permeability k [m^2], viscosity eta [Pa s],
+// density rho and gravity g, towards z_eq.
+inline double green_ampt_rate(double phi, double k, double eta, double rho, double g, double z_eq) {
+  return k * rho * g / (eta * phi * z_eq);
+}
+
+}  // namespace pec::validation
