@@ -27,6 +27,10 @@ inline double case_spacing(const CaseOptions& opt, double quick, double full) {
   return opt.spacing > 0 ? opt.spacing : opt.quick ? quick : full;
 }
 
+// The built-in scene `name` as JSON, for a case to run: at spacing dx and ending at `end`
+// with a frame every frame_dt (each left as the scene has it when <= 0).
+nlohmann::json builtin_case_scene(const std::string& name, double dx, double end, double frame_dt);
+
 // Loads the scene (through the same validation as a scene file), samples it, runs it and
 // calls on_frame for every frame (with opt.dt > 0 as the scene's fixed time step; opt.on_run
 // told of the run at its end); writes NAME/stats.csv under opt.out_dir when it is set.

@@ -10,7 +10,6 @@
 #include <set>
 
 #include "core/pipeline.hpp"
-#include "core/scene/scene_loader.hpp"
 #include "validation/cases/cases.hpp"
 
 namespace pec::validation {
@@ -21,11 +20,7 @@ CaseResult run_injection_energy(const CaseOptions& opt) {
   r.name = "injection_energy";
   const double dx = case_spacing(opt, 0.01, 0.005), end = opt.quick ? 2.0 : 3.0;
   const double W = 0.2, H = 0.3, D = 0.1;  // the tank
-  // The built-in scene `injection` at the case's spacing and length.
-  nlohmann::json scene = nlohmann::json::parse(*builtin_scene_text("injection"));
-  scene["spacing"] = dx;
-  scene["time"]["end"] = end;
-  scene["time"]["frame_dt"] = end / 60;
+  const nlohmann::json scene = builtin_case_scene("injection", dx, end, end / 60);
   double peak_ke = 0, final_ke = NAN, peak_p = 0, final_p = NAN, absorbed = 0;
   std::set<std::int64_t> escaped_ids;  // particles that were ever outside the tank
   double injected = 0;

@@ -1,5 +1,6 @@
 #include <filesystem>
 #include <memory>
+#include <stdexcept>
 
 #include "core/io/stats_csv.hpp"
 #include "core/scene/particles.hpp"
@@ -7,6 +8,16 @@
 #include "validation/cases/cases.hpp"
 
 namespace pec::validation {
+
+nlohmann::json builtin_case_scene(const std::string& name, double dx, double end, double frame_dt) {
+  const std::string* text = builtin_scene_text(name);
+  if (!text) throw std::invalid_argument("no built-in scene '" + name + "'");
+  nlohmann::json j = nlohmann::json::parse(*text);
+  if (dx > 0) j["spacing"] = dx;
+  if (end > 0) j["time"]["end"] = end;
+  if (frame_dt > 0) j["time"]["frame_dt"] = frame_dt;
+  return j;
+}
 
 RunTotals run_case_scene(const nlohmann::json& scene_json, const std::string& name,
                          const CaseOptions& opt, const Simulation::FrameCallback& on_frame,

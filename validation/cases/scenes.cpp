@@ -6,7 +6,6 @@
 #include <chrono>
 #include <cmath>
 
-#include "core/scene/scene_loader.hpp"
 #include "validation/cases/cases.hpp"
 #include "validation/cases/green_ampt.hpp"
 #include "validation/cases/pieces.hpp"
@@ -33,10 +32,7 @@ struct DuckTrack {
 };
 
 DuckTrack track_duck(const CaseOptions& opt, double permeability, double end) {
-  nlohmann::json j = nlohmann::json::parse(*builtin_scene_text("duck"));
-  if (opt.quick) j["spacing"] = 0.01;
-  j["time"]["end"] = end;
-  j["time"]["frame_dt"] = end / 20;
+  nlohmann::json j = builtin_case_scene("duck", opt.quick ? 0.01 : 0.0, end, end / 20);
   j["solids"][0]["porous"]["permeability"] = permeability;
   DuckTrack t;
   run_case_scene(j, permeability > 0 ? "duck_scene_wet" : "duck_scene_dry", opt,
@@ -81,10 +77,7 @@ CaseResult run_swell_scene(const CaseOptions& opt) {
   CaseResult r;
   r.name = "swell_scene";
   const double dx = case_spacing(opt, 0.01, 0.005), end = opt.quick ? 2.0 : 3.0;
-  nlohmann::json j = nlohmann::json::parse(*builtin_scene_text("swell"));
-  j["spacing"] = dx;
-  j["time"]["end"] = end;
-  j["time"]["frame_dt"] = end / 40;
+  const nlohmann::json j = builtin_case_scene("swell", dx, end, end / 40);
   // The sponge's rest height is [0, 0.08]: the base is its lowest 2 cm, the top its highest.
   const double height = 0.08, band = 0.02;
   double v0 = NAN, strain = NAN, base = NAN, top = NAN, absorbed = 0;
@@ -127,9 +120,7 @@ CaseResult dip_and_break(const CaseOptions& opt, const std::string& scene_name,
   CaseResult r;
   r.name = case_name;
   const double dx = case_spacing(opt, quick_dx, full_dx);
-  nlohmann::json j = nlohmann::json::parse(*builtin_scene_text(scene_name));
-  j["spacing"] = dx;
-  j["time"]["frame_dt"] = 0.1;
+  const nlohmann::json j = builtin_case_scene(scene_name, dx, 0.0, 0.1);
   const double level = j["fluids"][0]["shape"]["max"][1].get<double>();  // coffee surface
   int pieces = 0, wet_pieces = 0, dry_pieces = 0;
   double broken = 0, broken_wet = 0, wet_saturation = 0;
@@ -193,10 +184,7 @@ CaseResult run_imbibition_scene(const CaseOptions& opt) {
   CaseResult r;
   r.name = "imbibition_scene";
   const double dx = case_spacing(opt, 0.008, 0.004), end = opt.quick ? 2.0 : 3.0;
-  nlohmann::json j = nlohmann::json::parse(*builtin_scene_text("imbibition"));
-  j["spacing"] = dx;
-  j["time"]["end"] = end;
-  j["time"]["frame_dt"] = end / 40;
+  const nlohmann::json j = builtin_case_scene("imbibition", dx, end, end / 40);
   const double base = j["solids"][0]["shape"]["min"][1].get<double>();
   const double level = j["fluids"][0]["shape"]["max"][1].get<double>();
   double rise = NAN, width = NAN;
@@ -248,9 +236,7 @@ CaseResult run_wring_scene(const CaseOptions& opt) {
   CaseResult r;
   r.name = "wring_scene";
   const double dx = case_spacing(opt, 0.008, 0.005);
-  nlohmann::json j = nlohmann::json::parse(*builtin_scene_text("wring"));
-  j["spacing"] = dx;
-  j["time"]["frame_dt"] = 0.1;
+  const nlohmann::json j = builtin_case_scene("wring", dx, 0.0, 0.1);
   const double twist = j["solids"][0]["handles"][0]["motion"]["start"].get<double>();
   double before = NAN, after = NAN, peak = 0;
   r.details["series"] = nlohmann::json::array();
