@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <stdexcept>
 
+#include "core/io/shell.hpp"
 #include "core/state.hpp"
 #include "render/png_writer.hpp"
 
@@ -84,13 +85,6 @@ double run_speed_max(const std::vector<std::filesystem::path>& frames) {
   }
   const double top = tops.empty() ? 0 : *std::max_element(tops.begin(), tops.end());
   return top > 0 ? top : 1.0;
-}
-
-// A POSIX shell word: single quotes, each ' written as '\''.
-std::string shell_quoted(const std::string& s) {
-  std::string out = "'";
-  for (const char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return out + "'";
 }
 
 }  // namespace
@@ -241,7 +235,7 @@ RenderSummary render_directory(const std::filesystem::path& dir,
   }
   if (!opt.quiet) std::fprintf(stderr, "\n");
   if (opt.movie) {
-    if (std::system("command -v ffmpeg > /dev/null 2>&1") != 0) {
+    if (!have_program("ffmpeg")) {
       sum.movie_note = "no ffmpeg on the PATH: PNGs only";
     } else {
       const fs::path movie = out_dir / "movie.mp4";

@@ -2,15 +2,15 @@
 
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <sstream>
 
 #include "core/io/atomic_file.hpp"
+#include "core/io/shell.hpp"
 
 namespace pec::validation {
 
 bool have_gnuplot() {
-  static const bool found = std::system("command -v gnuplot > /dev/null 2>&1") == 0;
+  static const bool found = have_program("gnuplot");
   return found;
 }
 
@@ -67,9 +67,7 @@ std::string draw(const Figure& fig, const std::filesystem::path& png) {
   gp += ".gp";
   write_file_atomic(gp, script(fig, png));
   if (!have_gnuplot()) return "gnuplot not found (scripts/setup installs gnuplot-nox)";
-  std::string word = "'";  // the script's path as a POSIX shell word
-  for (const char c : gp.string()) word += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  const std::string cmd = "gnuplot " + word + "' 2>&1";
+  const std::string cmd = "gnuplot " + shell_quoted(gp.string()) + " 2>&1";
   std::FILE* p = popen(cmd.c_str(), "r");
   if (!p) return "could not start gnuplot";
   std::string out;
