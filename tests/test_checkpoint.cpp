@@ -21,6 +21,7 @@
 #include "core/scene/particles.hpp"
 #include "core/scene/scene_loader.hpp"
 #include "core/simulation.hpp"
+#include "tests/cli_helpers.hpp"
 #include "validation/compare.hpp"
 
 namespace {
@@ -194,40 +195,6 @@ std::string stats_without_wall(const std::filesystem::path& p) {
     out += "\n";
   }
   return out;
-}
-
-// A small tank (a few hundred particles) ending at `end` seconds, written into dir; returns
-// the start of a `pec run` command line for it.
-std::string tiny_run(const std::filesystem::path& dir, double end, double max_speed = 100.0,
-                     const std::string& file = "tiny.json") {
-  const nlohmann::json scene = {
-      {"name", "tiny"},
-      {"spacing", 0.02},
-      {"max_speed", max_speed},
-      {"domain", {{"min", {-0.05, -0.05, -0.05}}, {"max", {0.25, 0.3, 0.15}}}},
-      {"time", {{"end", end}, {"frame_dt", 0.02}}},
-      {"fluids",
-       {{{"name", "water"},
-         {"shape", {{"type", "box"}, {"min", {0, 0, 0}}, {"max", {0.1, 0.16, 0.1}}}}}}},
-      {"boundaries",
-       {{{"name", "tank"},
-         {"shape", {{"type", "box_container"}, {"min", {0, 0, 0}}, {"max", {0.2, 0.2, 0.1}}}}}}}};
-  std::ofstream(dir / file) << scene.dump();
-  const char* env = std::getenv("PEC_BINARY");
-  return std::string(env ? env : PEC_BINARY) + " run '" + (dir / file).string() + "' --quiet ";
-}
-
-// An empty directory of that name under the system's temporary directory.
-std::filesystem::path fresh_dir(const std::string& name) {
-  const auto dir = std::filesystem::temp_directory_path() / name;
-  std::filesystem::remove_all(dir);
-  std::filesystem::create_directories(dir);
-  return dir;
-}
-
-int sh(const std::string& cmd) {
-  const int st = std::system((cmd + " > /dev/null 2>&1").c_str());
-  return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
 }
 
 TEST(Checkpoint, CliResumeWritesTheSameFramesAndStatsAsOneRun) {

@@ -17,6 +17,7 @@
 #include "render/png_writer.hpp"
 #include "render/render_frames.hpp"
 #include "render/splat.hpp"
+#include "tests/cli_helpers.hpp"
 #include "validation/cross_states.hpp"
 
 namespace {
@@ -170,30 +171,9 @@ TEST(Png, LibpngReadsBackWhatWeEncode) {
 
 TEST(RenderCli, DrawsEveryFrameOfARunAndRefusesADirectoryWithout) {
   namespace fs = std::filesystem;
-  const fs::path dir = fs::temp_directory_path() / ("pec_render_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  const nlohmann::json scene = {
-      {"name", "tiny"},
-      {"spacing", 0.02},
-      {"domain", {{"min", {-0.05, -0.05, -0.05}}, {"max", {0.25, 0.3, 0.15}}}},
-      {"time", {{"end", 0.04}, {"frame_dt", 0.02}}},
-      {"fluids",
-       {{{"name", "water"},
-         {"shape", {{"type", "box"}, {"min", {0, 0, 0}}, {"max", {0.1, 0.16, 0.1}}}}}}},
-      {"boundaries",
-       {{{"name", "tank"},
-         {"shape", {{"type", "box_container"}, {"min", {0, 0, 0}}, {"max", {0.2, 0.2, 0.1}}}}}}}};
-  std::ofstream(dir / "tiny.json") << scene.dump();
-  const char* env = std::getenv("PEC_BINARY");
-  const std::string pec = env ? env : PEC_BINARY;
-  auto sh = [](const std::string& cmd) {
-    const int st = std::system((cmd + " > /dev/null 2>&1").c_str());
-    return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-  };
-  ASSERT_EQ(sh(pec + " run '" + (dir / "tiny.json").string() + "' --quiet --out '" +
-               (dir / "run").string() + "'"),
-            0);
+  const fs::path dir = fresh_dir("pec_render_" + std::to_string(::getpid()));
+  const std::string pec = pec_binary();
+  ASSERT_EQ(sh(tiny_run(dir, 0.04) + "--out '" + (dir / "run").string() + "'"), 0);
   ASSERT_EQ(sh(pec + " render '" + (dir / "run").string() +
                "' --quiet --no-movie --width 64 --height 48 --color speed"),
             0);
