@@ -70,8 +70,9 @@ void CpuBackend<Real>::set_residual(std::size_t f) {
 }
 
 template <typename Real>
-void CpuBackend<Real>::darcy_flux() {
+void CpuBackend<Real>::darcy_flux(double dt_d) {
   const int np = phases_;
+  const Real dt = static_cast<Real>(dt_d);
   const CubicSpline<Real> kern(h_);
   const bool lists = nb_offset_.size() == x_.size() + 1;
   const std::int64_t n = static_cast<std::int64_t>(x_.size());
@@ -83,14 +84,16 @@ void CpuBackend<Real>::darcy_flux() {
     const PhaseView<Real> fp = phases_of(static_cast<std::size_t>(f));
     const Real* sf = &sat_[std::size_t(f) * np];
     Real* rate = &absorption_rate_[f * np];
+    unsigned held = 0;
     for_each_neighbor(f, [&](std::uint32_t p) {
       if (!is_porous(p)) return;
       const PorousTable<Real>& m = porous_table_[material_[p]];
       const V3 r = x_[f] - x_[p];
-      add_pair_absorption(m, fp, sf, &sat_[std::size_t(p) * np], volume_[p],
-                          laplacian_weight(r, kern.gradW(r), h_),
-                          kozeny_carman(porosity_[p], m.porosity0), pore_p_[p], rate);
+      held |= add_pair_absorption(m, fp, sf, &sat_[std::size_t(p) * np], volume_[p],
+                                  laplacian_weight(r, kern.gradW(r), h_),
+                                  kozeny_carman(porosity_[p], m.porosity0), pore_p_[p], rate);
     });
+    release_unheld(rate, sf, held, np, dt);
   }
 }
 
@@ -186,11 +189,11 @@ void CpuBackend<Real>::darcy_momentum(double dt_d) {
 template PhaseView<float> CpuBackend<float>::phases_of(std::size_t);
 template PhaseView<double> CpuBackend<double>::phases_of(std::size_t);
 template void CpuBackend<float>::set_residual(std::size_t);
-template void CpuBackend<float>::darcy_flux();
+template void CpuBackend<float>::darcy_flux(double);
 template void CpuBackend<float>::update_saturation(double);
 template void CpuBackend<float>::darcy_momentum(double);
 template void CpuBackend<double>::set_residual(std::size_t);
-template void CpuBackend<double>::darcy_flux();
+template void CpuBackend<double>::darcy_flux(double);
 template void CpuBackend<double>::update_saturation(double);
 template void CpuBackend<double>::darcy_momentum(double);
 template void CpuBackend<float>::set_pec_material(std::size_t, bool);

@@ -132,7 +132,7 @@ class CudaBackend final : public Backend {
 
   void solid_forces(double t, double dt) override;
   void pore_pressure() override;
-  void darcy_flux() override;
+  void darcy_flux(double dt) override;
   void update_saturation(double dt) override;
   void darcy_momentum(double dt) override;
   void pec_material() override;

@@ -66,7 +66,7 @@ __global__ void pec_material_kernel(Particles<Real> p, Materials<Real> m,
 // The pairwise Darcy law of Eq. (10), (11), (15), (22) into rate[f * phases + k].
 template <typename Real>
 __global__ void darcy_flux_kernel(Particles<Real> p, Neighbors<Real> nb, Materials<Real> m, Real h,
-                                  Real* rate) {
+                                  Real dt, Real* rate) {
   const std::int64_t f = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
   if (f >= p.n) return;
   const int np = p.phases;
@@ -75,15 +75,17 @@ __global__ void darcy_flux_kernel(Particles<Real> p, Neighbors<Real> nb, Materia
     const CubicSpline<Real> kern(h);
     const PhaseView<Real> fp = phases_of(p, m, f);
     const Vec3<Real> xf = p.x[f];
+    unsigned held = 0;
     for (std::uint64_t c = nb.offset[f]; c < nb.offset[f + 1]; ++c) {
       const std::uint32_t j = nb.index[c];
       if (!p.is_porous(j)) continue;
       const PorousTable<Real>& mat = m.porous[p.material[j]];
       const Vec3<Real> r = xf - p.x[j];
-      add_pair_absorption(mat, fp, p.sat + f * np, p.sat + std::int64_t(j) * np, p.volume[j],
-                          laplacian_weight(r, kern.gradW(r), h),
-                          kozeny_carman(p.porosity[j], mat.porosity0), p.pore_p[j], r_k);
+      held |= add_pair_absorption(mat, fp, p.sat + f * np, p.sat + std::int64_t(j) * np,
+                                  p.volume[j], laplacian_weight(r, kern.gradW(r), h),
+                                  kozeny_carman(p.porosity[j], mat.porosity0), p.pore_p[j], r_k);
     }
+    release_unheld(r_k, p.sat + f * np, held, np, dt);
   }
   for (int k = 0; k < np; ++k) rate[f * np + k] = r_k[k];
 }
@@ -204,12 +206,12 @@ void CudaBackend<Real>::set_pec_material(bool with_porosity) {
 }
 
 template <typename Real>
-void CudaBackend<Real>::darcy_flux() {
+void CudaBackend<Real>::darcy_flux(double dt) {
   pass_ = "darcy_flux";
   if (n_ == 0 || !porous()) return;
   absorption_rate_.resize(static_cast<std::size_t>(n_) * phases_, pass_, "absorption rates");
-  darcy_flux_kernel<<<blocks_for(n_, kThreads), kThreads>>>(particles(), neighbors(), materials(),
-                                                            h_, absorption_rate_.data());
+  darcy_flux_kernel<<<blocks_for(n_, kThreads), kThreads>>>(
+      particles(), neighbors(), materials(), h_, static_cast<Real>(dt), absorption_rate_.data());
   check_launch(pass_, "darcy_flux_kernel");
 }
 
@@ -252,7 +254,7 @@ void CudaBackend<Real>::darcy_momentum(double dt_d) {
   template void CudaBackend<R>::pore_pressure();           \
   template void CudaBackend<R>::pec_material();            \
   template void CudaBackend<R>::set_pec_material(bool);    \
-  template void CudaBackend<R>::darcy_flux();              \
+  template void CudaBackend<R>::darcy_flux(double);        \
   template void CudaBackend<R>::update_saturation(double); \
   template void CudaBackend<R>::darcy_momentum(double);
 PEC_INSTANTIATE(float)

@@ -16,7 +16,7 @@ void Backend::solid_forces(double, double) {
 void Backend::pore_pressure() {
   throw std::invalid_argument("the " + name() + " backend has no porous passes yet");
 }
-void Backend::darcy_flux() {
+void Backend::darcy_flux(double) {
   throw std::invalid_argument("the " + name() + " backend has no porous passes yet");
 }
 void Backend::update_saturation(double) {

@@ -132,8 +132,10 @@ class Backend {
   // fluid around it, Eq. 23) and its pore pressure p^D (Eq. 12).
   virtual void pore_pressure();
   // The absorption rate dS_f,k/dt of every fluid particle from its porous neighbours: a
-  // pairwise Darcy law (Eq. 10, 11) with Kozeny-Carman permeability (Eq. 15, 22).
-  virtual void darcy_flux();
+  // pairwise Darcy law (Eq. 10, 11) with Kozeny-Carman permeability (Eq. 15, 22); absorbed
+  // fluid with no porous neighbour to hold it is released within the step dt
+  // (release_unheld).
+  virtual void darcy_flux(double dt);
   // S_f,k += dt rate within [0, alpha_k], limited by Sec. 5.2; the residual volume V_R (Eq. 18).
   virtual void update_saturation(double dt);
   // The capillary and pore (drag) momentum sources of Eq. (8) on the absorbed fluid, with

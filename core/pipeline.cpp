@@ -57,7 +57,7 @@ Pipeline::Pipeline(Backend& backend, const Scene& scene, std::int64_t first_new_
 void Pipeline::add_porous_passes() {
   Backend& b = backend_;
   passes_.push_back({"pore_pressure", [&b](double, double, StepInfo&) { b.pore_pressure(); }});
-  passes_.push_back({"darcy_flux", [&b](double, double, StepInfo&) { b.darcy_flux(); }});
+  passes_.push_back({"darcy_flux", [&b](double, double dt, StepInfo&) { b.darcy_flux(dt); }});
   passes_.push_back(
       {"update_saturation", [&b](double, double dt, StepInfo&) { b.update_saturation(dt); }});
   passes_.push_back(

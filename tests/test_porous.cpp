@@ -272,7 +272,7 @@ TEST(PorousPasses, SaturationLimiterAndBounds) {
   b.build_neighbors();
   b.compute_density();
   b.pore_pressure();
-  b.darcy_flux();
+  b.darcy_flux(1e-3);
   b.update_saturation(1e-3);
   pec::ParticleState out;
   b.download(out);
@@ -285,7 +285,7 @@ TEST(PorousPasses, SaturationLimiterAndBounds) {
   EXPECT_NEAR(largest, 0.05, 1e-12);  // k = 1e-6 m^2 asks for far more in 1 ms
   for (int step = 0; step < 100; ++step) {
     b.pore_pressure();
-    b.darcy_flux();
+    b.darcy_flux(1e-3);
     b.update_saturation(1e-3);
   }
   b.download(out);

@@ -155,7 +155,10 @@ std::vector<std::pair<std::string, Figure>> case_figures(const CaseResult& r) {
   }
   if (r.name == "wring_scene" && d.contains("series")) {
     Figure f{"wring: absorbed volume", "t [s]", "absorbed volume [m^3]"};
-    f.curves.push_back({"sum V S_f", "linespoints", pairs(d["series"], "t", "absorbed_volume")});
+    f.curves.push_back({"twisted", "linespoints", pairs(d["series"], "t", "absorbed_volume")});
+    if (d.contains("series_still"))
+      f.curves.push_back(
+          {"held still", "linespoints", pairs(d["series_still"], "t", "absorbed_volume")});
     figs.push_back({"absorbed", f});
   }
   if (d.contains("energy_history")) {

@@ -175,17 +175,32 @@ PEC_HD inline PhaseView<T> phase_view(int phases, const T* frac_f, const T* phas
 
 // Eq. (10), (11), (15), (22) for one pair: adds to rate[k] the absorption rate of each phase
 // of f that p's material lets through (k_p,k > 0), with p's own permeability (Eq. 22) and
-// Kozeny-Carman factor kappa. A phase of zero viscosity is given 1e-6 Pa s.
+// Kozeny-Carman factor kappa. A phase of zero viscosity is given 1e-6 Pa s. Returns the
+// phases p can hold for f (bit k: phase k; none when p lies outside f's support, weight 0).
 template <typename T>
-PEC_HD inline void add_pair_absorption(const PorousTable<T>& m, const PhaseView<T>& f,
-                                       const T* sat_f, const T* sat_p, T vol_p, T weight, T kappa,
-                                       T pore_p, T* rate) {
+PEC_HD inline unsigned add_pair_absorption(const PorousTable<T>& m, const PhaseView<T>& f,
+                                           const T* sat_f, const T* sat_p, T vol_p, T weight,
+                                           T kappa, T pore_p, T* rate) {
+  unsigned held = 0;
+  if (!(weight > T(0))) return held;
   for (int k = 0; k < f.n; ++k) {
     if (m.permeability[k] <= T(0)) continue;  // impermeable to this phase
     const T eta = f.mu[k] > T(1e-6) ? f.mu[k] : T(1e-6);
     rate[k] += absorption_rate(m.permeability[k] / eta, kappa, vol_p, weight, m.p0, pore_p,
                                f.alpha[k] - sat_f[k], sat_p[k], sat_f[k]);
+    held |= 1u << k;
   }
+  return held;
+}
+
+// The release of absorbed fluid that no pore holds (docs/physics.md, "Release"): a phase of
+// f with no porous neighbour that lets it through is outside every pore; no S_p counts it
+// (Eq. 23) and no Darcy pair can change it (Eq. 10), so it returns to the free fluid, at
+// the rate -S_f,k / dt that Sec. 5.2's limit (update_fluid_saturation) spreads over steps.
+template <typename T>
+PEC_HD inline void release_unheld(T* rate, const T* sat_f, unsigned held, int phases, T dt) {
+  for (int k = 0; k < phases; ++k)
+    if (!((held >> k) & 1u)) rate[k] = -sat_f[k] / dt;
 }
 
 // Eq. (8) between one fluid particle f and its porous neighbours (docs/physics.md, "Pore

@@ -236,41 +236,65 @@ CaseResult run_wring_scene(const CaseOptions& opt) {
   CaseResult r;
   r.name = "wring_scene";
   const double dx = case_spacing(opt, 0.008, 0.005);
-  const nlohmann::json j = builtin_case_scene("wring", dx, 0.0, 0.1);
-  const double twist = j["solids"][0]["handles"][0]["motion"]["start"].get<double>();
-  double before = NAN, after = NAN, peak = 0;
-  r.details["series"] = nlohmann::json::array();
+  const nlohmann::json twisted = builtin_case_scene("wring", dx, 0.0, 0.1);
+  const double twist = twisted["solids"][0]["handles"][0]["motion"]["start"].get<double>();
+  // The control: the same sponge held still, so that what it drips by itself is not
+  // credited to the twist.
+  nlohmann::json still = twisted;
+  for (auto& handle : still["solids"][0]["handles"]) {
+    handle["motion"]["velocity"] = {0, 0, 0};
+    handle["motion"]["angular_velocity"] = 0;
+  }
+  struct Run {
+    double before = NAN, after = NAN, stray = NAN;
+    nlohmann::json series = nlohmann::json::array();
+  };
   // Absorbed volume held by fluid particles with no solid particle within the support
   // radius 2 dx: water counted as absorbed outside the sponge (zero once absorbed water is
-  // released where no pore holds it; docs/validation.md, `wring_scene`).
-  double stray = NAN;
-  run_case_scene(j, r.name, opt, [&](const ParticleState& s, const FrameInfo& f) {
-    if (f.time <= twist + 1e-9) before = f.red.absorbed_volume;
-    after = f.red.absorbed_volume;
-    peak = std::max(peak, after);
-    r.details["series"].push_back({{"t", f.time}, {"absorbed_volume", after}});
-    if (f.frame != f.frames_total - 1) return;
-    std::vector<Vec3d> solid;
-    for (std::size_t i = 0; i < s.size(); ++i)
-      if (s.kind[i] == static_cast<std::uint8_t>(Kind::Solid)) solid.push_back(s.x[i]);
-    stray = 0;
-    const double reach2 = 4 * dx * dx;
-    for (std::size_t i = 0; i < s.size(); ++i) {
-      if (s.kind[i] != static_cast<std::uint8_t>(Kind::Fluid)) continue;
-      const double held = s.rest_volume[i] * s.saturation[i * s.n_phases];
-      if (!(held > 0)) continue;
-      bool near = false;
-      for (const Vec3d& x : solid) near = near || norm2(x - s.x[i]) < reach2;
-      if (!near) stray += held;
-    }
-  });
-  r.metrics["absorbed_outside_the_sponge"] = stray;
-  r.bound_below("released_fraction", before > 0 ? 1 - after / before : NAN, 0.05);
-  r.metrics["absorbed_before_twist"] = before;
-  r.metrics["absorbed_at_end"] = after;
+  // released where no pore holds it: release_unheld).
+  const auto run = [&](const nlohmann::json& j, const std::string& tag) {
+    Run out;
+    run_case_scene(j, r.name + tag, opt, [&](const ParticleState& s, const FrameInfo& f) {
+      if (f.time <= twist + 1e-9) out.before = f.red.absorbed_volume;
+      out.after = f.red.absorbed_volume;
+      out.series.push_back({{"t", f.time}, {"absorbed_volume", out.after}});
+      if (f.frame != f.frames_total - 1) return;
+      std::vector<Vec3d> solid;
+      for (std::size_t i = 0; i < s.size(); ++i)
+        if (s.kind[i] == static_cast<std::uint8_t>(Kind::Solid)) solid.push_back(s.x[i]);
+      out.stray = 0;
+      const double reach2 = 4 * dx * dx;
+      for (std::size_t i = 0; i < s.size(); ++i) {
+        if (s.kind[i] != static_cast<std::uint8_t>(Kind::Fluid)) continue;
+        const double held = s.rest_volume[i] * s.saturation[i * s.n_phases];
+        if (!(held > 0)) continue;
+        bool near = false;
+        for (const Vec3d& x : solid) near = near || norm2(x - s.x[i]) < reach2;
+        if (!near) out.stray += held;
+      }
+    });
+    return out;
+  };
+  const Run w = run(twisted, "");
+  const Run c = run(still, "_still");
+  const auto released = [](const Run& x) { return x.before > 0 ? 1 - x.after / x.before : NAN; };
+  r.details["series"] = w.series;
+  r.details["series_still"] = c.series;
+  r.bound_below("released_fraction", released(w), 0.05);
+  r.metrics["released_fraction_still"] = released(c);
+  // What the twist presses out beyond the still sponge's dripping, per absorbed volume.
+  r.bound_below("released_by_twist", released(w) - released(c), 0.05);
+  r.metrics["absorbed_outside_the_sponge"] = w.stray;
+  // A particle that leaves the pores is released over 1 / max_saturation_change steps, so
+  // some absorbed volume is in transit at any frame; before the release it was 82 %.
+  r.bound("absorbed_outside_fraction", w.after > 0 ? w.stray / w.after : NAN, 0.05);
+  r.metrics["absorbed_before_twist"] = w.before;
+  r.metrics["absorbed_at_end"] = w.after;
+  r.metrics["absorbed_at_end_still"] = c.after;
   r.metrics["spacing"] = dx;
   r.note = "built-in wring at spacing " + std::to_string(dx).substr(0, 5) +
-           " m: 1 s of faucet, the ends twist +-1.5 rad/s and close 2 cm from t = 1.5 to 2.5 s";
+           " m: 1 s of faucet, the ends twist +-1.5 rad/s and close 2 cm from t = 1.5 to 2.5 s; "
+           "the control holds them still";
   r.wall_s = seconds_since(t0);
   r.decide();
   return r;
