@@ -292,6 +292,71 @@ TEST(PorousPasses, SaturationLimiterAndBounds) {
   for (std::size_t i = 0; i < out.size(); ++i) EXPECT_LE(out.saturation[i], 1.0);
 }
 
+TEST(PorousLaws, ReleaseOfUnheldPhases) {
+  // Bit k of `held`: some porous neighbour lets phase k in. Unheld phases get -S / dt, so the
+  // Sec. 5.2 limit decides how many steps the release takes.
+  double rate[3] = {2.0, 3.0, 4.0};
+  const double sat[3] = {0.5, 0.2, 0.0};
+  pec::release_unheld(rate, sat, 0b001u, 3, 1e-3);
+  EXPECT_DOUBLE_EQ(rate[0], 2.0);
+  EXPECT_DOUBLE_EQ(rate[1], -200.0);
+  EXPECT_DOUBLE_EQ(rate[2], 0.0);
+}
+
+// Absorbed fluid with no porous particle within its support is outside every pore: it
+// returns to the free fluid at max_saturation_change per step; fluid beside the sponge is
+// still governed by the Darcy flux (here it absorbs more).
+TEST(PorousPasses, AbsorbedFluidOutsideThePoresIsReleased) {
+  json j = porous_scene();
+  j.erase("phases");
+  j["fluids"][0].erase("phase");
+  j["solids"][0]["porous"] = {
+      {"porosity", 0.6}, {"permeability", 1e-9}, {"max_saturation_change", 0.1}};
+  const pec::Scene scene = pec::load_scene(j, "test");
+  pec::ParticleState s = pec::build_particles(scene);
+  for (std::size_t i = 0; i < s.size(); ++i)
+    if (s.kind[i] == static_cast<std::uint8_t>(pec::Kind::Fluid)) s.saturation[i] = 0.5;
+  pec::cpu::CpuBackend<double> b;
+  b.upload(s, pec::SimParams::from_scene(scene));
+  const auto step = [&](int n) {
+    for (int i = 0; i < n; ++i) {
+      b.build_neighbors();
+      b.pore_pressure();
+      b.darcy_flux(1e-3);
+      b.update_saturation(1e-3);
+    }
+    pec::ParticleState out;
+    b.download(out);
+    return out;
+  };
+  const double h = 0.02;  // the support radius, 2 spacings
+  const auto held = [&](const pec::ParticleState& out, std::size_t f) {
+    for (std::size_t p = 0; p < out.size(); ++p)
+      if (out.kind[p] == static_cast<std::uint8_t>(pec::Kind::Solid) &&
+          norm2(out.x[p] - out.x[f]) < h * h)
+        return true;
+    return false;
+  };
+  pec::ParticleState out = step(1);
+  int released = 0, kept = 0;
+  for (std::size_t f = 0; f < out.size(); ++f) {
+    if (out.kind[f] != static_cast<std::uint8_t>(pec::Kind::Fluid)) continue;
+    if (held(out, f)) {
+      EXPECT_GT(out.saturation[f], 0.5);
+      ++kept;
+    } else {
+      EXPECT_NEAR(out.saturation[f], 0.4, 1e-12);
+      ++released;
+    }
+  }
+  EXPECT_GT(released, 0);
+  EXPECT_GT(kept, 0);
+  out = step(4);
+  for (std::size_t f = 0; f < out.size(); ++f)
+    if (out.kind[f] == static_cast<std::uint8_t>(pec::Kind::Fluid) && !held(out, f))
+      EXPECT_NEAR(out.saturation[f], 0.0, 1e-12);
+}
+
 // A pool beside a held porous column on the floor of a narrow tank, at the default time
 // step: the compression rate the solves iterate on must count porous neighbours as gamma
 // does (it once did not, and this blew up within 0.3 s at dt above 0.5 ms).

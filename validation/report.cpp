@@ -110,6 +110,10 @@ const std::vector<CaseInfo>& cases() {
          "the built-in wring (Fig. 16): a faucet wets a sponge, its ends twist and close; the "
          "absorbed volume falls",
          run_wring_scene, true, ""},
+        {"plug_scene",
+         "the built-in plug (Fig. 8): under running water the softening plug squeezes through "
+         "its funnel, the stiff one stays and lets the water drain",
+         run_plug_scene, true, ""},
         {"phase_conservation",
          "two phases mixing in a tank for 500 steps: each phase's volume and the mass drift",
          run_phase_conservation, true, ""},
