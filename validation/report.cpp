@@ -114,6 +114,10 @@ const std::vector<CaseInfo>& cases() {
          "the built-in plug (Fig. 8): under running water the softening plug squeezes through "
          "its funnel, the stiff one stays and lets the water drain",
          run_plug_scene, true, ""},
+        {"bunny_scene",
+         "the built-in bunny (Fig. 9): blue fluid, which it does not absorb, drains past it; red "
+         "fluid soaks and softens it and it passes the funnel",
+         run_bunny_scene, true, ""},
         {"phase_conservation",
          "two phases mixing in a tank for 500 steps: each phase's volume and the mass drift",
          run_phase_conservation, true, ""},

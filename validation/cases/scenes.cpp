@@ -367,6 +367,61 @@ CaseResult run_plug_scene(const CaseOptions& opt) {
   return r;
 }
 
+// `bunny_scene` (seed Fig. 9): the built-in bunny. While only blue fluid (which its pores do
+// not take) has poured on it, the bunny must stay in the funnel, absorb none of it and let
+// it drain past; after the red fluid (absorbed, softening) it must end below the throat.
+CaseResult run_bunny_scene(const CaseOptions& opt) {
+  const auto t0 = std::chrono::steady_clock::now();
+  CaseResult r;
+  r.name = "bunny_scene";
+  const double dx = case_spacing(opt, 0.008, 0.005);
+  const nlohmann::json j = builtin_case_scene("bunny", dx, 0.0, 0.1);
+  const double throat = j["boundaries"][0]["shape"]["center"][1].get<double>();
+  const double red_start = j["emitters"][1]["start"].get<double>();
+  const auto& sink = j["boundaries"][1]["shape"];
+  double dry_center = NAN, blue_drained = NAN, top_end = NAN, blue_held = 0, escaped = 0;
+  run_case_scene(j, r.name, opt, [&](const ParticleState& s, const FrameInfo& f) {
+    const int K = s.n_phases;
+    double center = 0, top = -INFINITY, fluid = 0, below = 0;
+    std::size_t n = 0;
+    escaped = 0;
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      const double y = s.x[i].y;
+      if (s.kind[i] == static_cast<std::uint8_t>(Kind::Solid)) {
+        center += y;
+        top = std::max(top, y);
+        ++n;
+        blue_held = std::max(blue_held, s.saturation[i * K]);
+      } else if (s.kind[i] == static_cast<std::uint8_t>(Kind::Fluid)) {
+        fluid += s.rest_volume[i];
+        if (y < throat) below += s.rest_volume[i];
+        for (int a = 0; a < 3; ++a)
+          if (s.x[i][a] < sink["min"][a].get<double>() - dx ||
+              s.x[i][a] > sink["max"][a].get<double>() + dx) {
+            ++escaped;
+            break;
+          }
+      }
+    }
+    if (f.time <= red_start + 1e-9) {  // only blue has poured so far
+      dry_center = center / static_cast<double>(std::max<std::size_t>(n, 1));
+      blue_drained = fluid > 0 ? below / fluid : NAN;
+    }
+    top_end = top;
+  });
+  r.bound_below("dry_center_above_throat", (dry_center - throat) / dx, 1.0);  // in spacings
+  r.bound_below("blue_drained_before_red", blue_drained, 0.25);
+  r.bound("blue_saturation_max", blue_held, 1e-12);
+  r.bound_below("wet_top_below_throat", (throat - top_end) / dx, 0.0);
+  r.bound("escaped_fluid_particles", escaped, 0.5);
+  r.metrics["spacing"] = dx;
+  r.note = "built-in bunny at spacing " + std::to_string(dx).substr(0, 5) +
+           " m: blue (k = 0) pours 0.6 s, then red (k = 1e-9 m^2, softening 1) from t = 1 s";
+  r.wall_s = seconds_since(t0);
+  r.decide();
+  return r;
+}
+
 CaseResult run_duck_scene(const CaseOptions& opt) {
   const auto t0 = std::chrono::steady_clock::now();
   CaseResult r;
