@@ -73,6 +73,7 @@ template <typename Real>
 void CpuBackend<Real>::darcy_flux(double dt_d) {
   const int np = phases_;
   const Real dt = static_cast<Real>(dt_d);
+  const Real limit = static_cast<Real>(params_.max_saturation_change());
   const CubicSpline<Real> kern(h_);
   const bool lists = nb_offset_.size() == x_.size() + 1;
   const std::int64_t n = static_cast<std::int64_t>(x_.size());
@@ -93,7 +94,7 @@ void CpuBackend<Real>::darcy_flux(double dt_d) {
                                   laplacian_weight(r, kern.gradW(r), h_),
                                   kozeny_carman(porosity_[p], m.porosity0), pore_p_[p], rate);
     });
-    release_unheld(rate, sf, held, np, dt);
+    release_unheld(rate, sf, held, np, dt, limit);
   }
 }
 

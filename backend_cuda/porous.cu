@@ -66,7 +66,7 @@ __global__ void pec_material_kernel(Particles<Real> p, Materials<Real> m,
 // The pairwise Darcy law of Eq. (10), (11), (15), (22) into rate[f * phases + k].
 template <typename Real>
 __global__ void darcy_flux_kernel(Particles<Real> p, Neighbors<Real> nb, Materials<Real> m, Real h,
-                                  Real dt, Real* rate) {
+                                  Real dt, Real limit, Real* rate) {
   const std::int64_t f = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
   if (f >= p.n) return;
   const int np = p.phases;
@@ -85,7 +85,7 @@ __global__ void darcy_flux_kernel(Particles<Real> p, Neighbors<Real> nb, Materia
                                   p.volume[j], laplacian_weight(r, kern.gradW(r), h),
                                   kozeny_carman(p.porosity[j], mat.porosity0), p.pore_p[j], r_k);
     }
-    release_unheld(r_k, p.sat + f * np, held, np, dt);
+    release_unheld(r_k, p.sat + f * np, held, np, dt, limit);
   }
   for (int k = 0; k < np; ++k) rate[f * np + k] = r_k[k];
 }
@@ -211,7 +211,8 @@ void CudaBackend<Real>::darcy_flux(double dt) {
   if (n_ == 0 || !porous()) return;
   absorption_rate_.resize(static_cast<std::size_t>(n_) * phases_, pass_, "absorption rates");
   darcy_flux_kernel<<<blocks_for(n_, kThreads), kThreads>>>(
-      particles(), neighbors(), materials(), h_, static_cast<Real>(dt), absorption_rate_.data());
+      particles(), neighbors(), materials(), h_, static_cast<Real>(dt),
+      static_cast<Real>(params_.max_saturation_change()), absorption_rate_.data());
   check_launch(pass_, "darcy_flux_kernel");
 }
 

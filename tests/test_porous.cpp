@@ -293,14 +293,34 @@ TEST(PorousPasses, SaturationLimiterAndBounds) {
 }
 
 TEST(PorousLaws, ReleaseOfUnheldPhases) {
-  // Bit k of `held`: some porous neighbour lets phase k in. Unheld phases get -S / dt, so the
-  // Sec. 5.2 limit decides how many steps the release takes.
-  double rate[3] = {2.0, 3.0, 4.0};
+  // Bit k of `held`: some porous neighbour lets phase k in. An unheld phase is released by
+  // at most `limit` per step; a dry one, a held one, or a step of dt = 0 keep their rates.
+  double rate[3] = {2.0, 0.0, 0.0};
   const double sat[3] = {0.5, 0.2, 0.0};
-  pec::release_unheld(rate, sat, 0b001u, 3, 1e-3);
+  pec::release_unheld(rate, sat, 0b001u, 3, 1e-3, 0.1);
   EXPECT_DOUBLE_EQ(rate[0], 2.0);
-  EXPECT_DOUBLE_EQ(rate[1], -200.0);
+  EXPECT_DOUBLE_EQ(rate[1], -0.1 / 1e-3);
   EXPECT_DOUBLE_EQ(rate[2], 0.0);
+  const double little[3] = {0.0, 0.05, 0.0};
+  pec::release_unheld(rate, little, 0b001u, 3, 1e-3, 0.1);
+  EXPECT_DOUBLE_EQ(rate[1], -0.05 / 1e-3);  // all that is left, in one step
+  double still[1] = {7.0};
+  pec::release_unheld(still, sat, 0u, 1, 0.0, 0.1);
+  EXPECT_DOUBLE_EQ(still[0], 7.0);
+
+  // The mask of one pair: phases the medium lets through, none outside the support.
+  pec::PorousTable<double> m{};
+  m.p0 = 1000;
+  m.permeability[0] = 1e-9;  // water in, oil (phase 1) not
+  const double frac[2] = {0.5, 0.5}, rho[2] = {1000, 800}, mu[2] = {1e-3, 1e-2};
+  pec::Vec3d v, pv[2];
+  const pec::PhaseView<double> f = pec::phase_view(2, frac, rho, mu, 900.0, 0.0, &v, pv);
+  const double sf[2] = {0.1, 0.0}, sp[2] = {0.2, 0.0};
+  double r[2] = {0, 0};
+  EXPECT_EQ(pec::add_pair_absorption(m, f, sf, sp, 1e-6, 3e4, 1.0, 500.0, r), 0b01u);
+  EXPECT_GT(r[0], 0.0);
+  EXPECT_EQ(r[1], 0.0);
+  EXPECT_EQ(pec::add_pair_absorption(m, f, sf, sp, 1e-6, 0.0, 1.0, 500.0, r), 0u);
 }
 
 // Absorbed fluid with no porous particle within its support is outside every pore: it
@@ -312,6 +332,8 @@ TEST(PorousPasses, AbsorbedFluidOutsideThePoresIsReleased) {
   j["fluids"][0].erase("phase");
   j["solids"][0]["porous"] = {
       {"porosity", 0.6}, {"permeability", 1e-9}, {"max_saturation_change", 0.1}};
+  // Off the sponge's lattice, so that no pool particle sits exactly at the support radius.
+  j["fluids"][0]["shape"]["min"][0] = 0.043;
   const pec::Scene scene = pec::load_scene(j, "test");
   pec::ParticleState s = pec::build_particles(scene);
   for (std::size_t i = 0; i < s.size(); ++i)

@@ -16,6 +16,7 @@ add_library(pec_validation STATIC
   cases/duck.cpp
   cases/stability.cpp
   cases/scenes.cpp
+  cases/funnel_scenes.cpp
   cases/dam_break.cpp
   cases/solid.cpp)
 target_link_libraries(pec_validation

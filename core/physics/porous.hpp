@@ -194,13 +194,18 @@ PEC_HD inline unsigned add_pair_absorption(const PorousTable<T>& m, const PhaseV
 }
 
 // The release of absorbed fluid that no pore holds (docs/physics.md, "Release"): a phase of
-// f with no porous neighbour that lets it through is outside every pore; no S_p counts it
-// (Eq. 23) and no Darcy pair can change it (Eq. 10), so it returns to the free fluid, at
-// the rate -S_f,k / dt that Sec. 5.2's limit (update_fluid_saturation) spreads over steps.
+// f with no porous neighbour that lets it through is outside every pore it could fill, and
+// no Darcy pair can change it (Eq. 10), so it returns to the free fluid: at most `limit`
+// (Sec. 5.2's max_saturation_change) per step, so that it takes ceil(S / limit) steps and,
+// staying within the limit, does not scale down the Darcy rates of f's held phases in
+// update_fluid_saturation. Nothing for dt <= 0 or a dry phase.
 template <typename T>
-PEC_HD inline void release_unheld(T* rate, const T* sat_f, unsigned held, int phases, T dt) {
+PEC_HD inline void release_unheld(T* rate, const T* sat_f, unsigned held, int phases, T dt,
+                                  T limit) {
+  if (!(dt > T(0))) return;
   for (int k = 0; k < phases; ++k)
-    if (!((held >> k) & 1u)) rate[k] = -sat_f[k] / dt;
+    if (!((held >> k) & 1u) && sat_f[k] > T(0))
+      rate[k] = -(sat_f[k] < limit ? sat_f[k] : limit) / dt;
 }
 
 // Eq. (8) between one fluid particle f and its porous neighbours (docs/physics.md, "Pore

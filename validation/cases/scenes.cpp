@@ -285,7 +285,7 @@ CaseResult run_wring_scene(const CaseOptions& opt) {
   // What the twist presses out beyond the still sponge's dripping, per absorbed volume.
   r.bound_below("released_by_twist", released(w) - released(c), 0.05);
   r.metrics["absorbed_outside_the_sponge"] = w.stray;
-  // A particle that leaves the pores is released over 1 / max_saturation_change steps, so
+  // A particle that leaves the pores is released over up to 1 / max_saturation_change steps, so
   // some absorbed volume is in transit at any frame; before the release it was 82 %.
   r.bound("absorbed_outside_fraction", w.after > 0 ? w.stray / w.after : NAN, 0.05);
   r.metrics["absorbed_before_twist"] = w.before;
@@ -303,125 +303,6 @@ CaseResult run_wring_scene(const CaseOptions& opt) {
 // `duck_scene` (seed Fig. 12): the built-in duck. Impermeable, it floats: its centre ends
 // within 1.5 cm of where it settles at first (it was set on the water, not at its draught);
 // permeable, it drinks and sinks: its centre ends at least 3 cm below the dry duck's.
-// `plug_scene` (seed Fig. 8): the built-in plug. The softening plug must end wholly below
-// its funnel's throat, the stiff one must stay in its funnel, and water must drain through
-// the stiff one (fluid below its throat).
-CaseResult run_plug_scene(const CaseOptions& opt) {
-  const auto t0 = std::chrono::steady_clock::now();
-  CaseResult r;
-  r.name = "plug_scene";
-  const double dx = case_spacing(opt, 0.008, 0.005);
-  const nlohmann::json j = builtin_case_scene("plug", dx, 0.0, 0.1);
-  const auto throat = [&](int b) { return j["boundaries"][b]["shape"]["center"][1].get<double>(); };
-  const double stiff_throat = throat(0), soft_throat = throat(1);
-  const double stiff_x = j["boundaries"][0]["shape"]["center"][0].get<double>();
-  const double funnel_top = j["boundaries"][0]["shape"]["radius_top"].get<double>();
-  struct Body {
-    double lo = INFINITY, hi = -INFINITY, mean = 0;
-  };
-  Body stiff, soft;
-  double drained = 0, emitted = 0, escaped = 0;
-  const auto& sink = j["boundaries"][2]["shape"];
-  run_case_scene(j, r.name, opt, [&](const ParticleState& s, const FrameInfo& f) {
-    if (f.frame != f.frames_total - 1) return;
-    Body b[2];
-    std::size_t n[2] = {0, 0};
-    for (std::size_t i = 0; i < s.size(); ++i) {
-      const double y = s.x[i].y;
-      if (s.kind[i] == static_cast<std::uint8_t>(Kind::Fluid))
-        for (int a = 0; a < 3; ++a)
-          if (s.x[i][a] < sink["min"][a].get<double>() - dx ||
-              s.x[i][a] > sink["max"][a].get<double>() + dx) {
-            ++escaped;
-            break;
-          }
-      if (s.kind[i] == static_cast<std::uint8_t>(Kind::Solid)) {
-        Body& o = b[s.material[i] == 0 ? 0 : 1];
-        o.lo = std::min(o.lo, y);
-        o.hi = std::max(o.hi, y);
-        o.mean += y;
-        ++n[s.material[i] == 0 ? 0 : 1];
-      } else if (s.kind[i] == static_cast<std::uint8_t>(Kind::Fluid) &&
-                 std::abs(s.x[i].x - stiff_x) < funnel_top + 0.05) {
-        emitted += s.rest_volume[i];
-        if (y < stiff_throat) drained += s.rest_volume[i];
-      }
-    }
-    for (int k = 0; k < 2; ++k) b[k].mean /= static_cast<double>(std::max<std::size_t>(n[k], 1));
-    stiff = b[0];
-    soft = b[1];
-  });
-  // Heights in spacings: the softening plug's top below its throat; the stiff plug's centre
-  // above its throat (it rests in the cone).
-  r.bound_below("soft_plug_top_below_throat", (soft_throat - soft.hi) / dx, 0.0);
-  r.bound_below("stiff_plug_center_above_throat", (stiff.mean - stiff_throat) / dx, 1.0);
-  r.bound_below("drained_through_stiff_plug", emitted > 0 ? drained / emitted : NAN, 0.1);
-  r.bound("escaped_fluid_particles", escaped, 0.5);  // a spacing past the sink's cavity
-  r.metrics["soft_plug_center"] = soft.mean;
-  r.metrics["stiff_plug_center"] = stiff.mean;
-  r.metrics["spacing"] = dx;
-  r.note = "built-in plug at spacing " + std::to_string(dx).substr(0, 5) +
-           " m: two sponge plugs (softening 0 and 1) in funnel throats under 1 s of tap water";
-  r.wall_s = seconds_since(t0);
-  r.decide();
-  return r;
-}
-
-// `bunny_scene` (seed Fig. 9): the built-in bunny. While only blue fluid (which its pores do
-// not take) has poured on it, the bunny must stay in the funnel, absorb none of it and let
-// it drain past; after the red fluid (absorbed, softening) it must end below the throat.
-CaseResult run_bunny_scene(const CaseOptions& opt) {
-  const auto t0 = std::chrono::steady_clock::now();
-  CaseResult r;
-  r.name = "bunny_scene";
-  const double dx = case_spacing(opt, 0.008, 0.005);
-  const nlohmann::json j = builtin_case_scene("bunny", dx, 0.0, 0.1);
-  const double throat = j["boundaries"][0]["shape"]["center"][1].get<double>();
-  const double red_start = j["emitters"][1]["start"].get<double>();
-  const auto& sink = j["boundaries"][1]["shape"];
-  double dry_center = NAN, blue_drained = NAN, top_end = NAN, blue_held = 0, escaped = 0;
-  run_case_scene(j, r.name, opt, [&](const ParticleState& s, const FrameInfo& f) {
-    const int K = s.n_phases;
-    double center = 0, top = -INFINITY, fluid = 0, below = 0;
-    std::size_t n = 0;
-    escaped = 0;
-    for (std::size_t i = 0; i < s.size(); ++i) {
-      const double y = s.x[i].y;
-      if (s.kind[i] == static_cast<std::uint8_t>(Kind::Solid)) {
-        center += y;
-        top = std::max(top, y);
-        ++n;
-        blue_held = std::max(blue_held, s.saturation[i * K]);
-      } else if (s.kind[i] == static_cast<std::uint8_t>(Kind::Fluid)) {
-        fluid += s.rest_volume[i];
-        if (y < throat) below += s.rest_volume[i];
-        for (int a = 0; a < 3; ++a)
-          if (s.x[i][a] < sink["min"][a].get<double>() - dx ||
-              s.x[i][a] > sink["max"][a].get<double>() + dx) {
-            ++escaped;
-            break;
-          }
-      }
-    }
-    if (f.time <= red_start + 1e-9) {  // only blue has poured so far
-      dry_center = center / static_cast<double>(std::max<std::size_t>(n, 1));
-      blue_drained = fluid > 0 ? below / fluid : NAN;
-    }
-    top_end = top;
-  });
-  r.bound_below("dry_center_above_throat", (dry_center - throat) / dx, 1.0);  // in spacings
-  r.bound_below("blue_drained_before_red", blue_drained, 0.25);
-  r.bound("blue_saturation_max", blue_held, 1e-12);
-  r.bound_below("wet_top_below_throat", (throat - top_end) / dx, 0.0);
-  r.bound("escaped_fluid_particles", escaped, 0.5);
-  r.metrics["spacing"] = dx;
-  r.note = "built-in bunny at spacing " + std::to_string(dx).substr(0, 5) +
-           " m: blue (k = 0) pours 0.6 s, then red (k = 1e-9 m^2, softening 1) from t = 1 s";
-  r.wall_s = seconds_since(t0);
-  r.decide();
-  return r;
-}
-
 CaseResult run_duck_scene(const CaseOptions& opt) {
   const auto t0 = std::chrono::steady_clock::now();
   CaseResult r;
