@@ -153,6 +153,17 @@ std::vector<std::pair<std::string, Figure>> case_figures(const CaseResult& r) {
     f.curves.push_back(c);
     figs.push_back({"tip", f});
   }
+  if (r.name == "compression_scene" && d.contains("series")) {
+    Figure f{"compression: mean gamma - 1 of the fluid", "t [s]", "gamma - 1"};
+    f.curves.push_back({"inside (absorbed)", "lines", pairs(d["series"], "t", "inside")});
+    f.curves.push_back({"outside (free)", "lines", pairs(d["series"], "t", "outside")});
+    figs.push_back({"compression", f});
+  }
+  if (r.name == "porous_block_scene" && d.contains("series")) {
+    Figure f{"porous_block: volumetric swelling strain", "t [s]", "strain"};
+    f.curves.push_back({"V / V0 - 1", "lines", pairs(d["series"], "t", "volumetric_strain")});
+    figs.push_back({"strain", f});
+  }
   if (r.name == "wring_scene" && d.contains("series")) {
     Figure f{"wring: absorbed volume", "t [s]", "absorbed volume [m^3]"};
     f.curves.push_back({"twisted", "linespoints", pairs(d["series"], "t", "absorbed_volume")});

@@ -118,6 +118,14 @@ const std::vector<CaseInfo>& cases() {
          "the built-in bunny (Fig. 9): blue fluid, which it does not absorb, drains past it; red "
          "fluid soaks and softens it and it passes the funnel",
          run_bunny_scene, true, ""},
+        {"porous_block_scene",
+         "the built-in porous_block (Fig. 6): a block drinks the water cube that falls on it "
+         "and swells",
+         run_porous_block_scene, true, ""},
+        {"compression_scene",
+         "the built-in compression (Fig. 13): the fluid stays incompressible inside and outside "
+         "a slab that soaks up a collapsing column",
+         run_compression_scene, true, ""},
         {"phase_conservation",
          "two phases mixing in a tank for 500 steps: each phase's volume and the mass drift",
          run_phase_conservation, true, ""},

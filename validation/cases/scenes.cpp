@@ -300,6 +300,70 @@ CaseResult run_wring_scene(const CaseOptions& opt) {
   return r;
 }
 
+// `porous_block_scene` (seed Fig. 6): the built-in porous block drinks the water cube that
+// falls on it and swells: its volume (product of its extents) must grow by 3 % or more and
+// it must hold at least a quarter of the water.
+CaseResult run_porous_block_scene(const CaseOptions& opt) {
+  const auto t0 = std::chrono::steady_clock::now();
+  CaseResult r;
+  r.name = "porous_block_scene";
+  const double dx = case_spacing(opt, 0.008, 0.005);
+  const nlohmann::json j = builtin_case_scene("porous_block", dx, 0.0, 0.05);
+  double v0 = NAN, strain = NAN, absorbed = NAN, water = NAN;
+  r.details["series"] = nlohmann::json::array();
+  run_case_scene(j, r.name, opt, [&](const ParticleState& s, const FrameInfo& f) {
+    const Extents all = solid_extents(s, -1, 1, dx);
+    const double v = all.x * all.y * all.z;
+    if (f.frame == 0) {
+      v0 = v;
+      water = f.red.fluid_mass / 1000.0;  // the scene's water, density 1000
+    }
+    strain = v / v0 - 1;
+    absorbed = f.red.absorbed_volume;
+    r.details["series"].push_back(
+        {{"t", f.time}, {"volumetric_strain", strain}, {"absorbed_volume", absorbed}});
+  });
+  r.bound_below("volumetric_strain", strain, 0.03);
+  r.bound_below("absorbed_fraction", water > 0 ? absorbed / water : NAN, 0.25);
+  r.metrics["spacing"] = dx;
+  r.note = "built-in porous_block at spacing " + std::to_string(dx).substr(0, 5) +
+           " m, 2 s: a 7 cm water cube falls on a 10 x 6 x 10 cm block, swelling 0.3";
+  r.wall_s = seconds_since(t0);
+  r.decide();
+  return r;
+}
+
+// `compression_scene` (seed Fig. 13): the built-in compression. The mean compression
+// (gamma - 1) of the fluid holding absorbed fluid and of the free fluid must stay below
+// 1 % at every frame (the paper's near-zero curves) while the slab soaks up water.
+CaseResult run_compression_scene(const CaseOptions& opt) {
+  const auto t0 = std::chrono::steady_clock::now();
+  CaseResult r;
+  r.name = "compression_scene";
+  const double dx = case_spacing(opt, 0.008, 0.005);
+  const nlohmann::json j = builtin_case_scene("compression", dx, 0.0, 0.04);
+  double inside = 0, outside = 0, absorbed = NAN, water = NAN;
+  r.details["series"] = nlohmann::json::array();
+  run_case_scene(j, r.name, opt, [&](const ParticleState&, const FrameInfo& f) {
+    if (f.frame == 0) water = f.red.fluid_mass / 1000.0;
+    inside = std::max(inside, std::abs(f.red.avg_compression_inside));
+    outside = std::max(outside, std::abs(f.red.avg_compression_outside));
+    absorbed = f.red.absorbed_volume;
+    r.details["series"].push_back({{"t", f.time},
+                                   {"inside", f.red.avg_compression_inside},
+                                   {"outside", f.red.avg_compression_outside}});
+  });
+  r.bound("compression_inside", inside, 0.01);
+  r.bound("compression_outside", outside, 0.01);
+  r.bound_below("absorbed_fraction", water > 0 ? absorbed / water : NAN, 0.1);
+  r.metrics["spacing"] = dx;
+  r.note = "built-in compression at spacing " + std::to_string(dx).substr(0, 5) +
+           " m, 2 s: a 10 x 15 x 15 cm water column over a held slab, porosity 0.6";
+  r.wall_s = seconds_since(t0);
+  r.decide();
+  return r;
+}
+
 // `duck_scene` (seed Fig. 12): the built-in duck. Impermeable, it floats: its centre ends
 // within 1.5 cm of where it settles at first (it was set on the water, not at its draught);
 // permeable, it drinks and sinks: its centre ends at least 3 cm below the dry duck's.
