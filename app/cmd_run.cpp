@@ -24,7 +24,8 @@ volatile std::sig_atomic_t g_interrupt = 0;
 extern "C" void on_sigint(int) { g_interrupt = 1; }
 
 nlohmann::json summary_json(const Scene& scene, const Backend& b, const ParticleState& s,
-                            const RunTotals& tot, const Pipeline& pipe, const std::string& status) {
+                            const RunTotals& tot, const Pipeline& pipe, const std::string& status,
+                            std::size_t removed) {
   nlohmann::json j;
   j["scene"] = scene.name;
   j["source"] = scene.source;
@@ -35,7 +36,8 @@ nlohmann::json summary_json(const Scene& scene, const Backend& b, const Particle
   j["particles"] = {{"total", s.size()},
                     {"fluid", s.count(Kind::Fluid)},
                     {"boundary", s.count(Kind::Boundary)},
-                    {"solid", s.count(Kind::Solid)}};
+                    {"solid", s.count(Kind::Solid)},
+                    {"removed_at_end", removed}};  // fluid that left the domain
   j["steps"] = tot.steps;
   j["frames"] = tot.frames;
   j["simulated_time_s"] = tot.sim_time;
@@ -122,6 +124,7 @@ int cmd_run(const RunArgs& a) {
                  backend->name().c_str(), a.precision.c_str(), out.string().c_str());
   std::string status = "completed";
   int code = kExitOk;
+  std::size_t removed = 0;
   try {
     if (!a.resume.empty()) {
       // A run killed while writing leaves NAME.tmp beside the intact NAME; clear them.
@@ -140,6 +143,13 @@ int cmd_run(const RunArgs& a) {
           std::snprintf(name, sizeof name, "frame_%04d.vtu", f.frame);
           write_vtu(out / "frames" / name, s, f.time, colors);
           stats.row(f, s.size());
+          const std::size_t gone = s.count(Kind::Removed);
+          if (gone > 0 && removed == 0)
+            std::fprintf(stderr,
+                         "pec run: t = %.4g s: fluid has left the domain (%zu particles so far); "
+                         "it is removed from the simulation and kept in the frames as kind 3\n",
+                         f.time, gone);
+          removed = gone;
         },
         [&](const Checkpoint& c) { write_checkpoint(out / "checkpoint.pec", c); });
   } catch (const NonFiniteError& e) {
@@ -169,7 +179,8 @@ int cmd_run(const RunArgs& a) {
   try {
     write_file_atomic(
         out / "summary.json",
-        summary_json(scene, *backend, initial, tot, sim.pipeline(), status).dump(2) + "\n");
+        summary_json(scene, *backend, initial, tot, sim.pipeline(), status, removed).dump(2) +
+            "\n");
   } catch (const IoError& e) {
     std::cerr << "pec run: " << e.what() << "\n";
     return kExitRunError;

@@ -10,6 +10,7 @@
 #include <stdexcept>
 
 #include "backend_cpu/blocked_reduce.hpp"
+#include "core/physics/advect.hpp"
 #include "core/physics/dfsph.hpp"
 #include "core/physics/peridynamics.hpp"
 
@@ -253,12 +254,16 @@ void CpuBackend<Real>::build_neighbors() {
   auto needs_list = [&](std::int64_t i) {
     return is_fluid(i) || kind_[i] == static_cast<std::uint8_t>(Kind::Solid);
   };
+  // Removed fluid (it left the domain) is nobody's neighbour.
+  auto listed = [&](std::uint32_t j) {
+    return kind_[j] != static_cast<std::uint8_t>(Kind::Removed);
+  };
 #pragma omp parallel for schedule(static)
   for (std::int64_t i = 0; i < n; ++i) {
     if (!needs_list(i)) continue;
     std::uint32_t c = 0;
     grid_.for_each_candidate(x_[i], [&](std::uint32_t j) {
-      if (j != i && within_support(x_[i], x_[j], h2)) ++c;
+      if (j != i && listed(j) && within_support(x_[i], x_[j], h2)) ++c;
     });
     nb_offset_[i + 1] = c;
   }
@@ -266,10 +271,13 @@ void CpuBackend<Real>::build_neighbors() {
   nb_index_.resize(nb_offset_[n]);
 #pragma omp parallel for schedule(static)
   for (std::int64_t i = 0; i < n; ++i) {
-    if (!needs_list(i)) continue;
+    if (!needs_list(i)) {
+      neighbor_count_[i] = 0;
+      continue;
+    }
     std::uint64_t a = nb_offset_[i];
     grid_.for_each_candidate(x_[i], [&](std::uint32_t j) {
-      if (j != i && within_support(x_[i], x_[j], h2)) nb_index_[a++] = j;
+      if (j != i && listed(j) && within_support(x_[i], x_[j], h2)) nb_index_[a++] = j;
     });
     neighbor_count_[i] = static_cast<std::int32_t>(nb_offset_[i + 1] - nb_offset_[i]);
   }
@@ -289,9 +297,14 @@ template <typename Real>
 void CpuBackend<Real>::integrate(double dt, double t_new) {
   const std::int64_t n = static_cast<std::int64_t>(x_.size());
   const Real d = static_cast<Real>(dt);
+  const V3 lo(params_.domain_min), hi(params_.domain_max);
+  const int np = phases_;
 #pragma omp parallel for schedule(static)
   for (std::int64_t i = 0; i < n; ++i)
-    if (is_fluid(i)) x_[i] += d * v_[i];
+    if (is_fluid(i) && advect_fluid(x_[i], v_[i], d, lo, hi)) {
+      kind_[i] = static_cast<std::uint8_t>(Kind::Removed);
+      for (int k = 0; k < np && np > 1; ++k) phase_v_[i * np + k] = V3();
+    }
   time_ = static_cast<Real>(t_new);
   set_boundary_kinematics(time_);
 }

@@ -10,6 +10,7 @@
 #include "backend_cuda/cuda_backend.hpp"
 #include "backend_cuda/device_query.hpp"
 #include "backend_cuda/reduce.cuh"
+#include "core/physics/advect.hpp"
 #include "core/physics/dfsph.hpp"
 #include "core/physics/mixture.hpp"
 
@@ -73,9 +74,11 @@ __global__ void solid_list_kernel(Particles<Real> p, const std::uint32_t* slot,
 }
 
 template <typename Real>
-__global__ void advect_kernel(Particles<Real> p, Real dt) {
+__global__ void advect_kernel(Particles<Real> p, Real dt, Vec3<Real> lo, Vec3<Real> hi) {
   const std::int64_t i = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
-  if (i < p.n && p.fluid(i)) p.x[i] += dt * p.v[i];
+  if (i >= p.n || !p.fluid(i) || !advect_fluid(p.x[i], p.v[i], dt, lo, hi)) return;
+  p.kind[i] = static_cast<std::uint8_t>(Kind::Removed);  // it left the domain
+  for (int k = 0; k < p.phases && p.phases > 1; ++k) p.phase_v[i * p.phases + k] = Vec3<Real>();
 }
 
 struct StateSums {
@@ -582,7 +585,9 @@ template <typename Real>
 void CudaBackend<Real>::integrate(double dt, double t_new) {
   pass_ = "integrate";
   if (n_ > 0) {
-    advect_kernel<<<blocks_for(n_, 256), 256>>>(particles(), static_cast<Real>(dt));
+    advect_kernel<<<blocks_for(n_, 256), 256>>>(particles(), static_cast<Real>(dt),
+                                                Vec3<Real>(params_.domain_min),
+                                                Vec3<Real>(params_.domain_max));
     check_launch(pass_, "advect_kernel");
   }
   time_ = static_cast<Real>(t_new);

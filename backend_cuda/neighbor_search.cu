@@ -13,6 +13,9 @@ namespace pec::cuda {
 
 namespace {
 
+// Removed fluid (it left the domain) is nobody's neighbour.
+constexpr std::uint8_t kRemoved = static_cast<std::uint8_t>(Kind::Removed);
+
 template <typename Real>
 __global__ void cell_key_kernel(GridIndex g, const Vec3<Real>* x, const std::int64_t* id,
                                 int id_bits, std::int64_t n, std::uint64_t* key,
@@ -51,7 +54,7 @@ __global__ void neighbor_count_kernel(Particles<Real> p, GridIndex g, const std:
   const Vec3<Real> xi = p.x[i];
   std::uint64_t c = 0;
   for_each_candidate(g, start, end, xi, [&](std::uint32_t j) {
-    if (j != i && within_support(xi, p.x[j], h2)) ++c;
+    if (j != i && p.kind[j] != kRemoved && within_support(xi, p.x[j], h2)) ++c;
   });
   count[i] = c;
 }
@@ -69,7 +72,7 @@ __global__ void neighbor_fill_kernel(Particles<Real> p, GridIndex g, const std::
   const Vec3<Real> xi = p.x[i];
   std::uint64_t a = offset[i];
   for_each_candidate(g, start, end, xi, [&](std::uint32_t j) {
-    if (j != i && within_support(xi, p.x[j], h2)) index[a++] = j;
+    if (j != i && p.kind[j] != kRemoved && within_support(xi, p.x[j], h2)) index[a++] = j;
   });
   p.neighbor_count[i] = static_cast<std::int32_t>(offset[i + 1] - offset[i]);
 }

@@ -79,13 +79,15 @@ void Pipeline::check(const std::string& pass) {
   const std::size_t i = static_cast<std::size_t>(bad.index);
   std::ostringstream m;
   m.precision(9);
-  const char* kind = s.kind[i] == static_cast<std::uint8_t>(Kind::Fluid)    ? "fluid"
-                     : s.kind[i] == static_cast<std::uint8_t>(Kind::Solid) ? "solid"
-                                                                           : "boundary";
+  const char* kind = s.kind[i] == static_cast<std::uint8_t>(Kind::Fluid)     ? "fluid"
+                     : s.kind[i] == static_cast<std::uint8_t>(Kind::Solid)   ? "solid"
+                     : s.kind[i] == static_cast<std::uint8_t>(Kind::Removed) ? "removed"
+                                                                             : "boundary";
   m << "pass '" << pass << "' produced a bad " << bad.field << " at particle id " << s.id[i] << " ("
     << kind << ", material " << s.material[i] << "): x = (" << s.x[i].x << ", " << s.x[i].y << ", "
     << s.x[i].z << "), v = (" << s.v[i].x << ", " << s.v[i].y << ", " << s.v[i].z
-    << ") (|v| = " << norm(s.v[i]) << " m/s), density = " << s.density[i] << ", factor = " << s.factor[i] << ", kappa = " << s.kappa[i]
+    << ") (|v| = " << norm(s.v[i]) << " m/s), density = " << s.density[i]
+    << ", factor = " << s.factor[i] << ", kappa = " << s.kappa[i]
     << ", neighbours = " << s.neighbor_count[i];
   if (s.porous) {
     m << ", saturation = (";

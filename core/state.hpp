@@ -12,7 +12,9 @@
 
 namespace pec {
 
-enum class Kind : std::uint8_t { Fluid = 0, Boundary = 1, Solid = 2 };
+// Removed: fluid that left the domain (integrate). It keeps its mass, id and last position
+// for the frames, but is in no neighbour list and no pass (docs/output.md).
+enum class Kind : std::uint8_t { Fluid = 0, Boundary = 1, Solid = 2, Removed = 3 };
 
 // Peridynamic bonds of solid particles, built once in the rest configuration (CSR). Indexed
 // by particle *id* (not position), so reordering particles never moves them: the bonds of

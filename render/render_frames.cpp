@@ -128,7 +128,7 @@ std::vector<Sprite> frame_sprites(const VtuFrame& f, const RenderOptions& opt, d
   for (std::size_t i = 0; i < n; ++i) {
     const int k = static_cast<int>(value(kind, i));
     const bool wall = k == static_cast<int>(Kind::Boundary);
-    if (wall && !opt.walls) continue;
+    if ((wall && !opt.walls) || k == static_cast<int>(Kind::Removed)) continue;
     const bool fluid = k == static_cast<int>(Kind::Fluid);
     const bool porous = k == static_cast<int>(Kind::Solid) && value(phi, i) > 0;
     Sprite s;

@@ -15,6 +15,7 @@
 #include "core/pipeline.hpp"
 #include "core/scene/particles.hpp"
 #include "core/scene/scene_loader.hpp"
+#include "core/simulation.hpp"
 #include "validation/cases/cases.hpp"
 #include "validation/compare.hpp"
 #include "validation/cross_states.hpp"
@@ -302,6 +303,38 @@ TEST(CudaBackend, PipelineStopsNamingThePassOnTheDevice) {
     FAIL() << "no NonFiniteError";
   } catch (const pec::NonFiniteError& e) {
     EXPECT_EQ(e.pass, "compute_density") << e.what();
+  }
+}
+
+// Fluid that leaves the domain is removed on the device as on the CPU (Kind::Removed, at
+// rest where it left; tests/test_dfsph.cpp has the CPU's own test).
+TEST(CudaBackend, FluidThatLeavesTheDomainIsRemovedAsOnTheCpu) {
+  if (!have_gpu()) GTEST_SKIP() << pec::cuda::device_summary();
+  const pec::Scene scene = pec::load_scene(nlohmann::json::parse(R"({
+    "spacing": 0.01,
+    "gravity": [0, -9.81, 0],
+    "domain": {"min": [-0.05, -0.05, -0.05], "max": [0.1, 0.1, 0.1]},
+    "time": {"end": 0.3, "frame_dt": 0.3, "dt": 0.002},
+    "fluids": [{"shape": {"type": "box", "min": [0, 0, 0], "max": [0.04, 0.04, 0.04]}}]
+  })"),
+                                           "test");
+  const auto last = [&](const char* name) {
+    const auto b = pec::make_backend(name, pec::Precision::Double);
+    pec::Simulation sim(scene, *b, pec::build_particles(scene));
+    pec::ParticleState out;
+    sim.run({}, [&](const pec::ParticleState& s, const pec::FrameInfo&) { out = s; });
+    return out;
+  };
+  const pec::ParticleState cpu = last("cpu"), gpu = last("cuda");
+  ASSERT_EQ(cpu.size(), gpu.size());
+  std::vector<std::size_t> at(cpu.size());
+  for (std::size_t i = 0; i < gpu.size(); ++i) at[gpu.id[i]] = i;
+  for (std::size_t i = 0; i < cpu.size(); ++i) {
+    const std::size_t g = at[cpu.id[i]];
+    EXPECT_EQ(cpu.kind[i], static_cast<std::uint8_t>(pec::Kind::Removed));
+    EXPECT_EQ(gpu.kind[g], cpu.kind[i]);
+    EXPECT_EQ(norm(gpu.v[g]), 0.0);
+    EXPECT_LT(norm(gpu.x[g] - cpu.x[i]), 1e-10);
   }
 }
 

@@ -342,6 +342,50 @@ TEST(TimeStep, MovingWallsLimitTheStep) {
   EXPECT_EQ(frames, 3);
 }
 
+// A block falling out of a domain with no walls: each particle that leaves it is removed
+// (Kind::Removed, at rest where it left, its mass kept in the state but no longer in the
+// fluid's totals), so the step returns to dt_max instead of shrinking with the speed of
+// fluid falling forever.
+TEST(TimeStep, FluidThatLeavesTheDomainIsRemoved) {
+  auto j = nlohmann::json::parse(R"({
+    "spacing": 0.01,
+    "gravity": [0, -9.81, 0],
+    "domain": {"min": [-0.05, -0.05, -0.05], "max": [0.1, 0.1, 0.1]},
+    "time": {"end": 0.5, "frame_dt": 0.25, "dt_max": 0.005},
+    "fluids": [{"shape": {"type": "box", "min": [0, 0, 0], "max": [0.04, 0.04, 0.04]}}]
+  })");
+  const pec::Scene scene = pec::load_scene(j, "test");
+  pec::cpu::CpuBackend<double> b;
+  const pec::ParticleState initial = pec::build_particles(scene);
+  pec::Simulation sim(scene, b, initial);
+  double fluid_end = 1, speed_end = 1, dt_end = 0;
+  pec::ParticleState last;
+  sim.run({}, [&](const pec::ParticleState& s, const pec::FrameInfo& f) {
+    fluid_end = f.red.fluid_mass;
+    speed_end = f.red.max_speed;
+    dt_end = f.dt;
+    last = s;
+  });
+  EXPECT_EQ(speed_end, 0.0);
+  EXPECT_LE(dt_end, 0.005);
+  // 158 steps here; fluid falling on to 4.9 m/s at cfl 0.4 would take 0.5 g t^2 / (0.4
+  // spacing) = 306.
+  EXPECT_LT(sim.totals().steps, 200);
+  EXPECT_EQ(fluid_end, 0.0);
+  ASSERT_EQ(last.size(), initial.size());
+  double mass = 0, mass0 = 0;
+  for (std::size_t i = 0; i < last.size(); ++i) {
+    EXPECT_EQ(last.kind[i], static_cast<std::uint8_t>(pec::Kind::Removed));
+    // Out through the floor at about sqrt(2 g 0.09) = 1.3 m/s: within one step of it.
+    EXPECT_LT(last.x[i].y, -0.05);
+    EXPECT_GT(last.x[i].y, -0.05 - 2.0 * 0.005);
+    EXPECT_EQ(norm(last.v[i]), 0.0);
+    mass += last.mass[i];
+    mass0 += initial.mass[i];
+  }
+  EXPECT_DOUBLE_EQ(mass, mass0);
+}
+
 }  // namespace
 
 // Every sum of the CPU backend is blocked (backend_cpu/blocked_reduce.hpp): a step's state

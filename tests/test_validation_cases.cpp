@@ -44,8 +44,11 @@ TEST(StabilitySuite, SeesASurvivorAndABlowUp) {
   EXPECT_GT(ok.metrics.at("frames"), 20.0);
   const pec::validation::CaseResult bad = find("stability_dt_4x").run(opt);
   EXPECT_FALSE(bad.passed);
-  EXPECT_EQ(bad.metrics.at("non_finite"), 1.0);
-  EXPECT_NE(bad.note.find("stopped: pass '"), std::string::npos) << bad.note;
+  // It blows up: the fluid flies out of the tank (and out of the domain, where it is
+  // removed) or the guard stops it on a non-finite value, naming the pass.
+  const bool stopped = bad.metrics.at("non_finite") == 1.0;
+  EXPECT_TRUE(stopped || bad.metrics.at("escaped_particles") > 1000.0) << bad.note;
+  if (stopped) EXPECT_NE(bad.note.find("stopped: pass '"), std::string::npos) << bad.note;
 }
 
 TEST(Report, MarkdownTableMarksTheFailingMetric) {

@@ -148,7 +148,7 @@ void check_consistent(const ParticleState& s, const Reader& r) {
   per(s.porosity.size(), s.porous ? n : 0, "porosity");
   per(s.pore_pressure.size(), s.porous ? n : 0, "pore_pressure");
   for (std::size_t i = 0; i < n; ++i) {
-    if (s.kind[i] > static_cast<std::uint8_t>(Kind::Solid)) r.fail("a particle of unknown kind");
+    if (s.kind[i] > static_cast<std::uint8_t>(Kind::Removed)) r.fail("a particle of unknown kind");
     if (s.id[i] < 0) r.fail("a negative particle id");
   }
   try {
