@@ -76,7 +76,8 @@ double run_speed_max(const std::vector<std::filesystem::path>& frames) {
     if (!s) continue;
     std::vector<double> v;
     for (std::size_t i = 0; i < f.points.size(); ++i)
-      if (value(kind, i) != static_cast<double>(Kind::Boundary) && std::isfinite(s->values[i]))
+      if (value(kind, i) != static_cast<double>(Kind::Boundary) &&
+          value(kind, i) != static_cast<double>(Kind::Removed) && std::isfinite(s->values[i]))
         v.push_back(s->values[i]);
     if (v.empty()) continue;
     const std::size_t q = v.size() * 99 / 100;

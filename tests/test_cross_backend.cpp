@@ -307,35 +307,44 @@ TEST(CudaBackend, PipelineStopsNamingThePassOnTheDevice) {
 }
 
 // Fluid that leaves the domain is removed on the device as on the CPU (Kind::Removed, at
-// rest where it left; tests/test_dfsph.cpp has the CPU's own test).
+// rest where it left), frame by frame while the block falls out (tests/test_dfsph.cpp has
+// the CPU's own test).
 TEST(CudaBackend, FluidThatLeavesTheDomainIsRemovedAsOnTheCpu) {
   if (!have_gpu()) GTEST_SKIP() << pec::cuda::device_summary();
   const pec::Scene scene = pec::load_scene(nlohmann::json::parse(R"({
     "spacing": 0.01,
     "gravity": [0, -9.81, 0],
     "domain": {"min": [-0.05, -0.05, -0.05], "max": [0.1, 0.1, 0.1]},
-    "time": {"end": 0.3, "frame_dt": 0.3, "dt": 0.002},
+    "time": {"end": 0.3, "frame_dt": 0.02, "dt": 0.002},
     "fluids": [{"shape": {"type": "box", "min": [0, 0, 0], "max": [0.04, 0.04, 0.04]}}]
   })"),
                                            "test");
-  const auto last = [&](const char* name) {
+  const auto frames = [&](const char* name) {
     const auto b = pec::make_backend(name, pec::Precision::Double);
     pec::Simulation sim(scene, *b, pec::build_particles(scene));
-    pec::ParticleState out;
-    sim.run({}, [&](const pec::ParticleState& s, const pec::FrameInfo&) { out = s; });
+    std::vector<pec::ParticleState> out;
+    sim.run({}, [&](const pec::ParticleState& s, const pec::FrameInfo&) { out.push_back(s); });
     return out;
   };
-  const pec::ParticleState cpu = last("cpu"), gpu = last("cuda");
+  const std::vector<pec::ParticleState> cpu = frames("cpu"), gpu = frames("cuda");
   ASSERT_EQ(cpu.size(), gpu.size());
-  std::vector<std::size_t> at(cpu.size());
-  for (std::size_t i = 0; i < gpu.size(); ++i) at[gpu.id[i]] = i;
-  for (std::size_t i = 0; i < cpu.size(); ++i) {
-    const std::size_t g = at[cpu.id[i]];
-    EXPECT_EQ(cpu.kind[i], static_cast<std::uint8_t>(pec::Kind::Removed));
-    EXPECT_EQ(gpu.kind[g], cpu.kind[i]);
-    EXPECT_EQ(norm(gpu.v[g]), 0.0);
-    EXPECT_LT(norm(gpu.x[g] - cpu.x[i]), 1e-10);
+  std::size_t partly = 0;  // frames with fluid both in and out of the domain
+  for (std::size_t k = 0; k < cpu.size(); ++k) {
+    const pec::ParticleState &c = cpu[k], &g = gpu[k];
+    ASSERT_EQ(c.size(), g.size());
+    std::vector<std::size_t> at(c.size());
+    for (std::size_t i = 0; i < g.size(); ++i) at[g.id[i]] = i;
+    for (std::size_t i = 0; i < c.size(); ++i) {
+      const std::size_t j = at[c.id[i]];
+      EXPECT_EQ(g.kind[j], c.kind[i]) << "frame " << k << " id " << c.id[i];
+      EXPECT_LT(norm(g.x[j] - c.x[i]), 1e-10) << "frame " << k;
+      EXPECT_LT(norm(g.v[j] - c.v[i]), 1e-9) << "frame " << k;
+    }
+    const std::size_t gone = c.count(pec::Kind::Removed);
+    partly += gone > 0 && gone < c.size();
   }
+  EXPECT_GT(partly, 0u);
+  EXPECT_EQ(cpu.back().count(pec::Kind::Removed), cpu.back().size());
 }
 
 TEST(CudaBackend, RunsEveryBuiltinSceneEndToEnd) {

@@ -344,8 +344,9 @@ TEST(TimeStep, MovingWallsLimitTheStep) {
 
 // A block falling out of a domain with no walls: each particle that leaves it is removed
 // (Kind::Removed, at rest where it left, its mass kept in the state but no longer in the
-// fluid's totals), so the step returns to dt_max instead of shrinking with the speed of
-// fluid falling forever.
+// fluid's totals), so the step returns to its bound for resting fluid (the gravity cap
+// 0.1 sqrt(spacing / g) = 3.2 ms) instead of shrinking with the speed of fluid falling
+// forever (0.8 ms at 4.9 m/s), and no neighbour list names a removed particle.
 TEST(TimeStep, FluidThatLeavesTheDomainIsRemoved) {
   auto j = nlohmann::json::parse(R"({
     "spacing": 0.01,
@@ -367,7 +368,7 @@ TEST(TimeStep, FluidThatLeavesTheDomainIsRemoved) {
     last = s;
   });
   EXPECT_EQ(speed_end, 0.0);
-  EXPECT_LE(dt_end, 0.005);
+  EXPECT_GT(dt_end, 2.5e-3);
   // 158 steps here; fluid falling on to 4.9 m/s at cfl 0.4 would take 0.5 g t^2 / (0.4
   // spacing) = 306.
   EXPECT_LT(sim.totals().steps, 200);
@@ -384,6 +385,13 @@ TEST(TimeStep, FluidThatLeavesTheDomainIsRemoved) {
     mass0 += initial.mass[i];
   }
   EXPECT_DOUBLE_EQ(mass, mass0);
+  // A removed particle is nobody's neighbour: a fluid particle beside one has none.
+  pec::ParticleState pair = lattice(1, 0.01);
+  pair.push_back(Vec3d(0.005, 0, 0), Vec3d(), 1.0, 1e-6, pec::Kind::Removed, 0);
+  pec::cpu::CpuBackend<double> c;
+  c.upload(pair, params_for(0.01, Vec3d(-0.1, -0.1, -0.1), Vec3d(0.1, 0.1, 0.1)));
+  c.build_neighbors();
+  EXPECT_TRUE(c.neighbor_indices().empty());
 }
 
 }  // namespace

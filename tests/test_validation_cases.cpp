@@ -47,7 +47,7 @@ TEST(StabilitySuite, SeesASurvivorAndABlowUp) {
   // It blows up: the fluid flies out of the tank (and out of the domain, where it is
   // removed) or the guard stops it on a non-finite value, naming the pass.
   const bool stopped = bad.metrics.at("non_finite") == 1.0;
-  EXPECT_TRUE(stopped || bad.metrics.at("escaped_particles") > 1000.0) << bad.note;
+  EXPECT_TRUE(stopped || bad.metrics.at("escaped_particles") > 100.0) << bad.note;
   if (stopped) EXPECT_NE(bad.note.find("stopped: pass '"), std::string::npos) << bad.note;
 }
 

@@ -14,6 +14,10 @@ namespace pec::validation {
 
 namespace {
 
+bool is_fluid(const ParticleState& s, std::size_t i) {
+  return s.kind[i] == static_cast<std::uint8_t>(Kind::Fluid);
+}
+
 // A `funnel` boundary shape with a vertical axis: the throat at `bottom`, the rim `height`
 // above it.
 struct Funnel {
@@ -48,27 +52,34 @@ struct TapThroughFunnel {
 
   void frame(const ParticleState& s) {
     for (std::size_t i = 0; i < s.size(); ++i)
-      if (s.kind[i] == static_cast<std::uint8_t>(Kind::Fluid) && s.material[i] == tap &&
-          funnel.outside(s.x[i], dx))
+      if (is_fluid(s, i) && s.material[i] == tap && funnel.outside(s.x[i], dx))
         overflowed.insert(s.id[i]);
   }
-  // The tap's volume below the throat that did not go over the rim, over all it poured.
+  // The tap's volume below the throat that did not go over the rim, over all it poured
+  // (fluid that left the domain counts as poured, never as drained through).
   double drained_fraction(const ParticleState& s) const {
     double all = 0, through = 0;
     for (std::size_t i = 0; i < s.size(); ++i) {
-      if (s.kind[i] != static_cast<std::uint8_t>(Kind::Fluid) || s.material[i] != tap) continue;
+      const bool removed = s.kind[i] == static_cast<std::uint8_t>(Kind::Removed);
+      if (!(is_fluid(s, i) || removed) || s.material[i] != tap) continue;
       all += s.rest_volume[i];
-      if (s.x[i].y < funnel.throat() && !overflowed.count(s.id[i])) through += s.rest_volume[i];
+      if (!removed && s.x[i].y < funnel.throat() && !overflowed.count(s.id[i]))
+        through += s.rest_volume[i];
     }
     return all > 0 ? through / all : NAN;
   }
 };
 
-// Fluid particles more than a spacing past a box container's cavity.
+// Fluid particles more than a spacing past a box container's cavity, and those removed
+// for leaving the domain.
 double escaped_from(const nlohmann::json& box, const ParticleState& s, double dx) {
   double n = 0;
   for (std::size_t i = 0; i < s.size(); ++i) {
-    if (s.kind[i] != static_cast<std::uint8_t>(Kind::Fluid)) continue;
+    if (s.kind[i] == static_cast<std::uint8_t>(Kind::Removed)) {
+      ++n;
+      continue;
+    }
+    if (!is_fluid(s, i)) continue;
     for (int a = 0; a < 3; ++a)
       if (s.x[i][a] < box["min"][a].get<double>() - dx ||
           s.x[i][a] > box["max"][a].get<double>() + dx) {

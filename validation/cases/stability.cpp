@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <set>
 #include <string>
 
 #include "core/pipeline.hpp"
@@ -135,7 +136,8 @@ CaseResult run_probe(const Probe& p, const CaseOptions& opt) {
                       ? opt.solver["max_iterations"].get<int>()
                       : SolverSettings().max_iterations;
   double e0 = NAN, e_ref = 0, e_max = -INFINITY, density_error = 0;
-  double sat_out = 0, phi_out = 0, escaped = 0, capped = 0, frames = 0;
+  double sat_out = 0, phi_out = 0, capped = 0, frames = 0;
+  std::set<std::int64_t> escaped;  // ids: a particle that escapes counts once
   std::string stopped;
   try {
     run_case_scene(scene, r.name, opt, [&](const ParticleState& s, const FrameInfo& f) {
@@ -157,7 +159,7 @@ CaseResult run_probe(const Probe& p, const CaseOptions& opt) {
         if (k == static_cast<std::uint8_t>(Kind::Boundary)) continue;
         const Vec3d& x = s.x[i];
         if (x.x < -dx || x.x > kTankX + dx || x.z < -dx || x.z > kTankZ + dx || x.y < -dx)
-          ++escaped;
+          escaped.insert(s.id[i]);
         if (s.porous) {
           double sum = 0;
           for (int q = 0; q < np; ++q) {
@@ -184,7 +186,7 @@ CaseResult run_probe(const Probe& p, const CaseOptions& opt) {
     r.bound("energy_growth", growth, 0.05);
   r.bound("saturation_out_of_bounds", sat_out, 0.5);
   r.bound("porosity_out_of_bounds", phi_out, 0.5);
-  r.bound("escaped_particles", escaped, 0.5);
+  r.bound("escaped_particles", static_cast<double>(escaped.size()), 0.5);
   r.bound("iteration_cap_frames", capped, 0.5);
   r.metrics["frames"] = frames;
   r.metrics["spacing"] = dx;
