@@ -9,6 +9,7 @@
 #include <set>
 
 #include "validation/cases/cases.hpp"
+#include "validation/cases/solid_heights.hpp"
 
 namespace pec::validation {
 
@@ -90,28 +91,6 @@ double escaped_from(const nlohmann::json& box, const ParticleState& s, double dx
   return n;
 }
 
-// Lowest, highest and mean height of the solid particles of solid body `body` (all solids
-// when body < 0).
-struct Extent {
-  double lo = INFINITY, hi = -INFINITY, mean = NAN;
-};
-
-Extent solid_extent(const ParticleState& s, int body) {
-  Extent e;
-  double sum = 0;
-  std::size_t n = 0;
-  for (std::size_t i = 0; i < s.size(); ++i) {
-    if (s.kind[i] != static_cast<std::uint8_t>(Kind::Solid)) continue;
-    if (body >= 0 && s.material[i] != body) continue;
-    e.lo = std::min(e.lo, s.x[i].y);
-    e.hi = std::max(e.hi, s.x[i].y);
-    sum += s.x[i].y;
-    ++n;
-  }
-  if (n) e.mean = sum / static_cast<double>(n);
-  return e;
-}
-
 }  // namespace
 
 // `plug_scene`: the softening plug (solid 1) must end wholly below its funnel's throat, the
@@ -125,13 +104,13 @@ CaseResult run_plug_scene(const CaseOptions& opt) {
   const nlohmann::json j = builtin_case_scene("plug", dx, 0.0, 0.04);
   const Funnel stiff_funnel(j["boundaries"][0]["shape"]), soft_funnel(j["boundaries"][1]["shape"]);
   TapThroughFunnel left{stiff_funnel, 0, dx, {}};  // the left tap, emitter 0 (no fluid bodies)
-  Extent stiff, soft;
+  HeightRange stiff, soft;
   double drained = NAN, escaped = NAN;
   run_case_scene(j, r.name, opt, [&](const ParticleState& s, const FrameInfo& f) {
     left.frame(s);
     if (f.frame != f.frames_total - 1) return;
-    stiff = solid_extent(s, 0);
-    soft = solid_extent(s, 1);
+    stiff = solid_heights(s, 0);
+    soft = solid_heights(s, 1);
     drained = left.drained_fraction(s);
     escaped = escaped_from(j["boundaries"][2]["shape"], s, dx);
   });
@@ -167,7 +146,7 @@ CaseResult run_bunny_scene(const CaseOptions& opt) {
   const double red_start = j["emitters"][1]["start"].get<double>();
   struct Run {
     double dry_center = NAN, blue_drained = NAN, blue_held = 0, escaped = NAN;
-    Extent end;
+    HeightRange end;
   };
   const auto run = [&](const nlohmann::json& scene, const std::string& tag) {
     Run out;
@@ -179,11 +158,11 @@ CaseResult run_bunny_scene(const CaseOptions& opt) {
         if (s.kind[i] == static_cast<std::uint8_t>(Kind::Solid))
           out.blue_held = std::max(out.blue_held, s.saturation[i * K]);
       if (f.time <= red_start + 1e-9) {  // only blue has poured so far
-        out.dry_center = solid_extent(s, -1).mean;
+        out.dry_center = solid_heights(s, -1).mean;
         out.blue_drained = blue.drained_fraction(s);
       }
       if (f.frame != f.frames_total - 1) return;
-      out.end = solid_extent(s, -1);
+      out.end = solid_heights(s, -1);
       out.escaped = escaped_from(scene["boundaries"][1]["shape"], s, dx);
     });
     return out;

@@ -10,22 +10,11 @@
 #include "validation/cases/green_ampt.hpp"
 #include "validation/cases/pieces.hpp"
 #include "validation/cases/saturation_front.hpp"
+#include "validation/cases/solid_heights.hpp"
 
 namespace pec::validation {
 
 namespace {
-
-// The mean height of the solid particles [m].
-double solid_height(const ParticleState& s) {
-  double y = 0;
-  std::size_t n = 0;
-  for (std::size_t i = 0; i < s.size(); ++i)
-    if (s.kind[i] == static_cast<std::uint8_t>(Kind::Solid)) {
-      y += s.x[i].y;
-      ++n;
-    }
-  return n ? y / static_cast<double>(n) : NAN;
-}
 
 struct DuckTrack {
   double start = NAN, end = NAN, lowest = INFINITY;
@@ -37,7 +26,7 @@ DuckTrack track_duck(const CaseOptions& opt, double permeability, double end) {
   DuckTrack t;
   run_case_scene(j, permeability > 0 ? "duck_scene_wet" : "duck_scene_dry", opt,
                  [&](const ParticleState& s, const FrameInfo& f) {
-                   const double y = solid_height(s);
+                   const double y = solid_heights(s).mean;
                    if (f.frame == 0) t.start = y;
                    t.lowest = std::min(t.lowest, y);
                    if (f.frame == f.frames_total - 1) t.end = y;
