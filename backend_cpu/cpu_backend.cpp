@@ -303,7 +303,8 @@ void CpuBackend<Real>::integrate(double dt, double t_new) {
   for (std::int64_t i = 0; i < n; ++i)
     if (is_fluid(i) && advect_fluid(x_[i], v_[i], d, lo, hi)) {
       kind_[i] = static_cast<std::uint8_t>(Kind::Removed);
-      for (int k = 0; k < np && np > 1; ++k) phase_v_[i * np + k] = V3();
+      if (np > 1)  // one phase keeps no phase velocities
+        for (int k = 0; k < np; ++k) phase_v_[i * np + k] = V3();
     }
   time_ = static_cast<Real>(t_new);
   set_boundary_kinematics(time_);

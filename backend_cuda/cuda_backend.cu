@@ -78,17 +78,9 @@ __global__ void advect_kernel(Particles<Real> p, Real dt, Vec3<Real> lo, Vec3<Re
   const std::int64_t i = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
   if (i >= p.n || !p.fluid(i) || !advect_fluid(p.x[i], p.v[i], dt, lo, hi)) return;
   p.kind[i] = static_cast<std::uint8_t>(Kind::Removed);  // it left the domain
-  for (int k = 0; k < p.phases && p.phases > 1; ++k) p.phase_v[i * p.phases + k] = Vec3<Real>();
+  if (p.phases > 1)                                      // one phase keeps no phase velocities
+    for (int k = 0; k < p.phases; ++k) p.phase_v[i * p.phases + k] = Vec3<Real>();
 }
-
-// 1 for a fluid particle: the solves' mean residual divides by the fluid count, which
-// integrate recounts (fluid that left the domain is Removed).
-struct FluidCountGen {
-  const std::uint8_t* kind;
-  __device__ std::int64_t operator()(std::int64_t i) const {
-    return kind[i] == static_cast<std::uint8_t>(Kind::Fluid) ? 1 : 0;
-  }
-};
 
 struct StateSums {
   double mass, ke, px, py, pz, comp, nf, vmax2, wmax2, emax;
@@ -415,7 +407,6 @@ void CudaBackend<Real>::upload_particles(const ParticleState& s) {
   soft_.upload(std::vector<Real>(porous_ ? n : 0, Real(1)), pass_, "softening");
   swell_.upload(std::vector<Real>(porous_ ? n : 0, Real(0)), pass_, "swelling");
   support_count_.upload(std::vector<Real>(porous_ ? n : 0, Real(0)), pass_, "support count");
-  n_fluid_ = s.count(Kind::Fluid);
   n_solid_ = static_cast<std::int64_t>(s.count(Kind::Solid));
   max_id_ = 0;
   for (const std::int64_t id : s.id) max_id_ = std::max(max_id_, id);
@@ -598,8 +589,6 @@ void CudaBackend<Real>::integrate(double dt, double t_new) {
                                                 Vec3<Real>(params_.domain_min),
                                                 Vec3<Real>(params_.domain_max));
     check_launch(pass_, "advect_kernel");
-    n_fluid_ = static_cast<std::size_t>(device_reduce(n_, FluidCountGen{kind_.data()}, SumOp{},
-                                                      std::int64_t(0), reduce_scratch_, pass_));
   }
   time_ = static_cast<Real>(t_new);
   set_boundary_kinematics(time_);

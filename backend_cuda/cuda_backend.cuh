@@ -184,7 +184,6 @@ class CudaBackend final : public Backend {
   int free_surface_threshold_ = 20;
   Real time_ = 0;
   std::int64_t n_ = 0;
-  std::size_t n_fluid_ = 0;
   bool any_moving_ = false;
 
   DeviceArray<Real> fluid_rho0_, fluid_mu_, wall_mu_, phase_rho_, phase_mu_;

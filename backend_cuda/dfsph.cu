@@ -145,10 +145,27 @@ __global__ void pressure_kernel(Particles<Real> p, const Real* total) {
   if (i < p.n) p.pressure[i] = p.fluid(i) ? total[i] * p.gamma[i] * p.gamma[i] : Real(0);
 }
 
+// The solves' mean residual over the particles that are fluid now (fluid that left the
+// domain is Removed), summed and counted in one reduction, as the CPU's Mean.
+struct MeanAcc {
+  double sum, n;
+};
+struct MeanOp {
+  __device__ void operator()(MeanAcc& acc, const MeanAcc& x) const {
+    acc.sum += x.sum;
+    acc.n += x.n;
+  }
+};
+
 template <typename Real>
 struct ResidualGen {
   const Real* r;
-  __device__ double operator()(std::int64_t i) const { return static_cast<double>(r[i]); }
+  const std::uint8_t* kind;
+  __device__ MeanAcc operator()(std::int64_t i) const {
+    return kind[i] == static_cast<std::uint8_t>(Kind::Fluid)
+               ? MeanAcc{static_cast<double>(r[i]), 1.0}
+               : MeanAcc{0.0, 0.0};
+  }
 };
 
 constexpr unsigned kThreads = 128;
@@ -185,9 +202,9 @@ double CudaBackend<Real>::residual(Real dt, bool density, Real cheb) {
       particles(), neighbors(), h_, dt, density, free_surface_threshold_, projected, omega, cheb,
       dkappa_total_.data(), kappa_prev_.data(), dgamma_.data(), dkappa_.data());
   check_launch(pass_, "residual_kernel");
-  const double sum =
-      device_reduce(n_, ResidualGen<Real>{dgamma_.data()}, SumOp{}, 0.0, reduce_scratch_, pass_);
-  return n_fluid_ ? sum / static_cast<double>(n_fluid_) : 0.0;
+  const MeanAcc mean = device_reduce(n_, ResidualGen<Real>{dgamma_.data(), kind_.data()}, MeanOp{},
+                                     MeanAcc{0.0, 0.0}, reduce_scratch_, pass_);
+  return mean.n > 0 ? mean.sum / mean.n : 0.0;
 }
 
 // The Jacobi iterations of backend_cpu/dfsph.cpp (the reference and its reasons are there):
