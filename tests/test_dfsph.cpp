@@ -214,6 +214,36 @@ TEST(KinematicMotion, TranslationAndRotationByHand) {
   EXPECT_EQ(v.x, 0.0);
 }
 
+// A ramped translation from t = 1 to t = 5 at 2 m/s with a 1 s ramp: the speed rises
+// linearly to 2 m/s by t = 2, holds, falls to 0 by t = 5; the distance is the trapezoid's
+// area, 2 (4 - 1) = 6 m in all, with no jump in velocity at either end.
+TEST(KinematicMotion, RampedStartAndStopByHand) {
+  pec::RigidMotion<double> m{Vec3d(2, 0, 0), Vec3d(0, 1, 0), Vec3d(0, 0, 0), 0.0, 1.0, 5.0, 1.0};
+  Vec3d x, v;
+  const double t[] = {1.0, 1.5, 2.0, 3.0, 4.5, 5.0, 9.0};
+  const double distance[] = {0.0, 0.25, 1.0, 3.0, 5.75, 6.0, 6.0};  // 2 * integral of f
+  const double speed[] = {0.0, 1.0, 2.0, 2.0, 1.0, 0.0, 0.0};
+  for (int k = 0; k < 7; ++k) {
+    pec::rigid_motion_pose(m, Vec3d(0, 0, 0), t[k], x, v);
+    EXPECT_NEAR(x.x, distance[k], 1e-12) << "t = " << t[k];
+    EXPECT_NEAR(v.x, speed[k], 1e-12) << "t = " << t[k];
+  }
+  // The velocity is the derivative of the pose (central difference) inside the ramps too.
+  for (double tk : {1.3, 1.9, 4.2, 4.8}) {
+    Vec3d xa, xb, va;
+    pec::rigid_motion_pose(m, Vec3d(0, 0, 0), tk - 1e-6, xa, va);
+    pec::rigid_motion_pose(m, Vec3d(0, 0, 0), tk + 1e-6, xb, va);
+    pec::rigid_motion_pose(m, Vec3d(0, 0, 0), tk, x, v);
+    EXPECT_NEAR((xb.x - xa.x) / 2e-6, v.x, 1e-6) << "t = " << tk;
+  }
+  // A ramped rotation turns by omega times the same progress.
+  pec::RigidMotion<double> r{Vec3d(), Vec3d(0, 0, 1), Vec3d(0, 0, 0), M_PI, 0.0, 1e30, 0.5};
+  pec::rigid_motion_pose(r, Vec3d(1, 0, 0), 0.5, x, v);  // progress 0.25: a quarter turn
+  EXPECT_NEAR(x.x, std::cos(M_PI / 4), 1e-12);
+  EXPECT_NEAR(x.y, std::sin(M_PI / 4), 1e-12);
+  EXPECT_NEAR(v.x, -M_PI * std::sin(M_PI / 4), 1e-12);  // full speed at the ramp's end
+}
+
 TEST(Pipeline, SkipsDivergenceSolveWhenDisabledAndTimesEveryPass) {
   auto j = nlohmann::json::parse(*pec::builtin_scene_text("hydrostatic_tank"));
   j["spacing"] = 0.04;

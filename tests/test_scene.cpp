@@ -254,6 +254,20 @@ TEST_F(BadInput, SolidMaterialRanges) {
   expect_rejected(run_json(j), "solids[0].handles[0].region.type", "solid shape");
 }
 
+TEST_F(BadInput, MotionRampLongerThanHalfTheMotion) {
+  json j = valid_scene();
+  j["solids"] = json::array(
+      {{{"shape", {{"type", "box"}, {"min", {0.2, 0.2, 0.2}}, {"max", {0.3, 0.3, 0.3}}}},
+        {"handles",
+         json::array(
+             {{{"region", {{"type", "box"}, {"min", {0, 0.25, 0}}, {"max", {1, 1, 1}}}},
+               {"motion",
+                {{"velocity", {0, 0.1, 0}}, {"start", 1.0}, {"end", 2.0}, {"ramp", 0.6}}}}})}}});
+  expect_rejected(run_json(j), "solids[0].handles[0].motion.ramp", "[0, 0.5]");
+  j["solids"][0]["handles"][0]["motion"]["ramp"] = -0.1;
+  expect_rejected(run_json(j), "solids[0].handles[0].motion.ramp", "[0, 0.5]");
+}
+
 TEST_F(BadInput, NotJson) {
   const fs::path p = dir_ / "broken.json";
   std::ofstream(p) << "{\"spacing\": 0.02,, }";

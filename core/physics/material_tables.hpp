@@ -17,7 +17,8 @@ template <typename T>
 RigidMotion<T> rigid_motion(const Motion& m) {
   return {Vec3<T>(m.velocity),     Vec3<T>(m.axis),
           Vec3<T>(m.center),       static_cast<T>(m.angular_velocity),
-          static_cast<T>(m.start), static_cast<T>(std::min(m.end, 1e30))};
+          static_cast<T>(m.start), static_cast<T>(std::min(m.end, 1e30)),
+          static_cast<T>(m.ramp)};
 }
 
 template <typename T>

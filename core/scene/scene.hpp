@@ -20,8 +20,8 @@ struct SceneError : std::runtime_error {
         path(std::move(key_path)) {}
 };
 
-// A scripted rigid motion: x(t) = c + v tau + R(axis, omega tau) (x_rest - c),
-// tau = clamp(t - start, 0, end - start).
+// A scripted rigid motion: x(t) = c + v sigma + R(axis, omega sigma) (x_rest - c), sigma the
+// ramped progress of tau = clamp(t - start, 0, end - start) (core/physics/motion.hpp).
 struct Motion {
   bool active = false;
   Vec3d velocity;
@@ -30,6 +30,7 @@ struct Motion {
   double angular_velocity = 0;  // [rad/s]
   double start = 0;
   double end = std::numeric_limits<double>::infinity();
+  double ramp = 0;  // [s] to full speed after start and to rest before end
 };
 
 constexpr std::size_t kMaxPhases = 4;

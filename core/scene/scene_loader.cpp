@@ -169,7 +169,8 @@ Shape parse_shape(const json& j, const std::string& path) {
 }
 
 Motion parse_motion(const json& j, const std::string& path) {
-  expect_object(j, path, {"velocity", "axis", "center", "angular_velocity", "start", "end"});
+  expect_object(j, path,
+                {"velocity", "axis", "center", "angular_velocity", "start", "end", "ramp"});
   Motion m;
   m.active = true;
   m.velocity = vec3(j, path, "velocity", Vec3d());
@@ -178,6 +179,9 @@ Motion parse_motion(const json& j, const std::string& path) {
   m.angular_velocity = number(j, path, "angular_velocity", 0.0, any());
   m.start = number(j, path, "start", 0.0, non_negative());
   m.end = number(j, path, "end", 1e30, Range{m.start, 1e300, true, false});
+  // The speed-up and the slow-down must fit into the motion.
+  const double longest = m.end >= 1e30 ? 1e300 : 0.5 * (m.end - m.start);
+  m.ramp = number(j, path, "ramp", 0.0, closed(0, longest));
   return m;
 }
 
