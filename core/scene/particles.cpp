@@ -267,6 +267,13 @@ ParticleState build_particles(const Scene& scene, SamplingReport* report) {
       }
       bool overlaps = false;
       wall_grid.for_each_near(p, 0.5 * dx, [&](std::size_t) { overlaps = true; });
+      // A solid's lattice need not line up with the fluid's: a fluid particle up to 0.87 dx
+      // from every solid particle can still sit inside the body (the cracker's coffee did,
+      // and a non-porous ring placed in water burst at the first step). Inside, or closer
+      // to the surface than a quarter spacing, is an overlap whatever the lattices (a body
+      // touching the fluid's box on the same lattice has the fluid at half a spacing: kept).
+      for (std::size_t b = 0; b < scene.solids.size() && !overlaps; ++b)
+        overlaps = signed_distance(scene.solids[b].shape, p) < 0.25 * dx;
       if (overlaps) {
         ++rep.removed_overlap;
         continue;
