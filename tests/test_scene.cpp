@@ -397,3 +397,53 @@ TEST(SceneShapes, EllipsoidAndUnionKeysAreValidated) {
   u["color"] = 1;
   pec::test::expect_scene_error(scene(u), "fluids[0].shape.color", "");
 }
+
+namespace {
+
+// A solid body placed into a fluid body on a lattice offset from the fluid's keeps no fluid
+// inside it (the particle-distance test alone let fluid 0.5-0.87 spacings from every solid
+// particle stay inside), while a body that only touches the fluid on the same lattice
+// removes none.
+TEST(Sampling, FluidInsideASolidIsRemovedWhateverTheLattices) {
+  const double dx = 0.01;
+  auto scene_with = [&](const nlohmann::json& shape) {
+    nlohmann::json j = {
+        {"name", "overlap"},
+        {"spacing", dx},
+        {"domain", {{"min", {-0.1, -0.1, -0.1}}, {"max", {0.3, 0.3, 0.3}}}},
+        {"time", {{"end", 0.01}, {"frame_dt", 0.01}}},
+        {"fluids",
+         {{{"name", "pool"},
+           {"shape", {{"type", "box"}, {"min", {0, 0, 0}}, {"max", {0.2, 0.2, 0.2}}}}}}},
+        {"solids", {{{"name", "body"}, {"density", 500}, {"young", 1e5}, {"shape", shape}}}}};
+    return pec::load_scene(j, "test");
+  };
+  // A sphere whose centre is off the fluid's lattice by (0.3, 0.5, 0.2) spacings.
+  const pec::Vec3d c(0.1 + 0.3 * dx, 0.1 + 0.5 * dx, 0.1 + 0.2 * dx);
+  const double r = 0.05;
+  const pec::Scene sphere =
+      scene_with({{"type", "sphere"}, {"center", {c.x, c.y, c.z}}, {"radius", r}});
+  pec::SamplingReport rep;
+  const pec::ParticleState s = pec::build_particles(sphere, &rep);
+  std::size_t inside_lattice = 0;  // fluid lattice points inside r + dx/4, counted by hand
+  for (int a = 0; a < 20; ++a)
+    for (int b = 0; b < 20; ++b)
+      for (int k = 0; k < 20; ++k) {
+        const pec::Vec3d p((a + 0.5) * dx, (b + 0.5) * dx, (k + 0.5) * dx);
+        inside_lattice += norm(p - c) < r + 0.25 * dx;
+      }
+  EXPECT_GT(inside_lattice, 400u);
+  EXPECT_EQ(rep.removed_overlap, inside_lattice);
+  EXPECT_EQ(rep.fluid_counts[0], 8000 - inside_lattice);
+  for (std::size_t i = 0; i < s.size(); ++i)
+    if (s.kind[i] == static_cast<std::uint8_t>(pec::Kind::Fluid))
+      EXPECT_GE(norm(s.x[i] - c), r + 0.25 * dx);
+  // A box beside the pool on the same lattice, touching it: the pool keeps every particle.
+  pec::SamplingReport touching;
+  pec::build_particles(
+      scene_with({{"type", "box"}, {"min", {0.2, 0, 0}}, {"max", {0.25, 0.05, 0.05}}}), &touching);
+  EXPECT_EQ(touching.removed_overlap, 0u);
+  EXPECT_EQ(touching.fluid_counts[0], 8000u);
+}
+
+}  // namespace

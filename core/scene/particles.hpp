@@ -1,7 +1,7 @@
 #pragma once
 // Scene -> particles: samples every body at the scene's spacing, crops to the domain, removes
-// fluid particles that overlap a wall, and gives each boundary particle its Akinci et al.
-// (2012) volume.
+// fluid particles that overlap a wall or lie inside a solid body, and gives each boundary
+// particle its Akinci et al. (2012) volume.
 
 #include <cstddef>
 #include <vector>
@@ -16,7 +16,8 @@ struct SamplingReport {
   std::vector<std::size_t> boundary_counts;  // per boundary body, after cropping
   std::vector<std::size_t> solid_counts;     // per solid body, after cropping
   std::size_t removed_outside = 0;           // particles outside the domain
-  std::size_t removed_overlap = 0;           // fluid particles closer than spacing/2 to a wall
+  std::size_t removed_overlap = 0;  // fluid within spacing/2 of a wall or solid particle, or
+                                    // inside a solid body (or within spacing/4 of its surface)
 };
 
 // Throws SceneError for a body whose shape samples no particle at the scene's spacing, and
