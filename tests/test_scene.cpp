@@ -444,6 +444,27 @@ TEST(Sampling, FluidInsideASolidIsRemovedWhateverTheLattices) {
       scene_with({{"type", "box"}, {"min", {0.2, 0, 0}}, {"max", {0.25, 0.05, 0.05}}}), &touching);
   EXPECT_EQ(touching.removed_overlap, 0u);
   EXPECT_EQ(touching.fluid_counts[0], 8000u);
+  // Absorbed fluid placed in a porous body's pores stays (the `darcy` column starts so).
+  nlohmann::json j = {
+      {"name", "pores"},
+      {"spacing", dx},
+      {"domain", {{"min", {-0.1, -0.1, -0.1}}, {"max", {0.3, 0.3, 0.3}}}},
+      {"time", {{"end", 0.01}, {"frame_dt", 0.01}}},
+      {"fluids",
+       {{{"name", "pore_water"},
+         {"absorbed", true},
+         {"shape",
+          {{"type", "box"}, {"min", {0.005, 0.005, 0.005}}, {"max", {0.095, 0.095, 0.095}}}}}}},
+      {"solids",
+       {{{"name", "sponge"},
+         {"density", 500},
+         {"young", 1e5},
+         {"shape", {{"type", "box"}, {"min", {0, 0, 0}}, {"max", {0.1, 0.1, 0.1}}}},
+         {"porous", {{"porosity", 0.9}, {"permeability", 1e-9}}}}}}};
+  pec::SamplingReport pores;
+  pec::build_particles(pec::load_scene(j, "test"), &pores);
+  EXPECT_EQ(pores.removed_overlap, 0u);
+  EXPECT_EQ(pores.fluid_counts[0], 729u);  // 9^3 points of the offset lattice
 }
 
 }  // namespace

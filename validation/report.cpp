@@ -102,6 +102,10 @@ const std::vector<CaseInfo>& cases() {
          "the built-in cracker (Fig. 1): dipped into coffee and lifted, its wet part breaks "
          "off",
          run_cracker_scene, true, ""},
+        {"cookie_scene",
+         "the built-in cookie (Fig. 10): a ring biscuit dipped, lifted by its sides pulled "
+         "apart; the dry arm breaks cleanly, the wet arm in pieces",
+         run_cookie_scene, true, ""},
         {"imbibition_scene",
          "the built-in imbibition (Fig. 11): a sponge with its base in water draws it up; the "
          "front climbs above the surface",

@@ -272,7 +272,8 @@ ParticleState build_particles(const Scene& scene, SamplingReport* report) {
       // and a non-porous ring placed in water burst at the first step). Inside, or closer
       // to the surface than a quarter spacing, is an overlap whatever the lattices (a body
       // touching the fluid's box on the same lattice has the fluid at half a spacing: kept).
-      for (std::size_t b = 0; b < scene.solids.size() && !overlaps; ++b)
+      // Absorbed fluid starts in a porous body's pores on purpose.
+      for (std::size_t b = 0; b < scene.solids.size() && !overlaps && !body.absorbed; ++b)
         overlaps = signed_distance(scene.solids[b].shape, p) < 0.25 * dx;
       if (overlaps) {
         ++rep.removed_overlap;

@@ -62,6 +62,7 @@ CaseResult run_duck(const CaseOptions& opt);
 CaseResult run_duck_scene(const CaseOptions& opt);
 CaseResult run_swell_scene(const CaseOptions& opt);
 CaseResult run_cracker_scene(const CaseOptions& opt);
+CaseResult run_cookie_scene(const CaseOptions& opt);
 CaseResult run_imbibition_scene(const CaseOptions& opt);
 CaseResult run_wring_scene(const CaseOptions& opt);
 CaseResult run_plug_scene(const CaseOptions& opt);

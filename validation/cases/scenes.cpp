@@ -103,8 +103,15 @@ namespace {
 // into 2 pieces or more, with more pieces among the particles that were under the
 // coffee's surface at rest (the wet part) than above it, and most broken bonds in the wet
 // part (where softening took the stiffness).
+struct BreakChecks {
+  double wet_bond_fraction = 0.8;  // at least this share of the broken bonds in the wet part
+  bool clean_dry_break = false;    // the dry part must split in exactly two pieces
+  std::string note;
+};
+
 CaseResult dip_and_break(const CaseOptions& opt, const std::string& scene_name,
-                         const std::string& case_name, double quick_dx, double full_dx) {
+                         const std::string& case_name, double quick_dx, double full_dx,
+                         const BreakChecks& checks) {
   const auto t0 = std::chrono::steady_clock::now();
   CaseResult r;
   r.name = case_name;
@@ -141,16 +148,25 @@ CaseResult dip_and_break(const CaseOptions& opt, const std::string& scene_name,
                                    {"broken_bonds", broken},
                                    {"wet_saturation", wet_saturation}});
   });
-  r.bound_below("pieces", pieces, 2);
+  r.bound_below("pieces", pieces, checks.clean_dry_break ? 3 : 2);
   r.bound_below("wet_minus_dry_pieces", wet_pieces - dry_pieces, 1);
-  r.bound_below("broken_bonds_wet_fraction", broken > 0 ? broken_wet / broken : 0.0, 0.8);
+  const double wet_fraction = broken > 0 ? broken_wet / broken : 0.0;
+  if (checks.wet_bond_fraction > 0)
+    r.bound_below("broken_bonds_wet_fraction", wet_fraction, checks.wet_bond_fraction);
+  else
+    r.metrics["broken_bonds_wet_fraction"] = wet_fraction;
+  if (checks.clean_dry_break) {
+    r.bound_below("dry_pieces", dry_pieces, 2);
+    r.bound("extra_dry_pieces", dry_pieces - 2, 0.5);  // a clean break: no dry fragments
+  } else {
+    r.metrics["dry_pieces"] = dry_pieces;
+  }
   r.metrics["wet_pieces"] = wet_pieces;
-  r.metrics["dry_pieces"] = dry_pieces;
   r.metrics["broken_bonds"] = broken;
   r.metrics["wet_part_saturation"] = wet_saturation;
   r.metrics["spacing"] = dx;
   r.note = "built-in " + scene_name + " at spacing " + std::to_string(dx).substr(0, 5) +
-           " m: 1.5 s in the coffee, lifted 15 cm in 1 s, 0.5 s hanging";
+           " m: " + checks.note;
   r.wall_s = seconds_since(t0);
   r.decide();
   return r;
@@ -160,7 +176,19 @@ CaseResult dip_and_break(const CaseOptions& opt, const std::string& scene_name,
 
 // `cracker_scene` (seed Fig. 1): the built-in cracker, dipped and lifted, breaks.
 CaseResult run_cracker_scene(const CaseOptions& opt) {
-  return dip_and_break(opt, "cracker", "cracker_scene", 0.008, 0.004);
+  return dip_and_break(opt, "cracker", "cracker_scene", 0.008, 0.004,
+                       {0.8, false, "1.5 s in the coffee, lifted 15 cm in 1 s, 0.5 s hanging"});
+}
+
+// `cookie_scene` (seed Fig. 10): the built-in ring biscuit, its lower arm soaked, lifted by
+// its sides while they are pulled apart. Both arms must break (the ring opens), the dry
+// one cleanly (the dry part in exactly two pieces), the wet one in more pieces than the dry.
+// The dry arm's crack breaks bonds too, so the wet share of broken bonds is reported only.
+CaseResult run_cookie_scene(const CaseOptions& opt) {
+  return dip_and_break(opt, "cookie", "cookie_scene", 0.006, 0.003,
+                       {0.0, true,
+                        "1.5 s with the lower arm in water, the sides lifted 7.5 cm and pulled "
+                        "7.5 cm apart in 1 s (0.25 s ramps), 1 s after"});
 }
 
 // `imbibition_scene` (seed Fig. 11): the built-in sponge, its base in water, draws the water
