@@ -194,7 +194,8 @@ TEST(FluidNonPressure, GravityOnlyForAFluidAtRest) {
 }
 
 TEST(KinematicMotion, TranslationAndRotationByHand) {
-  pec::RigidMotion<double> m{Vec3d(1, 0, 0), Vec3d(0, 0, 1), Vec3d(0, 0, 0), M_PI / 2, 1.0, 3.0};
+  pec::RigidMotion<double> m{
+      Vec3d(1, 0, 0), Vec3d(0, 0, 1), Vec3d(0, 0, 0), M_PI / 2, 1.0, 3.0, 0.0};
   Vec3d x, v;
   pec::rigid_motion_pose(m, Vec3d(1, 0, 0), 0.5, x, v);  // before start: at rest
   EXPECT_NEAR(x.x, 1.0, 1e-15);
@@ -238,7 +239,11 @@ TEST(KinematicMotion, RampedStartAndStopByHand) {
   }
   // A ramped rotation turns by omega times the same progress.
   pec::RigidMotion<double> r{Vec3d(), Vec3d(0, 0, 1), Vec3d(0, 0, 0), M_PI, 0.0, 1e30, 0.5};
-  pec::rigid_motion_pose(r, Vec3d(1, 0, 0), 0.5, x, v);  // progress 0.25: a quarter turn
+  pec::rigid_motion_pose(r, Vec3d(1, 0, 0), 0.25, x, v);  // mid-ramp: progress 0.0625, speed 1/2
+  EXPECT_NEAR(x.x, std::cos(M_PI * 0.0625), 1e-12);
+  EXPECT_NEAR(x.y, std::sin(M_PI * 0.0625), 1e-12);
+  EXPECT_NEAR(v.x, -0.5 * M_PI * std::sin(M_PI * 0.0625), 1e-12);
+  pec::rigid_motion_pose(r, Vec3d(1, 0, 0), 0.5, x, v);  // progress 0.25: an eighth of a turn
   EXPECT_NEAR(x.x, std::cos(M_PI / 4), 1e-12);
   EXPECT_NEAR(x.y, std::sin(M_PI / 4), 1e-12);
   EXPECT_NEAR(v.x, -M_PI * std::sin(M_PI / 4), 1e-12);  // full speed at the ramp's end

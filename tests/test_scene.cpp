@@ -418,8 +418,9 @@ TEST(Sampling, FluidInsideASolidIsRemovedWhateverTheLattices) {
         {"solids", {{{"name", "body"}, {"density", 500}, {"young", 1e5}, {"shape", shape}}}}};
     return pec::load_scene(j, "test");
   };
-  // A sphere whose centre is off the fluid's lattice by (0.3, 0.5, 0.2) spacings.
-  const pec::Vec3d c(0.1 + 0.3 * dx, 0.1 + 0.5 * dx, 0.1 + 0.2 * dx);
+  // A sphere whose lattice (anchored at its centre) is off the fluid's (at half spacings) by
+  // half a spacing in x, y and z: every fluid point 0.87 dx from the nearest solid particle.
+  const pec::Vec3d c(0.1, 0.1, 0.1);
   const double r = 0.05;
   const pec::Scene sphere =
       scene_with({{"type", "sphere"}, {"center", {c.x, c.y, c.z}}, {"radius", r}});

@@ -202,6 +202,15 @@ void build_bonds(ParticleState& s, const std::vector<double>& horizons) {
   }
 }
 
+namespace {
+bool holds_mesh(const Shape& shape) {
+  if (shape.type == ShapeType::Mesh) return true;
+  for (const Shape& part : shape.parts)
+    if (holds_mesh(part)) return true;
+  return false;
+}
+}  // namespace
+
 ParticleState build_particles(const Scene& scene, SamplingReport* report) {
   SamplingReport rep;
   const double dx = scene.spacing;
@@ -252,6 +261,9 @@ ParticleState build_particles(const Scene& scene, SamplingReport* report) {
   std::vector<Vec3d> obstacles = wall;
   obstacles.insert(obstacles.end(), solid.begin(), solid.end());
   const SetupGrid wall_grid(obstacles, dx);
+  std::vector<double> solid_band;  // fluid closer than this to a solid's surface overlaps it
+  for (const SolidBody& body : scene.solids)
+    solid_band.push_back(holds_mesh(body.shape) ? 0.0 : 0.25 * dx);
   ParticleState s;
   s.n_phases = scene.phase_count();
   s.porous = scene.has_porous();
@@ -272,9 +284,11 @@ ParticleState build_particles(const Scene& scene, SamplingReport* report) {
       // and a non-porous ring placed in water burst at the first step). Inside, or closer
       // to the surface than a quarter spacing, is an overlap whatever the lattices (a body
       // touching the fluid's box on the same lattice has the fluid at half a spacing: kept).
+      // A mesh's distance outside its bounding box is only a lower bound (mesh.hpp): there
+      // the band would cut a slab out of the fluid, so a mesh counts by its inside alone.
       // Absorbed fluid starts in a porous body's pores on purpose.
       for (std::size_t b = 0; b < scene.solids.size() && !overlaps && !body.absorbed; ++b)
-        overlaps = signed_distance(scene.solids[b].shape, p) < 0.25 * dx;
+        overlaps = signed_distance(scene.solids[b].shape, p) < solid_band[b];
       if (overlaps) {
         ++rep.removed_overlap;
         continue;

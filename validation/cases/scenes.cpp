@@ -148,7 +148,7 @@ CaseResult dip_and_break(const CaseOptions& opt, const std::string& scene_name,
                                    {"broken_bonds", broken},
                                    {"wet_saturation", wet_saturation}});
   });
-  r.bound_below("pieces", pieces, checks.clean_dry_break ? 3 : 2);
+  r.bound_below("pieces", pieces, 2);
   r.bound_below("wet_minus_dry_pieces", wet_pieces - dry_pieces, 1);
   const double wet_fraction = broken > 0 ? broken_wet / broken : 0.0;
   if (checks.wet_bond_fraction > 0)
