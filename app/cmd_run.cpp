@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <iostream>
 #include <nlohmann/json.hpp>
+#include <stdexcept>
 
 #include "app/commands.hpp"
 #include "core/io/atomic_file.hpp"
@@ -150,6 +151,19 @@ int cmd_run(const RunArgs& a) {
                          "it is removed from the simulation and kept in the frames as kind 3\n",
                          f.time, gone);
           removed = gone;
+          // Fluid that leaves is removed quietly (a splash over a wall); most of it leaving
+          // is a blow-up or a domain too small, and a result that looks complete would hide it.
+          const std::size_t fluid = s.count(Kind::Fluid) + gone;
+          if (gone > 0 && double(gone) > scene.max_removed_fraction * double(fluid)) {
+            char msg[320];
+            std::snprintf(msg, sizeof msg,
+                          "t = %.4g s: %zu of %zu fluid particles (%.0f %%) have left the domain, "
+                          "more than max_removed_fraction = %g allows: a blow-up, or a domain too "
+                          "small for the scene",
+                          f.time, gone, fluid, 100.0 * double(gone) / double(fluid),
+                          scene.max_removed_fraction);
+            throw std::runtime_error(msg);
+          }
         },
         [&](const Checkpoint& c) { write_checkpoint(out / "checkpoint.pec", c); });
   } catch (const NonFiniteError& e) {

@@ -255,6 +255,40 @@ TEST(Checkpoint, AGuardedStopKeepsTheLastGoodFrameAndCheckpoint) {
   fs::remove_all(dir);
 }
 
+// A block in a domain without walls falls out of it: past max_removed_fraction (0.5 by
+// default) `pec run` stops with exit code 3 and says why, the frames so far on disk; with 1
+// the same run completes (the fluid is removed, summary.json counts it).
+TEST(Checkpoint, MostOfTheFluidLeavingTheDomainStopsTheRun) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fresh_dir("pec_cli_removed");
+  nlohmann::json scene = {
+      {"name", "falls_out"},
+      {"spacing", 0.01},
+      {"domain", {{"min", {-0.05, -0.05, -0.05}}, {"max", {0.1, 0.1, 0.1}}}},
+      {"time", {{"end", 0.5}, {"frame_dt", 0.05}, {"dt_max", 0.005}}},
+      {"fluids",
+       {{{"shape", {{"type", "box"}, {"min", {0, 0, 0}}, {"max", {0.04, 0.04, 0.04}}}}}}}};
+  std::ofstream(dir / "out.json") << scene.dump();
+  const std::string run = pec_binary() + " run '" + (dir / "out.json").string() + "' --quiet ";
+  const int st = std::system((run + "--out '" + (dir / "a").string() + "' > /dev/null 2> '" +
+                              (dir / "err.txt").string() + "'")
+                                 .c_str());
+  ASSERT_TRUE(WIFEXITED(st));
+  EXPECT_EQ(WEXITSTATUS(st), 3);
+  const std::string err = slurp(dir / "err.txt");
+  EXPECT_NE(err.find("have left the domain"), std::string::npos) << err;
+  EXPECT_NE(err.find("max_removed_fraction = 0.5"), std::string::npos) << err;
+  EXPECT_NE(slurp(dir / "a" / "summary.json").find("stopped: "), std::string::npos);
+  EXPECT_TRUE(fs::exists(dir / "a" / "frames" / "frame_0000.vtu"));
+  scene["max_removed_fraction"] = 1.0;
+  std::ofstream(dir / "out.json") << scene.dump();
+  EXPECT_EQ(sh(run + "--out '" + (dir / "b").string() + "'"), 0);
+  const auto summary = nlohmann::json::parse(slurp(dir / "b" / "summary.json"));
+  EXPECT_EQ(summary["status"], "completed");
+  EXPECT_EQ(summary["particles"]["removed_at_end"], 64);  // the whole 4 x 4 x 4 block
+  fs::remove_all(dir);
+}
+
 // SIGKILL while a checkpoint is written every step: the checkpoint on disk is complete, and
 // the resumed run clears the temporaries and finishes. SIGINT: a clean stop with exit code
 // 130, a checkpoint and status "interrupted".

@@ -254,6 +254,14 @@ TEST_F(BadInput, SolidMaterialRanges) {
   expect_rejected(run_json(j), "solids[0].handles[0].region.type", "solid shape");
 }
 
+TEST_F(BadInput, MaxRemovedFractionOutsideItsRange) {
+  json j = valid_scene();
+  j["max_removed_fraction"] = 0.0;
+  expect_rejected(run_json(j), "max_removed_fraction", "(0, 1]");
+  j["max_removed_fraction"] = 1.5;
+  expect_rejected(run_json(j), "max_removed_fraction", "(0, 1]");
+}
+
 TEST_F(BadInput, MotionRampLongerThanHalfTheMotion) {
   json j = valid_scene();
   j["solids"] = json::array(

@@ -181,6 +181,9 @@ struct Scene {
   Vec3d gravity{0, -9.81, 0};
   Vec3d domain_min, domain_max;
   double max_speed = 100.0;  // a particle faster than this stops the run [m/s]
+  // `pec run` stops when more than this share of the fluid has left the domain (a blow-up
+  // or a domain too small for the scene): (0, 1], 1 = never.
+  double max_removed_fraction = 0.5;
   TimeSettings time;
   SolverSettings solver;
   std::vector<Phase> phases;  // empty: every fluid body is its own single-phase material

@@ -344,10 +344,10 @@ PorousMaterial parse_porous(const json& o, const std::string& p, const Scene& s)
 
 Scene load_scene(const json& j, const std::string& source) {
   const SceneDirScope dir(source);
-  expect_object(
-      j, "",
-      {"name", "description", "spacing", "support_factor", "gravity", "domain", "max_speed", "time",
-       "solver", "fluids", "boundaries", "solids", "solid_cfl", "phases", "mixture", "emitters"});
+  expect_object(j, "",
+                {"name", "description", "spacing", "support_factor", "gravity", "domain",
+                 "max_speed", "max_removed_fraction", "time", "solver", "fluids", "boundaries",
+                 "solids", "solid_cfl", "phases", "mixture", "emitters"});
   Scene s;
   s.source = source;
   s.name = string(j, "", "name", std::filesystem::path(source).stem().string());
@@ -355,6 +355,7 @@ Scene load_scene(const json& j, const std::string& source) {
   s.support_factor = number(j, "", "support_factor", 2.0, closed(1.5, 4.0));
   s.gravity = vec3(j, "", "gravity", Vec3d(0, -9.81, 0));
   s.max_speed = number(j, "", "max_speed", 100.0, positive());
+  s.max_removed_fraction = number(j, "", "max_removed_fraction", 0.5, open_closed(0, 1));
 
   require_key(j, "", "domain");
   const json& d = j.at("domain");
