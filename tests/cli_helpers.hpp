@@ -48,3 +48,9 @@ inline int sh(const std::string& cmd) {
   const int st = std::system((cmd + " > /dev/null 2>&1").c_str());
   return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
 }
+
+// The same, with stderr kept in the file `err`.
+inline int sh_stderr(const std::string& cmd, const std::filesystem::path& err) {
+  const int st = std::system((cmd + " > /dev/null 2> '" + err.string() + "'").c_str());
+  return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}

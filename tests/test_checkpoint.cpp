@@ -229,11 +229,8 @@ TEST(Checkpoint, AGuardedStopKeepsTheLastGoodFrameAndCheckpoint) {
   const fs::path dir = fresh_dir("pec_cli_guard");
   const fs::path out = dir / "run";
   const std::string strict = tiny_run(dir, 0.4, 0.5, "strict.json");
-  const int st = std::system((strict + "--checkpoint-every 5 --out '" + out.string() +
-                              "' > /dev/null 2> '" + (dir / "err.txt").string() + "'")
-                                 .c_str());
-  ASSERT_TRUE(WIFEXITED(st));
-  EXPECT_EQ(WEXITSTATUS(st), 3);
+  EXPECT_EQ(
+      sh_stderr(strict + "--checkpoint-every 5 --out '" + out.string() + "'", dir / "err.txt"), 3);
   const std::string err = slurp(dir / "err.txt");
   EXPECT_NE(err.find("pass '"), std::string::npos) << err;
   EXPECT_NE(err.find("particle id"), std::string::npos) << err;
@@ -270,11 +267,7 @@ TEST(Checkpoint, MostOfTheFluidLeavingTheDomainStopsTheRun) {
        {{{"shape", {{"type", "box"}, {"min", {0, 0, 0}}, {"max", {0.04, 0.04, 0.04}}}}}}}};
   std::ofstream(dir / "out.json") << scene.dump();
   const std::string run = pec_binary() + " run '" + (dir / "out.json").string() + "' --quiet ";
-  const int st = std::system((run + "--out '" + (dir / "a").string() + "' > /dev/null 2> '" +
-                              (dir / "err.txt").string() + "'")
-                                 .c_str());
-  ASSERT_TRUE(WIFEXITED(st));
-  EXPECT_EQ(WEXITSTATUS(st), 3);
+  EXPECT_EQ(sh_stderr(run + "--out '" + (dir / "a").string() + "'", dir / "err.txt"), 3);
   const std::string err = slurp(dir / "err.txt");
   EXPECT_NE(err.find("have left the domain"), std::string::npos) << err;
   EXPECT_NE(err.find("max_removed_fraction = 0.5"), std::string::npos) << err;

@@ -9,6 +9,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <utility>
 
 #include "core/kernels.hpp"
 #include "core/scene/particles.hpp"
@@ -414,26 +415,28 @@ namespace {
 // removes none.
 TEST(Sampling, FluidInsideASolidIsRemovedWhateverTheLattices) {
   const double dx = 0.01;
-  auto scene_with = [&](const nlohmann::json& shape) {
-    nlohmann::json j = {
-        {"name", "overlap"},
-        {"spacing", dx},
-        {"domain", {{"min", {-0.1, -0.1, -0.1}}, {"max", {0.3, 0.3, 0.3}}}},
-        {"time", {{"end", 0.01}, {"frame_dt", 0.01}}},
-        {"fluids",
-         {{{"name", "pool"},
-           {"shape", {{"type", "box"}, {"min", {0, 0, 0}}, {"max", {0.2, 0.2, 0.2}}}}}}},
-        {"solids", {{{"name", "body"}, {"density", 500}, {"young", 1e5}, {"shape", shape}}}}};
-    return pec::load_scene(j, "test");
+  auto sample = [&](const nlohmann::json& fluid, const nlohmann::json& solid) {
+    const nlohmann::json j = {{"name", "overlap"},
+                              {"spacing", dx},
+                              {"domain", {{"min", {-0.1, -0.1, -0.1}}, {"max", {0.3, 0.3, 0.3}}}},
+                              {"time", {{"end", 0.01}, {"frame_dt", 0.01}}},
+                              {"fluids", {fluid}},
+                              {"solids", {solid}}};
+    pec::SamplingReport rep;
+    pec::ParticleState s = pec::build_particles(pec::load_scene(j, "test"), &rep);
+    return std::make_pair(std::move(s), rep);
+  };
+  const nlohmann::json pool = {
+      {"name", "pool"}, {"shape", {{"type", "box"}, {"min", {0, 0, 0}}, {"max", {0.2, 0.2, 0.2}}}}};
+  auto body = [](const nlohmann::json& shape) {
+    return nlohmann::json{{"name", "body"}, {"density", 500}, {"young", 1e5}, {"shape", shape}};
   };
   // A sphere whose lattice (anchored at its centre) is off the fluid's (at half spacings) by
   // half a spacing in x, y and z: every fluid point 0.87 dx from the nearest solid particle.
   const pec::Vec3d c(0.1, 0.1, 0.1);
   const double r = 0.05;
-  const pec::Scene sphere =
-      scene_with({{"type", "sphere"}, {"center", {c.x, c.y, c.z}}, {"radius", r}});
-  pec::SamplingReport rep;
-  const pec::ParticleState s = pec::build_particles(sphere, &rep);
+  const auto [s, rep] =
+      sample(pool, body({{"type", "sphere"}, {"center", {c.x, c.y, c.z}}, {"radius", r}}));
   std::size_t inside_lattice = 0;  // fluid lattice points inside r + dx/4, counted by hand
   for (int a = 0; a < 20; ++a)
     for (int b = 0; b < 20; ++b)
@@ -448,30 +451,21 @@ TEST(Sampling, FluidInsideASolidIsRemovedWhateverTheLattices) {
     if (s.kind[i] == static_cast<std::uint8_t>(pec::Kind::Fluid))
       EXPECT_GE(norm(s.x[i] - c), r + 0.25 * dx);
   // A box beside the pool on the same lattice, touching it: the pool keeps every particle.
-  pec::SamplingReport touching;
-  pec::build_particles(
-      scene_with({{"type", "box"}, {"min", {0.2, 0, 0}}, {"max", {0.25, 0.05, 0.05}}}), &touching);
+  const pec::SamplingReport touching =
+      sample(pool, body({{"type", "box"}, {"min", {0.2, 0, 0}}, {"max", {0.25, 0.05, 0.05}}}))
+          .second;
   EXPECT_EQ(touching.removed_overlap, 0u);
   EXPECT_EQ(touching.fluid_counts[0], 8000u);
   // Absorbed fluid placed in a porous body's pores stays (the `darcy` column starts so).
-  nlohmann::json j = {
-      {"name", "pores"},
-      {"spacing", dx},
-      {"domain", {{"min", {-0.1, -0.1, -0.1}}, {"max", {0.3, 0.3, 0.3}}}},
-      {"time", {{"end", 0.01}, {"frame_dt", 0.01}}},
-      {"fluids",
-       {{{"name", "pore_water"},
-         {"absorbed", true},
-         {"shape",
-          {{"type", "box"}, {"min", {0.005, 0.005, 0.005}}, {"max", {0.095, 0.095, 0.095}}}}}}},
-      {"solids",
-       {{{"name", "sponge"},
-         {"density", 500},
-         {"young", 1e5},
-         {"shape", {{"type", "box"}, {"min", {0, 0, 0}}, {"max", {0.1, 0.1, 0.1}}}},
-         {"porous", {{"porosity", 0.9}, {"permeability", 1e-9}}}}}}};
-  pec::SamplingReport pores;
-  pec::build_particles(pec::load_scene(j, "test"), &pores);
+  nlohmann::json sponge = body({{"type", "box"}, {"min", {0, 0, 0}}, {"max", {0.1, 0.1, 0.1}}});
+  sponge["porous"] = {{"porosity", 0.9}, {"permeability", 1e-9}};
+  const pec::SamplingReport pores =
+      sample({{"name", "pore_water"},
+              {"absorbed", true},
+              {"shape",
+               {{"type", "box"}, {"min", {0.005, 0.005, 0.005}}, {"max", {0.095, 0.095, 0.095}}}}},
+             sponge)
+          .second;
   EXPECT_EQ(pores.removed_overlap, 0u);
   EXPECT_EQ(pores.fluid_counts[0], 729u);  // 9^3 points of the offset lattice
 }

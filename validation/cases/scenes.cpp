@@ -99,15 +99,16 @@ CaseResult run_swell_scene(const CaseOptions& opt) {
 
 namespace {
 
-// A body dipped into coffee and lifted (the built-in `cracker`): it must break
-// into 2 pieces or more, with more pieces among the particles that were under the
-// coffee's surface at rest (the wet part) than above it, and most broken bonds in the wet
-// part (where softening took the stiffness).
 struct BreakChecks {
   double wet_bond_fraction = 0.8;  // at least this share of the broken bonds in the wet part
   bool clean_dry_break = false;    // the dry part must split in exactly two pieces
   std::string note;
 };
+
+// A body dipped into coffee and lifted (the built-in `cracker`, `cookie`): it must break
+// into 2 pieces or more, with more pieces among the particles that were under the
+// coffee's surface at rest (the wet part) than above it, and (`checks`) most broken bonds
+// in the wet part (where softening took the stiffness) or a clean break of the dry part.
 
 CaseResult dip_and_break(const CaseOptions& opt, const std::string& scene_name,
                          const std::string& case_name, double quick_dx, double full_dx,
