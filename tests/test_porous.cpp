@@ -42,6 +42,61 @@ TEST(PorousLaws, HandComputedValues) {
   EXPECT_DOUBLE_EQ(pec::swelling_dilation(eps_e, S, 2), 0.04 + 0.06);
 }
 
+// The capillary source of Eq. (8) on a fluid particle f is minus the gradient in x_f of the
+// pore energy E = -rho psi_c sum_p phi_p V_p (S_p - S_p^2 / 2), S_p = S_p^0 + S_f V_f W_pf /
+// phi_p (pec::capillary_pressure): checked against central differences of E, so that the
+// model's capillary pressure is the energy that wetting releases, rho psi_c / 2.
+TEST(PorousLaws, CapillarySourceIsTheGradientOfThePoreEnergy) {
+  const double h = 0.02, rho = 1000, psi = 1.7, sf = 0.7, vf = 1e-6;
+  const pec::CubicSpline<double> kern(h);
+  pec::PorousTable<double> m{};
+  m.capillary = psi;
+  m.permeability[0] = 1e-9;
+  struct Pore {
+    Vec3d x;
+    double vol, phi, s0;
+  };
+  const std::vector<Pore> pores = {{{0.004, 0.001, -0.002}, 1.1e-6, 0.5, 0.2},
+                                   {{-0.006, 0.003, 0.001}, 0.9e-6, 0.6, 0.55},
+                                   {{0.002, -0.009, 0.004}, 1.0e-6, 0.4, 0.0},
+                                   {{-0.001, 0.005, 0.011}, 1.2e-6, 0.7, 0.9},
+                                   {{0.013, 0.002, -0.006}, 0.8e-6, 0.5, 0.35}};
+  auto saturation = [&](const Pore& p, const Vec3d& xf) {
+    return p.s0 + sf * vf * kern.W(norm(xf - p.x)) / p.phi;
+  };
+  auto energy = [&](const Vec3d& xf) {
+    double e = 0;
+    for (const Pore& p : pores) {
+      const double s = saturation(p, xf);
+      e -= rho * psi * p.phi * p.vol * (s - 0.5 * s * s);
+    }
+    return e;
+  };
+  const Vec3d xf(0.001, 0.002, 0.0005);
+  const double alpha = 1, mu = 1e-3;
+  Vec3d v;
+  const pec::PhaseView<double> f = pec::phase_view(1, &alpha, &rho, &mu, rho, mu, &v, &v);
+  Vec3d cap[pec::kMaxPhases];
+  double drag[pec::kMaxPhases] = {0, 0, 0, 0}, weight = 0;
+  for (const Pore& p : pores) {
+    const double s = saturation(p, xf);
+    const Vec3d r = xf - p.x;
+    pec::pore_coupling_gather(m, f, &s, p.vol, p.phi, 1.0, kern.W(norm(r)), kern.gradW(r), cap,
+                              drag, weight);
+  }
+  const Vec3d force = (rho * vf * sf) * cap[0];  // what pore_coupling_finish gives f per dt
+  const double eps = 1e-7;
+  const Vec3d axes[3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+  for (int a = 0; a < 3; ++a) {
+    const double fd = -(energy(xf + eps * axes[a]) - energy(xf - eps * axes[a])) / (2 * eps);
+    const double fa = a == 0 ? force.x : a == 1 ? force.y : force.z;
+    EXPECT_NEAR(fa, fd, 1e-6 * norm(force)) << "axis " << a;
+  }
+  EXPECT_GT(norm(force), 0.0);
+  // Wetting a unit of pore volume from dry to full: rho psi_c int_0^1 (1 - S) dS.
+  EXPECT_DOUBLE_EQ(pec::capillary_pressure(rho, psi), 0.5 * rho * psi);
+}
+
 TEST(PorousLaws, OverfullPoresKeepSaturationsAtOneAndTheFillAsPressure) {
   double under[2] = {0.3, 0.5};
   EXPECT_DOUBLE_EQ(pec::saturation_from_fill(under, 2), 0.8);

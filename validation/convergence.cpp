@@ -10,6 +10,7 @@
 #include "backend_cuda/device_query.hpp"
 #include "core/io/atomic_file.hpp"
 #include "validation/cases/cases.hpp"
+#include "validation/cases/fit.hpp"
 #include "validation/plot.hpp"
 
 namespace pec::validation {
@@ -102,18 +103,13 @@ ConvergenceRow run_one(const StudyCase& sc, const Combo& combo, const CaseOption
 }  // namespace
 
 double observed_order(const std::vector<double>& x, const std::vector<double>& error) {
-  double n = 0, sx = 0, sy = 0, sxx = 0, sxy = 0;
+  std::vector<double> lx, ly;
   for (std::size_t i = 0; i < x.size() && i < error.size(); ++i) {
     if (!(error[i] > 0) || !std::isfinite(error[i]) || !(x[i] > 0)) continue;
-    const double lx = std::log(x[i]), ly = std::log(error[i]);
-    n += 1;
-    sx += lx;
-    sy += ly;
-    sxx += lx * lx;
-    sxy += lx * ly;
+    lx.push_back(std::log(x[i]));
+    ly.push_back(std::log(error[i]));
   }
-  if (n < 2 || n * sxx - sx * sx <= 0) return NAN;
-  return (n * sxy - sx * sy) / (n * sxx - sx * sx);
+  return fit_slope(lx, ly);
 }
 
 std::string convergence_csv(const std::vector<ConvergenceRow>& rows) {

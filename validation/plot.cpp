@@ -88,13 +88,16 @@ std::vector<std::pair<std::string, Figure>> case_figures(const CaseResult& r) {
     f.curves.push_back(
         {"volume-equivalent sharp front", "lines", pairs(d["series"], "t", "volume_rise")});
     f.curves.push_back(
-        {"Green-Ampt, P_c = rho psi_c", "lines", pairs(d["series"], "t", "green_ampt_rise")});
+        {"Green-Ampt, P_c = rho psi_c / 2", "lines", pairs(d["series"], "t", "green_ampt_rise")});
     figs.push_back({"rise", f});
   }
   if (d.contains("final_profile")) {
     Figure p{r.name + ": saturation profile at the end", "height y [m]", "mean S_p"};
     p.curves.push_back(
         {"S_p per slab", "linespoints", pairs(d["final_profile"], "y", "saturation")});
+    if (r.name == "jurin")
+      p.curves.push_back({"model at rest, S_b - g (y - h) / psi_c", "lines",
+                          pairs(d["final_profile"], "y", "model")});
     figs.push_back({"profile", p});
   }
   if (r.name == "imbibition_scene" && d.contains("series")) {

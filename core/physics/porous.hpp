@@ -208,6 +208,19 @@ PEC_HD inline void release_unheld(T* rate, const T* sat_f, unsigned held, int ph
       rate[k] = -(sat_f[k] < limit ? sat_f[k] : limit) / dt;
 }
 
+// The capillary pressure that the capillary source of Eq. (8) implies (docs/physics.md,
+// "Capillary imbibition"). The source on fluid particle f, rho psi_c S_f V_f sum_p (1 - S_p)
+// V_p gradW_fp, is minus the gradient in x_f of the pore energy
+//   E = -rho psi_c sum_p phi_p V_p (S_p - S_p^2 / 2),   S_p = S_p^0 + sum_f S_f V_f W_pf / phi_p
+// (Eq. 23 as we read it), so the model is conservative and wetting a unit of pore volume from
+// dry to full releases rho psi_c int_0^1 (1 - S) dS = rho psi_c / 2: that is the pressure
+// that drives Green-Ampt imbibition and lifts Jurin's column. (A column at rest settles where
+// dE/dS_p = rho g z: S_p = 1 - g z / psi_c, half full at z = psi_c / (2 g).)
+template <typename T>
+PEC_HD inline T capillary_pressure(T rho, T psi_c) {
+  return T(0.5) * rho * psi_c;
+}
+
 // Eq. (8) between one fluid particle f and its porous neighbours (docs/physics.md, "Pore
 // momentum"). darcy_momentum gathers, per phase, the capillary sum psi_c sum_p (1 - S_p,k)
 // V_p gradW_fp and the kernel-weighted drag rate sum_p W_fp lambda_p,k, then

@@ -88,7 +88,6 @@ DuckRun duck_run(const CaseOptions& opt, double permeability) {
   return r;
 }
 
-
 }  // namespace
 
 CaseResult run_duck(const CaseOptions& opt) {

@@ -2,11 +2,19 @@
 // Green-Ampt capillary rise against gravity from rest (`jurin`, `imbibition_scene`):
 //   phi dz/dt = (k / eta) (P_c - rho g z) / z,  z_eq = P_c / (rho g),
 // integrated: a t = -zeta - ln(1 - zeta), zeta = z / z_eq, a = k rho g / (eta phi z_eq).
+// P_c is the model's capillary pressure, pec::capillary_pressure (rho psi_c / 2).
 
 #include <algorithm>
 #include <cmath>
 
+#include "core/physics/porous.hpp"
+
 namespace pec::validation {
+
+// Jurin's height P_c / (rho g) of the model's capillary pressure for intensity psi_c.
+inline double jurin_height(double rho, double psi_c, double g) {
+  return capillary_pressure(rho, psi_c) / (rho * g);
+}
 
 // z(t), by inverting a t = -zeta - ln(1 - zeta) with Newton.
 inline double green_ampt_rise(double t, double a, double z_eq) {

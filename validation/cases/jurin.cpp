@@ -1,9 +1,9 @@
 // `jurin` (issue 7): capillary rise against gravity. A held vertical porous column (porosity
 // phi, permeability k) stands on the floor of a wide thin tank whose water reaches a height h
 // up its side. Green-Ampt for the rise z = L - h of the front above the reservoir's surface,
-// with the model's capillary pressure P_c = rho psi_c (docs/physics.md, "Capillary
-// imbibition"):
-//   phi dz/dt = (k / eta) (P_c - rho g z) / z,   z_eq = P_c / (rho g) = psi_c / g
+// with the model's capillary pressure P_c = rho psi_c / 2 (pec::capillary_pressure;
+// docs/physics.md, "Capillary imbibition"):
+//   phi dz/dt = (k / eta) (P_c - rho g z) / z,   z_eq = P_c / (rho g) = psi_c / (2 g)
 // (Jurin's height). Integrated: a t = -zeta - ln(1 - zeta), zeta = z / z_eq,
 // a = k rho g / (eta phi z_eq). The front is where the column's saturation S_p falls to half
 // its value in the submerged part; h(t) follows from the free water left in the tank.
@@ -12,6 +12,7 @@
 #include <cmath>
 
 #include "validation/cases/cases.hpp"
+#include "validation/cases/fit.hpp"
 #include "validation/cases/green_ampt.hpp"
 #include "validation/cases/saturation_front.hpp"
 
@@ -23,7 +24,7 @@ CaseResult run_jurin(const CaseOptions& opt) {
   r.name = "jurin";
   const double dx = case_spacing(opt, 0.005, 0.0025);
   const double phi = 0.5, k = 1e-8, eta = 1e-3, rho = 1000, g = 9.81, psi_c = 0.981;
-  const double z_eq = psi_c / g, a = green_ampt_rate(phi, k, eta, rho, g, z_eq);
+  const double z_eq = jurin_height(rho, psi_c, g), a = green_ampt_rate(phi, k, eta, rho, g, z_eq);
   // The column: c x c, 0.2 m tall in a tank 0.3 m wide, c deep; water 3 cm deep.
   const double c = 0.02, width = 0.3, height = 0.2, level = 0.03, end = opt.quick ? 2.5 : 3.0;
   const double cx0 = 0.5 * (width - c), cx1 = 0.5 * (width + c);
@@ -61,7 +62,7 @@ CaseResult run_jurin(const CaseOptions& opt) {
   const double reservoir_area = (width - c) * c;
   double water_volume = -1;
   nlohmann::json series = nlohmann::json::array();
-  double worst_history = 0, rise = NAN, head = NAN, volume_rise = NAN;
+  double worst_history = 0, rise = NAN, head = NAN, volume_rise = NAN, slope = NAN;
   run_case_scene(scene, r.name, opt, [&](const ParticleState& s, const FrameInfo& f) {
     if (water_volume < 0) {
       water_volume = 0;
@@ -78,8 +79,20 @@ CaseResult run_jurin(const CaseOptions& opt) {
     const double law = green_ampt_rise(f.time, a, z_eq);
     if (f.frame == f.frames_total - 1) {
       r.details["final_profile"] = nlohmann::json::array();
-      for (const auto& [y, sat] : sf.profile)
-        r.details["final_profile"].push_back({{"y", y}, {"saturation", sat}});
+      // The model's column at rest (pec::capillary_pressure): S_p = S_b - g (y - h) / psi_c
+      // above the surface, fitted where S_p lies between 15 % and 85 % of the plateau S_b.
+      std::vector<double> ys, ss;
+      for (const auto& [y, sat] : sf.profile) {
+        r.details["final_profile"].push_back(
+            {{"y", y},
+             {"saturation", sat},
+             {"model", std::max(0.0, sf.plateau - g * std::max(0.0, y - head) / psi_c)}});
+        if (y > head + dx && sat > 0.15 * sf.plateau && sat < 0.85 * sf.plateau) {
+          ys.push_back(y);
+          ss.push_back(sat);
+        }
+      }
+      if (ys.size() >= 3) slope = fit_slope(ys, ss);
     }
     // The history is compared once the front has left the submerged part (t >= 5 % of the
     // run): before that the front is inside the tank's water, not rising against gravity.
@@ -94,6 +107,9 @@ CaseResult run_jurin(const CaseOptions& opt) {
   });
   r.bound("height_error", std::abs(rise - z_eq) / z_eq, 0.05);
   r.bound("history_error", worst_history, 0.10);
+  // The retention law the model implies: dS_p/dz = -g / psi_c in the wetted column.
+  r.bound("retention_slope_error", std::abs(-slope * psi_c / g - 1), 0.10);
+  r.metrics["retention_slope"] = slope;
   r.metrics["rise"] = rise;
   r.metrics["jurin_height"] = z_eq;
   r.metrics["volume_rise"] = volume_rise;
@@ -102,8 +118,10 @@ CaseResult run_jurin(const CaseOptions& opt) {
   r.metrics["spacing"] = dx;
   r.details["series"] = series;
   r.note =
-      "phi = 0.5, k = 1e-8 m^2, psi_c = 0.981 m^2/s^2 (P_c = 981 Pa, Jurin height 0.1 m), "
-      "history_error: the largest |z - z_GreenAmpt| / z_eq from 5 % of the run on";
+      "phi = 0.5, k = 1e-8 m^2, psi_c = 0.981 m^2/s^2 (P_c = rho psi_c / 2 = 490.5 Pa, Jurin "
+      "height 0.05 m), "
+      "history_error: the largest |z - z_GreenAmpt| / z_eq from 5 % of the run on; "
+      "retention_slope_error: dS_p/dz at the end against -g / psi_c";
   r.wall_s = seconds_since(t0);
   r.decide();
   return r;

@@ -73,7 +73,6 @@ struct ConservationTracker {
   }
 };
 
-
 }  // namespace
 
 // `phase_conservation`: a light and a heavy column side by side in a tank collapse into

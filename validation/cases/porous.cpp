@@ -13,7 +13,6 @@ namespace {
 
 using nlohmann::json;
 
-
 // A tank with a pool around a porous block resting on the floor. `phases` empty: one water
 // phase; else the fluid is `fractions` of them. `porous` is the block's porous object.
 json soak_scene(double dx, const json& phases, const json& fractions, const json& porous,

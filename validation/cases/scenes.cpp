@@ -234,7 +234,8 @@ CaseResult run_imbibition_scene(const CaseOptions& opt) {
   {
     const nlohmann::json& por = j["solids"][0]["porous"];
     const double phi = por["porosity"].get<double>(), k = por["permeability"].get<double>();
-    const double psi_c = por["capillary"].get<double>(), eta = 1e-3, g = 9.81, z_eq = psi_c / g;
+    const double psi_c = por["capillary"].get<double>(), eta = 1e-3, g = 9.81;
+    const double z_eq = jurin_height(1000, psi_c, g);
     r.metrics["green_ampt_rise"] =
         green_ampt_rise(end, green_ampt_rate(phi, k, eta, 1000, g, z_eq), z_eq);
   }

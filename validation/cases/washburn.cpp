@@ -1,8 +1,8 @@
 // `washburn` (issue 5): capillary imbibition into a horizontal porous column fed from a
 // reservoir. The column (porosity phi, permeability k, held still) lies on the floor of a
 // channel under a wall block; the reservoir at its inlet holds water to a level h above the
-// column's axis. Green-Ampt, with the model's capillary pressure P_c = rho psi_c
-// (docs/physics.md, "Capillary imbibition"):
+// column's axis. Green-Ampt, with the model's capillary pressure P_c = rho psi_c / 2
+// (pec::capillary_pressure; docs/physics.md, "Capillary imbibition"):
 //   phi L dL/dt = (k / eta) (P_c + rho g h) / L,  so  d(L^2)/dt = 2 k (P_c + rho g h) / (eta phi)
 // and L ~ t^(1/2). The front L is where the column's saturation S_p falls to half its value
 // behind the front; the reservoir level h(t) follows from the absorbed volume.
@@ -11,7 +11,9 @@
 #include <chrono>
 #include <cmath>
 
+#include "core/physics/porous.hpp"
 #include "validation/cases/cases.hpp"
+#include "validation/cases/fit.hpp"
 #include "validation/cases/saturation_front.hpp"
 
 namespace pec::validation {
@@ -21,19 +23,6 @@ namespace {
 struct FrontSample {
   double t, front, head;
 };
-
-// Least-squares slope of y against x.
-double slope(const std::vector<double>& x, const std::vector<double>& y) {
-  const double n = static_cast<double>(x.size());
-  double sx = 0, sy = 0, sxx = 0, sxy = 0;
-  for (std::size_t i = 0; i < x.size(); ++i) {
-    sx += x[i];
-    sy += y[i];
-    sxx += x[i] * x[i];
-    sxy += x[i] * y[i];
-  }
-  return (n * sxy - sx * sy) / (n * sxx - sx * sx);
-}
 
 struct ImbibitionRun {
   double exponent = NAN, rate = NAN, law = NAN, head = NAN;
@@ -100,9 +89,9 @@ ImbibitionRun imbibition(const CaseOptions& opt, double psi_c, nlohmann::json& s
   }
   if (t.size() < 3) return out;  // the front did not advance
   out.head = head / static_cast<double>(t.size());
-  out.exponent = slope(lt, lf);
-  out.rate = slope(t, f2);
-  out.law = 2 * k * (rho * psi_c + rho * g * out.head) / (eta * phi);
+  out.exponent = fit_slope(lt, lf);
+  out.rate = fit_slope(t, f2);
+  out.law = 2 * k * (capillary_pressure(rho, psi_c) + rho * g * out.head) / (eta * phi);
   return out;
 }
 
@@ -137,7 +126,8 @@ CaseResult run_washburn(const CaseOptions& opt) {
   r.bound("prefactor_error", worst_p, 0.15);
   r.metrics["spacing"] = case_spacing(opt, 0.005, 0.0025);
   r.note =
-      "phi = 0.5, k = 1e-9 m^2, psi_c = 1 and 2.5 m^2/s^2 (P_c = 1000, 2500 Pa), reservoir "
+      "phi = 0.5, k = 1e-9 m^2, psi_c = 1 and 2.5 m^2/s^2 (P_c = rho psi_c / 2 = 500, 1250 Pa), "
+      "reservoir "
       "8 cm deep";
   r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   r.decide();
