@@ -10,10 +10,12 @@
 
 namespace pec::validation {
 
-// Pieces that hold at least one solid particle i with counted(i) (all solids by default):
-// a piece reaching into both halves of a body counts in each half.
+// Pieces of at least `min_particles` solid particles that hold at least one solid particle
+// i with counted(i) (all solids by default): a piece reaching into both halves of a body
+// counts in each half.
 inline int count_pieces(const ParticleState& s,
-                        const std::function<bool(std::size_t)>& counted = {}) {
+                        const std::function<bool(std::size_t)>& counted = {},
+                        int min_particles = 1) {
   const Bonds& b = s.bonds;
   std::vector<std::int64_t> parent(b.weighted_volume.size());
   std::iota(parent.begin(), parent.end(), 0);
@@ -24,12 +26,16 @@ inline int count_pieces(const ParticleState& s,
   for (std::size_t k = 0; k + 1 < b.offset.size(); ++k)
     for (std::uint64_t e = b.offset[k]; e < b.offset[k + 1]; ++e)
       if (!b.broken[e]) parent[find(static_cast<std::int64_t>(k))] = find(b.partner[e]);
+  std::vector<int> size(parent.size(), 0);
+  for (std::size_t i = 0; i < s.size(); ++i)
+    if (s.kind[i] == static_cast<std::uint8_t>(Kind::Solid)) ++size[find(s.id[i])];
   std::vector<char> seen(parent.size(), 0);
   int pieces = 0;
   for (std::size_t i = 0; i < s.size(); ++i) {
     if (s.kind[i] != static_cast<std::uint8_t>(Kind::Solid)) continue;
     if (counted && !counted(i)) continue;
     const std::int64_t root = find(s.id[i]);
+    if (size[root] < min_particles) continue;
     if (!seen[root]) {
       seen[root] = 1;
       ++pieces;

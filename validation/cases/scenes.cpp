@@ -99,43 +99,49 @@ CaseResult run_swell_scene(const CaseOptions& opt) {
 
 namespace {
 
-struct BreakChecks {
-  double wet_bond_fraction = 0.8;  // at least this share of the broken bonds in the wet part
-  bool clean_dry_break = false;    // the dry part must split in exactly two pieces
-  std::string note;
-};
-
 // A body dipped into coffee and lifted (the built-in `cracker`, `cookie`): it must break
-// into 2 pieces or more, with more pieces among the particles that were under the
-// coffee's surface at rest (the wet part) than above it, and (`checks`) most broken bonds
-// in the wet part (where softening took the stiffness) or a clean break of the dry part.
-
+// into 2 pieces or more, with more pieces among its wet particles (S_p >= 1/2 at the end:
+// the coffee wicks above its surface, so the wet part is what soaked, not what was
+// submerged) than among its dry ones, which stay in one piece, and (when
+// `wet_bond_fraction` > 0) at least that share of the broken bonds between two wet
+// particles (where softening took the stiffness). Pieces are at least 1 % of the body;
+// smaller debris is reported as `fragments`.
 CaseResult dip_and_break(const CaseOptions& opt, const std::string& scene_name,
                          const std::string& case_name, double quick_dx, double full_dx,
-                         const BreakChecks& checks) {
+                         double wet_bond_fraction, const std::string& note) {
   const auto t0 = std::chrono::steady_clock::now();
   CaseResult r;
   r.name = case_name;
   const double dx = case_spacing(opt, quick_dx, full_dx);
   const nlohmann::json j = builtin_case_scene(scene_name, dx, 0.0, 0.1);
   const double level = j["fluids"][0]["shape"]["max"][1].get<double>();  // coffee surface
-  int pieces = 0, wet_pieces = 0, dry_pieces = 0;
+  int pieces = 0, wet_pieces = 0, dry_pieces = 0, fragments = 0;
   double broken = 0, broken_wet = 0, wet_saturation = 0;
   r.details["series"] = nlohmann::json::array();
   run_case_scene(j, r.name, opt, [&](const ParticleState& s, const FrameInfo& f) {
-    pieces = count_pieces(s);
-    wet_pieces = count_pieces(s, [&](std::size_t i) { return s.x_rest[i].y < level; });
-    dry_pieces = count_pieces(s, [&](std::size_t i) { return s.x_rest[i].y >= level; });
-    // Broken bonds by the rest height of their midpoint (bonds are indexed by particle id).
-    std::vector<double> rest_y(s.bonds.weighted_volume.size(), 0.0);
+    // A piece is at least 1 % of the body: the single particles and small clusters that a
+    // crack sheds at these resolutions (debris) are counted apart, as fragments.
+    int solids = 0;
     for (std::size_t i = 0; i < s.size(); ++i)
-      if (s.kind[i] == static_cast<std::uint8_t>(Kind::Solid)) rest_y[s.id[i]] = s.x_rest[i].y;
+      solids += s.kind[i] == static_cast<std::uint8_t>(Kind::Solid) ? 1 : 0;
+    const int min_piece = std::max(2, static_cast<int>(std::lround(0.01 * solids)));
+    pieces = count_pieces(s, {}, min_piece);
+    fragments = count_pieces(s) - pieces;
+    // Wetness and broken bonds by particle id (bonds are indexed by it).
+    std::vector<char> wet_id(s.bonds.weighted_volume.size(), 0);
+    for (std::size_t i = 0; i < s.size(); ++i)
+      if (s.kind[i] == static_cast<std::uint8_t>(Kind::Solid))
+        wet_id[s.id[i]] = s.saturation[i * s.n_phases] >= 0.5 ? 1 : 0;
+    auto wet = [&](std::size_t i) { return wet_id[s.id[i]] != 0; };
+    wet_pieces = count_pieces(s, wet, min_piece);
+    dry_pieces = count_pieces(
+        s, [&](std::size_t i) { return !wet(i); }, min_piece);
     broken = broken_wet = 0;
     for (std::size_t k = 0; k + 1 < s.bonds.offset.size(); ++k)
       for (std::uint64_t e = s.bonds.offset[k]; e < s.bonds.offset[k + 1]; ++e)
         if (s.bonds.broken[e]) {
           broken += 1;
-          broken_wet += 0.5 * (rest_y[k] + rest_y[s.bonds.partner[e]]) < level ? 1 : 0;
+          broken_wet += wet_id[k] && wet_id[s.bonds.partner[e]] ? 1 : 0;
         }
     double sat = 0, n = 0;
     for (std::size_t i = 0; i < s.size(); ++i)
@@ -146,28 +152,25 @@ CaseResult dip_and_break(const CaseOptions& opt, const std::string& scene_name,
     wet_saturation = n > 0 ? sat / n : 0;
     r.details["series"].push_back({{"t", f.time},
                                    {"pieces", pieces},
+                                   {"fragments", fragments},
                                    {"broken_bonds", broken},
                                    {"wet_saturation", wet_saturation}});
   });
   r.bound_below("pieces", pieces, 2);
   r.bound_below("wet_minus_dry_pieces", wet_pieces - dry_pieces, 1);
+  r.bound("dry_pieces", dry_pieces, 1.5);  // the break is in the soaked part
   const double wet_fraction = broken > 0 ? broken_wet / broken : 0.0;
-  if (checks.wet_bond_fraction > 0)
-    r.bound_below("broken_bonds_wet_fraction", wet_fraction, checks.wet_bond_fraction);
+  if (wet_bond_fraction > 0)
+    r.bound_below("broken_bonds_wet_fraction", wet_fraction, wet_bond_fraction);
   else
     r.metrics["broken_bonds_wet_fraction"] = wet_fraction;
-  if (checks.clean_dry_break) {
-    r.bound_below("dry_pieces", dry_pieces, 2);
-    r.bound("extra_dry_pieces", dry_pieces - 2, 0.5);  // a clean break: no dry fragments
-  } else {
-    r.metrics["dry_pieces"] = dry_pieces;
-  }
   r.metrics["wet_pieces"] = wet_pieces;
+  r.metrics["fragments"] = fragments;
   r.metrics["broken_bonds"] = broken;
   r.metrics["wet_part_saturation"] = wet_saturation;
   r.metrics["spacing"] = dx;
-  r.note = "built-in " + scene_name + " at spacing " + std::to_string(dx).substr(0, 5) +
-           " m: " + checks.note;
+  r.note =
+      "built-in " + scene_name + " at spacing " + std::to_string(dx).substr(0, 5) + " m: " + note;
   r.wall_s = seconds_since(t0);
   r.decide();
   return r;
@@ -177,19 +180,18 @@ CaseResult dip_and_break(const CaseOptions& opt, const std::string& scene_name,
 
 // `cracker_scene` (seed Fig. 1): the built-in cracker, dipped and lifted, breaks.
 CaseResult run_cracker_scene(const CaseOptions& opt) {
-  return dip_and_break(opt, "cracker", "cracker_scene", 0.008, 0.004,
-                       {0.8, false, "1.5 s in the coffee, lifted 15 cm in 1 s, 0.5 s hanging"});
+  return dip_and_break(opt, "cracker", "cracker_scene", 0.008, 0.004, 0.8,
+                       "1.5 s in the coffee, lifted 15 cm in 1 s, 0.5 s hanging");
 }
 
-// `cookie_scene` (seed Fig. 10): the built-in ring biscuit, its lower arm soaked, lifted by
-// its sides while they are pulled apart. Both arms must break (the ring opens), the dry
-// one cleanly (the dry part in exactly two pieces), the wet one in more pieces than the dry.
-// The dry arm's crack breaks bonds too, so the wet share of broken bonds is reported only.
+// `cookie_scene` (seed Fig. 10): the built-in ring biscuit, its lower arm soaked, lifted
+// by its top: the soaked arc breaks off the dry ring and falls back. Its crack runs where
+// the soaked arc meets the drier sides, so a good share of the broken bonds join a wet and a
+// drier particle: the wet share is reported, not bounded.
 CaseResult run_cookie_scene(const CaseOptions& opt) {
-  return dip_and_break(opt, "cookie", "cookie_scene", 0.006, 0.003,
-                       {0.0, true,
-                        "1.5 s with the lower arm in water, the sides lifted 7.5 cm and pulled "
-                        "7.5 cm apart in 1 s (0.25 s ramps), 1 s after"});
+  return dip_and_break(opt, "cookie", "cookie_scene", 0.006, 0.003, 0.0,
+                       "1.5 s with the lower arm in water, lifted 15 cm by its top in 1 s, 1 s "
+                       "after");
 }
 
 // `imbibition_scene` (seed Fig. 11): the built-in sponge, its base in water, draws the water
