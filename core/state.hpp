@@ -87,6 +87,13 @@ struct ParticleState {
   std::vector<double> saturation;     // [-]
   std::vector<double> porosity;       // phi, Eq. (16) [-]
   std::vector<double> pore_pressure;  // p^D, Eq. (12) [Pa]
+  // sum_k of particle i's saturations (0 without porous media)
+  double saturation_sum(std::size_t i) const {
+    double sum = 0;
+    if (porous)
+      for (int k = 0; k < n_phases; ++k) sum += saturation[i * n_phases + k];
+    return sum;
+  }
 
   std::size_t size() const { return x.size(); }
   void resize(std::size_t n);

@@ -60,7 +60,8 @@ TEST(PorousLaws, CapillarySourceIsTheGradientOfThePoreEnergy) {
                                    {{-0.006, 0.003, 0.001}, 0.9e-6, 0.6, 0.55},
                                    {{0.002, -0.009, 0.004}, 1.0e-6, 0.4, 0.0},
                                    {{-0.001, 0.005, 0.011}, 1.2e-6, 0.7, 0.9},
-                                   {{0.013, 0.002, -0.006}, 0.8e-6, 0.5, 0.35}};
+                                   {{0.013, 0.002, -0.006}, 0.8e-6, 0.5, 0.35},
+                                   {{0.021, 0.004, 0.0}, 1.0e-6, 0.5, 0.3}};  // beyond h
   auto saturation = [&](const Pore& p, const Vec3d& xf) {
     return p.s0 + sf * vf * kern.W(norm(xf - p.x)) / p.phi;
   };
@@ -73,9 +74,9 @@ TEST(PorousLaws, CapillarySourceIsTheGradientOfThePoreEnergy) {
     return e;
   };
   const Vec3d xf(0.001, 0.002, 0.0005);
-  const double alpha = 1, mu = 1e-3;
+  const double alpha = 1, mu = 1e-3, dt = 1e-4;
   Vec3d v;
-  const pec::PhaseView<double> f = pec::phase_view(1, &alpha, &rho, &mu, rho, mu, &v, &v);
+  pec::PhaseView<double> f = pec::phase_view(1, &alpha, &rho, &mu, rho, mu, &v, &v);
   Vec3d cap[pec::kMaxPhases];
   double drag[pec::kMaxPhases] = {0, 0, 0, 0}, weight = 0;
   for (const Pore& p : pores) {
@@ -84,7 +85,9 @@ TEST(PorousLaws, CapillarySourceIsTheGradientOfThePoreEnergy) {
     pec::pore_coupling_gather(m, f, &s, p.vol, p.phi, 1.0, kern.W(norm(r)), kern.gradW(r), cap,
                               drag, weight);
   }
-  const Vec3d force = (rho * vf * sf) * cap[0];  // what pore_coupling_finish gives f per dt
+  // The momentum the source gives f in one step, over dt: the force on f.
+  const pec::PoreCoupling<double> pc = pec::pore_coupling_finish(f, &sf, vf, dt, cap, drag, weight);
+  const Vec3d force = (1 / dt) * pc.capillary_momentum;
   const double eps = 1e-7;
   const Vec3d axes[3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
   for (int a = 0; a < 3; ++a) {
@@ -93,8 +96,6 @@ TEST(PorousLaws, CapillarySourceIsTheGradientOfThePoreEnergy) {
     EXPECT_NEAR(fa, fd, 1e-6 * norm(force)) << "axis " << a;
   }
   EXPECT_GT(norm(force), 0.0);
-  // Wetting a unit of pore volume from dry to full: rho psi_c int_0^1 (1 - S) dS.
-  EXPECT_DOUBLE_EQ(pec::capillary_pressure(rho, psi), 0.5 * rho * psi);
 }
 
 TEST(PorousLaws, OverfullPoresKeepSaturationsAtOneAndTheFillAsPressure) {

@@ -103,8 +103,8 @@ const std::vector<CaseInfo>& cases() {
          "off",
          run_cracker_scene, true, ""},
         {"cookie_scene",
-         "the built-in cookie (Fig. 10): a ring biscuit dipped, lifted by its sides pulled "
-         "apart; the dry arm breaks cleanly, the wet arm in pieces",
+         "the built-in cookie (Fig. 10): a ring biscuit dipped and lifted by its top; the "
+         "soaked arc breaks off, the dry ring stays whole",
          run_cookie_scene, true, ""},
         {"imbibition_scene",
          "the built-in imbibition (Fig. 11): a sponge with its base in water draws it up; the "

@@ -210,12 +210,13 @@ PEC_HD inline void release_unheld(T* rate, const T* sat_f, unsigned held, int ph
 
 // The capillary pressure that the capillary source of Eq. (8) implies (docs/physics.md,
 // "Capillary imbibition"). The source on fluid particle f, rho psi_c S_f V_f sum_p (1 - S_p)
-// V_p gradW_fp, is minus the gradient in x_f of the pore energy
+// V_p gradW_fp, is minus the gradient in x_f (at fixed S_f and pore positions, while the
+// pores are not over-full) of the pore energy
 //   E = -rho psi_c sum_p phi_p V_p (S_p - S_p^2 / 2),   S_p = S_p^0 + sum_f S_f V_f W_pf / phi_p
-// (Eq. 23 as we read it), so the model is conservative and wetting a unit of pore volume from
-// dry to full releases rho psi_c int_0^1 (1 - S) dS = rho psi_c / 2: that is the pressure
-// that drives Green-Ampt imbibition and lifts Jurin's column. (A column at rest settles where
-// dE/dS_p = rho g z: S_p = 1 - g z / psi_c, half full at z = psi_c / (2 g).)
+// (Eq. 23 as we read it): wetting a unit of pore volume from dry to full releases rho psi_c
+// int_0^1 (1 - S) dS = rho psi_c / 2, the pressure that drives Green-Ampt imbibition and
+// lifts Jurin's column. (A column at rest settles where dE/dS_p = -rho g z per unit of pore
+// volume: S_p = 1 - g z / psi_c, half full at z = psi_c / (2 g).)
 template <typename T>
 PEC_HD inline T capillary_pressure(T rho, T psi_c) {
   return T(0.5) * rho * psi_c;

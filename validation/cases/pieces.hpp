@@ -2,6 +2,7 @@
 // Pieces of a fractured solid: connected components of the solid particles through their
 // unbroken bonds (shared by `fracture` and the breaking scenes).
 
+#include <algorithm>
 #include <functional>
 #include <numeric>
 #include <vector>
@@ -10,9 +11,9 @@
 
 namespace pec::validation {
 
-// Pieces of at least `min_particles` solid particles that hold at least one solid particle
-// i with counted(i) (all solids by default): a piece reaching into both halves of a body
-// counts in each half.
+// Pieces that hold at least `min_particles` solid particles i with counted(i) (all solids
+// by default): a piece reaching into both halves of a body counts in each half where it
+// holds that many.
 inline int count_pieces(const ParticleState& s,
                         const std::function<bool(std::size_t)>& counted = {},
                         int min_particles = 1) {
@@ -26,21 +27,12 @@ inline int count_pieces(const ParticleState& s,
   for (std::size_t k = 0; k + 1 < b.offset.size(); ++k)
     for (std::uint64_t e = b.offset[k]; e < b.offset[k + 1]; ++e)
       if (!b.broken[e]) parent[find(static_cast<std::int64_t>(k))] = find(b.partner[e]);
-  std::vector<int> size(parent.size(), 0);
+  std::vector<int> held(parent.size(), 0);
   for (std::size_t i = 0; i < s.size(); ++i)
-    if (s.kind[i] == static_cast<std::uint8_t>(Kind::Solid)) ++size[find(s.id[i])];
-  std::vector<char> seen(parent.size(), 0);
+    if (s.kind[i] == static_cast<std::uint8_t>(Kind::Solid) && (!counted || counted(i)))
+      ++held[find(s.id[i])];
   int pieces = 0;
-  for (std::size_t i = 0; i < s.size(); ++i) {
-    if (s.kind[i] != static_cast<std::uint8_t>(Kind::Solid)) continue;
-    if (counted && !counted(i)) continue;
-    const std::int64_t root = find(s.id[i]);
-    if (size[root] < min_particles) continue;
-    if (!seen[root]) {
-      seen[root] = 1;
-      ++pieces;
-    }
-  }
+  for (const int n : held) pieces += n >= std::max(1, min_particles) ? 1 : 0;
   return pieces;
 }
 

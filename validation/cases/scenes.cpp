@@ -102,9 +102,10 @@ namespace {
 // A body dipped into coffee and lifted (the built-in `cracker`, `cookie`): it must break
 // into 2 pieces or more, with more pieces among its wet particles (S_p >= 1/2 at the end:
 // the coffee wicks above its surface, so the wet part is what soaked, not what was
-// submerged) than among its dry ones, which stay in one piece, and (when
-// `wet_bond_fraction` > 0) at least that share of the broken bonds between two wet
-// particles (where softening took the stiffness). Pieces are at least 1 % of the body;
+// submerged) than among its dry ones, which stay in one piece (a piece counts in a part
+// where it holds at least 1 % of the body's particles of that part's kind), and at least
+// `wet_bond_fraction` of the broken bonds between two wet particles (where softening took
+// the stiffness). Pieces are at least 1 % of the body;
 // smaller debris is reported as `fragments`.
 CaseResult dip_and_break(const CaseOptions& opt, const std::string& scene_name,
                          const std::string& case_name, double quick_dx, double full_dx,
@@ -116,7 +117,7 @@ CaseResult dip_and_break(const CaseOptions& opt, const std::string& scene_name,
   const nlohmann::json j = builtin_case_scene(scene_name, dx, 0.0, 0.1);
   const double level = j["fluids"][0]["shape"]["max"][1].get<double>();  // coffee surface
   int pieces = 0, wet_pieces = 0, dry_pieces = 0, fragments = 0;
-  double broken = 0, broken_wet = 0, wet_saturation = 0;
+  double broken = 0, broken_wet = 0, submerged_saturation = 0;
   r.details["series"] = nlohmann::json::array();
   run_case_scene(j, r.name, opt, [&](const ParticleState& s, const FrameInfo& f) {
     // A piece is at least 1 % of the body: the single particles and small clusters that a
@@ -131,7 +132,7 @@ CaseResult dip_and_break(const CaseOptions& opt, const std::string& scene_name,
     std::vector<char> wet_id(s.bonds.weighted_volume.size(), 0);
     for (std::size_t i = 0; i < s.size(); ++i)
       if (s.kind[i] == static_cast<std::uint8_t>(Kind::Solid))
-        wet_id[s.id[i]] = s.saturation[i * s.n_phases] >= 0.5 ? 1 : 0;
+        wet_id[s.id[i]] = s.saturation_sum(i) >= 0.5 ? 1 : 0;
     auto wet = [&](std::size_t i) { return wet_id[s.id[i]] != 0; };
     wet_pieces = count_pieces(s, wet, min_piece);
     dry_pieces = count_pieces(
@@ -146,28 +147,27 @@ CaseResult dip_and_break(const CaseOptions& opt, const std::string& scene_name,
     double sat = 0, n = 0;
     for (std::size_t i = 0; i < s.size(); ++i)
       if (s.kind[i] == static_cast<std::uint8_t>(Kind::Solid) && s.x_rest[i].y < level) {
-        sat += s.saturation[i * s.n_phases];
+        sat += s.saturation_sum(i);
         n += 1;
       }
-    wet_saturation = n > 0 ? sat / n : 0;
+    submerged_saturation = n > 0 ? sat / n : 0;
     r.details["series"].push_back({{"t", f.time},
                                    {"pieces", pieces},
                                    {"fragments", fragments},
                                    {"broken_bonds", broken},
-                                   {"wet_saturation", wet_saturation}});
+                                   {"submerged_saturation", submerged_saturation}});
   });
   r.bound_below("pieces", pieces, 2);
   r.bound_below("wet_minus_dry_pieces", wet_pieces - dry_pieces, 1);
-  r.bound("dry_pieces", dry_pieces, 1.5);  // the break is in the soaked part
-  const double wet_fraction = broken > 0 ? broken_wet / broken : 0.0;
-  if (wet_bond_fraction > 0)
-    r.bound_below("broken_bonds_wet_fraction", wet_fraction, wet_bond_fraction);
-  else
-    r.metrics["broken_bonds_wet_fraction"] = wet_fraction;
+  // The break is in the soaked part: the dry particles stay in one piece.
+  r.bound_below("dry_pieces", dry_pieces, 1);
+  r.bound("dry_pieces_beyond_one", dry_pieces - 1, 0.5);
+  r.bound_below("broken_bonds_wet_fraction", broken > 0 ? broken_wet / broken : 0.0,
+                wet_bond_fraction);
   r.metrics["wet_pieces"] = wet_pieces;
   r.metrics["fragments"] = fragments;
   r.metrics["broken_bonds"] = broken;
-  r.metrics["wet_part_saturation"] = wet_saturation;
+  r.metrics["submerged_saturation"] = submerged_saturation;
   r.metrics["spacing"] = dx;
   r.note =
       "built-in " + scene_name + " at spacing " + std::to_string(dx).substr(0, 5) + " m: " + note;
@@ -185,13 +185,12 @@ CaseResult run_cracker_scene(const CaseOptions& opt) {
 }
 
 // `cookie_scene` (seed Fig. 10): the built-in ring biscuit, its lower arm soaked, lifted
-// by its top: the soaked arc breaks off the dry ring and falls back. Its crack runs where
-// the soaked arc meets the drier sides, so a good share of the broken bonds join a wet and a
-// drier particle: the wet share is reported, not bounded.
+// by its top with a ramped (not impulsive) start: the soaked arc breaks off the dry ring
+// under its own load and falls back. The checks of `cracker_scene`.
 CaseResult run_cookie_scene(const CaseOptions& opt) {
-  return dip_and_break(opt, "cookie", "cookie_scene", 0.006, 0.003, 0.0,
-                       "1.5 s with the lower arm in water, lifted 15 cm by its top in 1 s, 1 s "
-                       "after");
+  return dip_and_break(opt, "cookie", "cookie_scene", 0.006, 0.003, 0.8,
+                       "1.5 s with the lower arm in water, lifted 12 cm by its top in 1 s "
+                       "(0.2 s ramps), 1 s after");
 }
 
 // `imbibition_scene` (seed Fig. 11): the built-in sponge, its base in water, draws the water
