@@ -182,7 +182,38 @@ TEST_F(BadInput, ManyBodiesThatFitAloneButNotTogether) {
 TEST_F(BadInput, DomainExcludesEveryParticle) {
   json j = valid_scene();
   j["domain"] = {{"min", {5, 5, 5}}, {"max", {6, 6, 6}}};
-  expect_rejected(run_json(j), "domain", "excludes every fluid particle");
+  expect_rejected(run_json(j), "domain", "excludes every fluid particle of fluids[0]");
+}
+
+// A fluid body that loses every particle to the walls or solids around it is an error
+// naming the body, not an empty part of the run: the sphere lies inside a solid block; an
+// absorbed box on its porous block's lattice sits on the block's particles.
+TEST_F(BadInput, FluidBodyThatKeepsNoParticle) {
+  json j = valid_scene();
+  j["solids"] = {
+      {{"name", "block"},
+       {"density", 500},
+       {"young", 1e5},
+       {"shape", {{"type", "box"}, {"min", {0.15, 0.15, 0.15}}, {"max", {0.35, 0.35, 0.35}}}}}};
+  expect_rejected(run_json(j), "fluids[1].shape", "keeps no particle");
+  j = valid_scene();
+  j["fluids"].erase(1);
+  j["fluids"][0]["absorbed"] = true;
+  j["solids"] = {{{"name", "block"},
+                  {"density", 500},
+                  {"young", 1e5},
+                  {"shape", {{"type", "box"}, {"min", {0, 0, 0}}, {"max", {0.1, 0.1, 0.1}}}},
+                  {"porous", {{"porosity", 0.5}, {"permeability", 1e-9}}}}};
+  expect_rejected(run_json(j), "fluids[0].shape", "offset an absorbed body");
+}
+
+TEST_F(BadInput, SolidBodyOutsideTheDomain) {
+  json j = valid_scene();
+  j["solids"] = {{{"name", "far"},
+                  {"density", 500},
+                  {"young", 1e5},
+                  {"shape", {{"type", "box"}, {"min", {2, 2, 2}}, {"max", {2.1, 2.1, 2.1}}}}}};
+  expect_rejected(run_json(j), "domain", "excludes every particle of solids[0]");
 }
 
 TEST_F(BadInput, ResolutionTooFineForTheMachine) {

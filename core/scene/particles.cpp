@@ -257,6 +257,10 @@ ParticleState build_particles(const Scene& scene, SamplingReport* report) {
     const auto pts = sample_volume(body.shape, dx);
     expect_samples(pts, "solids", b, dx);
     rep.solid_counts.push_back(keep_in_domain(pts, b, solid, solid_body));
+    if (rep.solid_counts.back() == 0)
+      throw SceneError("domain", "excludes every particle of " +
+                                     json_read::index_path("solids", b) +
+                                     " (domain min/max must contain the body)");
   }
   std::vector<Vec3d> obstacles = wall;
   obstacles.insert(obstacles.end(), solid.begin(), solid.end());
@@ -271,7 +275,7 @@ ParticleState build_particles(const Scene& scene, SamplingReport* report) {
     const FluidBody& body = scene.fluids[f];
     const auto pts = sample_volume(body.shape, dx);
     expect_samples(pts, "fluids", f, dx);
-    std::size_t kept = 0;
+    std::size_t kept = 0, overlapped = 0;
     for (const Vec3d& p : pts) {
       if (!in_domain(scene, p)) {
         ++rep.removed_outside;
@@ -291,6 +295,7 @@ ParticleState build_particles(const Scene& scene, SamplingReport* report) {
         overlaps = signed_distance(scene.solids[b].shape, p) < solid_band[b];
       if (overlaps) {
         ++rep.removed_overlap;
+        ++overlapped;
         continue;
       }
       s.push_back(p, body.velocity, body.density * volume, volume, Kind::Fluid,
@@ -305,6 +310,22 @@ ParticleState build_particles(const Scene& scene, SamplingReport* report) {
           s.saturation[i * s.n_phases + k] = s.multiphase() ? body.fractions[k] : 1.0;
       ++kept;
     }
+    // A body that loses every particle is a scene error, not an empty run: an absorbed body
+    // on its porous solid's lattice sits within half a spacing of its particles.
+    if (kept == 0 && overlapped == 0)
+      throw SceneError("domain", "excludes every fluid particle of " +
+                                     json_read::index_path("fluids", f) +
+                                     " (domain min/max must contain the body)");
+    if (kept == 0)
+      throw SceneError(json_read::index_path("fluids", f) + ".shape",
+                       "keeps no particle: " + std::to_string(overlapped) + " of its " +
+                           std::to_string(pts.size()) +
+                           " overlap a wall or solid (within half a spacing of their "
+                           "particles, or inside a solid)" +
+                           (overlapped < pts.size() ? ", the rest outside the domain" : "") +
+                           (body.absorbed ? " (offset an absorbed body from its porous "
+                                            "solid's lattice by half a spacing)"
+                                          : ""));
     rep.fluid_counts.push_back(kept);
   }
   for (std::size_t i = 0; i < solid.size(); ++i) {
@@ -321,10 +342,9 @@ ParticleState build_particles(const Scene& scene, SamplingReport* report) {
     }
   }
   if (s.size() == 0 && scene.emitters.empty())
-    throw SceneError("domain", std::string("excludes every fluid ") +
-                                   (scene.solids.empty() ? "" : "and solid ") +
-                                   "particle (domain min/max must contain the bodies, and the "
-                                   "fluid must not lie entirely inside a wall)");
+    throw SceneError("domain",
+                     "excludes every particle (domain min/max must contain the "
+                     "bodies)");
 
   for (std::size_t i = 0; i < wall.size(); ++i)
     s.push_back(wall[i], Vec3d(), 0.0, 0.0, Kind::Boundary, wall_body[i]);

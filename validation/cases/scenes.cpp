@@ -103,7 +103,7 @@ namespace {
 // into 2 pieces or more, with more pieces among its wet particles (S_p >= 1/2 at the end:
 // the coffee wicks above its surface, so the wet part is what soaked, not what was
 // submerged) than among its dry ones, which stay in one piece (a piece counts in a part
-// where it holds at least 1 % of the body's particles of that part's kind), and at least
+// where that part's particles in it number at least 1 % of the body's), and at least
 // `wet_bond_fraction` of the broken bonds between two wet particles (where softening took
 // the stiffness). Pieces are at least 1 % of the body;
 // smaller debris is reported as `fragments`.
