@@ -474,6 +474,22 @@ TEST(PorousPasses, PoolFeedingAColumnStaysStable) {
   EXPECT_LT(fastest, 3.0);    // a 15 cm column of water falls at most ~1.7 m/s
 }
 
+// The model's capillary pressure P_c = rho psi_c / 2 (pec::capillary_pressure) in the two
+// laws it sets: Green-Ampt's rate at two capillary intensities (`washburn`) and Jurin's
+// height with the retention slope -g / psi_c (`jurin`, whose early history still trails
+// Green-Ampt: docs/validation.md).
+TEST(PorousCases, CapillaryLawsFollowTheModelsCapillaryPressure) {
+  pec::validation::CaseOptions opt;
+  opt.quick = true;
+  const pec::validation::CaseResult w = pec::validation::run_washburn(opt);
+  EXPECT_TRUE(w.passed) << w.note;
+  EXPECT_LT(w.metrics.at("prefactor_error_psi1"), 0.15);
+  EXPECT_LT(w.metrics.at("prefactor_error_psi2.5"), 0.15);
+  const pec::validation::CaseResult j = pec::validation::run_jurin(opt);
+  EXPECT_LT(j.metrics.at("height_error"), 0.05);
+  EXPECT_LT(j.metrics.at("retention_slope_error"), 0.10);
+}
+
 TEST(PorousCases, MeetTheirLimitsAtCiSize) {
   pec::validation::CaseOptions opt;
   opt.quick = true;
