@@ -119,8 +119,7 @@ CaseResult run_jurin(const CaseOptions& opt) {
   r.details["series"] = series;
   r.note =
       "phi = 0.5, k = 1e-8 m^2, psi_c = 0.981 m^2/s^2 (P_c = rho psi_c / 2 = 490.5 Pa, Jurin "
-      "height 0.05 m), "
-      "history_error: the largest |z - z_GreenAmpt| / z_eq from 5 % of the run on; "
+      "height 0.05 m), history_error: the largest |z - z_GreenAmpt| / z_eq from 5 % of the run on; "
       "retention_slope_error: dS_p/dz at the end against -g / psi_c";
   r.wall_s = seconds_since(t0);
   r.decide();

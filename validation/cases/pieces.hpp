@@ -11,29 +11,41 @@
 
 namespace pec::validation {
 
-// Pieces that hold at least `min_particles` solid particles i with counted(i) (all solids
-// by default): a piece reaching into both halves of a body counts in each half where it
-// holds that many.
-inline int count_pieces(const ParticleState& s,
-                        const std::function<bool(std::size_t)>& counted = {},
-                        int min_particles = 1) {
-  const Bonds& b = s.bonds;
-  std::vector<std::int64_t> parent(b.weighted_volume.size());
-  std::iota(parent.begin(), parent.end(), 0);
-  auto find = [&](std::int64_t a) {
-    while (parent[a] != a) a = parent[a] = parent[parent[a]];
+// The pieces of one state, labelled once (union-find over the unbroken bonds), counted
+// under as many predicates as a case needs.
+class Pieces {
+ public:
+  explicit Pieces(const ParticleState& s) : s_(s), parent_(s.bonds.weighted_volume.size()) {
+    const Bonds& b = s.bonds;
+    std::iota(parent_.begin(), parent_.end(), 0);
+    for (std::size_t k = 0; k + 1 < b.offset.size(); ++k)
+      for (std::uint64_t e = b.offset[k]; e < b.offset[k + 1]; ++e)
+        if (!b.broken[e]) parent_[find(static_cast<std::int64_t>(k))] = find(b.partner[e]);
+  }
+
+  // Pieces that hold at least `min_particles` solid particles i with counted(i) (all solids
+  // by default): a piece reaching into both halves of a body counts in each half where it
+  // holds that many.
+  int count(const std::function<bool(std::size_t)>& counted = {}, int min_particles = 1) {
+    std::vector<int> held(parent_.size(), 0);
+    for (std::size_t i = 0; i < s_.size(); ++i)
+      if (s_.kind[i] == static_cast<std::uint8_t>(Kind::Solid) && (!counted || counted(i)))
+        ++held[find(s_.id[i])];
+    int pieces = 0;
+    for (const int n : held) pieces += n >= std::max(1, min_particles) ? 1 : 0;
+    return pieces;
+  }
+
+ private:
+  std::int64_t find(std::int64_t a) {
+    while (parent_[a] != a) a = parent_[a] = parent_[parent_[a]];
     return a;
-  };
-  for (std::size_t k = 0; k + 1 < b.offset.size(); ++k)
-    for (std::uint64_t e = b.offset[k]; e < b.offset[k + 1]; ++e)
-      if (!b.broken[e]) parent[find(static_cast<std::int64_t>(k))] = find(b.partner[e]);
-  std::vector<int> held(parent.size(), 0);
-  for (std::size_t i = 0; i < s.size(); ++i)
-    if (s.kind[i] == static_cast<std::uint8_t>(Kind::Solid) && (!counted || counted(i)))
-      ++held[find(s.id[i])];
-  int pieces = 0;
-  for (const int n : held) pieces += n >= std::max(1, min_particles) ? 1 : 0;
-  return pieces;
-}
+  }
+
+  const ParticleState& s_;
+  std::vector<std::int64_t> parent_;
+};
+
+inline int count_pieces(const ParticleState& s) { return Pieces(s).count(); }
 
 }  // namespace pec::validation

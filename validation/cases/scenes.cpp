@@ -105,8 +105,8 @@ namespace {
 // submerged) than among its dry ones, which stay in one piece (a piece counts in a part
 // where that part's particles in it number at least 1 % of the body's), and at least
 // `wet_bond_fraction` of the broken bonds between two wet particles (where softening took
-// the stiffness). Pieces are at least 1 % of the body;
-// smaller debris is reported as `fragments`.
+// the stiffness). Pieces are at least 1 % of the body; smaller debris is reported as
+// `fragments`.
 CaseResult dip_and_break(const CaseOptions& opt, const std::string& scene_name,
                          const std::string& case_name, double quick_dx, double full_dx,
                          double wet_bond_fraction, const std::string& note) {
@@ -122,21 +122,19 @@ CaseResult dip_and_break(const CaseOptions& opt, const std::string& scene_name,
   run_case_scene(j, r.name, opt, [&](const ParticleState& s, const FrameInfo& f) {
     // A piece is at least 1 % of the body: the single particles and small clusters that a
     // crack sheds at these resolutions (debris) are counted apart, as fragments.
-    int solids = 0;
-    for (std::size_t i = 0; i < s.size(); ++i)
-      solids += s.kind[i] == static_cast<std::uint8_t>(Kind::Solid) ? 1 : 0;
+    const double solids = static_cast<double>(s.count(Kind::Solid));
     const int min_piece = std::max(2, static_cast<int>(std::lround(0.01 * solids)));
-    pieces = count_pieces(s, {}, min_piece);
-    fragments = count_pieces(s) - pieces;
+    Pieces labels(s);
+    pieces = labels.count({}, min_piece);
+    fragments = labels.count() - pieces;
     // Wetness and broken bonds by particle id (bonds are indexed by it).
     std::vector<char> wet_id(s.bonds.weighted_volume.size(), 0);
     for (std::size_t i = 0; i < s.size(); ++i)
       if (s.kind[i] == static_cast<std::uint8_t>(Kind::Solid))
         wet_id[s.id[i]] = s.saturation_sum(i) >= 0.5 ? 1 : 0;
     auto wet = [&](std::size_t i) { return wet_id[s.id[i]] != 0; };
-    wet_pieces = count_pieces(s, wet, min_piece);
-    dry_pieces = count_pieces(
-        s, [&](std::size_t i) { return !wet(i); }, min_piece);
+    wet_pieces = labels.count(wet, min_piece);
+    dry_pieces = labels.count([&](std::size_t i) { return !wet(i); }, min_piece);
     broken = broken_wet = 0;
     for (std::size_t k = 0; k + 1 < s.bonds.offset.size(); ++k)
       for (std::uint64_t e = s.bonds.offset[k]; e < s.bonds.offset[k + 1]; ++e)

@@ -130,8 +130,7 @@ CaseResult run_washburn(const CaseOptions& opt) {
   r.metrics["spacing"] = case_spacing(opt, 0.005, 0.0025);
   r.note =
       "phi = 0.5, k = 1e-9 m^2, psi_c = 1 and 2.5 m^2/s^2 (P_c = rho psi_c / 2 = 500, 1250 Pa), "
-      "reservoir "
-      "8 cm deep";
+      "reservoir 8 cm deep";
   r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   r.decide();
   return r;
