@@ -29,7 +29,7 @@ gtest_discover_tests(pec_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 # they stand against their limits.
 foreach(c hydrostatic dam_break elastic_bar wave_speed solid_momentum fracture cantilever floating
           phase_conservation phase_bounds separation diffusion softening swelling
-          absorption_conservation impermeable darcy compression washburn jurin injection_energy duck duck_scene swell_scene cracker_scene cookie_scene imbibition_scene wring_scene plug_scene bunny_scene porous_block_scene compression_scene
+          absorption_conservation impermeable darcy compression washburn jurin injection_energy duck duck_scene swell_scene cracker_scene cookie_scene imbibition_scene wring_scene plug_scene bunny_scene porous_block_scene compression_scene phase_absorb_scene
           stability
           convergence)
   add_test(NAME validate_${c}_quick

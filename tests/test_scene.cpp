@@ -436,6 +436,19 @@ TEST(SceneShapes, EllipsoidAndUnionKeysAreValidated) {
                                 "not containers or unions");
   u["color"] = 1;
   pec::test::expect_scene_error(scene(u), "fluids[0].shape.color", "");
+  json turned = {{"type", "box"}, {"min", {0, 0, 0}}, {"max", {0.1, 0.02, 0.1}}};
+  turned["rotation"] = {{"axis", {0, 0, 1}}, {"angle", 15}};
+  EXPECT_NO_THROW(pec::load_scene(scene(turned), "test"));
+  turned["rotation"]["angle"] = 400;
+  pec::test::expect_scene_error(scene(turned), "fluids[0].shape.rotation.angle", "[-360, 360]");
+  turned["rotation"] = {{"axis", {0, 0, 0}}, {"angle", 15}};
+  pec::test::expect_scene_error(scene(turned), "fluids[0].shape.rotation.axis", "non-zero");
+  turned["rotation"] = {{"axis", {0, 0, 1}}, {"degrees", 15}};
+  pec::test::expect_scene_error(scene(turned), "fluids[0].shape.rotation.degrees", "");
+  tank["rotation"] = {{"axis", {0, 0, 1}}, {"angle", 15}};
+  json boundary_scene = scene(ell);
+  boundary_scene["boundaries"] = json::array({{{"name", "t"}, {"shape", tank}}});
+  pec::test::expect_scene_error(boundary_scene, "boundaries[0].shape.rotation", "");
 }
 
 namespace {

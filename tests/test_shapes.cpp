@@ -232,6 +232,41 @@ TEST(ShapesVolume, BoxCountIsExact) {
   EXPECT_TRUE(sample_volume(make_box({0, 0, 0}, {0.5 * kH, kH, kH}), kH).empty());
 }
 
+// A turned box keeps n particles per axis on its own lattice, turned with it: every point
+// lies inside, at the same distance from the centre as the unturned one, and the faces are
+// where the turn puts them (a point just inside and one just outside each turned face).
+TEST(ShapesVolume, TurnedBoxTurnsItsLatticeAndItsFaces) {
+  const int nx = 6, ny = 2, nz = 3;
+  const Vec3d mn{0.1, 0.2, 0.3};
+  Shape b = make_box(mn, mn + Vec3d{nx * kH, ny * kH, nz * kH});
+  const std::vector<Vec3d> flat = sample_volume(b, kH);
+  b.turn_axis = {0, 0, 1};
+  b.angle = 30 * kPi / 180;
+  const std::vector<Vec3d> pts = sample_volume(b, kH);
+  ASSERT_EQ(pts.size(), flat.size());
+  const Vec3d c = 0.5 * (b.min + b.max);
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    EXPECT_LT(signed_distance(b, pts[i]), -0.49 * kH);
+    EXPECT_NEAR(norm(pts[i] - c), norm(flat[i] - c), 1e-12);
+    EXPECT_NEAR(pts[i].z, flat[i].z, 1e-12);  // turned about z
+  }
+  // The top face's normal is (-sin 30, cos 30, 0); its centre is c + (ny h / 2) n.
+  const Vec3d n{-0.5, std::sqrt(3.0) / 2, 0};
+  const Vec3d top = c + (0.5 * ny * kH) * n;
+  EXPECT_NEAR(signed_distance(b, top + 1e-4 * n), 1e-4, 1e-12);
+  EXPECT_NEAR(signed_distance(b, top - 1e-4 * n), -1e-4, 1e-12);
+  // The bounds hold every turned corner: the x extent is w cos 30 + t sin 30.
+  Vec3d lo, hi;
+  shape_bounds(b, kH, 0, lo, hi);
+  EXPECT_NEAR(hi.x - lo.x, nx * kH * std::sqrt(3.0) / 2 + ny * kH * 0.5, 1e-12);
+  EXPECT_NEAR(hi.z - lo.z, nz * kH, 1e-12);
+  for (const Vec3d& p : pts)
+    for (int a = 0; a < 3; ++a) {
+      EXPECT_GE(p[a], lo[a]);
+      EXPECT_LE(p[a], hi[a]);
+    }
+}
+
 TEST(ShapesVolume, SphereCountMatchesVolume) {
   const Vec3d c{0.3, -0.1, 0.05};
   const double r = 10 * kH;

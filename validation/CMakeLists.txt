@@ -17,6 +17,7 @@ add_library(pec_validation STATIC
   cases/stability.cpp
   cases/scenes.cpp
   cases/funnel_scenes.cpp
+  cases/filter_scene.cpp
   cases/dam_break.cpp
   cases/solid.cpp)
 target_link_libraries(pec_validation

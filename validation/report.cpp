@@ -130,6 +130,10 @@ const std::vector<CaseInfo>& cases() {
          "the built-in compression (Fig. 13): the fluid stays incompressible inside and outside "
          "a slab that soaks up a collapsing column",
          run_compression_scene, true, ""},
+        {"phase_absorb_scene",
+         "the built-in phase_absorb (Fig. 15): four phases pour over three porous layers; each "
+         "layer holds its own phase and only blue reaches the floor",
+         run_phase_absorb_scene, true, ""},
         {"phase_conservation",
          "two phases mixing in a tank for 500 steps: each phase's volume and the mass drift",
          run_phase_conservation, true, ""},

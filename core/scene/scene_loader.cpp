@@ -56,13 +56,20 @@ Shape parse_shape(const json& j, const std::string& path) {
   if (type == "box" || type == "box_container") {
     s.type = type == "box" ? ShapeType::Box : ShapeType::BoxContainer;
     if (s.type == ShapeType::Box)
-      expect_object(j, path, {"type", "min", "max"});
+      expect_object(j, path, {"type", "min", "max", "rotation"});
     else
       expect_object(j, path, {"type", "min", "max", "open_top"});
     s.min = required_vec3(j, path, "min");
     s.max = required_vec3(j, path, "max");
     expect_min_below_max(s.min, s.max, path);
     s.open_top = boolean(j, path, "open_top", true);
+    if (j.contains("rotation")) {  // a tilted plate, a ramp: turned about the box's centre
+      const std::string rp = key_path(path, "rotation");
+      const json& r = j.at("rotation");
+      expect_object(r, rp, {"axis", "angle"});
+      s.turn_axis = unit_axis(r, rp, "axis", Vec3d(0, 0, 1));
+      s.angle = required_number(r, rp, "angle", closed(-360, 360)) * (kPi / 180);
+    }
   } else if (type == "sphere" || type == "bowl") {
     s.type = type == "sphere" ? ShapeType::Sphere : ShapeType::Bowl;
     expect_object(j, path, {"type", "center", "radius"});

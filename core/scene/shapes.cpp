@@ -49,6 +49,15 @@ Vec2 axial_radial(const Vec3d& p, const Vec3d& c, const Vec3d& axis) {
   return {h, norm(d - h * axis)};
 }
 
+Vec3d box_center(const Shape& s) { return 0.5 * (s.min + s.max); }
+
+// A point of a turned box in the box's own (axis-aligned) frame.
+Vec3d in_box_frame(const Shape& s, const Vec3d& p) {
+  if (s.angle == 0) return p;
+  const Vec3d c = box_center(s);
+  return c + rotate(p - c, unit_or_up(s.turn_axis), -s.angle);
+}
+
 double box_sdf(const Vec3d& mn, const Vec3d& mx, const Vec3d& p) {
   double outside2 = 0, inside = -std::numeric_limits<double>::infinity();
   for (int i = 0; i < 3; ++i) {
@@ -114,6 +123,19 @@ void solid_bounds(const Shape& s, Vec3d& lo, Vec3d& hi) {
     case ShapeType::BoxContainer:
       lo = s.min;
       hi = s.max;
+      if (s.angle != 0) {  // the turned corners' bounds
+        const Vec3d c = box_center(s), a = unit_or_up(s.turn_axis);
+        lo = hi = c;
+        for (int k = 0; k < 8; ++k) {
+          const Vec3d corner{k & 1 ? s.max.x : s.min.x, k & 2 ? s.max.y : s.min.y,
+                             k & 4 ? s.max.z : s.min.z};
+          const Vec3d q = c + rotate(corner - c, a, s.angle);
+          for (int i = 0; i < 3; ++i) {
+            lo[i] = std::min(lo[i], q[i]);
+            hi[i] = std::max(hi[i], q[i]);
+          }
+        }
+      }
       return;
     case ShapeType::Sphere:
     case ShapeType::Bowl: {
@@ -256,7 +278,15 @@ std::vector<Vec3d> sample_box_volume(const Shape& s, double spacing) {
     if (n < 1) return {};
     hi[i] = origin[i] + (n - 1) * spacing;
   }
-  return sample_lattice(origin, spacing, origin, hi, [](const Vec3d&) { return true; });
+  std::vector<Vec3d> pts =
+      sample_lattice(origin, spacing, origin, hi, [](const Vec3d&) { return true; });
+  // A turned box keeps its own lattice, turned with it: its faces stay flat planes of
+  // particles, n per axis, instead of the stairs a world lattice would cut.
+  if (s.angle != 0) {
+    const Vec3d c = box_center(s), a = unit_or_up(s.turn_axis);
+    for (Vec3d& p : pts) p = c + rotate(p - c, a, s.angle);
+  }
+  return pts;
 }
 
 // Curved containers centre their lattice on `center` offset by half a spacing on every world
@@ -312,7 +342,7 @@ double signed_distance(const Shape& s, const Vec3d& p) {
   switch (s.type) {
     case ShapeType::Box:
     case ShapeType::BoxContainer:
-      return box_sdf(s.min, s.max, p);
+      return box_sdf(s.min, s.max, in_box_frame(s, p));
     case ShapeType::Sphere:
     case ShapeType::Bowl:
       return norm(p - s.center) - s.radius;

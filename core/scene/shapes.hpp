@@ -34,6 +34,9 @@ struct Shape {
   ShapeType type = ShapeType::Box;
   // box, box_container: axis-aligned [min, max] (the cavity for the container)
   Vec3d min, max;
+  // box: turned by `angle` [rad] about the unit `turn_axis` through its centre (0: axis aligned)
+  Vec3d turn_axis{0, 0, 1};
+  double angle = 0;
   // sphere, cylinder, torus, bowl: centre; cylinder_tank, funnel: centre of the bottom
   Vec3d center;
   // cylinder, torus, cylinder_tank, funnel: unit axis (cylinder_tank, funnel: the "up" axis)

@@ -69,6 +69,8 @@ CaseResult run_plug_scene(const CaseOptions& opt);
 CaseResult run_bunny_scene(const CaseOptions& opt);
 CaseResult run_porous_block_scene(const CaseOptions& opt);
 CaseResult run_compression_scene(const CaseOptions& opt);
+// validation/cases/filter_scene.cpp
+CaseResult run_phase_absorb_scene(const CaseOptions& opt);
 
 // The stability suite, one case per probe, named stability_* (validation/cases/stability.cpp;
 // `pec validate stability` runs them all).

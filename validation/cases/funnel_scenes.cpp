@@ -9,6 +9,7 @@
 #include <set>
 
 #include "validation/cases/cases.hpp"
+#include "validation/cases/escaped.hpp"
 #include "validation/cases/solid_heights.hpp"
 
 namespace pec::validation {
@@ -70,26 +71,6 @@ struct TapThroughFunnel {
     return all > 0 ? through / all : NAN;
   }
 };
-
-// Fluid particles more than a spacing past a box container's cavity, and those removed
-// for leaving the domain.
-double escaped_from(const nlohmann::json& box, const ParticleState& s, double dx) {
-  double n = 0;
-  for (std::size_t i = 0; i < s.size(); ++i) {
-    if (s.kind[i] == static_cast<std::uint8_t>(Kind::Removed)) {
-      ++n;
-      continue;
-    }
-    if (!is_fluid(s, i)) continue;
-    for (int a = 0; a < 3; ++a)
-      if (s.x[i][a] < box["min"][a].get<double>() - dx ||
-          s.x[i][a] > box["max"][a].get<double>() + dx) {
-        ++n;
-        break;
-      }
-  }
-  return n;
-}
 
 }  // namespace
 
