@@ -70,6 +70,23 @@ TEST(Report, MarkdownTableMarksTheFailingMetric) {
   EXPECT_NE(md.find("- `alpha`: a note   with a bar"), std::string::npos) << md;  // no table break
 }
 
+// Rounding bounds: the double bounds stand for the cases' step counts; float gets
+// 16 roundoffs (2^-24) per step as a random walk, which a float run's measured drifts
+// (docs/validation.md: 1e-8 to 3e-6) stay well below and a lost particle in 1e4 (1e-4) does
+// not.
+TEST(PrecisionLimits, RoundoffLimitKeepsDoubleBoundsAndWalksInFloat) {
+  using pec::Precision;
+  using pec::validation::roundoff_limit;
+  EXPECT_EQ(roundoff_limit(Precision::Double, 1e-12, 1000), 1e-12);
+  EXPECT_EQ(roundoff_limit(Precision::Double, 1e-10, 1), 1e-10);
+  EXPECT_GT(roundoff_limit(Precision::Double, 1e-12, 1e6), 1e-12);  // the walk wins at last
+  const double u = std::ldexp(1.0, -24);
+  EXPECT_DOUBLE_EQ(roundoff_limit(Precision::Float, 1e-12, 400), 16 * u * 20);
+  EXPECT_DOUBLE_EQ(roundoff_limit(Precision::Float, 1e-10, 1), 16 * u);
+  EXPECT_DOUBLE_EQ(roundoff_limit(Precision::Float, 1e-12, 0), 16 * u);  // at least one step
+  EXPECT_LT(roundoff_limit(Precision::Float, 1e-12, 1000), 1e-4);
+}
+
 TEST(Convergence, ObservedOrderIsTheLogLogSlope) {
   using pec::validation::observed_order;
   const std::vector<double> dx = {0.04, 0.02, 0.01, 0.005};

@@ -6,6 +6,7 @@ add_library(pec_validation STATIC
   plot.cpp
   cross_states.cpp
   cases/cross.cpp
+  cases/precision_limits.cpp
   cases/run_case.cpp
   cases/hydrostatic.cpp
   cases/mixture.cpp

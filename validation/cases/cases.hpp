@@ -17,6 +17,13 @@ CaseResult run_cross(const CaseOptions& opt);
 // The relative L2 error the cross comparison allows: 1e-10 in double, 1e-4 in float.
 double cross_limit(Precision p);
 
+// The bound of a conservation metric that only rounding moves, in the run's precision:
+// the case's double bound, or 16 unit roundoffs (2^-53 double, 2^-24 float) per step as a
+// random walk over `steps` steps when that is larger (in float it always is; in double
+// not below 3e5 steps for a 1e-12 bound, the cases run 1000 or fewer). Exact zeros (a
+// permeability mask) keep their bound in every precision (docs/validation.md).
+double roundoff_limit(Precision p, double double_bound, double steps);
+
 // Wall seconds since t0 (each case's wall_s).
 inline double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -10,8 +10,6 @@
 
 namespace pec::validation {
 
-double cross_limit(Precision p) { return p == Precision::Double ? 1e-10 : 1e-4; }
-
 CaseResult run_cross(const CaseOptions& opt) {
   const auto t0 = std::chrono::steady_clock::now();
   CaseResult r;

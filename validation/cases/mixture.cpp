@@ -100,9 +100,10 @@ CaseResult run_phase_conservation(const CaseOptions& opt) {
   ConservationTracker c;
   const RunTotals tot = run_case_scene(
       scene, r.name, opt, [&](const ParticleState& s, const FrameInfo& f) { c.frame(s, f); });
-  r.bound("max_phase_volume_drift", c.max_volume_drift, 1e-12);
-  r.bound("max_fluid_mass_drift", c.max_mass_drift, 1e-12);
-  r.bound("worst_alpha", c.worst_alpha, 1e-12);
+  const double rounding = roundoff_limit(opt.precision, 1e-12, double(tot.steps));
+  r.bound("max_phase_volume_drift", c.max_volume_drift, rounding);
+  r.bound("max_fluid_mass_drift", c.max_mass_drift, rounding);
+  r.bound("worst_alpha", c.worst_alpha, rounding);
   r.metrics["particle_count_changed"] = c.count_changed ? 1.0 : 0.0;
   r.limits["particle_count_changed"] = 0.5;
   r.metrics["steps"] = static_cast<double>(tot.steps);
@@ -135,8 +136,9 @@ CaseResult run_phase_bounds(const CaseOptions& opt) {
   ConservationTracker c;
   const RunTotals tot = run_case_scene(
       scene, r.name, opt, [&](const ParticleState& s, const FrameInfo& f) { c.frame(s, f); });
-  r.bound("worst_alpha", c.worst_alpha, 1e-12);
-  r.bound("max_phase_volume_drift", c.max_volume_drift, 1e-12);
+  const double rounding = roundoff_limit(opt.precision, 1e-12, double(tot.steps));
+  r.bound("worst_alpha", c.worst_alpha, rounding);
+  r.bound("max_phase_volume_drift", c.max_volume_drift, rounding);
   r.metrics["steps"] = static_cast<double>(tot.steps);
   r.metrics["spacing"] = dx;
   r.wall_s = seconds_since(t0);

@@ -106,15 +106,16 @@ CaseResult run_absorption_conservation(const CaseOptions& opt) {
           }
         absorbed_end = f.red.absorbed_volume;
       });
-  r.bound("max_phase_volume_drift", drift_v, 1e-12);
-  r.bound("max_fluid_mass_drift", drift_m, 1e-12);
-  // S_f,k in [0, alpha_k]: below -1e-12 or above alpha_k + 1e-12 fails
-  r.bound("worst_fluid_saturation", worst_fluid, 1e-12);
+  const double rounding = roundoff_limit(opt.precision, 1e-12, double(tot.steps));
+  r.bound("max_phase_volume_drift", drift_v, rounding);
+  r.bound("max_fluid_mass_drift", drift_m, rounding);
+  // S_f,k in [0, alpha_k] up to rounding
+  r.bound("worst_fluid_saturation", worst_fluid, rounding);
   r.metrics["particle_count_changed"] = count_changed ? 1.0 : 0.0;
   r.limits["particle_count_changed"] = 0.5;
   r.bound_below("absorbed_volume", absorbed_end, 1e-6);  // it does absorb (a few particles)
   // Pore pressure stops absorption before the pores overfill (Eq. 12).
-  r.bound("max_solid_saturation", max_solid, 1.0 + 1e-12);
+  r.bound("max_solid_saturation", max_solid, 1.0 + rounding);
   r.metrics["steps"] = static_cast<double>(tot.steps);
   r.metrics["spacing"] = dx;
   r.wall_s = seconds_since(t0);

@@ -345,7 +345,8 @@ CaseResult run_solid_momentum(const CaseOptions& opt) {
       [&](ParticleState& s) {
         for (std::size_t i = 0; i < s.size(); ++i) s.v[i] = drift + omega * cross(axis, s.x[i] - c);
       });
-  res.bound("linear_momentum_drift_per_step", max_p_drift, 1e-10);
+  res.bound("linear_momentum_drift_per_step", max_p_drift,
+            roundoff_limit(opt.precision, 1e-10, 1));  // a per-step drift: no walk
   res.bound("angular_momentum_drift", max_L_drift, 0.01);
   res.metrics["steps"] = frames - 1;
   res.note = "1000 steps of 1 ms, spin 2 rad/s about (1,2,3)/sqrt(14), E = 1e5 Pa";
