@@ -85,8 +85,10 @@ class CpuBackend final : public Backend {
   PdBondEnd<Real> bond_end(std::size_t i, std::uint64_t e) const {
     const std::size_t id = static_cast<std::size_t>(id_[i]);
     return {weighted_volume_[id],
-            shear_factor_[id],
+            bond_dilation_weight_[e],
+            bond_shear_weight_[e],
             dilation_[i],
+            dev_moment_[i],
             bond_plastic_[e],
             porous() ? soft_[i] : Real(1),
             porous() ? swell_[i] : Real(0)};
@@ -146,7 +148,9 @@ class CpuBackend final : public Backend {
 
   // peridynamic bonds, by particle id (core/state.hpp), and where each id sits now
   Bonds bonds_;
-  std::vector<Real> bond_rest_, bond_plastic_, weighted_volume_, shear_factor_;
+  std::vector<Real> bond_rest_, bond_plastic_, weighted_volume_;
+  std::vector<Real> bond_dilation_weight_, bond_shear_weight_;  // a_q, c_q at the bond's owner
+  std::vector<Real> dev_moment_;  // D_p of the last solid_dilation, by position
   std::vector<std::uint32_t> index_of_id_;
   std::vector<std::uint32_t> solids_;  // positions of the solid particles (after a reorder)
   std::vector<SolidTable<Real>> solid_table_;

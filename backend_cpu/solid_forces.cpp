@@ -14,22 +14,30 @@
 
 namespace pec::cpu {
 
+// theta_p (Eq. 14) and D_p = sum_q c_q omega x e^d V_q = sum c omega x e V - theta sum c
+// omega x^2 V / 3 in one pass over the intact bonds.
 template <typename Real>
 void CpuBackend<Real>::solid_dilation() {
   const std::int64_t ns = static_cast<std::int64_t>(solids_.size());
+  dev_moment_.resize(x_.size());
 #pragma omp parallel for schedule(static)
   for (std::int64_t a = 0; a < ns; ++a) {
     const std::uint32_t i = solids_[a];
     const std::size_t id = static_cast<std::size_t>(id_[i]);
     const Real delta = solid_table_[material_[i]].horizon;
-    Real sum = 0;
+    Real theta = 0, moment = 0, rest_moment = 0;
     for (std::uint64_t e = bonds_.offset[id]; e < bonds_.offset[id + 1]; ++e) {
       if (bonds_.broken[e]) continue;
       const std::uint32_t q = index_of_id_[static_cast<std::size_t>(bonds_.partner[e])];
-      sum += pd_dilation_term(delta, bond_rest_[e], bond_geometry(i, q, e).e, volume_[q]);
+      const Real x = bond_rest_[e];
+      const Real term = pd_dilation_term(delta, x, bond_geometry(i, q, e).e, volume_[q]);
+      const Real c = bond_shear_weight_[e];
+      theta += bond_dilation_weight_[e] * term;
+      moment += c * term;
+      rest_moment += c * pd_dilation_term(delta, x, x, volume_[q]);
     }
-    const Real m = weighted_volume_[id];
-    dilation_[i] = m > 0 ? Real(3) / m * sum : Real(0);
+    dilation_[i] = theta;
+    dev_moment_[i] = moment - theta * rest_moment / Real(3);
   }
 }
 

@@ -13,6 +13,7 @@
 #include "core/physics/advect.hpp"
 #include "core/physics/dfsph.hpp"
 #include "core/physics/mixture.hpp"
+#include "core/physics/peridynamics_fit.hpp"
 
 namespace pec::cuda {
 
@@ -391,7 +392,7 @@ void CudaBackend<Real>::upload_particles(const ParticleState& s) {
   dilation_.upload(converted<Real>(s.dilation), pass_, "dilation");
   damage_.upload(converted<Real>(s.damage), pass_, "damage");
   handle_.upload(s.handle, pass_, "handle");
-  upload_bonds(s.bonds);
+  upload_bonds(s);
   // Porous: the residual volume of each fluid particle from its saturation (as the CPU
   // reference's set_residual); softening and swelling follow below from the pores' content.
   porous_ = s.porous;
@@ -416,8 +417,11 @@ void CudaBackend<Real>::upload_particles(const ParticleState& s) {
 }
 
 template <typename Real>
-void CudaBackend<Real>::upload_bonds(const Bonds& b) {
+void CudaBackend<Real>::upload_bonds(const ParticleState& s) {
+  const Bonds& b = s.bonds;
   host_bonds_ = b;
+  std::vector<double> dilation_weight, shear_weight;
+  pd_bond_weights(s, dilation_weight, shear_weight);
   bond_offset_.upload(b.offset, pass_, "bond offsets");
   bond_partner_.upload(b.partner, pass_, "bond partners");
   bond_reverse_.upload(b.reverse, pass_, "reverse bonds");
@@ -425,7 +429,8 @@ void CudaBackend<Real>::upload_bonds(const Bonds& b) {
   bond_broken_.upload(b.broken, pass_, "broken bonds");
   bond_plastic_.upload(converted<Real>(b.plastic), pass_, "plastic extensions");
   weighted_volume_.upload(converted<Real>(b.weighted_volume), pass_, "weighted volumes");
-  shear_factor_.upload(converted<Real>(b.shear_factor), pass_, "shear factors");
+  bond_dilation_weight_.upload(converted<Real>(dilation_weight), pass_, "bond dilation weights");
+  bond_shear_weight_.upload(converted<Real>(shear_weight), pass_, "bond shear weights");
 }
 
 template <typename Real>
@@ -445,6 +450,7 @@ void CudaBackend<Real>::resize_scratch() {
   kappa_prev_.resize(n, pass_, "solver totals");
   kappa_prev_.zero(pass_, "solver totals");
   acc_.resize(n, pass_, "accelerations");
+  dev_moment_.resize(n, pass_, "deviatoric moments");
   // No lists until the next build_neighbors: every particle has none.
   nb_offset_.resize(n + 1, pass_, "neighbour offsets");
   nb_offset_.zero(pass_, "neighbour offsets");

@@ -85,7 +85,9 @@ struct BondsView {
   std::uint8_t* broken;
   Real* plastic;
   const Real* weighted_volume;
-  const Real* shear_factor;
+  const Real* dilation_weight;  // a_q, c_q of each bond at its owner (peridynamics_fit.hpp)
+  const Real* shear_weight;
+  Real* dev_moment;  // D_p of the last dilation kernel, by position
   const std::uint32_t* index_of_id;
 };
 
@@ -151,9 +153,10 @@ class CudaBackend final : public Backend {
             phase_mu_.data(),   solid_table_.data(), porous_table_.data(), handle_motions_.data()};
   }
   BondsView<Real> bonds() {
-    return {bond_offset_.data(),     bond_partner_.data(), bond_reverse_.data(),
-            bond_rest_.data(),       bond_broken_.data(),  bond_plastic_.data(),
-            weighted_volume_.data(), shear_factor_.data(), index_of_id_.data()};
+    return {bond_offset_.data(),     bond_partner_.data(),         bond_reverse_.data(),
+            bond_rest_.data(),       bond_broken_.data(),          bond_plastic_.data(),
+            weighted_volume_.data(), bond_dilation_weight_.data(), bond_shear_weight_.data(),
+            dev_moment_.data(),      index_of_id_.data()};
   }
   bool porous() const { return porous_; }
   // Where each id sits and the positions of the solid particles, after every reorder.
@@ -166,7 +169,7 @@ class CudaBackend final : public Backend {
   void reorder_by_cell();
   // Uploads every per-particle field of s (upload and add_particles).
   void upload_particles(const ParticleState& s);
-  void upload_bonds(const Bonds& b);
+  void upload_bonds(const ParticleState& s);
   void sync_phase_velocities();  // backend_cuda/mixture.cu
   void resize_scratch();
   void set_boundary_kinematics(Real t);
@@ -205,7 +208,9 @@ class CudaBackend final : public Backend {
   Bonds host_bonds_;  // the bonds' constant part, for download
   DeviceArray<std::uint64_t> bond_offset_, bond_reverse_;
   DeviceArray<std::int64_t> bond_partner_;
-  DeviceArray<Real> bond_rest_, bond_plastic_, weighted_volume_, shear_factor_;
+  DeviceArray<Real> bond_rest_, bond_plastic_, weighted_volume_, bond_dilation_weight_,
+      bond_shear_weight_;
+  DeviceArray<Real> dev_moment_;
   DeviceArray<std::uint8_t> bond_broken_;
   DeviceArray<std::uint32_t> index_of_id_, solids_, solid_flag_, solid_slot_;
   std::int64_t n_solid_ = 0, max_id_ = 0;

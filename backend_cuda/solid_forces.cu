@@ -22,8 +22,10 @@ __device__ PdBondEnd<Real> bond_end(const Particles<Real>& p, const BondsView<Re
                                     std::uint32_t i, std::uint64_t e) {
   const std::int64_t id = p.id[i];
   return {b.weighted_volume[id],
-          b.shear_factor[id],
+          b.dilation_weight[e],
+          b.shear_weight[e],
           p.dilation[i],
+          b.dev_moment[i],
           b.plastic[e],
           p.porous ? p.soft[i] : Real(1),
           p.porous ? p.swell[i] : Real(0)};
@@ -43,14 +45,19 @@ __global__ void dilation_kernel(Particles<Real> p, BondsView<Real> b, Materials<
   const std::uint32_t i = solids[a];
   const std::int64_t id = p.id[i];
   const Real delta = m.solid[p.material[i]].horizon;
-  Real sum = 0;
+  Real theta = 0, moment = 0, rest_moment = 0;
   for (std::uint64_t e = b.offset[id]; e < b.offset[id + 1]; ++e) {
     if (b.broken[e]) continue;
     const std::uint32_t q = b.index_of_id[b.partner[e]];
-    sum += pd_dilation_term(delta, b.rest[e], bond_geometry(p, b, i, q, e).e, p.volume[q]);
+    const Real x = b.rest[e];
+    const Real term = pd_dilation_term(delta, x, bond_geometry(p, b, i, q, e).e, p.volume[q]);
+    const Real c = b.shear_weight[e];
+    theta += b.dilation_weight[e] * term;
+    moment += c * term;
+    rest_moment += c * pd_dilation_term(delta, x, x, p.volume[q]);
   }
-  const Real mp = b.weighted_volume[id];
-  p.dilation[i] = mp > 0 ? Real(3) / mp * sum : Real(0);
+  p.dilation[i] = theta;
+  b.dev_moment[i] = moment - theta * rest_moment / Real(3);
 }
 
 // Fracture at the critical stretch, then the plastic return mapping, on i's own bonds.

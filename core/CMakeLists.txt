@@ -14,6 +14,7 @@ add_library(pec_core STATIC
   backend.cpp
   pipeline.cpp
   simulation.cpp
+  physics/peridynamics_fit.cpp
   scene/shapes.cpp
   scene/mesh.cpp
   scene/json_reader.cpp
@@ -30,5 +31,5 @@ add_library(pec_core STATIC
 target_include_directories(pec_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(pec_core
   PUBLIC nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX
-  PRIVATE tinyobjloader::tinyobjloader_double pec_warnings)
+  PRIVATE tinyobjloader::tinyobjloader_double Eigen3::Eigen pec_warnings)
 target_compile_definitions(pec_core PUBLIC PEC_VERSION="${PROJECT_VERSION}")

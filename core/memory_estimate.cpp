@@ -19,7 +19,7 @@ double host_bytes(const ParticleState& s) {
   const Bonds& k = s.bonds;
   b += bytes_of(k.offset) + bytes_of(k.partner) + bytes_of(k.reverse) + bytes_of(k.rest_length) +
        bytes_of(k.broken) + bytes_of(k.plastic) + bytes_of(k.weighted_volume) +
-       bytes_of(k.shear_factor);
+       bytes_of(k.dilation_tensor) + bytes_of(k.shear_tensor);
   return b;
 }
 
@@ -42,7 +42,9 @@ double backend_bytes(const ParticleState& s, const Scene& scene, double R, bool 
   double total = per * n + moving * (4 * nbrs) + 16 * n;  // neighbour lists, offsets, counts
   const double bonds = static_cast<double>(s.bonds.size());
   const double ids = s.bonds.offset.empty() ? 0 : static_cast<double>(s.bonds.offset.size());
-  total += bonds * (17 + 2 * R) + ids * (12 + 2 * R);
+  // per bond: partner, reverse, broken, rest length, plastic extension and the two weights;
+  // per id: offset, index, m; per solid particle its moment D
+  total += bonds * (17 + 4 * R) + ids * (12 + R) + static_cast<double>(s.count(Kind::Solid)) * R;
   // The grid: two 4-byte cell bounds per cell of the support radius.
   const double h = scene.support_radius();
   double cells = 1;

@@ -27,7 +27,10 @@ struct Bonds {
   std::vector<std::uint8_t> broken;     // 1 once its stretch passed the critical stretch
   std::vector<double> plastic;          // plastic extension e^p [m]
   std::vector<double> weighted_volume;  // m_p = sum_q omega x^2 V_q, by id [m^5]
-  std::vector<double> shear_factor;     // c_p: scales 15 mu / m_p to the discrete bond set, by id
+  // The fitted tensors A_p [1/m^5] and C_p (core/physics/peridynamics_fit.hpp), 6 per id
+  // (xx, yy, zz, xy, xz, yz): a bond's dilation and shear weights are n^T A n and n^T C n.
+  std::vector<double> dilation_tensor;
+  std::vector<double> shear_tensor;
   std::size_t size() const { return partner.size(); }
 };
 

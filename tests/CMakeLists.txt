@@ -11,6 +11,7 @@ add_executable(pec_tests
   test_cuda_device.cpp
   test_cross_backend.cpp
   test_solid.cpp
+  test_pd_fit.cpp
   test_mixture.cpp
   test_porous.cpp
   test_validation_cases.cpp

@@ -115,9 +115,10 @@ TEST(PorousLaws, SwollenRestStateCarriesNoForce) {
   // A uniform stretch s has theta = 3 s on any bond set (Eq. 14) and zero deviatoric
   // extension: with theta_pec = 3 s the force state vanishes, without it it pulls back.
   const double x = 0.01, s = 0.02, e = x * s, theta = 3 * s;
-  const double dry = pec::pd_force_state(1e5, 4e4, 1e-9, 1.0, theta, 0.025, x, e, 0.0, 0.0);
+  const double m = 1e-9, a = 3 / m;  // a full sphere's weights: D = 0
+  const double dry = pec::pd_force_state(1e5, 4e4, m, a, 1.0, 0.0, theta, 0.025, x, e, 0.0, 0.0);
   EXPECT_GT(dry, 0.0);
-  EXPECT_LT(std::abs(pec::pd_force_state(1e5, 4e4, 1e-9, 1.0, theta, 0.025, x, e, 0.0, theta)),
+  EXPECT_LT(std::abs(pec::pd_force_state(1e5, 4e4, m, a, 1.0, 0.0, theta, 0.025, x, e, 0.0, theta)),
             1e-12 * dry);
 }
 

@@ -54,15 +54,18 @@ TEST(Peridynamics, BondsOfALatticeAreSymmetricWithEightyPartnersInside) {
   }
   // i^2 + j^2 + k^2 <= 6.25 on the unit lattice, the ties at the horizon included: 80.
   EXPECT_EQ(max_bonds, 80u);
-  // A full neighbourhood needs no deviatoric factor (docs/physics.md).
-  double c_min = 10, c_max = 0;
+  // A full neighbourhood keeps the textbook constants: A = 3 / m I, C = I (docs/physics.md).
+  int full = 0;
   for (std::size_t k = 0; k + 1 < b.offset.size(); ++k)
     if (b.offset[k + 1] - b.offset[k] == 80) {
-      c_min = std::min(c_min, b.shear_factor[k]);
-      c_max = std::max(c_max, b.shear_factor[k]);
+      ++full;
+      const double m = b.weighted_volume[k];
+      for (int c = 0; c < 6; ++c) {
+        EXPECT_NEAR(b.dilation_tensor[6 * k + c] * m / 3, c < 3 ? 1.0 : 0.0, 1e-12);
+        EXPECT_NEAR(b.shear_tensor[6 * k + c], c < 3 ? 1.0 : 0.0, 1e-12);
+      }
     }
-  EXPECT_NEAR(c_min, 1.0, 1e-12);
-  EXPECT_NEAR(c_max, 1.0, 1e-12);
+  EXPECT_GT(full, 0);
 }
 
 TEST(Peridynamics, UniformExpansionGivesDilationThreeEpsilonEverywhereAndNoForceInside) {
@@ -106,11 +109,15 @@ TEST(Peridynamics, UploadRefusesASolidMovedWithoutItsDisplacement) {
 }
 
 TEST(Peridynamics, ForceStateAndPlasticityByHand) {
-  // t = (3 K theta / m) w x + (15 mu c / m) w (e^d - e^p), w = delta / x
+  // t = K theta a w x + (15 mu / m) w (c (e^d - e^p) - a x D / 3), w = delta / x; a full
+  // sphere's weights (a = 3 / m, c = 1, D = 0) give the textbook LPS
   const double K = 2.0, mu = 3.0, m = 5.0, c = 1.0, theta = 0.1, delta = 2.0, x = 1.0, e = 0.2;
   const double ed = 0.2 - theta / 3;
-  EXPECT_NEAR(pec::pd_force_state(K, mu, m, c, theta, delta, x, e, 0.0),
+  EXPECT_NEAR(pec::pd_force_state(K, mu, m, 3 / m, c, 0.0, theta, delta, x, e, 0.0),
               3 * K * theta / m * 2 + 15 * mu / m * 2 * ed, 1e-14);
+  const double a = 0.7, c2 = 1.3, D = 0.05;
+  EXPECT_NEAR(pec::pd_force_state(K, mu, m, a, c2, D, theta, delta, x, e, 0.01),
+              K * theta * a * 2 + 15 * mu / m * 2 * (c2 * (ed - 0.01) - a * D / 3), 1e-14);
   // yield 0.05: the elastic deviatoric part is held at +-0.05 x
   EXPECT_NEAR(pec::pd_plastic_update(theta, x, e, 0.0, 0.05), ed - 0.05, 1e-14);
   EXPECT_NEAR(pec::pd_plastic_update(theta, x, e, ed - 0.01, 0.05), ed - 0.01, 1e-14);

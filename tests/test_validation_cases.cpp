@@ -72,7 +72,7 @@ TEST(Report, MarkdownTableMarksTheFailingMetric) {
 
 // Rounding bounds: the double bounds stand for the cases' step counts; float gets
 // 16 roundoffs (2^-24) per step as a random walk, which a float run's measured drifts
-// (docs/validation.md: 1e-8 to 3e-6) stay well below and a lost particle in 1e4 (1e-4) does
+// (docs/validation.md: 1.4e-8 to 3.4e-6) stay well below and a lost particle in 1e4 (1e-4) does
 // not.
 TEST(PrecisionLimits, RoundoffLimitKeepsDoubleBoundsAndWalksInFloat) {
   using pec::Precision;

@@ -8,6 +8,7 @@
 
 #include "core/kernels.hpp"
 #include "core/physics/peridynamics.hpp"
+#include "core/physics/peridynamics_fit.hpp"
 #include "core/scene/json_reader.hpp"
 
 namespace pec {
@@ -172,14 +173,13 @@ void build_bonds(ParticleState& s, const std::vector<double>& horizons) {
   bd.broken.assign(nb, 0);
   bd.plastic.assign(nb, 0.0);
   bd.weighted_volume.assign(partners.size(), 0.0);
-  bd.shear_factor.assign(partners.size(), 1.0);
+  bd.dilation_tensor.assign(6 * partners.size(), 0.0);
+  bd.shear_tensor.assign(6 * partners.size(), 0.0);
   std::vector<double> delta_of_id(partners.size(), 0.0);
   for (std::size_t i = 0; i < n; ++i)
     if (s.kind[i] == static_cast<std::uint8_t>(Kind::Solid))
       delta_of_id[static_cast<std::size_t>(s.id[i])] = horizons[s.material[i]];
   for (std::size_t k = 0; k < partners.size(); ++k) {
-    const double delta = delta_of_id[k];
-    double m = 0;
     for (std::size_t a = 0; a < partners[k].size(); ++a) {
       const std::size_t e = bd.offset[k] + a;
       const std::int64_t q = partners[k][a];
@@ -190,15 +190,26 @@ void build_bonds(ParticleState& s, const std::vector<double>& horizons) {
       const double x =
           norm(s.x_rest[pos_of_id[static_cast<std::size_t>(q)]] - s.x_rest[pos_of_id[k]]);
       bd.rest_length[e] = x;
-      m += pd_influence(delta, x) * x * x * s.rest_volume[pos_of_id[static_cast<std::size_t>(q)]];
     }
-    bd.weighted_volume[k] = m;
+  }
+  // Each particle's constants from its own bonds at rest (ids without bonds keep zeros).
+#pragma omp parallel for schedule(dynamic, 256)
+  for (std::int64_t k = 0; k < static_cast<std::int64_t>(partners.size()); ++k) {
+    const auto& list = partners[static_cast<std::size_t>(k)];
+    if (list.empty()) continue;
     std::vector<std::pair<Vec3d, double>> xi;
-    for (const std::int64_t q : partners[k]) {
+    for (const std::int64_t q : list) {
       const std::size_t jq = pos_of_id[static_cast<std::size_t>(q)];
-      xi.emplace_back(s.x_rest[jq] - s.x_rest[pos_of_id[k]], s.rest_volume[jq]);
+      xi.emplace_back(s.x_rest[jq] - s.x_rest[pos_of_id[static_cast<std::size_t>(k)]],
+                      s.rest_volume[jq]);
     }
-    if (!xi.empty()) bd.shear_factor[k] = pd_shear_factor(delta, m, xi);
+    const PdParticleFit fit =
+        pd_fit_particle(delta_of_id[static_cast<std::size_t>(k)], xi, kPdMaxStiffening);
+    bd.weighted_volume[static_cast<std::size_t>(k)] = fit.m;
+    for (int c = 0; c < 6; ++c) {
+      bd.dilation_tensor[6 * static_cast<std::size_t>(k) + c] = fit.dilation[c];
+      bd.shear_tensor[6 * static_cast<std::size_t>(k) + c] = fit.shear[c];
+    }
   }
 }
 

@@ -20,7 +20,7 @@ double cross_limit(Precision p);
 // The bound of a conservation metric that only rounding moves, in the run's precision:
 // the case's double bound, or 16 unit roundoffs (2^-53 double, 2^-24 float) per step as a
 // random walk over `steps` steps when that is larger (in float it always is; in double
-// not below 3e5 steps for a 1e-12 bound, the cases run 1000 or fewer). Exact zeros (a
+// not below 3e5 steps for a 1e-12 bound; the cases run 1000 to ~1700). Exact zeros (a
 // permeability mask) keep their bound in every precision (docs/validation.md).
 double roundoff_limit(Precision p, double double_bound, double steps);
 

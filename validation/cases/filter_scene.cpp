@@ -37,8 +37,8 @@ PhaseBudget phase_budget(const ParticleState& s, const std::vector<Shape>& layer
   for (std::size_t i = 0; i < s.size(); ++i) {
     const bool removed = s.kind[i] == static_cast<std::uint8_t>(Kind::Removed);
     if (!removed && s.kind[i] != static_cast<std::uint8_t>(Kind::Fluid)) continue;
-    std::size_t near = L;
-    for (std::size_t l = 0; l < L && !removed; ++l)
+    std::size_t near = L;  // the first layer within reach (they lie 6 cm apart)
+    for (std::size_t l = 0; l < L && !removed && near == L; ++l)
       if (signed_distance(layers[l], s.x[i]) < reach) near = l;
     for (int k = 0; k < K; ++k) {
       const double v = s.rest_volume[i], alpha = s.fraction[i * K + k];
@@ -78,7 +78,7 @@ CaseResult run_phase_absorb_scene(const CaseOptions& opt) {
   double escaped = NAN;
   r.details["series"] = nlohmann::json::array();
   run_case_scene(j, r.name, opt, [&](const ParticleState& s, const FrameInfo& f) {
-    const PhaseBudget b = phase_budget(s, layers, 2 * dx);
+    const PhaseBudget b = phase_budget(s, layers, scene.support_radius());
     nlohmann::json row = {{"t", f.time}, {"blue_on_floor", b.floor[blue]}};
     for (int l = 0; l < blue; ++l) row[scene.phases[l].name + "_held"] = b.held[l][l];
     r.details["series"].push_back(row);
@@ -86,6 +86,13 @@ CaseResult run_phase_absorb_scene(const CaseOptions& opt) {
     end = b;
     escaped = escaped_from(j["boundaries"][0]["shape"], s, dx);
   });
+  if (end.held.empty()) {  // the run ended before its last frame: a failure, not a pass
+    r.bound_below("last_frame_written", 0.0, 1.0);
+    r.note = "the run wrote no last frame";
+    r.wall_s = seconds_since(t0);
+    r.decide();
+    return r;
+  }
   double wrong_layer = 0, passed = 0;
   for (int l = 0; l < blue; ++l) {
     r.bound_below(scene.phases[l].name + "_held_by_its_layer", end.held[l][l], 0.8);
