@@ -13,7 +13,6 @@
 #include "core/physics/advect.hpp"
 #include "core/physics/dfsph.hpp"
 #include "core/physics/peridynamics.hpp"
-#include "core/physics/peridynamics_fit.hpp"
 
 namespace pec::cpu {
 
@@ -129,12 +128,8 @@ void CpuBackend<Real>::upload(const ParticleState& s, const SimParams& p, double
   convert(bond_rest_, s.bonds.rest_length);
   convert(bond_plastic_, s.bonds.plastic);
   convert(weighted_volume_, s.bonds.weighted_volume);
-  {
-    std::vector<double> a, c;
-    pd_bond_weights(s, a, c);
-    convert(bond_dilation_weight_, a);
-    convert(bond_shear_weight_, c);
-  }
+  convert(bond_dilation_weight_, s.bonds.dilation_weight);
+  convert(bond_shear_weight_, s.bonds.shear_weight);
   solid_table_.clear();
   porous_table_.clear();
   handle_motions_.clear();

@@ -13,7 +13,6 @@
 #include "core/physics/advect.hpp"
 #include "core/physics/dfsph.hpp"
 #include "core/physics/mixture.hpp"
-#include "core/physics/peridynamics_fit.hpp"
 
 namespace pec::cuda {
 
@@ -392,7 +391,7 @@ void CudaBackend<Real>::upload_particles(const ParticleState& s) {
   dilation_.upload(converted<Real>(s.dilation), pass_, "dilation");
   damage_.upload(converted<Real>(s.damage), pass_, "damage");
   handle_.upload(s.handle, pass_, "handle");
-  upload_bonds(s);
+  upload_bonds(s.bonds);
   // Porous: the residual volume of each fluid particle from its saturation (as the CPU
   // reference's set_residual); softening and swelling follow below from the pores' content.
   porous_ = s.porous;
@@ -417,11 +416,8 @@ void CudaBackend<Real>::upload_particles(const ParticleState& s) {
 }
 
 template <typename Real>
-void CudaBackend<Real>::upload_bonds(const ParticleState& s) {
-  const Bonds& b = s.bonds;
+void CudaBackend<Real>::upload_bonds(const Bonds& b) {
   host_bonds_ = b;
-  std::vector<double> dilation_weight, shear_weight;
-  pd_bond_weights(s, dilation_weight, shear_weight);
   bond_offset_.upload(b.offset, pass_, "bond offsets");
   bond_partner_.upload(b.partner, pass_, "bond partners");
   bond_reverse_.upload(b.reverse, pass_, "reverse bonds");
@@ -429,8 +425,8 @@ void CudaBackend<Real>::upload_bonds(const ParticleState& s) {
   bond_broken_.upload(b.broken, pass_, "broken bonds");
   bond_plastic_.upload(converted<Real>(b.plastic), pass_, "plastic extensions");
   weighted_volume_.upload(converted<Real>(b.weighted_volume), pass_, "weighted volumes");
-  bond_dilation_weight_.upload(converted<Real>(dilation_weight), pass_, "bond dilation weights");
-  bond_shear_weight_.upload(converted<Real>(shear_weight), pass_, "bond shear weights");
+  bond_dilation_weight_.upload(converted<Real>(b.dilation_weight), pass_, "bond dilation weights");
+  bond_shear_weight_.upload(converted<Real>(b.shear_weight), pass_, "bond shear weights");
 }
 
 template <typename Real>

@@ -169,7 +169,7 @@ class CudaBackend final : public Backend {
   void reorder_by_cell();
   // Uploads every per-particle field of s (upload and add_particles).
   void upload_particles(const ParticleState& s);
-  void upload_bonds(const ParticleState& s);
+  void upload_bonds(const Bonds& b);
   void sync_phase_velocities();  // backend_cuda/mixture.cu
   void resize_scratch();
   void set_boundary_kinematics(Real t);

@@ -19,7 +19,7 @@ double host_bytes(const ParticleState& s) {
   const Bonds& k = s.bonds;
   b += bytes_of(k.offset) + bytes_of(k.partner) + bytes_of(k.reverse) + bytes_of(k.rest_length) +
        bytes_of(k.broken) + bytes_of(k.plastic) + bytes_of(k.weighted_volume) +
-       bytes_of(k.dilation_tensor) + bytes_of(k.shear_tensor);
+       bytes_of(k.dilation_weight) + bytes_of(k.shear_weight);
   return b;
 }
 

@@ -27,10 +27,11 @@ struct Bonds {
   std::vector<std::uint8_t> broken;     // 1 once its stretch passed the critical stretch
   std::vector<double> plastic;          // plastic extension e^p [m]
   std::vector<double> weighted_volume;  // m_p = sum_q omega x^2 V_q, by id [m^5]
-  // The fitted tensors A_p [1/m^5] and C_p (core/physics/peridynamics_fit.hpp), 6 per id
-  // (xx, yy, zz, xy, xz, yz): a bond's dilation and shear weights are n^T A n and n^T C n.
-  std::vector<double> dilation_tensor;
-  std::vector<double> shear_tensor;
+  // Each bond's weights at its owner, n^T A n [1/m^5] and n^T C n from the owner's fitted
+  // tensors (core/physics/peridynamics_fit.hpp), computed once from the exact rest
+  // positions: a float run's checkpoint holds them rounded, so nothing is derived from them.
+  std::vector<double> dilation_weight;
+  std::vector<double> shear_weight;
   std::size_t size() const { return partner.size(); }
 };
 

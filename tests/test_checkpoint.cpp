@@ -82,6 +82,15 @@ TEST(Checkpoint, ResumeContinuesBitIdenticallyWithPorousSolid) {
   expect_identical(run(scene, 24, 0), run(scene, 24, 11), "sponge_soak");
 }
 
+// In float too: a checkpoint holds the float run's rest positions rounded, so nothing the
+// upload derives may come from them (the bond weights are stored, not recomputed; a
+// recomputation made the CUDA float resume drift by 1 % in velocity within 13 steps).
+TEST(Checkpoint, FloatResumeContinuesBitIdenticallyWithPorousSolid) {
+  const pec::Scene scene = builtin("sponge_soak");
+  const MakeBackend make = [] { return std::make_unique<pec::cpu::CpuBackend<float>>(); };
+  expect_identical(run(scene, 24, 0, make), run(scene, 24, 11, make), "sponge_soak float");
+}
+
 // The CUDA backend resumes too: its kernels gather in a fixed order and its sort is stable
 // on (cell, id), so a resumed run sees the same particle order and sums; the bound allows
 // float rounding should a reduction's order ever depend on the launch.

@@ -348,9 +348,9 @@ TEST(MemoryEstimate, HostStateIsExactAndBondsCount) {
   s.bonds.broken = {0, 0};
   s.bonds.plastic = {0, 0};
   s.bonds.weighted_volume = {1, 1};
-  s.bonds.dilation_tensor.assign(12, 1.0);
-  s.bonds.shear_tensor.assign(12, 1.0);
+  s.bonds.dilation_weight = {1, 1};
+  s.bonds.shear_weight = {1, 1};
   const pec::MemoryEstimate b = pec::estimate_memory(s, scene);
-  EXPECT_EQ(b.host_state - a.host_state, 3 * 8 + 2 * (8 + 8 + 8 + 1 + 8) + 2 * 8 + 2 * 12 * 8);
+  EXPECT_EQ(b.host_state - a.host_state, 3 * 8 + 2 * (8 + 8 + 8 + 1 + 8 + 8 + 8) + 2 * 8);
   EXPECT_GT(b.cuda_float, a.cuda_float + 2 * 17);
 }

@@ -141,18 +141,16 @@ TEST(PdFit, BondForcesAreTheEnergyGradient) {
         const Vec3d xi = s.x_rest[q] - s.x_rest[p];
         const double x = b.rest_length[e];
         ext.push_back(pec::pd_bond_geometry(xi, disp[q] - disp[p], x).e);
-        theta += pec::pd_bond_weight(&b.dilation_tensor[6 * id], xi) *
+        theta += b.dilation_weight[e] *
                  pec::pd_dilation_term(kDelta * dx, x, ext.back(), s.rest_volume[q]);
       }
       double W = K * theta * theta / 2;
       std::size_t k = 0;
       for (std::uint64_t e = b.offset[id]; e < b.offset[id + 1]; ++e, ++k) {
         const std::size_t q = static_cast<std::size_t>(b.partner[e]);
-        const Vec3d xi = s.x_rest[q] - s.x_rest[p];
         const double x = b.rest_length[e], ed = ext[k] - theta * x / 3;
-        W += 15 * mu / (2 * b.weighted_volume[id]) *
-             pec::pd_bond_weight(&b.shear_tensor[6 * id], xi) * pec::pd_influence(kDelta * dx, x) *
-             ed * ed * s.rest_volume[q];
+        W += 15 * mu / (2 * b.weighted_volume[id]) * b.shear_weight[e] *
+             pec::pd_influence(kDelta * dx, x) * ed * ed * s.rest_volume[q];
       }
       E += W * s.rest_volume[p];
     }

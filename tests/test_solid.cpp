@@ -54,15 +54,14 @@ TEST(Peridynamics, BondsOfALatticeAreSymmetricWithEightyPartnersInside) {
   }
   // i^2 + j^2 + k^2 <= 6.25 on the unit lattice, the ties at the horizon included: 80.
   EXPECT_EQ(max_bonds, 80u);
-  // A full neighbourhood keeps the textbook constants: A = 3 / m I, C = I (docs/physics.md).
+  // A full neighbourhood keeps the textbook weights: a = 3 / m, c = 1 (docs/physics.md).
   int full = 0;
   for (std::size_t k = 0; k + 1 < b.offset.size(); ++k)
     if (b.offset[k + 1] - b.offset[k] == 80) {
       ++full;
-      const double m = b.weighted_volume[k];
-      for (int c = 0; c < 6; ++c) {
-        EXPECT_NEAR(b.dilation_tensor[6 * k + c] * m / 3, c < 3 ? 1.0 : 0.0, 1e-12);
-        EXPECT_NEAR(b.shear_tensor[6 * k + c], c < 3 ? 1.0 : 0.0, 1e-12);
+      for (std::uint64_t e = b.offset[k]; e < b.offset[k + 1]; ++e) {
+        EXPECT_NEAR(b.dilation_weight[e] * b.weighted_volume[k] / 3, 1.0, 1e-12);
+        EXPECT_NEAR(b.shear_weight[e], 1.0, 1e-12);
       }
     }
   EXPECT_GT(full, 0);

@@ -112,8 +112,8 @@ void for_each_array(State& s, F&& f) {
   f(s.bonds.broken, "bonds.broken");
   f(s.bonds.plastic, "bonds.plastic");
   f(s.bonds.weighted_volume, "bonds.weighted_volume");
-  f(s.bonds.dilation_tensor, "bonds.dilation_tensor");
-  f(s.bonds.shear_tensor, "bonds.shear_tensor");
+  f(s.bonds.dilation_weight, "bonds.dilation_weight");
+  f(s.bonds.shear_weight, "bonds.shear_weight");
 }
 
 // The state's arrays must fit together, or a backend would read past them.
@@ -163,13 +163,14 @@ void check_consistent(const ParticleState& s, const Reader& r) {
   per(b.rest_length.size(), m, "bonds.rest_length");
   per(b.broken.size(), m, "bonds.broken");
   per(b.plastic.size(), m, "bonds.plastic");
+  per(b.dilation_weight.size(), m, "bonds.dilation_weight");
+  per(b.shear_weight.size(), m, "bonds.shear_weight");
   if (b.offset.empty()) {
     if (m > 0) r.fail("bonds without offsets");
     return;
   }
   per(b.weighted_volume.size(), b.offset.size() - 1, "bonds.weighted_volume");
-  per(b.dilation_tensor.size(), 6 * (b.offset.size() - 1), "bonds.dilation_tensor");
-  per(b.shear_tensor.size(), 6 * (b.offset.size() - 1), "bonds.shear_tensor");
+
   if (b.offset.front() != 0 || b.offset.back() != m) r.fail("bond offsets do not span the bonds");
   for (std::size_t i = 1; i < b.offset.size(); ++i)
     if (b.offset[i] < b.offset[i - 1]) r.fail("bond offsets decrease");

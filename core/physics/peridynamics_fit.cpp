@@ -5,7 +5,6 @@
 #include <cmath>
 
 #include "core/physics/peridynamics.hpp"
-#include "core/state.hpp"
 
 namespace pec {
 
@@ -147,25 +146,6 @@ PdParticleFit pd_fit_particle(double delta, const std::vector<std::pair<Vec3d, d
   }
   fit.shear = to_tensor(isotropic(c) + std::max(s, 0.0) * (C - isotropic(c)));
   return fit;
-}
-
-void pd_bond_weights(const ParticleState& s, std::vector<double>& dilation,
-                     std::vector<double>& shear) {
-  const Bonds& b = s.bonds;
-  dilation.assign(b.size(), 0.0);
-  shear.assign(b.size(), 0.0);
-  if (b.offset.empty()) return;
-  std::vector<std::size_t> pos(b.offset.size() - 1, s.size());
-  for (std::size_t i = 0; i < s.size(); ++i)
-    if (static_cast<std::size_t>(s.id[i]) < pos.size()) pos[static_cast<std::size_t>(s.id[i])] = i;
-  for (std::size_t k = 0; k + 1 < b.offset.size(); ++k)
-    for (std::uint64_t e = b.offset[k]; e < b.offset[k + 1]; ++e) {
-      const std::size_t p = pos[k], q = pos[static_cast<std::size_t>(b.partner[e])];
-      if (p == s.size() || q == s.size()) continue;  // an id no longer in the state
-      const Vec3d xi = s.x_rest[q] - s.x_rest[p];
-      dilation[e] = pd_bond_weight(&b.dilation_tensor[6 * k], xi);
-      shear[e] = pd_bond_weight(&b.shear_tensor[6 * k], xi);
-    }
 }
 
 }  // namespace pec

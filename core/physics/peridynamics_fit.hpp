@@ -33,12 +33,6 @@ struct PdParticleFit {
 PdParticleFit pd_fit_particle(double delta, const std::vector<std::pair<Vec3d, double>>& bonds,
                               double max_stiffening);
 
-// Each bond's weights n^T A n and n^T C n at its owning end (bond e of the particle with id
-// k uses k's tensors), from the state's rest positions: what the backends keep per bond.
-struct ParticleState;
-void pd_bond_weights(const ParticleState& s, std::vector<double>& dilation,
-                     std::vector<double>& shear);
-
 // The bound pd_fit_particle is built with (docs/physics.md: the solid substep is set by the
 // interior's wave speed, which a corner fitted without bound would exceed).
 constexpr double kPdMaxStiffening = 2.0;

@@ -173,8 +173,8 @@ void build_bonds(ParticleState& s, const std::vector<double>& horizons) {
   bd.broken.assign(nb, 0);
   bd.plastic.assign(nb, 0.0);
   bd.weighted_volume.assign(partners.size(), 0.0);
-  bd.dilation_tensor.assign(6 * partners.size(), 0.0);
-  bd.shear_tensor.assign(6 * partners.size(), 0.0);
+  bd.dilation_weight.assign(nb, 0.0);
+  bd.shear_weight.assign(nb, 0.0);
   std::vector<double> delta_of_id(partners.size(), 0.0);
   for (std::size_t i = 0; i < n; ++i)
     if (s.kind[i] == static_cast<std::uint8_t>(Kind::Solid))
@@ -206,9 +206,11 @@ void build_bonds(ParticleState& s, const std::vector<double>& horizons) {
     const PdParticleFit fit =
         pd_fit_particle(delta_of_id[static_cast<std::size_t>(k)], xi, kPdMaxStiffening);
     bd.weighted_volume[static_cast<std::size_t>(k)] = fit.m;
-    for (int c = 0; c < 6; ++c) {
-      bd.dilation_tensor[6 * static_cast<std::size_t>(k) + c] = fit.dilation[c];
-      bd.shear_tensor[6 * static_cast<std::size_t>(k) + c] = fit.shear[c];
+    std::uint64_t e = bd.offset[static_cast<std::size_t>(k)];
+    for (const auto& [rest, vol] : xi) {  // xi is in the bonds' order
+      bd.dilation_weight[e] = pd_bond_weight(fit.dilation.data(), rest);
+      bd.shear_weight[e] = pd_bond_weight(fit.shear.data(), rest);
+      ++e;
     }
   }
 }
