@@ -43,8 +43,8 @@ double backend_bytes(const ParticleState& s, const Scene& scene, double R, bool 
   const double bonds = static_cast<double>(s.bonds.size());
   const double ids = s.bonds.offset.empty() ? 0 : static_cast<double>(s.bonds.offset.size());
   // per bond: partner, reverse, broken, rest length, plastic extension and the two weights;
-  // per id: offset, index, m; per solid particle its moment D
-  total += bonds * (17 + 4 * R) + ids * (12 + R) + static_cast<double>(s.count(Kind::Solid)) * R;
+  // per id: offset, index, m; per particle the solid's moment D (sized like the state)
+  total += bonds * (17 + 4 * R) + ids * (12 + R) + (s.bonds.offset.empty() ? 0.0 : n * R);
   // The grid: two 4-byte cell bounds per cell of the support radius.
   const double h = scene.support_radius();
   double cells = 1;

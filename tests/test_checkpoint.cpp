@@ -133,6 +133,12 @@ TEST(Checkpoint, RoundTripKeepsEveryField) {
   EXPECT_EQ(d.neighbor_builds, 5);
   expect_identical(c.state, d.state, "round trip");
   EXPECT_EQ(d.state.bonds.partner, c.state.bonds.partner);
+  EXPECT_EQ(d.state.bonds.reverse, c.state.bonds.reverse);
+  EXPECT_EQ(d.state.bonds.rest_length, c.state.bonds.rest_length);
+  EXPECT_EQ(d.state.bonds.weighted_volume, c.state.bonds.weighted_volume);
+  EXPECT_EQ(d.state.bonds.dilation_weight, c.state.bonds.dilation_weight);
+  EXPECT_EQ(d.state.bonds.shear_weight, c.state.bonds.shear_weight);
+  EXPECT_FALSE(c.state.bonds.dilation_weight.empty());
 }
 
 void expect_rejected(const std::string& bytes, const std::string& says) {

@@ -103,8 +103,25 @@ TEST(PdFit, EdgesCornersAndPlatesStayWithinTheStiffeningBound) {
       c_max = std::max(c_max, c);
     }
     EXPECT_LE(fitted, bound * textbook * (1 + 1e-9));
-    EXPECT_GT(c_min, 0.0);
-    EXPECT_LT(c_max / c_min, bound * bound * (1 + 1e-9));
+    // c_q within [c / bound, c bound] of the scalar c = 2 m / (3 S) that makes the five
+    // deviatoric modes' mean energy exact with this A (S: their summed omega (e^d)^2 V)
+    const double r2 = 1 / std::sqrt(2.0), r6 = 1 / std::sqrt(6.0);
+    const double modes[5][3][3] = {{{0, r2, 0}, {r2, 0, 0}, {0, 0, 0}},
+                                   {{0, 0, 0}, {0, 0, r2}, {0, r2, 0}},
+                                   {{0, 0, r2}, {0, 0, 0}, {r2, 0, 0}},
+                                   {{r2, 0, 0}, {0, -r2, 0}, {0, 0, 0}},
+                                   {{r6, 0, 0}, {0, r6, 0}, {0, 0, -2 * r6}}};
+    double S = 0;
+    for (const auto& E : modes) {
+      const double theta = dilation_of(f, b, E);
+      for (const auto& [xi, vol] : b) {
+        const double x = norm(xi), ed = x * strain_of(E, xi / x) - theta * x / 3;
+        S += pec::pd_influence(kDelta, x) * ed * ed * vol;
+      }
+    }
+    const double c = 2 * f.m / (3 * S);
+    EXPECT_GE(c_min, c / bound * (1 - 1e-9));
+    EXPECT_LE(c_max, c * bound * (1 + 1e-9));
   }
 }
 

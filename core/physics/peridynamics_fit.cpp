@@ -67,7 +67,7 @@ PdParticleFit pd_fit_particle(double delta, const std::vector<std::pair<Vec3d, d
   const Vector6 lps = isotropic(fit.m > 0 ? 3 / fit.m : 0.0);
   fit.dilation = to_tensor(lps);
   fit.shear = to_tensor(isotropic(1.0));
-  if (b.size() < 6 || !(fit.m > 0)) return fit;
+  if (b.empty() || !(fit.m > 0)) return fit;
 
   // A: sum_q a_q omega x^2 V n n^T = I, a_q = f(n) . A (Eq. 14 exact for every strain).
   Eigen::Matrix<double, 6, 6> M = Eigen::Matrix<double, 6, 6>::Zero();
@@ -80,7 +80,7 @@ PdParticleFit pd_fit_particle(double delta, const std::vector<std::pair<Vec3d, d
   Vector6 A = lps;
   const Eigen::JacobiSVD<Eigen::Matrix<double, 6, 6>> svd(M);
   const auto& sv = svd.singularValues();
-  if (sv(5) > 1e-8 * sv(0)) {
+  if (b.size() >= 6 && sv(5) > 1e-8 * sv(0)) {
     Vector6 rhs;
     rhs << 1, 1, 1, 0, 0, 0;
     const Vector6 exact = Eigen::FullPivLU<Eigen::Matrix<double, 6, 6>>(M).solve(rhs);
@@ -132,7 +132,7 @@ PdParticleFit pd_fit_particle(double delta, const std::vector<std::pair<Vec3d, d
     }
   const Eigen::JacobiSVD<Eigen::Matrix<double, 15, 6>> ls(
       J, Eigen::ComputeThinU | Eigen::ComputeThinV);
-  if (!(ls.singularValues()(5) > 1e-8 * ls.singularValues()(0))) return fit;
+  if (b.size() < 6 || !(ls.singularValues()(5) > 1e-8 * ls.singularValues()(0))) return fit;
   Vector6 C = ls.solve(target);
   const double trace = trace_row.dot(C);  // the five modes' summed energy, 5 when exact
   if (!C.allFinite() || !(trace > 0)) return fit;

@@ -28,8 +28,10 @@ struct PdParticleFit {
 // Bounded: A is blended toward 3 / m I until the bond set's dilatational stiffness, sum_q
 // (a_q omega x)^2 V_q, is at most `max_stiffening` times the full-sphere constant's, and C
 // toward c I (c the scalar that makes the five modes' mean exact) until every weight lies
-// in [1 / max_stiffening, max_stiffening] c; a set too poor to fit (coplanar, a single bond)
-// keeps 3 / m I and c I. `bonds`: rest vectors x0_q - x0_p with V_q; delta the horizon.
+// in [1 / max_stiffening, max_stiffening] c; a set too poor to fit (fewer than 6 bonds,
+// coplanar) keeps 3 / m I and c I. Both bounds are relative to the textbook constants of the
+// same (truncated) bond set, not to the interior's. `bonds`: rest vectors x0_q - x0_p with
+// V_q; delta the horizon.
 PdParticleFit pd_fit_particle(double delta, const std::vector<std::pair<Vec3d, double>>& bonds,
                               double max_stiffening);
 

@@ -422,9 +422,9 @@ CaseResult run_cantilever(const CaseOptions& opt) {
   // A beam of length L, height H and width H along x, its first two layers held, bending
   // under its own weight: the time mean of the tip deflection over whole periods of the
   // first mode against Euler-Bernoulli's 3 rho g L^4 / (2 E H^2) (uniform load, small
-  // deflection: 5 % of L here). Both sizes put 8 particles across H: at 4 the horizon (2.5
-  // spacings) spans 0.6 H and the non-local bending stiffness is 20 % short (docs/physics.md,
-  // "Solid"); the CI size is a shorter beam (L / H = 6, shear deformation 3 %).
+  // deflection: 5 % of L at full size, 1 % at the CI size). Both sizes put 8 particles across H: at
+  // 4 the horizon (2.5 spacings) spans 0.6 H and the non-local bending stiffness is 20 % short
+  // (docs/physics.md, "Solid"); the CI size is a shorter beam (L / H = 6, shear deformation 3 %).
   const double dx = 0.005, L = opt.quick ? 0.24 : 0.4, H = 0.04, E = 1e7, rho = 1000;
   const double free = L - 2 * dx;
   const double omega1 = 3.516 * std::sqrt(E * H * H / (12 * rho)) / (free * free);
