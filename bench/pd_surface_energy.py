@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""Why a thin peridynamic bar is too stiff (issue 3, `elastic_bar`), and what would fix it.
+"""Why a thin peridynamic bar was too stiff (issue 3, `elastic_bar`), and what fixed it (the
+"+A+C" model below is what core/physics/peridynamics_fit.cpp fits, without its bounds).
 
 A bar of n x n particles (cubic lattice, horizon 2.5 spacings, bonds as in
 core/scene/particles.cpp) is given the exact uniaxial-stress strain along its axis
