@@ -446,7 +446,7 @@ void CudaBackend<Real>::resize_scratch() {
   kappa_prev_.resize(n, pass_, "solver totals");
   kappa_prev_.zero(pass_, "solver totals");
   acc_.resize(n, pass_, "accelerations");
-  dev_moment_.resize(n, pass_, "deviatoric moments");
+  dev_moment_.resize(n_solid_ > 0 ? n : 0, pass_, "deviatoric moments");  // solids only
   // No lists until the next build_neighbors: every particle has none.
   nb_offset_.resize(n + 1, pass_, "neighbour offsets");
   nb_offset_.zero(pass_, "neighbour offsets");
