@@ -174,7 +174,9 @@ class CpuBackend final : public Backend {
   void set_pec_material(std::size_t p, bool porosity);
   // Porous particle p's saturation of Eq. (23) as we read it (backend_cpu/porous.cpp), the
   // PEC model's and Yan 2016's; returns the fill's total.
-  Real gather_saturation(std::size_t p, const CubicSpline<Real>& kern);
+  // Eq. (23) over p's fluid neighbours; pore_fraction: the divisor (pore_fraction()).
+  Real gather_saturation(std::size_t p, const CubicSpline<Real>& kern, Real pore_fraction);
+  Real pore_shepard(std::size_t p, const CubicSpline<Real>& kern);
   // The matrix side of an implicit pore coupling (PEC's pore drag, Yan 2016's): each free
   // porous particle p relaxes toward its coupled fluid neighbours,
   //   v_p' = (m_p v_p + sum_f w_fp P_f) / (m_p + sum_f w_fp B_f),  w_fp = W_fp / T_f,

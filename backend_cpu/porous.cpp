@@ -17,7 +17,8 @@ namespace pec::cpu {
 // reading of Eq. 23: a fraction of the pore volume, so that a full REV has S_p = 1 and
 // more fluid raises p^D above p_0: saturation_from_fill). Returns the fill's total.
 template <typename Real>
-Real CpuBackend<Real>::gather_saturation(std::size_t p, const CubicSpline<Real>& kern) {
+Real CpuBackend<Real>::gather_saturation(std::size_t p, const CubicSpline<Real>& kern,
+                                         Real pore_fraction) {
   const int np = phases_;
   const PorousTable<Real>& m = porous_table_[material_[p]];
   Real* sp = &sat_[p * np];
@@ -25,7 +26,7 @@ Real CpuBackend<Real>::gather_saturation(std::size_t p, const CubicSpline<Real>&
   if (nb_offset_.size() == x_.size() + 1)
     for_each_neighbor(p, [&](std::uint32_t f) {
       if (!is_fluid(f)) return;
-      const Real w = volume_[f] * kern.W(norm(x_[p] - x_[f])) / porosity_[p];
+      const Real w = volume_[f] * kern.W(norm(x_[p] - x_[f])) / pore_fraction;
       for (int k = 0; k < np; ++k) sp[k] += sat_[std::size_t(f) * np + k] * w;
     });
   return saturation_from_fill(sp, np);
@@ -42,9 +43,22 @@ void CpuBackend<Real>::pore_pressure() {
     const std::uint32_t p = solids_[a];
     if (!is_porous(p)) continue;
     const PorousTable<Real>& m = porous_table_[material_[p]];
-    const Real fill = gather_saturation(p, kern);
-    pore_p_[p] = pec::pore_pressure(m.p0, fill, dilation_[p], swell_[p], m.compressibility);
+    const Real shepard = m.microscale ? pore_shepard(p, kern) : Real(1);
+    const Real fill = gather_saturation(p, kern, pore_fraction(m, porosity_[p], shepard));
+    pore_p_[p] = pec_pore_pressure(m, shepard, fill, dilation_[p], swell_[p]);
   }
+}
+
+// Eq. (19)'s sum, as volumes: sum_pp V_pp W_p,pp over p itself and the pore particles of its
+// medium (the solid particles of its body) within its support.
+template <typename Real>
+Real CpuBackend<Real>::pore_shepard(std::size_t p, const CubicSpline<Real>& kern) {
+  Real sum = volume_[p] * kern.W(Real(0));
+  for_each_neighbor(p, [&](std::uint32_t q) {
+    if (kind_[q] == kind_[p] && material_[q] == material_[p])
+      sum += volume_[q] * kern.W(norm(x_[p] - x_[q]));
+  });
+  return sum;
 }
 
 template <typename Real>
@@ -159,8 +173,8 @@ void CpuBackend<Real>::darcy_momentum(double dt_d) {
       const PorousTable<Real>& m = porous_table_[material_[p]];
       const V3 r = x_[f] - x_[p];
       pore_coupling_gather(m, fp, &sat_[std::size_t(p) * np], volume_[p], porosity_[p],
-                           kozeny_carman(porosity_[p], m.porosity0), kern.W(norm(r)), kern.gradW(r),
-                           cap, drag, wsum);
+                           kozeny_carman(porosity_[p], m.porosity0), pore_p_[p], kern.W(norm(r)),
+                           kern.gradW(r), cap, drag, wsum);
     });
     pore_coupling_[f] =
         pore_coupling_finish(fp, &sat_[std::size_t(f) * np], volume_[f], dt, cap, drag, wsum);
@@ -201,8 +215,9 @@ template void CpuBackend<double>::update_saturation(double);
 template void CpuBackend<double>::darcy_momentum(double);
 template void CpuBackend<float>::set_pec_material(std::size_t, bool);
 template void CpuBackend<double>::set_pec_material(std::size_t, bool);
-template float CpuBackend<float>::gather_saturation(std::size_t, const CubicSpline<float>&);
-template double CpuBackend<double>::gather_saturation(std::size_t, const CubicSpline<double>&);
+template float CpuBackend<float>::gather_saturation(std::size_t, const CubicSpline<float>&, float);
+template double CpuBackend<double>::gather_saturation(std::size_t, const CubicSpline<double>&,
+                                                      double);
 template void CpuBackend<float>::pore_pressure();
 template void CpuBackend<float>::pec_material();
 template void CpuBackend<double>::pore_pressure();

@@ -83,7 +83,7 @@ void CpuBackend<Real>::baseline_pore_pressure() {
     const std::uint32_t p = solids_[a];
     if (!is_porous(p)) continue;
     if (!ren()) {
-      gather_saturation(p, kern);
+      gather_saturation(p, kern, porosity_[p]);
       pore_p_[p] = 0;
       continue;
     }

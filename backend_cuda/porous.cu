@@ -35,7 +35,16 @@ __global__ void pore_pressure_kernel(Particles<Real> p, Neighbors<Real> nb, Mate
   Real sp[kMaxPhases];
   for (int k = 0; k < np; ++k) sp[k] = mat.initial_saturation[k];
   const Vec3<Real> xi = p.x[i];
-  const Real phi = p.porosity[i];
+  Real shepard = 1;
+  if (mat.microscale) {  // Eq. (19)'s sum over i and its medium's pore particles
+    shepard = p.volume[i] * kern.W(Real(0));
+    for (std::uint64_t c = nb.offset[i]; c < nb.offset[i + 1]; ++c) {
+      const std::uint32_t q = nb.index[c];
+      if (p.solid(q) && p.material[q] == p.material[i])
+        shepard += p.volume[q] * kern.W(norm(xi - p.x[q]));
+    }
+  }
+  const Real phi = pore_fraction(mat, p.porosity[i], shepard);
   for (std::uint64_t c = nb.offset[i]; c < nb.offset[i + 1]; ++c) {
     const std::uint32_t f = nb.index[c];
     if (!p.fluid(f)) continue;
@@ -44,7 +53,7 @@ __global__ void pore_pressure_kernel(Particles<Real> p, Neighbors<Real> nb, Mate
   }
   const Real fill = saturation_from_fill(sp, np);
   for (int k = 0; k < np; ++k) p.sat[std::int64_t(i) * np + k] = sp[k];
-  p.pore_p[i] = pec::pore_pressure(mat.p0, fill, p.dilation[i], p.swell[i], mat.compressibility);
+  p.pore_p[i] = pec_pore_pressure(mat, shepard, fill, p.dilation[i], p.swell[i]);
 }
 
 // Eq. (13), (14), and with `with_porosity` Eq. (16).
@@ -122,7 +131,7 @@ __global__ void pore_coupling_kernel(Particles<Real> p, Neighbors<Real> nb, Mate
     const PorousTable<Real>& mat = m.porous[p.material[j]];
     const Vec3<Real> r = xf - p.x[j];
     pore_coupling_gather(mat, fp, p.sat + std::int64_t(j) * np, p.volume[j], p.porosity[j],
-                         kozeny_carman(p.porosity[j], mat.porosity0), kern.W(norm(r)),
+                         kozeny_carman(p.porosity[j], mat.porosity0), p.pore_p[j], kern.W(norm(r)),
                          kern.gradW(r), cap, drag, wsum);
   }
   coupling[f] = pore_coupling_finish(fp, p.sat + f * np, p.volume[f], dt, cap, drag, wsum);

@@ -18,7 +18,8 @@ add_executable(pec_tests
   test_validation_cases.cpp
   test_checkpoint.cpp
   test_render.cpp
-  test_mesh.cpp)
+  test_mesh.cpp
+  test_microscale.cpp)
 target_link_libraries(pec_tests PRIVATE pec_validation pec_render GTest::gtest_main
   SuiteSparse::CHOLMOD Eigen3::Eigen)
 target_compile_definitions(pec_tests PRIVATE
@@ -31,7 +32,7 @@ gtest_discover_tests(pec_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 # they stand against their limits.
 foreach(c hydrostatic dam_break elastic_bar wave_speed solid_momentum fracture cantilever floating
           phase_conservation phase_bounds separation diffusion softening swelling
-          absorption_conservation impermeable darcy compression washburn jurin injection_energy duck duck_scene swell_scene cracker_scene cookie_scene imbibition_scene wring_scene plug_scene bunny_scene porous_block_scene compression_scene phase_absorb_scene
+          absorption_conservation impermeable darcy compression washburn jurin capillary_rise injection_energy duck duck_scene swell_scene cracker_scene cookie_scene imbibition_scene wring_scene plug_scene bunny_scene porous_block_scene compression_scene phase_absorb_scene
           compare_models stability
           convergence)
   add_test(NAME validate_${c}_quick

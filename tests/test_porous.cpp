@@ -82,7 +82,7 @@ TEST(PorousLaws, CapillarySourceIsTheGradientOfThePoreEnergy) {
   for (const Pore& p : pores) {
     const double s = saturation(p, xf);
     const Vec3d r = xf - p.x;
-    pec::pore_coupling_gather(m, f, &s, p.vol, p.phi, 1.0, kern.W(norm(r)), kern.gradW(r), cap,
+    pec::pore_coupling_gather(m, f, &s, p.vol, p.phi, 1.0, 0.0, kern.W(norm(r)), kern.gradW(r), cap,
                               drag, weight);
   }
   // The momentum the source gives f in one step, over dt: the force on f.

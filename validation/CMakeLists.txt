@@ -13,6 +13,7 @@ add_library(pec_validation STATIC
   cases/porous.cpp
   cases/washburn.cpp
   cases/jurin.cpp
+  cases/capillary_rise.cpp
   cases/injection.cpp
   cases/duck.cpp
   cases/stability.cpp

@@ -85,6 +85,10 @@ const std::vector<CaseInfo>& cases() {
          "capillary rise in a vertical porous column against gravity: Jurin's height "
          "P_c / (rho g) and the Green-Ampt history",
          run_jurin, true, ""},
+        {"capillary_rise",
+         "the built-in capillary_rise (Fig. 17): microscale tubes in a block standing in water "
+         "draw it above the outside level, the thinnest highest",
+         run_capillary_rise, true, ""},
         {"injection_energy",
          "a jet injected into a permeable slab for 0.5 s, then stopped: the kinetic energy "
          "settles below 1 % of its peak, nothing leaves the tank (Fig. 14)",

@@ -5,6 +5,7 @@
 // same bytes to the device.
 
 #include <algorithm>
+#include <cmath>
 
 #include "core/backend.hpp"
 #include "core/physics/motion.hpp"
@@ -47,6 +48,14 @@ PorousTable<T> porous_table(const PorousMaterial& m) {
   t.min_stiffness = static_cast<T>(m.min_stiffness);
   t.capillary = static_cast<T>(m.capillary);
   t.pore_drag = static_cast<T>(m.pore_drag);
+  t.microscale = m.microscale.active;
+  if (m.microscale.active) {
+    // Eq. (20)'s k: the medium's largest permeability over the phases (its pore size; the
+    // per-phase values say which phases it lets through).
+    const double k = *std::max_element(m.permeability.begin(), m.permeability.end());
+    t.micro_phi = static_cast<T>(m.microscale.coefficient * m.porosity);
+    t.leverett = static_cast<T>(2 * m.microscale.surface_tension / std::sqrt(k));
+  }
   for (std::size_t k = 0; k < m.permeability.size() && k < kMaxPhases; ++k) {
     t.permeability[k] = static_cast<T>(m.permeability[k]);
     t.softening[k] = static_cast<T>(m.softening[k]);

@@ -15,7 +15,12 @@ namespace pec {
 template <typename T>
 struct PorousTable {
   bool active;
+  // Sec. 4.3: the microscale model (cavities sampled by pore particles; the capillary
+  // porosity of Eq. 19, Leverett's pressure of Eq. 20): micro_phi = c phi_0, leverett =
+  // 2 zeta / sqrt(k).
+  bool microscale;
   T porosity0, change, compressibility, p0, min_stiffness, capillary, pore_drag;
+  T micro_phi, leverett;
   T permeability[kMaxPhases], softening[kMaxPhases], swelling[kMaxPhases],
       initial_saturation[kMaxPhases];
 };
@@ -26,6 +31,56 @@ struct PorousTable {
 template <typename T>
 PEC_HD inline T pore_pressure(T p0, T saturation_sum, T theta, T theta_pec, T compressibility) {
   return p0 * saturation_sum - (theta - theta_pec) * compressibility;
+}
+
+// Eq. (20)'s J(S) for a wetting fluid, Udell's (1985) fit of Leverett's (1941) data:
+//   J(S) = 1.417 (1 - S) - 2.120 (1 - S)^2 + 1.263 (1 - S)^3,  J(0) = 0.560, J(1) = 0,
+// continued past S = 1 by its tangent there, -1.417 (S - 1): an over-full pore presses its
+// fluid out, as p_0 S does past 1 in Eq. (12). S < 0 reads as 0.
+template <typename T>
+PEC_HD inline T leverett_j(T s) {
+  if (s > T(1)) return T(-1.417) * (s - T(1));
+  const T d = s > T(0) ? T(1) - s : T(1);
+  return d * (T(1.417) + d * (T(-2.120) + d * T(1.263)));
+}
+
+// Eq. (20): P_c = 2 zeta sqrt(phi_p / k) J(S_p), with leverett = 2 zeta / sqrt(k).
+template <typename T>
+PEC_HD inline T leverett_pressure(T leverett, T phi, T s) {
+  return leverett * std::sqrt(phi) * leverett_j(s);
+}
+
+// Eq. (19): phi_p = c phi_0 / sum_pp W_p<-pp, the sum over p's pore particles (itself
+// included), written with their volumes: shepard = sum_pp V_pp W_p,pp is 1 inside a wide
+// cavity and smaller in a thin one (fewer pore neighbours: a thinner tube, more capillarity),
+// so phi_p = c phi_0 in bulk; at most 1. It is the capillary porosity of Eq. (20) only: the
+// pore volume a pore particle stands for stays phi_0 (docs/physics.md, "Microscale pores").
+template <typename T>
+PEC_HD inline T microscale_porosity(T micro_phi, T shepard) {
+  const T phi = shepard > T(0) ? micro_phi / shepard : T(1);
+  return phi < T(1) ? phi : T(1);
+}
+
+// Eq. (23)'s divisor: the pore fraction of the volume around p that its saturation is a
+// fraction of. REV: its porosity phi_p. Microscale: the cavity's share of p's kernel,
+// phi_0 shepard (a pore particle at a cavity wall sees skeleton over part of its support,
+// which holds no fluid), so that a full cavity reads S_p = 1 however thin it is.
+template <typename T>
+PEC_HD inline T pore_fraction(const PorousTable<T>& m, T phi, T shepard) {
+  return m.microscale ? m.porosity0 * shepard : phi;
+}
+
+// Eq. (12) for either model. REV: p^D = p_0 fill - (theta - theta_PEC) M. Microscale (Sec.
+// 4.3) replaces the pores' fill term by Leverett's: p^D = p_0 - P_c(fill) - (theta -
+// theta_PEC) M with Eq. (19)'s porosity from `shepard`, i.e. the suction p_0 - p^D that draws
+// fluid in (absorption_rate) is P_c instead of p_0 (1 - fill); docs/physics.md says why it is
+// the suction that is replaced.
+template <typename T>
+PEC_HD inline T pec_pore_pressure(const PorousTable<T>& m, T shepard, T fill, T theta,
+                                  T theta_pec) {
+  if (!m.microscale) return pore_pressure(m.p0, fill, theta, theta_pec, m.compressibility);
+  const T phi = microscale_porosity(m.micro_phi, shepard);
+  return m.p0 - leverett_pressure(m.leverett, phi, fill) - (theta - theta_pec) * m.compressibility;
 }
 
 // The pores' fill f_k (pore_fill_weight sums) as saturations: S_p,k = f_k while sum_k f_k <= 1,
@@ -234,14 +289,19 @@ struct PoreCoupling {
   T drag[kMaxPhases] = {0, 0, 0, 0};  // c_fk
 };
 
-// One porous neighbour p of f: r = x_f - x_p, w = W(|r|), gw = gradW(r), kappa of Eq. (15).
+// One porous neighbour p of f: r = x_f - x_p, w = W(|r|), gw = gradW(r), kappa of Eq. (15),
+// pore_p its p^D.
 template <typename T>
 PEC_HD inline void pore_coupling_gather(const PorousTable<T>& m, const PhaseView<T>& f,
-                                        const T* sat_p, T vol_p, T phi_p, T kappa, T w,
+                                        const T* sat_p, T vol_p, T phi_p, T kappa, T pore_p, T w,
                                         const Vec3<T>& gw, Vec3<T>* cap, T* drag, T& weight) {
   weight += w;
   for (int k = 0; k < f.n; ++k) {
-    cap[k] += (m.capillary * (T(1) - sat_p[k]) * vol_p) * gw;
+    // The potential whose gradient draws absorbed fluid: REV psi_c (1 - S_p,k); microscale
+    // the suction of Eq. (12) per density, (p_0 - p^D_p) / rho_k, P_c / rho_k in a rigid
+    // skeleton: the pore-pressure force -grad p^D / rho of Eq. (11) on the pore fluid.
+    const T potential = m.microscale ? (m.p0 - pore_p) / f.rho[k] : m.capillary * (T(1) - sat_p[k]);
+    cap[k] += (potential * vol_p) * gw;
     drag[k] += w * pore_drag_rate(m.pore_drag, f.mu[k], phi_p, f.rho[k], m.permeability[k], kappa);
   }
 }

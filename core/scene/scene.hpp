@@ -153,6 +153,15 @@ struct PorousMaterial {
   // Sec. 5.2: a fluid particle's saturation changes by at most this per step (its rate is
   // scaled down to it); the scene uses the smallest over its porous materials.
   double max_saturation_change = 0.1;
+  // Sec. 4.3, the microscale model: the body's particles sample a pore structure's cavities;
+  // each one's porosity is Eq. (19)'s c phi_0 / sum W (from its pore neighbours), and
+  // Leverett's P_c(S_p) = 2 zeta sqrt(phi_p / k) J(S_p) (Eq. 20) is the suction of Eq. (12)
+  // and of the capillary source (docs/physics.md, "Microscale pores").
+  struct Microscale {
+    bool active = false;
+    double coefficient = 0.5;         // c of Eq. (19), (0, 1]: phi_p = c phi_0 in a wide cavity
+    double surface_tension = 0.0728;  // zeta [N/m] of Eq. (20) (water-air at 20 C)
+  } microscale;
   Ren2021Params ren2021;  // used when the scene's porous_model is ren2021
   Yan2016Params yan2016;  // used when it is yan2016
 };

@@ -1,5 +1,6 @@
 #include "core/scene/scene_loader.hpp"
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
@@ -319,10 +320,11 @@ std::vector<double> per_phase(const json& o, const std::string& path, const char
 }
 
 PorousMaterial parse_porous(const json& o, const std::string& p, const Scene& s) {
-  expect_object(o, p,
-                {"porosity", "permeability", "softening", "swelling", "initial_saturation",
-                 "porosity_change", "pore_compressibility", "pore_pressure", "capillary",
-                 "pore_drag", "min_stiffness", "max_saturation_change", "ren2021", "yan2016"});
+  expect_object(
+      o, p,
+      {"porosity", "permeability", "softening", "swelling", "initial_saturation", "porosity_change",
+       "pore_compressibility", "pore_pressure", "capillary", "pore_drag", "min_stiffness",
+       "max_saturation_change", "ren2021", "yan2016", "microscale"});
   PorousMaterial m;
   m.active = true;
   m.porosity = required_number(o, p, "porosity", open_closed(0, 1));
@@ -362,6 +364,22 @@ PorousMaterial parse_porous(const json& o, const std::string& p, const Scene& s)
     b.velocity_limit = number(r, q, "velocity_limit", b.velocity_limit, positive());
   }
   if (m.ren2021.adhesion < 0) m.ren2021.adhesion = m.capillary;
+  if (o.contains("microscale")) {
+    const json& u = o.at("microscale");
+    const std::string q = key_path(p, "microscale");
+    expect_object(u, q, {"coefficient", "surface_tension"});
+    PorousMaterial::Microscale& ms = m.microscale;
+    ms.active = true;
+    ms.coefficient = number(u, q, "coefficient", ms.coefficient, open_closed(0, 1));
+    ms.surface_tension = number(u, q, "surface_tension", ms.surface_tension, positive());
+    if (m.porosity_change != 0)
+      throw SceneError(key_path(p, "porosity_change"),
+                       "must be 0 with \"microscale\": the pore particles' porosity is Eq. "
+                       "(19)'s, set by the pore structure");
+    if (*std::max_element(m.permeability.begin(), m.permeability.end()) <= 0)
+      throw SceneError(key_path(p, "permeability"),
+                       "must be > 0 for some phase with \"microscale\" (Eq. 20 divides by it)");
+  }
   if (o.contains("yan2016")) {
     const json& y = o.at("yan2016");
     const std::string q = key_path(p, "yan2016");
@@ -580,6 +598,12 @@ Scene load_scene(const json& j, const std::string& source) {
     else
       throw SceneError("porous_model",
                        "is '" + model + "' (allowed: \"pec\", \"ren2021\", \"yan2016\")");
+    for (std::size_t i = 0; i < s.solids.size(); ++i)
+      if (s.solids[i].porous.microscale.active && s.porous_model != PorousModel::Pec)
+        throw SceneError(index_path("solids", i) + ".porous.microscale",
+                         "runs with \"porous_model\": \"pec\" only (Sec. 4.3 extends the PEC "
+                         "model), not '" +
+                             model + "'");
   }
   for (std::size_t i = 0; i < s.fluids.size(); ++i)
     if (s.fluids[i].absorbed && !s.has_porous())

@@ -64,6 +64,8 @@ CaseResult run_washburn(const CaseOptions& opt);
 CaseResult run_jurin(const CaseOptions& opt);
 CaseResult run_injection_energy(const CaseOptions& opt);
 CaseResult run_duck(const CaseOptions& opt);
+// The microscale model (validation/cases/capillary_rise.cpp).
+CaseResult run_capillary_rise(const CaseOptions& opt);
 
 // The seed paper's experiments as built-in scenes (validation/cases/scenes.cpp).
 CaseResult run_duck_scene(const CaseOptions& opt);
