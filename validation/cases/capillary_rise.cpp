@@ -10,8 +10,9 @@
 //   z_half = 2 zeta sqrt(phi / k) (J(S_b / 2) - J(S_b)) / (rho g),
 // with phi the tube's Eq. (19) porosity. The rise is where the tube's slab-mean S_p falls
 // through half its plateau, above the outside level; the level follows from the water the
-// tubes took. Bounded: every tube's water stands above the outside level (Fig. 17).
-// Reported: each rise against z_half, and the thinnest tube's against the widest.
+// tubes took. Bounded: every tube's water stands above the outside level (Fig. 17), and
+// each rise is within 15 % of its z_half (`washburn`'s tolerance on the law the model
+// implies). Reported: the thinnest tube's rise against the widest's.
 
 #include <algorithm>
 #include <cmath>
@@ -138,7 +139,7 @@ CaseResult run_capillary_rise(const CaseOptions& opt) {
     }
     series.push_back(row);
   });
-  double lowest = INFINITY;
+  double lowest = INFINITY, worst = 0;
   r.details["tubes"] = nlohmann::json::array();
   for (std::size_t a = 0; a < tubes.size(); ++a) {
     Tube& t = tubes[a];
@@ -148,6 +149,7 @@ CaseResult run_capillary_rise(const CaseOptions& opt) {
     t.predicted = (leverett_pressure(leverett, t.porosity, 0.5 * t.plateau) - held) / (rho * g);
     const double top = (leverett_pressure(leverett, t.porosity, 0.0) - held) / (rho * g);
     lowest = std::min(lowest, t.rise);
+    worst = std::max(worst, std::abs(t.rise / t.predicted - 1));
     const std::string n = std::to_string(a);
     r.metrics["rise_" + n] = t.rise;
     r.metrics["rise_" + n + "_to_predicted"] = t.rise / t.predicted;
@@ -161,6 +163,7 @@ CaseResult run_capillary_rise(const CaseOptions& opt) {
                                   {"final_profile", t.profile}});
   }
   r.bound_below("lowest_rise", lowest, dx);
+  r.bound("rise_error", worst, 0.15);
   r.metrics["thin_to_wide_rise"] = tubes.front().rise / tubes.back().rise;
   r.metrics["final_level"] = level;
   r.metrics["spacing"] = dx;
