@@ -54,6 +54,7 @@ void CpuBackend<Real>::pore_pressure() {
 template <typename Real>
 Real CpuBackend<Real>::pore_shepard(std::size_t p, const CubicSpline<Real>& kern) {
   Real sum = volume_[p] * kern.W(Real(0));
+  if (nb_offset_.size() != x_.size() + 1) return sum;  // no lists yet: itself
   for_each_neighbor(p, [&](std::uint32_t q) {
     if (kind_[q] == kind_[p] && material_[q] == material_[p])
       sum += volume_[q] * kern.W(norm(x_[p] - x_[q]));

@@ -14,8 +14,7 @@
 
 namespace pec::cpu {
 
-// theta_p (Eq. 14) and D_p = sum_q c_q omega x e^d V_q = sum c omega x e V - theta sum c
-// omega x^2 V / 3 in one pass over the intact bonds.
+// theta_p (Eq. 14) and D_p in one pass over the intact bonds (PdDilationSums).
 template <typename Real>
 void CpuBackend<Real>::solid_dilation() {
   const std::int64_t ns = static_cast<std::int64_t>(solids_.size());
@@ -25,19 +24,15 @@ void CpuBackend<Real>::solid_dilation() {
     const std::uint32_t i = solids_[a];
     const std::size_t id = static_cast<std::size_t>(id_[i]);
     const Real delta = solid_table_[material_[i]].horizon;
-    Real theta = 0, moment = 0, rest_moment = 0;
+    PdDilationSums<Real> sums;
     for (std::uint64_t e = bonds_.offset[id]; e < bonds_.offset[id + 1]; ++e) {
       if (bonds_.broken[e]) continue;
       const std::uint32_t q = index_of_id_[static_cast<std::size_t>(bonds_.partner[e])];
-      const Real x = bond_rest_[e];
-      const Real term = pd_dilation_term(delta, x, bond_geometry(i, q, e).e, volume_[q]);
-      const Real c = bond_shear_weight_[e];
-      theta += bond_dilation_weight_[e] * term;
-      moment += c * term;
-      rest_moment += c * pd_dilation_term(delta, x, x, volume_[q]);
+      sums.add(delta, bond_rest_[e], bond_geometry(i, q, e).e, volume_[q], bond_shear_weight_[e],
+               bond_dilation_weight_[e]);
     }
-    dilation_[i] = theta;
-    dev_moment_[i] = moment - theta * rest_moment / Real(3);
+    dilation_[i] = sums.theta;
+    dev_moment_[i] = sums.dev_moment();
   }
 }
 

@@ -45,19 +45,15 @@ __global__ void dilation_kernel(Particles<Real> p, BondsView<Real> b, Materials<
   const std::uint32_t i = solids[a];
   const std::int64_t id = p.id[i];
   const Real delta = m.solid[p.material[i]].horizon;
-  Real theta = 0, moment = 0, rest_moment = 0;
+  PdDilationSums<Real> sums;
   for (std::uint64_t e = b.offset[id]; e < b.offset[id + 1]; ++e) {
     if (b.broken[e]) continue;
     const std::uint32_t q = b.index_of_id[b.partner[e]];
-    const Real x = b.rest[e];
-    const Real term = pd_dilation_term(delta, x, bond_geometry(p, b, i, q, e).e, p.volume[q]);
-    const Real c = b.shear_weight[e];
-    theta += b.dilation_weight[e] * term;
-    moment += c * term;
-    rest_moment += c * pd_dilation_term(delta, x, x, p.volume[q]);
+    sums.add(delta, b.rest[e], bond_geometry(p, b, i, q, e).e, p.volume[q], b.shear_weight[e],
+             b.dilation_weight[e]);
   }
-  p.dilation[i] = theta;
-  b.dev_moment[i] = moment - theta * rest_moment / Real(3);
+  p.dilation[i] = sums.theta;
+  b.dev_moment[i] = sums.dev_moment();
 }
 
 // Fracture at the critical stretch, then the plastic return mapping, on i's own bonds.

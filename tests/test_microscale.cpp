@@ -59,7 +59,37 @@ TEST(MicroscaleLaws, HandComputedValues) {
               1000 - 2 * zeta * std::sqrt(0.8 / k) * 0.336375 - 0.006 * 2e4, 1e-9);
   // Eq. (23)'s divisor: the REV's porosity, the cavity's kernel share phi_0 shepard.
   EXPECT_DOUBLE_EQ(pec::pore_fraction(rev, 0.7, 0.5), 0.7);
-  EXPECT_DOUBLE_EQ(pec::pore_fraction(micro, 0.7, 0.5), 0.5);
+  EXPECT_DOUBLE_EQ(pec::pore_fraction(micro, 0.7, 0.5), 0.35);
+}
+
+// Eq. (8) per pair: a microscale pore pulls absorbed fluid along the gradient of its
+// suction (p_0 - p^D) / rho, the REV one along psi_c (1 - S_p); the drag is the same law.
+TEST(MicroscaleLaws, CapillaryPotentialIsThePoreSuction) {
+  pec::PorousMaterial m;
+  m.active = true;
+  m.porosity = 1;
+  m.permeability = {1e-8};
+  m.softening = m.swelling = m.initial_saturation = {0};
+  m.capillary = 0.5;
+  const pec::PorousTable<double> rev = pec::porous_table<double>(m);
+  m.microscale.active = true;
+  const pec::PorousTable<double> micro = pec::porous_table<double>(m);
+  double alpha = 1, rho = 1000, mu = 1e-3;
+  Vec3 v;
+  pec::PhaseView<double> f = pec::phase_view(1, &alpha, &rho, &mu, rho, mu, &v, &v);
+  const double sat_p = 0.3, vol = 1e-6, pore_p = 1000 - 420;  // suction 420 Pa
+  const Vec3 gw{0.5, -2.0, 1.0};
+  for (const pec::PorousTable<double>* t : {&rev, &micro}) {
+    Vec3 cap[pec::kMaxPhases];
+    double drag[pec::kMaxPhases] = {0, 0, 0, 0}, weight = 0;
+    pec::pore_coupling_gather(*t, f, &sat_p, vol, 1.0, 1.0, pore_p, 0.25, gw, cap, drag, weight);
+    const double potential = t->microscale ? 420.0 / 1000 : 0.5 * (1 - 0.3);
+    EXPECT_NEAR(cap[0].x, potential * vol * gw.x, 1e-18);
+    EXPECT_NEAR(cap[0].y, potential * vol * gw.y, 1e-18);
+    EXPECT_NEAR(cap[0].z, potential * vol * gw.z, 1e-18);
+    EXPECT_DOUBLE_EQ(weight, 0.25);
+    EXPECT_DOUBLE_EQ(drag[0], 0.25 * pec::pore_drag_rate(0.02, mu, 1.0, rho, 1e-8, 1.0));
+  }
 }
 
 // Pore particles (no fluid yet): a line of them (a tube one spacing wide) and a 5 x 5 x 5
@@ -106,6 +136,9 @@ TEST(MicroscaleScene, KeysAndRanges) {
   j["solids"][0]["porous"]["permeability"] = 0;
   expect_scene_error(j, "solids[0].porous.permeability", "must be > 0");
   j = micro_scene();
+  j["solids"][0]["porous"]["capillary"] = 1;
+  expect_scene_error(j, "solids[0].porous.capillary", "not used with \"microscale\"");
+  j = micro_scene();
   j["porous_model"] = "ren2021";
   expect_scene_error(j, "solids[0].porous.microscale", "\"pec\" only");
 }
@@ -146,6 +179,35 @@ TEST(MicroscalePasses, PorePressureFromEquations19And20ByHand) {
   }
   EXPECT_EQ(in_line, 8);
   EXPECT_EQ(in_bulk, 1);
+}
+
+// Absorbed water filling the one-particle tube (one fluid particle per spacing, half a
+// spacing off the pore sites along the tube: its kernel sum at a pore site, 2 (W(dx/2) +
+// W(3dx/2)) V = 1.5 / pi, equals the pores' own, 1 / pi + 2 W(dx) V): the saturation is the
+// fraction of the cavity's kernel share it fills, 1 however thin the cavity (the REV divisor
+// phi alone would read 0.477 here), and a full pore has no suction, p^D = p_0 (J(1) = 0).
+TEST(MicroscalePasses, AFullThinCavityReadsSaturationOne) {
+  const pec::Scene scene = pec::load_scene(micro_scene(), "test");
+  pec::ParticleState s = pec::build_particles(scene);
+  for (int k = 0; k < 10; ++k) {  // the pool's material, absorbed whole
+    s.push_back(Vec3{0.005, 0.01 * (k + 1), 0.005}, Vec3{}, 1000 * 1e-6, 1e-6, pec::Kind::Fluid, 0);
+    s.saturation[s.size() - 1] = 1;
+  }
+  pec::cpu::CpuBackend<double> b;
+  b.upload(s, pec::SimParams::from_scene(scene));
+  b.build_neighbors();
+  b.pore_pressure();
+  pec::ParticleState out;
+  b.download(out);
+  int checked = 0;
+  for (std::size_t p = 0; p < out.size(); ++p) {
+    if (out.kind[p] != static_cast<std::uint8_t>(pec::Kind::Solid) || out.x[p].x > 0.01) continue;
+    if (out.x[p].y < 0.02 || out.x[p].y > 0.09) continue;  // all four fluid neighbours there
+    EXPECT_NEAR(out.saturation[p], 1.0, 1e-12);
+    EXPECT_NEAR(out.pore_pressure[p], 1000.0, 1e-9);
+    ++checked;
+  }
+  EXPECT_EQ(checked, 7);
 }
 
 TEST(MicroscaleCases, CapillaryRiseAboveTheOutsideLevelAtCiSize) {

@@ -87,7 +87,7 @@ const std::vector<CaseInfo>& cases() {
          run_jurin, true, ""},
         {"capillary_rise",
          "the built-in capillary_rise (Fig. 17): microscale tubes in a block standing in water "
-         "draw it above the outside level, the thinnest highest",
+         "draw it above the outside level, as high as Leverett's law says",
          run_capillary_rise, true, ""},
         {"injection_energy",
          "a jet injected into a permeable slab for 0.5 s, then stopped: the kinetic energy "

@@ -73,6 +73,22 @@ PEC_HD inline T pd_dilation_term(T h, T x, T e, T volume_q) {
   return pd_influence(h, x) * x * e * volume_q;
 }
 
+// theta_p (Eq. 14) and D_p = sum_q c_q omega x e^d V_q = sum c omega x e V - theta sum c
+// omega x^2 V / 3, summed over a particle's intact bonds in one pass (solid_dilation on the
+// CPU, dilation_kernel on CUDA): add() each bond with its rest length x, extension e,
+// partner volume, deviatoric weight c and dilation weight a.
+template <typename T>
+struct PdDilationSums {
+  T theta = 0, moment = 0, rest_moment = 0;
+  PEC_HD void add(T h, T x, T e, T volume_q, T c, T a) {
+    const T term = pd_dilation_term(h, x, e, volume_q);
+    theta += a * term;
+    moment += c * term;
+    rest_moment += c * pd_dilation_term(h, x, x, volume_q);
+  }
+  PEC_HD T dev_moment() const { return moment - theta * rest_moment / T(3); }
+};
+
 // A bond's weight n^T T n from a particle's fitted tensor T (xx, yy, zz, xy, xz, yz) and
 // the bond's rest vector xi (either direction).
 template <typename T>

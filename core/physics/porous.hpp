@@ -62,12 +62,12 @@ PEC_HD inline T microscale_porosity(T micro_phi, T shepard) {
 }
 
 // Eq. (23)'s divisor: the pore fraction of the volume around p that its saturation is a
-// fraction of. REV: its porosity phi_p. Microscale: the cavity's share of p's kernel,
-// phi_0 shepard (a pore particle at a cavity wall sees skeleton over part of its support,
+// fraction of. REV: its porosity phi. Microscale: the cavity's share of p's kernel,
+// phi shepard (a pore particle at a cavity wall sees skeleton over part of its support,
 // which holds no fluid), so that a full cavity reads S_p = 1 however thin it is.
 template <typename T>
 PEC_HD inline T pore_fraction(const PorousTable<T>& m, T phi, T shepard) {
-  return m.microscale ? m.porosity0 * shepard : phi;
+  return m.microscale ? phi * shepard : phi;
 }
 
 // Eq. (12) for either model. REV: p^D = p_0 fill - (theta - theta_PEC) M. Microscale (Sec.

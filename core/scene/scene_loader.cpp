@@ -376,6 +376,10 @@ PorousMaterial parse_porous(const json& o, const std::string& p, const Scene& s)
       throw SceneError(key_path(p, "porosity_change"),
                        "must be 0 with \"microscale\": the pore particles' porosity is Eq. "
                        "(19)'s, set by the pore structure");
+    if (o.contains("capillary"))
+      throw SceneError(key_path(p, "capillary"),
+                       "is not used with \"microscale\": its capillarity is Leverett's (Eq. "
+                       "20), from microscale.surface_tension; remove the key");
     if (*std::max_element(m.permeability.begin(), m.permeability.end()) <= 0)
       throw SceneError(key_path(p, "permeability"),
                        "must be > 0 for some phase with \"microscale\" (Eq. 20 divides by it)");
