@@ -1,7 +1,8 @@
 // `capillary_rise` (seed Fig. 17, Sec. 4.3): the built-in capillary_rise scene, a rigid block
 // standing in water with three square tubes through it whose cavities are sampled by
-// microscale pore particles. Each tube's water must rise above the outside level, and the
-// thinnest highest (Eq. 19: fewer pore neighbours, higher porosity, more capillarity).
+// microscale pore particles. Each tube's water must rise above the outside level, by what
+// the model's law says (below); how much higher the thinnest tube's stands (Eq. 19: fewer
+// pore neighbours, higher capillary porosity) is reported.
 //
 // The model's column at rest (docs/physics.md, "Microscale pores"): the capillary source
 // holds the absorbed water where the suction grows with height as hydrostatics asks,
@@ -32,13 +33,11 @@ struct Tube {
   nlohmann::json profile = nlohmann::json::array();
 };
 
-// Slab means (one spacing thick, along y) of S_p and phi over the pore particles in the
+// Slab means (one spacing thick, along y) of S_p and y over the pore particles in the
 // tube; the rise is where S_p first falls through half its plateau (the largest slab mean
-// below the level, the inlet slab left out) above the level (linear between slab centres). The
-// porosity is the mean over slabs two or more spacings from either end (the ends have fewer pore
-// neighbours).
+// below the level, the inlet slab left out) above the level (linear between slab centres).
 void measure(const ParticleState& s, double dx, double level, Tube& t) {
-  std::map<long, std::array<double, 3>> slabs;  // sum S_p, sum phi, count
+  std::map<long, std::array<double, 3>> slabs;  // sum S_p, sum y, count
   for (std::size_t i = 0; i < s.size(); ++i) {
     if (s.kind[i] != static_cast<std::uint8_t>(Kind::Solid) || !(s.porosity[i] > 0)) continue;
     const Vec3d& x = s.x[i];
@@ -76,10 +75,13 @@ void measure(const ParticleState& s, double dx, double level, Tube& t) {
 // Eq. (19)'s porosity of the tube's middle pore particle, from the rest lattice.
 double tube_porosity(const ParticleState& s, const Tube& t, double h, double micro_phi) {
   std::vector<Vec3d> pts;
+  std::vector<double> vol;
   for (std::size_t i = 0; i < s.size(); ++i)
     if (s.kind[i] == static_cast<std::uint8_t>(Kind::Solid) && s.x[i].x > t.x0 && s.x[i].x < t.x1 &&
-        s.x[i].z > t.z0 && s.x[i].z < t.z1)
+        s.x[i].z > t.z0 && s.x[i].z < t.z1) {
       pts.push_back(s.x[i]);
+      vol.push_back(s.rest_volume[i]);
+    }
   if (pts.empty()) return NAN;
   Vec3d mid;
   for (const Vec3d& p : pts) mid += p;
@@ -89,7 +91,7 @@ double tube_porosity(const ParticleState& s, const Tube& t, double h, double mic
     if (norm(p - mid) < norm(*c - mid)) c = &p;
   const CubicSpline<double> kern(h);
   double shepard = 0;
-  for (const Vec3d& p : pts) shepard += s.rest_volume[0] * kern.W(norm(*c - p));
+  for (std::size_t a = 0; a < pts.size(); ++a) shepard += vol[a] * kern.W(norm(*c - pts[a]));
   return microscale_porosity(micro_phi, shepard);
 }
 
@@ -123,13 +125,14 @@ CaseResult run_capillary_rise(const CaseOptions& opt) {
                            (bx1 - bx0) * (bz1 - bz0);
   const double level0 = j["fluids"][0]["shape"]["max"][1].get<double>();
   const double leverett = 2 * zeta / std::sqrt(k);
+  const double support = j.value("support_factor", 2.0);
   const double micro_phi = pores["porous"]["microscale"]["coefficient"].get<double>() *
                            pores["porous"]["porosity"].get<double>();
   double level = level0;
   nlohmann::json series = nlohmann::json::array();
   run_case_scene(j, r.name, opt, [&](const ParticleState& s, const FrameInfo& f) {
     if (f.frame == 0)
-      for (Tube& t : tubes) t.porosity = tube_porosity(s, t, 2 * dx, micro_phi);
+      for (Tube& t : tubes) t.porosity = tube_porosity(s, t, support * dx, micro_phi);
     level = level0 - f.red.absorbed_volume / pool_area;
     nlohmann::json row = {
         {"t", f.time}, {"level", level}, {"absorbed_volume", f.red.absorbed_volume}};
@@ -149,7 +152,8 @@ CaseResult run_capillary_rise(const CaseOptions& opt) {
     t.predicted = (leverett_pressure(leverett, t.porosity, 0.5 * t.plateau) - held) / (rho * g);
     const double top = (leverett_pressure(leverett, t.porosity, 0.0) - held) / (rho * g);
     lowest = std::min(lowest, t.rise);
-    worst = std::max(worst, std::abs(t.rise / t.predicted - 1));
+    const double e = std::abs(t.rise / t.predicted - 1);
+    worst = std::isfinite(e) ? std::max(worst, e) : INFINITY;
     const std::string n = std::to_string(a);
     r.metrics["rise_" + n] = t.rise;
     r.metrics["rise_" + n + "_to_predicted"] = t.rise / t.predicted;
