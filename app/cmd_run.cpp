@@ -12,6 +12,7 @@
 #include "core/io/checkpoint.hpp"
 #include "core/io/stats_csv.hpp"
 #include "core/io/vtu_writer.hpp"
+#include "core/memory_estimate.hpp"
 #include "core/scene/particles.hpp"
 #include "core/scene/scene_loader.hpp"
 #include "core/simulation.hpp"
@@ -48,6 +49,14 @@ nlohmann::json summary_json(const Scene& scene, const Backend& b, const Particle
   j["steps_per_s"] = tot.wall_s > 0 ? double(tot.steps) / tot.wall_s : 0.0;
   j["particle_steps_per_s"] =
       pass_total > 0 ? double(tot.steps) * double(s.size()) / pass_total : 0.0;
+  if (b.allocated_bytes() > 0) {
+    // What the run held on the device against `pec check`'s count of the same arrays.
+    const MemoryEstimate est = estimate_memory(s, scene);
+    const double estimate = b.precision() == Precision::Float ? est.cuda_float : est.cuda_double;
+    j["memory"] = {{"device_peak_bytes", b.allocated_bytes()},
+                   {"estimated_bytes", estimate},
+                   {"device_bytes_per_particle", b.allocated_bytes() / double(s.size())}};
+  }
   j["passes"] = nlohmann::json::object();
   for (const PassTimer& t : pipe.timers())
     j["passes"][t.name] = {{"total_s", t.total_s},

@@ -119,6 +119,9 @@ class CudaBackend final : public Backend {
   std::string name() const override { return "cuda"; }
   Precision precision() const override;
   std::string device() const override { return device_; }
+  double allocated_bytes() const override {
+    return static_cast<double>(device_bytes().peak.load());
+  }
 
   using Backend::upload;
   void upload(const ParticleState& s, const SimParams& p, double time) override;

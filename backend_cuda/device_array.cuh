@@ -4,6 +4,7 @@
 
 #include <cuda_runtime.h>
 
+#include <atomic>
 #include <cstddef>
 #include <string>
 #include <utility>
@@ -12,6 +13,23 @@
 #include "backend_cuda/cuda_check.cuh"
 
 namespace pec::cuda {
+
+// The bytes every DeviceArray of the process holds now, and the most it has held (what a run
+// needs of the card: `pec run` writes it to summary.json beside `pec check`'s estimate).
+struct DeviceBytes {
+  std::atomic<std::size_t> now{0}, peak{0};
+  void add(std::size_t b) {
+    const std::size_t v = now += b;
+    std::size_t p = peak.load();
+    while (v > p && !peak.compare_exchange_weak(p, v)) {
+    }
+  }
+  void sub(std::size_t b) { now -= b; }
+};
+inline DeviceBytes& device_bytes() {
+  static DeviceBytes counter;
+  return counter;
+}
 
 template <typename T>
 class DeviceArray {
@@ -25,13 +43,17 @@ class DeviceArray {
     return *this;
   }
   ~DeviceArray() {
-    if (p_) cudaFree(p_);
+    if (p_) {
+      cudaFree(p_);
+      device_bytes().sub(cap_ * sizeof(T));
+    }
   }
 
   // Capacity grows only; `what` names the array in an out-of-memory message.
   void resize(std::size_t n, const char* pass, const char* what) {
     if (n > cap_) {
       if (p_) check(cudaFree(p_), pass, what);
+      device_bytes().sub(cap_ * sizeof(T));
       p_ = nullptr;
       cap_ = 0;
       const cudaError_t e = cudaMalloc(&p_, n * sizeof(T));
@@ -42,6 +64,7 @@ class DeviceArray {
                                  " MiB for " + what + " (" + cudaGetErrorString(e) + ")");
       }
       cap_ = n;
+      device_bytes().add(cap_ * sizeof(T));
     }
     n_ = n;
   }

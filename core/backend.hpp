@@ -100,6 +100,9 @@ class Backend {
   virtual std::string name() const = 0;
   virtual Precision precision() const = 0;
   virtual std::string device() const = 0;
+  // The most bytes the backend's arrays have held on its device (0: not counted; the CPU
+  // reference's are host vectors, which `pec check`'s estimate counts).
+  virtual double allocated_bytes() const { return 0; }
 
   // Copies a state in (in any order) and prepares the passes for it; kinematic boundaries
   // take their scripted pose and velocity at `time`.
