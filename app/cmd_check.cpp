@@ -70,6 +70,20 @@ int cmd_check(const std::string& arg, double resolution) {
         b.poisson, p_wave_speed(params.solids[i].bulk, params.solids[i].shear, b.density),
         b.handles.size(), std::isfinite(b.critical_stretch) ? ", breaks" : "",
         std::isfinite(b.yield_stretch) ? ", plastic" : "");
+    if (b.porous.microscale.active) {
+      const MicroscaleSampling ms = microscale_sampling(s, scene, i);
+      std::printf(
+          "           microscale: c %g, zeta %g N/m; capillary porosity (Eq. 19) %.3g to %.3g "
+          "over %zu pore particles\n",
+          b.porous.microscale.coefficient, b.porous.microscale.surface_tension, ms.min_porosity,
+          ms.max_porosity, ms.particles);
+      if (ms.in_lines > 0)
+        std::printf(
+            "           warning: %zu pore particles lie in cavities one particle across: their "
+            "capillary lift is about half the law's (docs/physics.md, \"Microscale pores\"); "
+            "sample the narrowest cavity two or more spacings wide\n",
+            ms.in_lines);
+    }
   }
   const std::size_t ns = s.count(Kind::Solid);
   std::printf(

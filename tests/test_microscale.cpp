@@ -210,6 +210,18 @@ TEST(MicroscalePasses, AFullThinCavityReadsSaturationOne) {
   EXPECT_EQ(checked, 7);
 }
 
+// `pec check`'s summary of the sampling: the line's ten particles are flagged (shepard 0.477
+// inside it, 0.398 at its ends: phi_p capped at 1), the cube's corners are not (0.606).
+TEST(MicroscaleScene, SamplingSummaryFlagsOneParticleCavities) {
+  const pec::Scene scene = pec::load_scene(micro_scene(), "test");
+  const pec::ParticleState s = pec::build_particles(scene);
+  const pec::MicroscaleSampling ms = pec::microscale_sampling(s, scene, 0);
+  EXPECT_EQ(ms.particles, 10u + 125u);
+  EXPECT_EQ(ms.in_lines, 10u);
+  EXPECT_DOUBLE_EQ(ms.max_porosity, 1.0);
+  EXPECT_NEAR(ms.min_porosity, 0.4, 1e-4);
+}
+
 TEST(MicroscaleCases, CapillaryRiseAboveTheOutsideLevelAtCiSize) {
   pec::validation::CaseOptions opt;
   opt.quick = true;

@@ -9,6 +9,7 @@
 #include "core/kernels.hpp"
 #include "core/physics/peridynamics.hpp"
 #include "core/physics/peridynamics_fit.hpp"
+#include "core/physics/porous.hpp"
 #include "core/scene/json_reader.hpp"
 
 namespace pec {
@@ -127,6 +128,36 @@ void compute_boundary_volumes(ParticleState& s, double support_radius, double sp
     });
     s.rest_volume[i] = sum > 0 ? std::min(cell, 1.0 / sum) : cell;
   }
+}
+
+MicroscaleSampling microscale_sampling(const ParticleState& s, const Scene& scene,
+                                       std::size_t solid_body) {
+  MicroscaleSampling out;
+  const PorousMaterial& m = scene.solids.at(solid_body).porous;
+  if (!m.active || !m.microscale.active) return out;
+  const double h = scene.support_radius();
+  const CubicSpline<double> kernel(h);
+  std::vector<Vec3d> pts;
+  std::vector<double> vol;
+  for (std::size_t i = 0; i < s.size(); ++i)
+    if (s.kind[i] == static_cast<std::uint8_t>(Kind::Solid) &&
+        s.material[i] == static_cast<std::int32_t>(solid_body)) {
+      pts.push_back(s.x[i]);
+      vol.push_back(s.rest_volume[i]);
+    }
+  const SetupGrid grid(pts, h);
+  out.particles = pts.size();
+  out.min_porosity = 1;
+  for (std::size_t a = 0; a < pts.size(); ++a) {
+    double shepard = 0;  // itself included (distance 0), as pore_pressure sums it
+    grid.for_each_near(pts[a], h,
+                       [&](std::size_t b) { shepard += vol[b] * kernel.W(norm(pts[a] - pts[b])); });
+    const double phi = microscale_porosity(m.microscale.coefficient * m.porosity, shepard);
+    out.min_porosity = std::min(out.min_porosity, phi);
+    out.max_porosity = std::max(out.max_porosity, phi);
+    out.in_lines += shepard < 0.5;
+  }
+  return out;
 }
 
 void build_bonds(ParticleState& s, const std::vector<double>& horizons) {

@@ -39,4 +39,15 @@ void build_bonds(ParticleState& s, const std::vector<double>& horizon);
 // See docs/physics.md, "Boundaries".
 void compute_boundary_volumes(ParticleState& s, double support_radius, double spacing);
 
+// What Eq. (19) makes of a microscale body's sampling (`pec check`): the range of its pore
+// particles' capillary porosity phi_p at rest, and how many sit in a cavity one particle
+// across (shepard < 1/2: a line of pore particles, whose capillary lift is about half of
+// its law's; docs/physics.md, "Microscale pores").
+struct MicroscaleSampling {
+  double min_porosity = 0, max_porosity = 0;
+  std::size_t particles = 0, in_lines = 0;
+};
+MicroscaleSampling microscale_sampling(const ParticleState& s, const Scene& scene,
+                                       std::size_t solid_body);
+
 }  // namespace pec
