@@ -130,32 +130,43 @@ void compute_boundary_volumes(ParticleState& s, double support_radius, double sp
   }
 }
 
+std::vector<double> pore_shepard_sums(const ParticleState& s, const Scene& scene,
+                                      std::size_t solid_body) {
+  std::vector<double> out(s.size(), NAN);
+  const double h = scene.support_radius();
+  const CubicSpline<double> kernel(h);
+  std::vector<Vec3d> pts;
+  std::vector<std::size_t> index;
+  for (std::size_t i = 0; i < s.size(); ++i)
+    if (s.kind[i] == static_cast<std::uint8_t>(Kind::Solid) &&
+        s.material[i] == static_cast<std::int32_t>(solid_body)) {
+      pts.push_back(s.x[i]);
+      index.push_back(i);
+    }
+  const SetupGrid grid(pts, h);
+  for (std::size_t a = 0; a < pts.size(); ++a) {
+    double shepard = 0;  // itself included (distance 0), as pore_pressure sums it
+    grid.for_each_near(pts[a], h, [&](std::size_t b) {
+      shepard += s.rest_volume[index[b]] * kernel.W(norm(pts[a] - pts[b]));
+    });
+    out[index[a]] = shepard;
+  }
+  return out;
+}
+
 MicroscaleSampling microscale_sampling(const ParticleState& s, const Scene& scene,
                                        std::size_t solid_body) {
   MicroscaleSampling out;
   const PorousMaterial& m = scene.solids.at(solid_body).porous;
   if (!m.active || !m.microscale.active) return out;
-  const double h = scene.support_radius();
-  const CubicSpline<double> kernel(h);
-  std::vector<Vec3d> pts;
-  std::vector<double> vol;
-  for (std::size_t i = 0; i < s.size(); ++i)
-    if (s.kind[i] == static_cast<std::uint8_t>(Kind::Solid) &&
-        s.material[i] == static_cast<std::int32_t>(solid_body)) {
-      pts.push_back(s.x[i]);
-      vol.push_back(s.rest_volume[i]);
-    }
-  const SetupGrid grid(pts, h);
-  out.particles = pts.size();
   out.min_porosity = 1;
-  for (std::size_t a = 0; a < pts.size(); ++a) {
-    double shepard = 0;  // itself included (distance 0), as pore_pressure sums it
-    grid.for_each_near(pts[a], h,
-                       [&](std::size_t b) { shepard += vol[b] * kernel.W(norm(pts[a] - pts[b])); });
+  for (const double shepard : pore_shepard_sums(s, scene, solid_body)) {
+    if (std::isnan(shepard)) continue;
     const double phi = microscale_porosity(m.microscale.coefficient * m.porosity, shepard);
     out.min_porosity = std::min(out.min_porosity, phi);
     out.max_porosity = std::max(out.max_porosity, phi);
     out.in_lines += shepard < 0.5;
+    ++out.particles;
   }
   return out;
 }

@@ -47,6 +47,10 @@ struct MicroscaleSampling {
   double min_porosity = 0, max_porosity = 0;
   std::size_t particles = 0, in_lines = 0;
 };
+// Eq. (19)'s sum sum_pp V_pp W_p,pp at each solid particle of body `solid_body` (itself and
+// its body's particles within the support, rest volumes, current positions); NaN elsewhere.
+std::vector<double> pore_shepard_sums(const ParticleState& s, const Scene& scene,
+                                      std::size_t solid_body);
 MicroscaleSampling microscale_sampling(const ParticleState& s, const Scene& scene,
                                        std::size_t solid_body);
 

@@ -19,8 +19,9 @@
 #include <cmath>
 #include <map>
 
-#include "core/kernels.hpp"
 #include "core/physics/porous.hpp"
+#include "core/scene/particles.hpp"
+#include "core/scene/scene_loader.hpp"
 #include "validation/cases/cases.hpp"
 
 namespace pec::validation {
@@ -72,27 +73,23 @@ void measure(const ParticleState& s, double dx, double level, Tube& t) {
   }
 }
 
-// Eq. (19)'s porosity of the tube's middle pore particle, from the rest lattice.
-double tube_porosity(const ParticleState& s, const Tube& t, double h, double micro_phi) {
-  std::vector<Vec3d> pts;
-  std::vector<double> vol;
-  for (std::size_t i = 0; i < s.size(); ++i)
-    if (s.kind[i] == static_cast<std::uint8_t>(Kind::Solid) && s.x[i].x > t.x0 && s.x[i].x < t.x1 &&
-        s.x[i].z > t.z0 && s.x[i].z < t.z1) {
-      pts.push_back(s.x[i]);
-      vol.push_back(s.rest_volume[i]);
-    }
-  if (pts.empty()) return NAN;
+// Eq. (19)'s porosity of the tube's middle pore particle (shepard: pore_shepard_sums).
+double tube_porosity(const ParticleState& s, const std::vector<double>& shepard, const Tube& t,
+                     double micro_phi) {
+  std::vector<std::size_t> in;
   Vec3d mid;
-  for (const Vec3d& p : pts) mid += p;
-  mid = (1.0 / static_cast<double>(pts.size())) * mid;
-  const Vec3d* c = &pts[0];
-  for (const Vec3d& p : pts)
-    if (norm(p - mid) < norm(*c - mid)) c = &p;
-  const CubicSpline<double> kern(h);
-  double shepard = 0;
-  for (std::size_t a = 0; a < pts.size(); ++a) shepard += vol[a] * kern.W(norm(*c - pts[a]));
-  return microscale_porosity(micro_phi, shepard);
+  for (std::size_t i = 0; i < s.size(); ++i)
+    if (!std::isnan(shepard[i]) && s.x[i].x > t.x0 && s.x[i].x < t.x1 && s.x[i].z > t.z0 &&
+        s.x[i].z < t.z1) {
+      in.push_back(i);
+      mid += s.x[i];
+    }
+  if (in.empty()) return NAN;
+  mid = (1.0 / static_cast<double>(in.size())) * mid;
+  std::size_t c = in[0];
+  for (const std::size_t i : in)
+    if (norm(s.x[i] - mid) < norm(s.x[c] - mid)) c = i;
+  return microscale_porosity(micro_phi, shepard[c]);
 }
 
 }  // namespace
@@ -125,14 +122,16 @@ CaseResult run_capillary_rise(const CaseOptions& opt) {
                            (bx1 - bx0) * (bz1 - bz0);
   const double level0 = j["fluids"][0]["shape"]["max"][1].get<double>();
   const double leverett = 2 * zeta / std::sqrt(k);
-  const double support = j.value("support_factor", 2.0);
+  const Scene scene = load_scene(j, "validation:" + r.name);
   const double micro_phi = pores["porous"]["microscale"]["coefficient"].get<double>() *
                            pores["porous"]["porosity"].get<double>();
   double level = level0;
   nlohmann::json series = nlohmann::json::array();
   run_case_scene(j, r.name, opt, [&](const ParticleState& s, const FrameInfo& f) {
-    if (f.frame == 0)
-      for (Tube& t : tubes) t.porosity = tube_porosity(s, t, support * dx, micro_phi);
+    if (f.frame == 0) {
+      const std::vector<double> shepard = pore_shepard_sums(s, scene, 0);
+      for (Tube& t : tubes) t.porosity = tube_porosity(s, shepard, t, micro_phi);
+    }
     level = level0 - f.red.absorbed_volume / pool_area;
     nlohmann::json row = {
         {"t", f.time}, {"level", level}, {"absorbed_volume", f.red.absorbed_volume}};
