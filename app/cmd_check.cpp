@@ -9,6 +9,7 @@
 #include "core/pipeline.hpp"
 #include "core/scene/particles.hpp"
 #include "core/scene/scene_loader.hpp"
+#include "core/simulation.hpp"
 
 namespace pec::app {
 
@@ -104,6 +105,20 @@ int cmd_check(const std::string& arg, double resolution) {
       mem.cuda_double / mib, mem.cuda_double / n);
   std::printf("  time: end %g s, frame every %g s, dt %s\n", scene.time.end, scene.time.frame_dt,
               scene.time.dt > 0 ? std::to_string(scene.time.dt).c_str() : "CFL-adaptive");
+
+  if (const PoreDrag drag = fastest_pore_drag(scene); drag.rate > 0) {
+    const bool fixed = scene.time.dt > 0;
+    const double dt = fixed ? scene.time.dt : scene.time.dt_max;
+    const char* key = fixed ? "dt" : "dt_max";
+    std::printf("  pore drag (Eq. 8): lambda %.3g /s (solid %s), lambda %s %.2f (%s %g s%s)\n",
+                drag.rate, scene.solids[drag.solid].name.c_str(), key, drag.rate * dt, key, dt,
+                fixed ? "" : "; the CFL step may be smaller");
+    if (drag.rate * dt > 0.5)
+      std::printf(
+          "           warning: lambda dt above 0.5 makes imbibition fast (30 %% at lambda dt = "
+          "1 in `washburn`, docs/validation.md); for rates to trust, set time.%s <= %.3g s\n",
+          key, 0.5 / drag.rate);
+  }
 
   auto backend = make_backend("cpu", Precision::Double);
   Pipeline pipe(*backend, scene);

@@ -31,6 +31,27 @@ std::int64_t first_free_id(const ParticleState& s) {
   return m + 1;
 }
 
+PoreDrag fastest_pore_drag(const Scene& scene) {
+  PoreDrag out;
+  for (std::size_t b = 0; b < scene.solids.size(); ++b) {
+    const PorousMaterial& m = scene.solids[b].porous;
+    if (!m.active) continue;
+    const auto consider = [&](std::size_t k, double eta, double rho) {
+      if (k >= m.permeability.size() || !(m.permeability[k] > 0)) return;
+      const double rate = m.pore_drag + eta * m.porosity / (rho * m.permeability[k]);
+      if (rate > out.rate) out = {rate, b};
+    };
+    if (scene.phase_count() > 1) {
+      for (std::size_t k = 0; k < scene.phases.size(); ++k)
+        consider(k, scene.phases[k].viscosity, scene.phases[k].density);
+    } else {
+      for (const FluidBody& f : scene.fluids) consider(0, f.viscosity, f.density);
+      for (const Emitter& e : scene.emitters) consider(0, e.viscosity, e.density);
+    }
+  }
+  return out;
+}
+
 double choose_time_step(const Scene& scene, double max_speed) {
   const TimeSettings& t = scene.time;
   if (t.dt > 0) return t.dt;

@@ -151,6 +151,23 @@ json porous_scene() {
 
 using pec::test::expect_scene_error;
 
+// The time-step advice of `pec check` (fastest_pore_drag): lambda = psi_st + eta phi_0 /
+// (rho k) over the phases a body lets in, by hand.
+TEST(PorousScene, FastestPoreDragRateByHand) {
+  json j = porous_scene();  // water 1000 kg/m^3 at the default 1e-3 Pa s, k 1e-9, phi 0.6
+  pec::PoreDrag d = pec::fastest_pore_drag(pec::load_scene(j, "test"));
+  EXPECT_NEAR(d.rate, 0.02 + 1e-3 * 0.6 / (1000 * 1e-9), 1e-9);
+  EXPECT_EQ(d.solid, 0u);
+  // oil let in too, slower through the pores: its rate is the fastest
+  j["phases"][1]["viscosity"] = 0.05;
+  j["solids"][0]["porous"]["permeability"] = {{"water", 1e-9}, {"oil", 1e-10}};
+  d = pec::fastest_pore_drag(pec::load_scene(j, "test"));
+  EXPECT_NEAR(d.rate, 0.02 + 0.05 * 0.6 / (800 * 1e-10), 1e-6);
+  // impermeable to both: nothing to advise
+  j["solids"][0]["porous"]["permeability"] = 0.0;
+  EXPECT_EQ(pec::fastest_pore_drag(pec::load_scene(j, "test")).rate, 0.0);
+}
+
 TEST(PorousScene, KeysAndPerPhaseValues) {
   const pec::Scene s = pec::load_scene(porous_scene(), "test");
   ASSERT_TRUE(s.has_porous());
