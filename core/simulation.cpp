@@ -6,6 +6,8 @@
 #include <cstdio>
 #include <stdexcept>
 
+#include "core/physics/porous.hpp"
+
 namespace pec {
 
 Simulation::Simulation(const Scene& scene, Backend& backend, const ParticleState& initial)
@@ -38,7 +40,7 @@ PoreDrag fastest_pore_drag(const Scene& scene) {
     if (!m.active) continue;
     const auto consider = [&](std::size_t k, double eta, double rho) {
       if (k >= m.permeability.size() || !(m.permeability[k] > 0)) return;
-      const double rate = m.pore_drag + eta * m.porosity / (rho * m.permeability[k]);
+      const double rate = pore_drag_rate(m.pore_drag, eta, m.porosity, rho, m.permeability[k], 1.0);
       if (rate > out.rate) out = {rate, b};
     };
     if (scene.phase_count() > 1) {
