@@ -17,7 +17,7 @@ Acc blocked_reduce(std::int64_t n, Body&& body) {
   constexpr std::int64_t kBlock = 2048;
   const std::int64_t blocks = (n + kBlock - 1) / kBlock;
   std::vector<Acc> part(static_cast<std::size_t>(blocks));
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(dynamic, 1)  // a block is 2048 particles
   for (std::int64_t b = 0; b < blocks; ++b) {
     Acc a;
     const std::int64_t end = b * kBlock + kBlock < n ? b * kBlock + kBlock : n;

@@ -11,6 +11,7 @@
 #include <stdexcept>
 
 #include "backend_cpu/blocked_reduce.hpp"
+#include "backend_cpu/loop_schedule.hpp"
 #include "core/physics/advect.hpp"
 #include "core/physics/dfsph.hpp"
 #include "core/physics/peridynamics.hpp"
@@ -25,7 +26,7 @@ void permute_blocks(std::vector<T>& a, const std::vector<std::uint32_t>& order, 
   if (a.empty()) return;
   std::vector<T> out(a.size());
   const std::int64_t n = static_cast<std::int64_t>(order.size());
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(runtime)
   for (std::int64_t i = 0; i < n; ++i)
     for (int c = 0; c < k; ++c) out[i * k + c] = a[std::size_t(order[i]) * k + c];
   a.swap(out);
@@ -63,6 +64,7 @@ std::string CpuBackend<Real>::device() const {
 template <typename Real>
 void CpuBackend<Real>::upload(const ParticleState& s, const SimParams& p, double time) {
   s.check_displacement();
+  use_particle_loop_schedule();
   params_ = p;
   h_ = static_cast<Real>(p.support_radius);
   free_surface_threshold_ = free_surface_neighbor_threshold(p.support_radius / p.spacing);
@@ -275,7 +277,7 @@ void CpuBackend<Real>::build_neighbors() {
   auto listed = [&](std::uint32_t j) {
     return kind_[j] != static_cast<std::uint8_t>(Kind::Removed);
   };
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(runtime)
   for (std::int64_t i = 0; i < n; ++i) {
     if (!needs_list(i)) continue;
     std::uint32_t c = 0;
@@ -286,7 +288,7 @@ void CpuBackend<Real>::build_neighbors() {
   }
   for (std::int64_t i = 0; i < n; ++i) nb_offset_[i + 1] += nb_offset_[i];
   nb_index_.resize(nb_offset_[n]);
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(runtime)
   for (std::int64_t i = 0; i < n; ++i) {
     if (!needs_list(i)) {
       neighbor_count_[i] = 0;
@@ -303,7 +305,7 @@ void CpuBackend<Real>::build_neighbors() {
 template <typename Real>
 void CpuBackend<Real>::set_boundary_kinematics(Real t) {
   const std::int64_t n = static_cast<std::int64_t>(x_.size());
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(runtime)
   for (std::int64_t i = 0; i < n; ++i) {
     if (kind_[i] != static_cast<std::uint8_t>(Kind::Boundary) || !moving_[material_[i]]) continue;
     rigid_motion_pose(motions_[material_[i]], x_rest_[i], t, x_[i], v_[i]);
@@ -316,7 +318,7 @@ void CpuBackend<Real>::integrate(double dt, double t_new) {
   const Real d = static_cast<Real>(dt);
   const V3 lo(params_.domain_min), hi(params_.domain_max);
   const int np = phases_;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(runtime)
   for (std::int64_t i = 0; i < n; ++i)
     if (is_fluid(i) && advect_fluid(x_[i], v_[i], d, lo, hi)) {
       kind_[i] = static_cast<std::uint8_t>(Kind::Removed);
@@ -437,7 +439,7 @@ NonFinite CpuBackend<Real>::find_non_finite() {
   };
   const std::int64_t n = static_cast<std::int64_t>(x_.size());
   std::int64_t first = n;
-#pragma omp parallel for schedule(static) reduction(min : first)
+#pragma omp parallel for schedule(runtime) reduction(min : first)
   for (std::int64_t i = 0; i < n; ++i)
     if (i < first && bad_field(i)) first = i;
   if (first == n) return {};

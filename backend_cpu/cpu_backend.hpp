@@ -185,7 +185,7 @@ class CpuBackend final : public Backend {
   template <typename F>
   void relax_pores(std::vector<V3>& v_new, const CubicSpline<Real>& kern, F&& coupling) {
     const std::int64_t ns = static_cast<std::int64_t>(solids_.size());
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(runtime)
     for (std::int64_t a = 0; a < ns; ++a) {
       const std::uint32_t p = solids_[a];
       v_new[p] = v_[p];

@@ -19,7 +19,7 @@ void CpuBackend<Real>::compute_density() {
   const CubicSpline<Real> k(h_);
   const Real w0 = k.W(Real(0));
   const std::int64_t n = static_cast<std::int64_t>(x_.size());
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(runtime)
   for (std::int64_t i = 0; i < n; ++i) {
     if (!is_fluid(i)) continue;
     const Real vi = volume_[i];
@@ -61,7 +61,7 @@ template <typename Real>
 void CpuBackend<Real>::compute_compression_rate() {
   const CubicSpline<Real> k(h_);
   const std::int64_t n = static_cast<std::int64_t>(x_.size());
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(runtime)
   for (std::int64_t i = 0; i < n; ++i) {
     if (!is_fluid(i)) continue;
     Real rate = 0;
@@ -78,7 +78,7 @@ template <typename Real>
 void CpuBackend<Real>::apply_pressure_velocity(const std::vector<Real>& kap, Real dt) {
   const CubicSpline<Real> k(h_);
   const std::int64_t n = static_cast<std::int64_t>(x_.size());
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(runtime)
   for (std::int64_t i = 0; i < n; ++i) {
     if (!is_fluid(i)) continue;
     V3 acc;
@@ -108,7 +108,7 @@ void CpuBackend<Real>::solid_pressure_reaction(const std::vector<Real>& kap, Rea
   if (nb_offset_.size() != x_.size() + 1) return;  // no neighbour search: no fluid in reach
   const CubicSpline<Real> k(h_);
   const std::int64_t ns = static_cast<std::int64_t>(solids_.size());
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(runtime)
   for (std::int64_t a = 0; a < ns; ++a) {
     const std::uint32_t s = solids_[a];
     if (handle_[s] >= 0) continue;
@@ -184,7 +184,7 @@ SolveInfo CpuBackend<Real>::jacobi_solve(std::vector<Real>& kap, Real dt, bool d
   if (warm) {
     // Every particle gets last step's increments back. Restricting that to particles
     // compressed now (as SPlisHSPlasH does) was measured noisier here (docs/validation.md).
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(runtime)
     for (std::int64_t i = 0; i < n; ++i) total[i] = is_fluid(i) ? beta * kap[i] : Real(0);
     apply_pressure_velocity(total, dt);
   }
@@ -204,7 +204,7 @@ SolveInfo CpuBackend<Real>::jacobi_solve(std::vector<Real>& kap, Real dt, bool d
         std::abs(previous_error - info.error) < 1e-3 * previous_error)
       break;
     previous_error = info.error;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(runtime)
     for (std::int64_t i = 0; i < n; ++i) {
       kap[i] += dkappa_[i];
       kappa_prev_[i] = total[i];
@@ -228,7 +228,7 @@ template <typename Real>
 SolveInfo CpuBackend<Real>::density_solve(double dt) {
   const SolveInfo info = jacobi_solve(kappa_, static_cast<Real>(dt), true);
   const std::int64_t n = static_cast<std::int64_t>(x_.size());
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(runtime)
   for (std::int64_t i = 0; i < n; ++i)
     pressure_[i] = is_fluid(i) ? dkappa_total_[i] * gamma_[i] * gamma_[i] : Real(0);
   return info;

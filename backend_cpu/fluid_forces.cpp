@@ -20,7 +20,7 @@ void CpuBackend<Real>::fluid_non_pressure(double dt_d) {
   // the change is applied in a second loop. Wall particles take part in XSPH with their own
   // velocity: without them, a free-slip layer of fluid kept circulating along the walls of a
   // tank at rest (max speed 0.07 m/s after 2 s).
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(runtime)
   for (std::int64_t i = 0; i < n; ++i) {
     if (!is_fluid(i)) continue;
     const Real mu_i = mu_[i];
@@ -52,7 +52,7 @@ void CpuBackend<Real>::fluid_non_pressure(double dt_d) {
   // swapped, so m_f dv_f = -m_s dv_s for every pair (handles follow their script instead).
   const std::int64_t ns = static_cast<std::int64_t>(solids_.size());
   const bool lists = nb_offset_.size() == x_.size() + 1;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(runtime)
   for (std::int64_t a = 0; a < ns; ++a) {
     const std::uint32_t s = solids_[a];
     V3 smooth;
@@ -69,7 +69,7 @@ void CpuBackend<Real>::fluid_non_pressure(double dt_d) {
   // then the interphase drag M^I of Eq. (7) (core/physics/mixture.hpp).
   const int np = phases_;
   const Real tau = static_cast<Real>(params_.mixture.relaxation_time);
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(runtime)
   for (std::int64_t i = 0; i < n; ++i) {
     if (!is_fluid(i)) continue;
     v_[i] += acc_[i];
@@ -78,7 +78,7 @@ void CpuBackend<Real>::fluid_non_pressure(double dt_d) {
     for (int k = 0; k < np; ++k) vk[k] += acc_[i];
     v_[i] = interphase_drag(&frac_[i * np], phase_rho_.data(), vk, np, rho_[i], dt, tau);
   }
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(runtime)
   for (std::int64_t a = 0; a < ns; ++a) v_[solids_[a]] += acc_[solids_[a]];
 }
 

@@ -31,7 +31,7 @@ template <typename Real>
 void CpuBackend<Real>::sync_phase_velocities() {
   const int np = phases_;
   const std::int64_t n = static_cast<std::int64_t>(x_.size());
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(runtime)
   for (std::int64_t i = 0; i < n; ++i) {
     if (is_fluid(i)) follow_mixture_velocity(&frac_[i * np], &phase_v_[i * np], np, v_[i]);
   }
@@ -45,7 +45,7 @@ void CpuBackend<Real>::split_pressure_to_phases() {
   const int np = phases_;
   const Real drift = static_cast<Real>(params_.mixture.drift);
   const std::int64_t n = static_cast<std::int64_t>(x_.size());
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(runtime)
   for (std::int64_t i = 0; i < n; ++i) {
     if (!is_fluid(i)) continue;
     v_[i] = split_pressure_change(&frac_[i * np], phase_rho_.data(), &phase_v_[i * np], np, v_[i],
@@ -64,7 +64,7 @@ void CpuBackend<Real>::predict_phase_transport(Real dt) {
   const Real diffusion = static_cast<Real>(params_.mixture.diffusion);
   const bool drift_on = params_.mixture.drift > 0;
   const std::int64_t n = static_cast<std::int64_t>(x_.size());
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(runtime)
   for (std::int64_t i = 0; i < n; ++i) {
     if (!is_fluid(i) || transport_flag_[i]) continue;
     Real* out = &frac_out_[i * np];
@@ -117,7 +117,7 @@ void CpuBackend<Real>::phase_transport(double dt_d) {
   for (;;) {
     predict_phase_transport(dt);
     std::int64_t flagged = 0;
-#pragma omp parallel for schedule(static) reduction(+ : flagged)
+#pragma omp parallel for schedule(runtime) reduction(+ : flagged)
     for (std::int64_t i = 0; i < n; ++i) {
       if (!is_fluid(i) || transport_flag_[i]) continue;
       // Absorbed fluid sits in the pores: only the residual R = alpha - S drifts.
@@ -130,7 +130,7 @@ void CpuBackend<Real>::phase_transport(double dt_d) {
     }
     if (flagged == 0) break;
   }
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(runtime)
   for (std::int64_t i = 0; i < n; ++i) {
     if (!is_fluid(i)) continue;
     const std::size_t i0 = std::size_t(i) * np;

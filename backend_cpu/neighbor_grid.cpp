@@ -9,7 +9,7 @@ void UniformGrid<Real>::build(const std::vector<Vec3<Real>>& x, const Vec3d& lo,
   const std::int64_t total = index_.cell_count();
   const std::int64_t n = static_cast<std::int64_t>(x.size());
   cell_of_.resize(n);
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(runtime)
   for (std::int64_t i = 0; i < n; ++i) cell_of_[i] = index_.cell_of(x[i]);
   // Counting sort: histogram, exclusive scan, then a stable placement in index order.
   cell_start_.assign(total + 1, 0);

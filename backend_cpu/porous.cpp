@@ -38,7 +38,7 @@ void CpuBackend<Real>::pore_pressure() {
   if (model_ != PorousModel::Pec) return baseline_pore_pressure();
   const CubicSpline<Real> kern(h_);
   const std::int64_t ns = static_cast<std::int64_t>(solids_.size());
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(runtime)
   for (std::int64_t a = 0; a < ns; ++a) {
     const std::uint32_t p = solids_[a];
     if (!is_porous(p)) continue;
@@ -75,7 +75,7 @@ void CpuBackend<Real>::set_pec_material(std::size_t p, bool with_porosity) {
 template <typename Real>
 void CpuBackend<Real>::pec_material() {
   const std::int64_t ns = static_cast<std::int64_t>(solids_.size());
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(runtime)
   for (std::int64_t a = 0; a < ns; ++a)
     if (is_porous(solids_[a])) set_pec_material(solids_[a], true);
 }
@@ -103,7 +103,7 @@ void CpuBackend<Real>::darcy_flux(double dt_d) {
   const std::int64_t n = static_cast<std::int64_t>(x_.size());
   absorption_rate_.assign(n * np, Real(0));
   if (!lists) return;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(runtime)
   for (std::int64_t f = 0; f < n; ++f) {
     if (!is_fluid(f)) continue;
     const PhaseView<Real> fp = phases_of(static_cast<std::size_t>(f));
@@ -131,7 +131,7 @@ void CpuBackend<Real>::update_saturation(double dt_d) {
   const Real dt = static_cast<Real>(dt_d);
   const Real limit = ren() ? Real(1) : static_cast<Real>(params_.max_saturation_change());
   const std::int64_t n = static_cast<std::int64_t>(x_.size());
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(runtime)
   for (std::int64_t f = 0; f < n; ++f) {
     if (!is_fluid(f)) continue;
     residual_[f] = update_fluid_saturation(&sat_[f * np], &absorption_rate_[f * np],
@@ -163,7 +163,7 @@ void CpuBackend<Real>::darcy_momentum(double dt_d) {
   if (nb_offset_.size() != x_.size() + 1) return;
   if (multiphase()) sync_phase_velocities();
   pore_coupling_.assign(n, PoreCoupling<Real>());
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(runtime)
   for (std::int64_t f = 0; f < n; ++f) {
     if (!is_fluid(f) || residual_[f] >= Real(1)) continue;  // nothing absorbed
     PhaseView<Real> fp = phases_of(f);
@@ -188,7 +188,7 @@ void CpuBackend<Real>::darcy_momentum(double dt_d) {
     momentum = pc.drag_momentum - pc.capillary_momentum;
     mass = pc.drag_mass;
   });
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(runtime)
   for (std::int64_t f = 0; f < n; ++f) {
     const PoreCoupling<Real>& pc = pore_coupling_[f];
     if (!is_fluid(f) || !(pc.weight > Real(0))) continue;
@@ -200,7 +200,7 @@ void CpuBackend<Real>::darcy_momentum(double dt_d) {
     const V3 v = pore_drag_relax(fp, pc, volume_[f], dt, vs / pc.weight);
     if (np > 1) v_[f] = v;
   }
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(runtime)
   for (std::int64_t a = 0; a < ns; ++a) v_[solids_[a]] = v_new[solids_[a]];
 }
 

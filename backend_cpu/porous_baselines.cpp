@@ -17,7 +17,7 @@ template <typename Real>
 void CpuBackend<Real>::baseline_shepard() {
   const CubicSpline<Real> kern(h_);
   const std::int64_t n = static_cast<std::int64_t>(x_.size());
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(runtime)
   for (std::int64_t f = 0; f < n; ++f) {
     if (!is_fluid(f)) continue;
     Real t = 0;
@@ -42,7 +42,7 @@ void CpuBackend<Real>::ren_content() {
   const CubicSpline<Real> kern(h_);
   baseline_shepard();
   const std::int64_t ns = static_cast<std::int64_t>(solids_.size());
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(runtime)
   for (std::int64_t a = 0; a < ns; ++a) {
     const std::uint32_t p = solids_[a];
     if (!is_porous(p)) continue;
@@ -78,7 +78,7 @@ void CpuBackend<Real>::baseline_pore_pressure() {
   else
     baseline_shepard();
   const std::int64_t ns = static_cast<std::int64_t>(solids_.size());
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(runtime)
   for (std::int64_t a = 0; a < ns; ++a) {
     const std::uint32_t p = solids_[a];
     if (!is_porous(p)) continue;
@@ -108,7 +108,7 @@ void CpuBackend<Real>::baseline_darcy_flux(Real dt) {
   absorption_rate_.assign(n * np, Real(0));
   if (nb_offset_.size() != x_.size() + 1) return;
   const Real limit = ren() ? Real(1) : static_cast<Real>(params_.max_saturation_change());
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(runtime)
   for (std::int64_t f = 0; f < n; ++f) {
     if (!is_fluid(f)) continue;
     const PhaseView<Real> fp = phases_of(static_cast<std::size_t>(f));
@@ -170,7 +170,7 @@ void CpuBackend<Real>::baseline_darcy_momentum(Real dt) {
   const std::int64_t ns = static_cast<std::int64_t>(solids_.size());
   std::vector<V3>& scratch = acc_;  // Ren: grad p / phi_0 at each porous particle; Yan: v_p'
   if (ren()) {
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(runtime)
     for (std::int64_t a = 0; a < ns; ++a) {
       const std::uint32_t p = solids_[a];
       if (!is_porous(p)) continue;
@@ -191,7 +191,7 @@ void CpuBackend<Real>::baseline_darcy_momentum(Real dt) {
     return is_fluid(f) && residual_[f] < Real(1) && shepard_[f] > Real(0);
   };
   // The offsets; Ren's coupling at once (it needs no solid update).
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(runtime)
   for (std::int64_t f = 0; f < n; ++f) {
     if (!coupled(f)) continue;
     PhaseView<Real> fp = phases_of(f);
@@ -261,7 +261,7 @@ void CpuBackend<Real>::baseline_darcy_momentum(Real dt) {
     momentum = exchanged[f];
     mass = absorbed_mass[f];
   });
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(runtime)
   for (std::int64_t f = 0; f < n; ++f) {
     if (!coupled(f)) continue;
     PhaseView<Real> fp = phases_of(f);
@@ -278,7 +278,7 @@ void CpuBackend<Real>::baseline_darcy_momentum(Real dt) {
     }
     if (np > 1) v_[f] = v;
   }
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(runtime)
   for (std::int64_t a = 0; a < ns; ++a) v_[solids_[a]] = scratch[solids_[a]];
 }
 
