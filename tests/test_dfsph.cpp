@@ -4,6 +4,7 @@
 #include <omp.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <random>
 
 #include "backend_cpu/cpu_backend.hpp"
@@ -431,36 +432,53 @@ TEST(TimeStep, FluidThatLeavesTheDomainIsRemoved) {
 
 }  // namespace
 
-// Every sum of the CPU backend is blocked (backend_cpu/blocked_reduce.hpp): a step's state
-// and reductions are the same bits with 1 thread as with 5, so a run (and a resumed run)
-// repeats exactly on a machine with any number of cores.
-TEST(CpuBackend, AStepDoesNotDependOnTheThreadCount) {
+// Every sum of the CPU backend is blocked (backend_cpu/blocked_reduce.hpp) and every loop
+// writes only its own particle: a step's state and reductions are the same bits with 1
+// thread as with 5, and on the default dynamic schedule as on OMP_SCHEDULE=static
+// (backend_cpu/loop_schedule.hpp), so a run (and a resumed run) repeats exactly on any
+// machine.
+TEST(CpuBackend, AStepDoesNotDependOnTheThreadCountOrTheSchedule) {
   auto j = nlohmann::json::parse(*pec::builtin_scene_text("sponge_soak"));
   const pec::Scene scene = pec::load_scene(j, "test");
   const auto state = pec::build_particles(scene);
-  auto step = [&](int threads, pec::Reductions& red) {
+  auto step = [&](int threads, const char* schedule, pec::Reductions& red) {
     const int before = omp_get_max_threads();
     omp_set_num_threads(threads);
+    // The backend keeps a user's OMP_SCHEDULE; unset, it sets its own.
+    if (schedule) {
+      setenv("OMP_SCHEDULE", schedule, 1);
+      omp_set_schedule(omp_sched_static, 0);
+    }
     pec::cpu::CpuBackend<double> b;
     b.upload(state, pec::SimParams::from_scene(scene));
+    omp_sched_t kind;
+    int chunk = 0;
+    omp_get_schedule(&kind, &chunk);
+    EXPECT_EQ(kind, schedule ? omp_sched_static : omp_sched_dynamic);
     pec::Pipeline pipe(b, scene);
     for (int k = 0; k < 3; ++k) pipe.step(k * 2e-3, 2e-3);
     red = b.reduce();
     pec::ParticleState out;
     b.download(out);
     omp_set_num_threads(before);
+    if (schedule) unsetenv("OMP_SCHEDULE");
     return out;
   };
-  pec::Reductions r1, r5;
-  const pec::ParticleState a = step(1, r1), c = step(5, r5);
-  EXPECT_EQ(r1.kinetic_energy, r5.kinetic_energy);
-  EXPECT_EQ(r1.momentum.x, r5.momentum.x);
-  EXPECT_EQ(r1.avg_compression, r5.avg_compression);
-  EXPECT_EQ(r1.absorbed_volume, r5.absorbed_volume);
-  ASSERT_EQ(a.size(), c.size());
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    ASSERT_EQ(a.x[i].x, c.x[i].x) << i;
-    ASSERT_EQ(a.v[i].y, c.v[i].y) << i;
-    ASSERT_EQ(a.pressure[i], c.pressure[i]) << i;
+  pec::Reductions r1, r5, rs;
+  const pec::ParticleState a = step(1, nullptr, r1), c = step(5, nullptr, r5),
+                           d = step(5, "static", rs);
+  for (const auto* r : {&r5, &rs}) {
+    EXPECT_EQ(r1.kinetic_energy, r->kinetic_energy);
+    EXPECT_EQ(r1.momentum.x, r->momentum.x);
+    EXPECT_EQ(r1.avg_compression, r->avg_compression);
+    EXPECT_EQ(r1.absorbed_volume, r->absorbed_volume);
+  }
+  for (const auto* o : {&c, &d}) {
+    ASSERT_EQ(a.size(), o->size());
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      ASSERT_EQ(a.x[i].x, o->x[i].x) << i;
+      ASSERT_EQ(a.v[i].y, o->v[i].y) << i;
+      ASSERT_EQ(a.pressure[i], o->pressure[i]) << i;
+    }
   }
 }
