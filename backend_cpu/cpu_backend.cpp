@@ -11,7 +11,6 @@
 #include <stdexcept>
 
 #include "backend_cpu/blocked_reduce.hpp"
-#include "backend_cpu/loop_schedule.hpp"
 #include "core/physics/advect.hpp"
 #include "core/physics/dfsph.hpp"
 #include "core/physics/peridynamics.hpp"

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "backend_cpu/loop_schedule.hpp"
 #include "backend_cpu/neighbor_grid.hpp"
 #include "core/backend.hpp"
 #include "core/kernels.hpp"
@@ -185,7 +186,7 @@ class CpuBackend final : public Backend {
   template <typename F>
   void relax_pores(std::vector<V3>& v_new, const CubicSpline<Real>& kern, F&& coupling) {
     const std::int64_t ns = static_cast<std::int64_t>(solids_.size());
-#pragma omp parallel for schedule(runtime)
+    PEC_OMP_FOR_SOLIDS
     for (std::int64_t a = 0; a < ns; ++a) {
       const std::uint32_t p = solids_[a];
       v_new[p] = v_[p];

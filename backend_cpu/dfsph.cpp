@@ -108,7 +108,7 @@ void CpuBackend<Real>::solid_pressure_reaction(const std::vector<Real>& kap, Rea
   if (nb_offset_.size() != x_.size() + 1) return;  // no neighbour search: no fluid in reach
   const CubicSpline<Real> k(h_);
   const std::int64_t ns = static_cast<std::int64_t>(solids_.size());
-#pragma omp parallel for schedule(runtime)
+  PEC_OMP_FOR_SOLIDS
   for (std::int64_t a = 0; a < ns; ++a) {
     const std::uint32_t s = solids_[a];
     if (handle_[s] >= 0) continue;

@@ -52,7 +52,7 @@ void CpuBackend<Real>::fluid_non_pressure(double dt_d) {
   // swapped, so m_f dv_f = -m_s dv_s for every pair (handles follow their script instead).
   const std::int64_t ns = static_cast<std::int64_t>(solids_.size());
   const bool lists = nb_offset_.size() == x_.size() + 1;
-#pragma omp parallel for schedule(runtime)
+  PEC_OMP_FOR_SOLIDS
   for (std::int64_t a = 0; a < ns; ++a) {
     const std::uint32_t s = solids_[a];
     V3 smooth;
@@ -78,7 +78,7 @@ void CpuBackend<Real>::fluid_non_pressure(double dt_d) {
     for (int k = 0; k < np; ++k) vk[k] += acc_[i];
     v_[i] = interphase_drag(&frac_[i * np], phase_rho_.data(), vk, np, rho_[i], dt, tau);
   }
-#pragma omp parallel for schedule(runtime)
+  PEC_OMP_FOR_SOLIDS
   for (std::int64_t a = 0; a < ns; ++a) v_[solids_[a]] += acc_[solids_[a]];
 }
 

@@ -38,7 +38,7 @@ void CpuBackend<Real>::pore_pressure() {
   if (model_ != PorousModel::Pec) return baseline_pore_pressure();
   const CubicSpline<Real> kern(h_);
   const std::int64_t ns = static_cast<std::int64_t>(solids_.size());
-#pragma omp parallel for schedule(runtime)
+  PEC_OMP_FOR_SOLIDS
   for (std::int64_t a = 0; a < ns; ++a) {
     const std::uint32_t p = solids_[a];
     if (!is_porous(p)) continue;
@@ -75,7 +75,7 @@ void CpuBackend<Real>::set_pec_material(std::size_t p, bool with_porosity) {
 template <typename Real>
 void CpuBackend<Real>::pec_material() {
   const std::int64_t ns = static_cast<std::int64_t>(solids_.size());
-#pragma omp parallel for schedule(runtime)
+  PEC_OMP_FOR_SOLIDS
   for (std::int64_t a = 0; a < ns; ++a)
     if (is_porous(solids_[a])) set_pec_material(solids_[a], true);
 }
@@ -200,7 +200,7 @@ void CpuBackend<Real>::darcy_momentum(double dt_d) {
     const V3 v = pore_drag_relax(fp, pc, volume_[f], dt, vs / pc.weight);
     if (np > 1) v_[f] = v;
   }
-#pragma omp parallel for schedule(runtime)
+  PEC_OMP_FOR_SOLIDS
   for (std::int64_t a = 0; a < ns; ++a) v_[solids_[a]] = v_new[solids_[a]];
 }
 

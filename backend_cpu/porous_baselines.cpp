@@ -42,7 +42,7 @@ void CpuBackend<Real>::ren_content() {
   const CubicSpline<Real> kern(h_);
   baseline_shepard();
   const std::int64_t ns = static_cast<std::int64_t>(solids_.size());
-#pragma omp parallel for schedule(runtime)
+  PEC_OMP_FOR_SOLIDS
   for (std::int64_t a = 0; a < ns; ++a) {
     const std::uint32_t p = solids_[a];
     if (!is_porous(p)) continue;
@@ -78,7 +78,7 @@ void CpuBackend<Real>::baseline_pore_pressure() {
   else
     baseline_shepard();
   const std::int64_t ns = static_cast<std::int64_t>(solids_.size());
-#pragma omp parallel for schedule(runtime)
+  PEC_OMP_FOR_SOLIDS
   for (std::int64_t a = 0; a < ns; ++a) {
     const std::uint32_t p = solids_[a];
     if (!is_porous(p)) continue;
@@ -170,7 +170,7 @@ void CpuBackend<Real>::baseline_darcy_momentum(Real dt) {
   const std::int64_t ns = static_cast<std::int64_t>(solids_.size());
   std::vector<V3>& scratch = acc_;  // Ren: grad p / phi_0 at each porous particle; Yan: v_p'
   if (ren()) {
-#pragma omp parallel for schedule(runtime)
+    PEC_OMP_FOR_SOLIDS
     for (std::int64_t a = 0; a < ns; ++a) {
       const std::uint32_t p = solids_[a];
       if (!is_porous(p)) continue;
@@ -278,7 +278,7 @@ void CpuBackend<Real>::baseline_darcy_momentum(Real dt) {
     }
     if (np > 1) v_[f] = v;
   }
-#pragma omp parallel for schedule(runtime)
+  PEC_OMP_FOR_SOLIDS
   for (std::int64_t a = 0; a < ns; ++a) v_[solids_[a]] = scratch[solids_[a]];
 }
 

@@ -19,7 +19,7 @@ template <typename Real>
 void CpuBackend<Real>::solid_dilation() {
   const std::int64_t ns = static_cast<std::int64_t>(solids_.size());
   dev_moment_.resize(x_.size());
-#pragma omp parallel for schedule(runtime)
+  PEC_OMP_FOR_SOLIDS
   for (std::int64_t a = 0; a < ns; ++a) {
     const std::uint32_t i = solids_[a];
     const std::size_t id = static_cast<std::size_t>(id_[i]);
@@ -41,7 +41,7 @@ void CpuBackend<Real>::solid_dilation() {
 template <typename Real>
 void CpuBackend<Real>::solid_bond_update() {
   const std::int64_t ns = static_cast<std::int64_t>(solids_.size());
-#pragma omp parallel for schedule(runtime)
+  PEC_OMP_FOR_SOLIDS
   for (std::int64_t a = 0; a < ns; ++a) {
     const std::uint32_t i = solids_[a];
     const SolidTable<Real>& mat = solid_table_[material_[i]];
@@ -70,7 +70,7 @@ void CpuBackend<Real>::solid_velocity_update(Real h) {
   const bool contacts = nb_offset_.size() == x_.size() + 1;
   const Real reach = static_cast<Real>(params_.spacing);
   const std::int64_t ns = static_cast<std::int64_t>(solids_.size());
-#pragma omp parallel for schedule(runtime)
+  PEC_OMP_FOR_SOLIDS
   for (std::int64_t a = 0; a < ns; ++a) {
     const std::uint32_t i = solids_[a];
     if (handle_[i] >= 0) continue;
@@ -101,7 +101,7 @@ void CpuBackend<Real>::solid_velocity_update(Real h) {
   }
   // Applied after every acceleration is known: the bond damping reads the partners'
   // velocities, which an in-place update would mix from before and after.
-#pragma omp parallel for schedule(runtime)
+  PEC_OMP_FOR_SOLIDS
   for (std::int64_t a = 0; a < ns; ++a)
     if (handle_[solids_[a]] < 0) v_[solids_[a]] += h * acc_[solids_[a]];
 }
@@ -109,7 +109,7 @@ void CpuBackend<Real>::solid_velocity_update(Real h) {
 template <typename Real>
 void CpuBackend<Real>::solid_position_update(Real h, Real t_end) {
   const std::int64_t ns = static_cast<std::int64_t>(solids_.size());
-#pragma omp parallel for schedule(runtime)
+  PEC_OMP_FOR_SOLIDS
   for (std::int64_t a = 0; a < ns; ++a) {
     const std::uint32_t i = solids_[a];
     if (handle_[i] >= 0) {

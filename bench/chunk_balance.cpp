@@ -1,6 +1,7 @@
 // How evenly a static OpenMP schedule would share a scene's fluid work among T threads: the
 // CPU backend's particle order after its first neighbour build (cell-sorted), cut into T
-// equal chunks as libgomp's schedule(static) cuts it, each chunk's work counted as the
+// contiguous chunks of ceil(n / T) particles (libgomp's schedule(static) makes them differ by
+// at most one particle instead: the same bound to 1e-3), each chunk's work counted as the
 // neighbours of its fluid particles (what every solver pass loops over). The busiest chunk
 // sets the step time, so mean / busiest bounds the parallel efficiency. A count, not a timing
 // (docs/performance.md, "OpenMP strong scaling").
@@ -27,6 +28,10 @@ int main(int argc, char** argv) try {
   pec::ParticleState s;
   backend.download(s);
   const std::size_t n = s.size();
+  if (s.count(pec::Kind::Fluid) == 0) {
+    std::fprintf(stderr, "pec_chunk_balance: the scene has no fluid, so no fluid work to share\n");
+    return 1;
+  }
   std::printf("%zu particles\nthreads  busiest/mean  efficiency bound\n", n);
   for (const std::size_t threads : {1, 2, 4, 8, 16, 32}) {
     const std::size_t chunk = (n + threads - 1) / threads;

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <random>
+#include <string>
 
 #include "backend_cpu/cpu_backend.hpp"
 #include "core/kernels.hpp"
@@ -441,13 +442,21 @@ TEST(CpuBackend, AStepDoesNotDependOnTheThreadCountOrTheSchedule) {
   auto j = nlohmann::json::parse(*pec::builtin_scene_text("sponge_soak"));
   const pec::Scene scene = pec::load_scene(j, "test");
   const auto state = pec::build_particles(scene);
+  // The backend keeps a user's OMP_SCHEDULE; unset, it sets its own. The caller's variable
+  // and schedule come back at the end.
+  const char* env = std::getenv("OMP_SCHEDULE");
+  const std::string user = env ? env : "";
+  omp_sched_t user_kind;
+  int user_chunk = 0;
+  omp_get_schedule(&user_kind, &user_chunk);
   auto step = [&](int threads, const char* schedule, pec::Reductions& red) {
     const int before = omp_get_max_threads();
     omp_set_num_threads(threads);
-    // The backend keeps a user's OMP_SCHEDULE; unset, it sets its own.
     if (schedule) {
       setenv("OMP_SCHEDULE", schedule, 1);
       omp_set_schedule(omp_sched_static, 0);
+    } else {
+      unsetenv("OMP_SCHEDULE");
     }
     pec::cpu::CpuBackend<double> b;
     b.upload(state, pec::SimParams::from_scene(scene));
@@ -461,12 +470,16 @@ TEST(CpuBackend, AStepDoesNotDependOnTheThreadCountOrTheSchedule) {
     pec::ParticleState out;
     b.download(out);
     omp_set_num_threads(before);
-    if (schedule) unsetenv("OMP_SCHEDULE");
     return out;
   };
   pec::Reductions r1, r5, rs;
   const pec::ParticleState a = step(1, nullptr, r1), c = step(5, nullptr, r5),
                            d = step(5, "static", rs);
+  if (env)
+    setenv("OMP_SCHEDULE", user.c_str(), 1);
+  else
+    unsetenv("OMP_SCHEDULE");
+  omp_set_schedule(user_kind, user_chunk);
   for (const auto* r : {&r5, &rs}) {
     EXPECT_EQ(r1.kinetic_energy, r->kinetic_energy);
     EXPECT_EQ(r1.momentum.x, r->momentum.x);
