@@ -269,8 +269,7 @@ void CudaBackend<Real>::upload(const ParticleState& s, const SimParams& p, doubl
     throw std::invalid_argument("state has " + std::to_string(s.n_phases) + " phases, the scene " +
                                 std::to_string(phases_));
   if (p.porous_model != PorousModel::Pec && s.porous)
-    throw std::invalid_argument(std::string("porous_model \"") +
-                                porous_model_name(p.porous_model) +
+    throw std::invalid_argument(std::string("porous_model \"") + porous_model_name(p.porous_model) +
                                 "\" runs on the CPU backend only (docs/physics.md, \"Baseline "
                                 "porous models\"): use --backend cpu");
   h_ = static_cast<Real>(p.support_radius);
@@ -347,6 +346,43 @@ void CudaBackend<Real>::upload(const ParticleState& s, const SimParams& p, doubl
   synchronize();
 }
 
+// The fields a state's own imply, computed on the host with the CPU reference's formulas
+// and precision: each fluid particle's rest density, pressure-solve density, viscosity and
+// (mixture) mass (its set_fluid_properties), and with porous_ its residual volume from its
+// saturation (its set_residual; every other particle 1).
+template <typename Real>
+typename CudaBackend<Real>::HostFields CudaBackend<Real>::host_fields(
+    const ParticleState& s) const {
+  const std::size_t n = s.size();
+  HostFields d;
+  d.rho.assign(n, 0);
+  d.rho_solve.assign(n, 0);
+  d.mu.assign(n, 0);
+  d.mass = converted<Real>(s.mass);
+  d.residual.assign(porous_ ? n : 0, Real(1));
+  const std::vector<Real> frac = converted<Real>(s.fraction);
+  std::vector<Real> prho, pmu;
+  for (const auto& ph : params_.phases) {
+    prho.push_back(static_cast<Real>(ph.density));
+    pmu.push_back(static_cast<Real>(ph.viscosity));
+  }
+  const Real drift = static_cast<Real>(params_.mixture.drift);
+  const std::vector<Real> sat = converted<Real>(s.saturation);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (s.kind[i] != static_cast<std::uint8_t>(Kind::Fluid)) continue;
+    if (phases_ == 1) {
+      d.rho[i] = d.rho_solve[i] = static_cast<Real>(params_.fluids[s.material[i]].density);
+      d.mu[i] = static_cast<Real>(params_.fluids[s.material[i]].viscosity);
+    } else {
+      mixture_properties(&frac[i * phases_], prho.data(), pmu.data(), phases_, drift, d.rho[i],
+                         d.rho_solve[i], d.mu[i]);
+      d.mass[i] = d.rho[i] * static_cast<Real>(s.rest_volume[i]);
+    }
+    if (porous_ && s.porous) d.residual[i] = residual_fraction(&sat[i * phases_], phases_);
+  }
+  return d;
+}
+
 template <typename Real>
 void CudaBackend<Real>::upload_particles(const ParticleState& s) {
   n_ = static_cast<std::int64_t>(s.size());
@@ -354,7 +390,6 @@ void CudaBackend<Real>::upload_particles(const ParticleState& s) {
   v_.upload(converted_vec<Real>(s.v), pass_, "v");
   x_rest_.upload(converted_vec<Real>(s.x_rest), pass_, "x_rest");
   u_.upload(converted_vec<Real>(s.displacement), pass_, "displacement");
-  mass_.upload(converted<Real>(s.mass), pass_, "mass");
   volume_.upload(converted<Real>(s.rest_volume), pass_, "rest_volume");
   kind_.upload(s.kind, pass_, "kind");
   material_.upload(s.material, pass_, "material");
@@ -365,50 +400,24 @@ void CudaBackend<Real>::upload_particles(const ParticleState& s) {
   kappa_v_.upload(converted<Real>(s.kappa_v), pass_, "kappa_v");
   pressure_.upload(converted<Real>(s.pressure), pass_, "pressure");
   neighbor_count_.upload(s.neighbor_count, pass_, "neighbor_count");
-  // The fluid's own rest density, pressure-solve density and viscosity, computed on the host
-  // with the CPU reference's formulas and precision (its set_fluid_properties).
-  const std::vector<Real> frac = converted<Real>(s.fraction);
-  std::vector<Real> prho, pmu;
-  for (const auto& ph : params_.phases) {
-    prho.push_back(static_cast<Real>(ph.density));
-    pmu.push_back(static_cast<Real>(ph.viscosity));
-  }
-  const std::size_t n = static_cast<std::size_t>(n_);
-  std::vector<Real> rho(n, 0), rho_solve(n, 0), mu(n, 0), mass = converted<Real>(s.mass);
-  const Real drift = static_cast<Real>(params_.mixture.drift);
-  for (std::size_t i = 0; i < n; ++i) {
-    if (s.kind[i] != static_cast<std::uint8_t>(Kind::Fluid)) continue;
-    if (phases_ == 1) {
-      rho[i] = rho_solve[i] = static_cast<Real>(params_.fluids[s.material[i]].density);
-      mu[i] = static_cast<Real>(params_.fluids[s.material[i]].viscosity);
-    } else {
-      mixture_properties(&frac[i * phases_], prho.data(), pmu.data(), phases_, drift, rho[i],
-                         rho_solve[i], mu[i]);
-      mass[i] = rho[i] * static_cast<Real>(s.rest_volume[i]);
-    }
-  }
-  mass_.upload(mass, pass_, "mass");
-  rho_.upload(rho, pass_, "rest densities");
-  rho_solve_.upload(rho_solve, pass_, "pressure-solve densities");
-  mu_.upload(mu, pass_, "viscosities");
-  frac_.upload(frac, pass_, "phase fractions");
+  porous_ = s.porous;
+  const HostFields d = host_fields(s);
+  mass_.upload(d.mass, pass_, "mass");
+  rho_.upload(d.rho, pass_, "rest densities");
+  rho_solve_.upload(d.rho_solve, pass_, "pressure-solve densities");
+  mu_.upload(d.mu, pass_, "viscosities");
+  frac_.upload(converted<Real>(s.fraction), pass_, "phase fractions");
   phase_v_.upload(converted_vec<Real>(s.phase_velocity), pass_, "phase velocities");
   dilation_.upload(converted<Real>(s.dilation), pass_, "dilation");
   damage_.upload(converted<Real>(s.damage), pass_, "damage");
   handle_.upload(s.handle, pass_, "handle");
   upload_bonds(s.bonds);
-  // Porous: the residual volume of each fluid particle from its saturation (as the CPU
-  // reference's set_residual); softening and swelling follow below from the pores' content.
-  porous_ = s.porous;
-  const std::vector<Real> sat = converted<Real>(s.saturation);
-  std::vector<Real> residual(porous_ ? n : 0, Real(1));
-  for (std::size_t i = 0; i < residual.size(); ++i)
-    if (s.kind[i] == static_cast<std::uint8_t>(Kind::Fluid))
-      residual[i] = residual_fraction(&sat[i * phases_], phases_);
-  sat_.upload(sat, pass_, "saturation");
+  // Porous: softening and swelling follow below from the pores' content.
+  const std::size_t n = static_cast<std::size_t>(n_);
+  sat_.upload(converted<Real>(s.saturation), pass_, "saturation");
   porosity_.upload(converted<Real>(s.porosity), pass_, "porosity");
   pore_p_.upload(converted<Real>(s.pore_pressure), pass_, "pore pressure");
-  residual_.upload(residual, pass_, "residual volume");
+  residual_.upload(d.residual, pass_, "residual volume");
   soft_.upload(std::vector<Real>(porous_ ? n : 0, Real(1)), pass_, "softening");
   swell_.upload(std::vector<Real>(porous_ ? n : 0, Real(0)), pass_, "swelling");
   support_count_.upload(std::vector<Real>(porous_ ? n : 0, Real(0)), pass_, "support count");
@@ -457,63 +466,103 @@ void CudaBackend<Real>::resize_scratch() {
   nb_offset_.zero(pass_, "neighbour offsets");
 }
 
-// The emitted particles join the state: a round trip through the host (each emitted layer
-// costs a copy of the state; fine at the sizes emitters are used at, a device-side append
-// is left for when a scene needs it).
+// The emitted particles join the state on the device: each array grows in place (an eighth
+// of headroom, so a layer per step does not reallocate) and only the new particles cross the
+// bus. Everything the old particles hold is kept, the solver's warm start and the neighbour
+// lists included (the new particles have none until the next build), as on the CPU.
 template <typename Real>
-void CudaBackend<Real>::add_particles(const ParticleState& extra) {
+void CudaBackend<Real>::add_particles(const ParticleState& e) {
   pass_ = "add_particles";
-  if (extra.n_phases != phases_)
-    throw std::invalid_argument("added particles have " + std::to_string(extra.n_phases) +
+  if (e.n_phases != phases_)
+    throw std::invalid_argument("added particles have " + std::to_string(e.n_phases) +
                                 " phases, the scene " + std::to_string(phases_));
-  ParticleState s;
-  download(s);
-  const std::size_t n0 = s.size();
-  std::int64_t old_max = -1;
-  for (const std::int64_t id : s.id) old_max = std::max(old_max, id);
-  for (const std::int64_t id : extra.id)
-    if (id <= old_max)
+  std::int64_t max_id = max_id_;
+  for (const std::int64_t id : e.id) {
+    if (id <= max_id_)
       throw std::invalid_argument("add_particles: id " + std::to_string(id) +
-                                  " is not new (the state's ids reach " + std::to_string(old_max) +
+                                  " is not new (the state's ids reach " + std::to_string(max_id_) +
                                   ")");
-  s.resize(n0 + extra.size());
-  auto copy = [&](auto& dst, const auto& src, std::size_t per) {
-    std::copy(src.begin(), src.end(), dst.begin() + static_cast<std::ptrdiff_t>(n0 * per));
-  };
-  copy(s.x, extra.x, 1);
-  copy(s.v, extra.v, 1);
-  copy(s.x_rest, extra.x_rest, 1);
-  copy(s.displacement, extra.displacement, 1);
-  copy(s.mass, extra.mass, 1);
-  copy(s.rest_volume, extra.rest_volume, 1);
-  copy(s.kind, extra.kind, 1);
-  copy(s.material, extra.material, 1);
-  copy(s.id, extra.id, 1);
-  copy(s.density, extra.density, 1);
-  copy(s.factor, extra.factor, 1);
-  copy(s.kappa, extra.kappa, 1);
-  copy(s.kappa_v, extra.kappa_v, 1);
-  copy(s.pressure, extra.pressure, 1);
-  copy(s.neighbor_count, extra.neighbor_count, 1);
-  copy(s.dilation, extra.dilation, 1);
-  copy(s.damage, extra.damage, 1);
-  copy(s.handle, extra.handle, 1);
-  if (s.porous && extra.porous) {
-    copy(s.saturation, extra.saturation, static_cast<std::size_t>(phases_));
-    copy(s.porosity, extra.porosity, 1);
-    copy(s.pore_pressure, extra.pore_pressure, 1);
+    max_id = std::max(max_id, id);
   }
-  if (s.multiphase()) {
-    copy(s.fraction, extra.fraction, static_cast<std::size_t>(phases_));
-    copy(s.phase_velocity, extra.phase_velocity, static_cast<std::size_t>(phases_));
-  }
-  std::int64_t max_id = 0;
-  for (const std::int64_t id : s.id) max_id = std::max(max_id, id);
-  id_bits_ = bits_for(static_cast<std::uint64_t>(max_id));
-  if (id_bits_ + cell_bits_ > 64)
+  const std::size_t m = e.size(), n0 = static_cast<std::size_t>(n_), n = n0 + m;
+  if (m == 0) return;
+  if (n >= (std::size_t(1) << 32) - 1)
+    throw std::runtime_error("the CUDA backend holds at most 2^32 - 2 particles, the scene has " +
+                             std::to_string(n));
+  const int id_bits = bits_for(static_cast<std::uint64_t>(max_id));
+  if (id_bits + cell_bits_ > 64)
     throw std::runtime_error("CUDA neighbour search: cell and particle ids need " +
-                             std::to_string(id_bits_ + cell_bits_) + " bits, more than 64");
-  upload_particles(s);
+                             std::to_string(id_bits + cell_bits_) + " bits, more than 64");
+  const HostFields d = host_fields(e);
+  x_.append(converted_vec<Real>(e.x), pass_, "x");
+  v_.append(converted_vec<Real>(e.v), pass_, "v");
+  x_rest_.append(converted_vec<Real>(e.x_rest), pass_, "x_rest");
+  u_.append(converted_vec<Real>(e.displacement), pass_, "displacement");
+  mass_.append(d.mass, pass_, "mass");
+  volume_.append(converted<Real>(e.rest_volume), pass_, "rest_volume");
+  kind_.append(e.kind, pass_, "kind");
+  material_.append(e.material, pass_, "material");
+  id_.append(e.id, pass_, "id");
+  gamma_.append(converted<Real>(e.density), pass_, "density");
+  alpha_.append(converted<Real>(e.factor), pass_, "factor");
+  kappa_.append(converted<Real>(e.kappa), pass_, "kappa");
+  kappa_v_.append(converted<Real>(e.kappa_v), pass_, "kappa_v");
+  pressure_.append(converted<Real>(e.pressure), pass_, "pressure");
+  neighbor_count_.append(e.neighbor_count, pass_, "neighbor_count");
+  rho_.append(d.rho, pass_, "rest densities");
+  rho_solve_.append(d.rho_solve, pass_, "pressure-solve densities");
+  mu_.append(d.mu, pass_, "viscosities");
+  frac_.append(converted<Real>(e.fraction), pass_, "phase fractions");
+  phase_v_.append(converted_vec<Real>(e.phase_velocity), pass_, "phase velocities");
+  dilation_.append(converted<Real>(e.dilation), pass_, "dilation");
+  damage_.append(converted<Real>(e.damage), pass_, "damage");
+  handle_.append(e.handle, pass_, "handle");
+  if (porous_) {
+    const std::size_t k = static_cast<std::size_t>(phases_);
+    if (e.porous) {
+      sat_.append(converted<Real>(e.saturation), pass_, "saturation");
+      porosity_.append(converted<Real>(e.porosity), pass_, "porosity");
+      pore_p_.append(converted<Real>(e.pore_pressure), pass_, "pore pressure");
+    } else {
+      sat_.grow(n * k, pass_, "saturation");
+      porosity_.grow(n, pass_, "porosity");
+      pore_p_.grow(n, pass_, "pore pressure");
+    }
+    residual_.append(d.residual, pass_, "residual volume");
+    soft_.append(std::vector<Real>(m, Real(1)), pass_, "softening");
+    swell_.grow(n, pass_, "swelling");
+    support_count_.grow(n, pass_, "support count");
+  }
+  n_ = static_cast<std::int64_t>(n);
+  max_id_ = max_id;
+  id_bits_ = id_bits;
+  n_solid_ += static_cast<std::int64_t>(e.count(Kind::Solid));
+  grow_scratch(n0);
+  index_solids();
+}
+
+// Scratch arrays to the new size; the solver's per-particle totals keep their values (the
+// new particles start from zero) and the new particles get empty neighbour lists.
+template <typename Real>
+void CudaBackend<Real>::grow_scratch(std::size_t n0) {
+  const std::size_t n = static_cast<std::size_t>(n_);
+  spare_v3_.resize(n, pass_, "spare vectors");
+  spare_real_.resize(n, pass_, "spare scalars");
+  spare_u8_.resize(n, pass_, "spare bytes");
+  spare_i32_.resize(n, pass_, "spare ints");
+  spare_i64_.resize(n, pass_, "spare ids");
+  dgamma_.grow(n, pass_, "solver residual");
+  dkappa_.grow(n, pass_, "solver increments");
+  dkappa_total_.grow(n, pass_, "solver totals");
+  kappa_prev_.grow(n, pass_, "solver totals");
+  acc_.grow(n, pass_, "accelerations");
+  dev_moment_.grow(n_solid_ > 0 ? n : 0, pass_, "deviatoric moments");
+  std::uint64_t last = 0;
+  if (nb_offset_.size() == n0 + 1)
+    check(cudaMemcpy(&last, nb_offset_.data() + n0, sizeof(last), cudaMemcpyDeviceToHost), pass_,
+          "neighbour offsets");
+  nb_offset_.grow(n0 + 1, pass_, "neighbour offsets");
+  nb_offset_.append(std::vector<std::uint64_t>(n - n0, last), pass_, "neighbour offsets");
 }
 
 template <typename Real>

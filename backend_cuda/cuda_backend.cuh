@@ -170,8 +170,13 @@ class CudaBackend final : public Backend {
   // porosity too (Eq. 16).
   void set_pec_material(bool with_porosity);
   void reorder_by_cell();
-  // Uploads every per-particle field of s (upload and add_particles).
+  // Uploads every per-particle field of s.
   void upload_particles(const ParticleState& s);
+  struct HostFields {
+    std::vector<Real> rho, rho_solve, mu, mass, residual;
+  };
+  HostFields host_fields(const ParticleState& s) const;
+  void grow_scratch(std::size_t n0);
   void upload_bonds(const Bonds& b);
   void sync_phase_velocities();  // backend_cuda/mixture.cu
   void resize_scratch();

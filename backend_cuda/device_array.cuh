@@ -1,11 +1,13 @@
 #pragma once
 // DeviceArray<T>: an owning, checked device allocation of n elements (no value semantics
-// beyond move and swap; contents are not preserved by resize).
+// beyond move and swap; contents are not preserved by resize, they are by grow and append).
 
 #include <cuda_runtime.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cstddef>
+#include <stdexcept>
 #include <string>
 #include <utility>
 #include <vector>
@@ -49,24 +51,26 @@ class DeviceArray {
     }
   }
 
-  // Capacity grows only; `what` names the array in an out-of-memory message.
+  // Capacity grows only; `what` names the array in an out-of-memory message. A first
+  // allocation is exact; a later growth takes an eighth more, so that an emitter adding a
+  // layer of particles each step does not reallocate every array every step.
   void resize(std::size_t n, const char* pass, const char* what) {
-    if (n > cap_) {
-      if (p_) check(cudaFree(p_), pass, what);
-      device_bytes().sub(cap_ * sizeof(T));
-      p_ = nullptr;
-      cap_ = 0;
-      const cudaError_t e = cudaMalloc(&p_, n * sizeof(T));
-      if (e != cudaSuccess) {
-        cudaGetLastError();
-        throw std::runtime_error(std::string("CUDA out of memory in pass '") + pass +
-                                 "': cannot allocate " + std::to_string((n * sizeof(T)) >> 20) +
-                                 " MiB for " + what + " (" + cudaGetErrorString(e) + ")");
-      }
-      cap_ = n;
-      device_bytes().add(cap_ * sizeof(T));
-    }
+    if (n > cap_) reallocate(cap_ ? std::max(n, cap_ + cap_ / 8) : n, false, pass, what);
     n_ = n;
+  }
+  // Resizes to n keeping the first min(n, size()) elements; new ones are zero.
+  void grow(std::size_t n, const char* pass, const char* what) {
+    if (n > cap_) reallocate(cap_ ? std::max(n, cap_ + cap_ / 8) : n, true, pass, what);
+    if (n > n_) check(cudaMemset(p_ + n_, 0, (n - n_) * sizeof(T)), pass, what);
+    n_ = n;
+  }
+  // Appends the host elements `tail` after the current ones.
+  void append(const std::vector<T>& tail, const char* pass, const char* what) {
+    const std::size_t n0 = n_;
+    grow(n0 + tail.size(), pass, what);
+    if (!tail.empty())
+      check(cudaMemcpy(p_ + n0, tail.data(), tail.size() * sizeof(T), cudaMemcpyHostToDevice), pass,
+            what);
   }
   void upload(const std::vector<T>& h, const char* pass, const char* what) {
     resize(h.size(), pass, what);
@@ -90,6 +94,30 @@ class DeviceArray {
   std::size_t size() const { return n_; }
 
  private:
+  // Without `keep` the old block is freed first, so that a regrown array never holds two.
+  void reallocate(std::size_t cap, bool keep, const char* pass, const char* what) {
+    if (!keep) release(pass, what);
+    T* q = nullptr;
+    const cudaError_t e = cudaMalloc(&q, cap * sizeof(T));
+    if (e != cudaSuccess) {
+      cudaGetLastError();
+      throw std::runtime_error(std::string("CUDA out of memory in pass '") + pass +
+                               "': cannot allocate " + std::to_string((cap * sizeof(T)) >> 20) +
+                               " MiB for " + what + " (" + cudaGetErrorString(e) + ")");
+    }
+    device_bytes().add(cap * sizeof(T));
+    if (keep && n_) check(cudaMemcpy(q, p_, n_ * sizeof(T), cudaMemcpyDeviceToDevice), pass, what);
+    release(pass, what);
+    p_ = q;
+    cap_ = cap;
+  }
+  void release(const char* pass, const char* what) {
+    if (p_) check(cudaFree(p_), pass, what);
+    device_bytes().sub(cap_ * sizeof(T));
+    p_ = nullptr;
+    cap_ = 0;
+  }
+
   T* p_ = nullptr;
   std::size_t n_ = 0;
   std::size_t cap_ = 0;
