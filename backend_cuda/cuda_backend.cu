@@ -600,8 +600,9 @@ void CudaBackend<Real>::download(ParticleState& s) {
   download_as(pore_p_, s.pore_pressure, "pore pressure");
 }
 
-// index_of_id for the bonds, and the solid positions in ascending order (a scan of the solid
-// flags gives each its slot), so solid kernels run over the solids alone.
+// index_of_id and each bond's partner position for the bonds, and the solid positions in
+// ascending order (a scan of the solid flags gives each its slot), so solid kernels run over
+// the solids alone.
 template <typename Real>
 void CudaBackend<Real>::index_solids() {
   if (n_solid_ == 0) return;
@@ -622,6 +623,7 @@ void CudaBackend<Real>::index_solids() {
         pass_, "solid scan");
   solid_list_kernel<<<blocks_for(n_, 256), 256>>>(particles(), solid_slot_.data(), solids_.data());
   check_launch(pass_, "solid_list_kernel");
+  index_bond_partners();
 }
 
 template <typename Real>

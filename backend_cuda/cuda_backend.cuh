@@ -89,6 +89,7 @@ struct BondsView {
   const Real* shear_weight;
   Real* dev_moment;  // D_p of the last dilation kernel, by position
   const std::uint32_t* index_of_id;
+  const std::uint32_t* partner_index;  // each bond's partner position (index_bond_partners)
 };
 
 // CSR neighbour lists (fluid and solid particles) and the per-material tables.
@@ -159,13 +160,15 @@ class CudaBackend final : public Backend {
     return {bond_offset_.data(),     bond_partner_.data(),         bond_reverse_.data(),
             bond_rest_.data(),       bond_broken_.data(),          bond_plastic_.data(),
             weighted_volume_.data(), bond_dilation_weight_.data(), bond_shear_weight_.data(),
-            dev_moment_.data(),      index_of_id_.data()};
+            dev_moment_.data(),      index_of_id_.data(),          bond_partner_index_.data()};
   }
   bool porous() const { return porous_; }
   // Where each id sits and the positions of the solid particles, after every reorder.
   void index_solids();
-  // The solid substeps (backend_cuda/solid_forces.cu).
-  void solid_dilation();
+  // The solid substeps (backend_cuda/solid_forces.cu): the dilation, with `update_bonds`
+  // fused with the substep's bond update; each bond's partner position after a reorder.
+  void solid_dilation(bool update_bonds = false);
+  void index_bond_partners();
   // Softening and swelling (Eq. 13, 14) of every porous particle, with `with_porosity` its
   // porosity too (Eq. 16).
   void set_pec_material(bool with_porosity);
@@ -220,7 +223,7 @@ class CudaBackend final : public Backend {
       bond_shear_weight_;
   DeviceArray<Real> dev_moment_;
   DeviceArray<std::uint8_t> bond_broken_;
-  DeviceArray<std::uint32_t> index_of_id_, solids_, solid_flag_, solid_slot_;
+  DeviceArray<std::uint32_t> index_of_id_, solids_, solid_flag_, solid_slot_, bond_partner_index_;
   std::int64_t n_solid_ = 0, max_id_ = 0;
   DeviceArray<SolidTable<Real>> solid_table_;
   DeviceArray<PorousTable<Real>> porous_table_;

@@ -1,8 +1,9 @@
 // The peridynamic solid on the device: the passes of backend_cpu/solid_forces.cpp (seed
 // Eq. 9, 14; the reasons are written there), one thread per solid particle over the compact
 // list of solid positions, formulas from core/physics/peridynamics.hpp. Bonds are stored by
-// id; each kernel maps a partner's id to its position with index_of_id. Bond lengths come
-// from rest positions and displacements (pd_bond_geometry), never from x.
+// id; each bond's partner position (partner_index, refreshed by index_solids after every
+// reorder) saves the kernels the id lookup. Bond lengths come from rest positions and
+// displacements (pd_bond_geometry), never from x.
 
 #include <cmath>
 
@@ -37,48 +38,56 @@ __device__ PdBondGeometry<Real> bond_geometry(const Particles<Real>& p, const Bo
   return pd_bond_geometry(p.x_rest[q] - p.x_rest[i], p.u[q] - p.u[i], b.rest[e]);
 }
 
+// The dilation theta_i and deviatoric moment of i over its unbroken bonds; with `update`
+// also the bond update that follows it in a substep (CpuBackend::solid_forces): fracture at
+// the critical stretch and the plastic return mapping, on i's own bonds only. The update
+// reads no other particle's dilation or bonds, so one pass over the bonds serves both: a
+// bond breaking now still counts in this theta, as when the two ran one after the other.
 template <typename Real>
-__global__ void dilation_kernel(Particles<Real> p, BondsView<Real> b, Materials<Real> m,
-                                const std::uint32_t* solids, std::int64_t ns) {
-  const std::int64_t a = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
-  if (a >= ns) return;
-  const std::uint32_t i = solids[a];
+__device__ void dilation_and_bonds(Particles<Real>& p, BondsView<Real>& b, const Materials<Real>& m,
+                                   std::uint32_t i, bool update) {
   const std::int64_t id = p.id[i];
-  const Real delta = m.solid[p.material[i]].horizon;
+  const SolidTable<Real>& mat = m.solid[p.material[i]];
   PdDilationSums<Real> sums;
+  std::uint64_t broken = 0;
   for (std::uint64_t e = b.offset[id]; e < b.offset[id + 1]; ++e) {
-    if (b.broken[e]) continue;
-    const std::uint32_t q = b.index_of_id[b.partner[e]];
-    sums.add(delta, b.rest[e], bond_geometry(p, b, i, q, e).e, p.volume[q], b.shear_weight[e],
-             b.dilation_weight[e]);
+    if (b.broken[e]) {
+      ++broken;
+      continue;
+    }
+    const std::uint32_t q = b.partner_index[e];
+    const Real x = b.rest[e], ext = bond_geometry(p, b, i, q, e).e;
+    sums.add(mat.horizon, x, ext, p.volume[q], b.shear_weight[e], b.dilation_weight[e]);
+    if (update && ext / x > mat.critical_stretch) {
+      b.broken[e] = 1;
+      ++broken;
+    }
   }
   p.dilation[i] = sums.theta;
   b.dev_moment[i] = sums.dev_moment();
-}
-
-// Fracture at the critical stretch, then the plastic return mapping, on i's own bonds.
-template <typename Real>
-__global__ void bond_update_kernel(Particles<Real> p, BondsView<Real> b, Materials<Real> m,
-                                   const std::uint32_t* solids, std::int64_t ns) {
-  const std::int64_t a = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
-  if (a >= ns) return;
-  const std::uint32_t i = solids[a];
-  const SolidTable<Real> mat = m.solid[p.material[i]];
-  const std::int64_t id = p.id[i];
-  std::uint64_t broken = 0;
-  for (std::uint64_t e = b.offset[id]; e < b.offset[id + 1]; ++e) {
-    if (!b.broken[e]) {
-      const std::uint32_t q = b.index_of_id[b.partner[e]];
-      const Real x = b.rest[e], ext = bond_geometry(p, b, i, q, e).e;
-      if (ext / x > mat.critical_stretch)
-        b.broken[e] = 1;
-      else if (isfinite(mat.yield_stretch))
+  if (!update) return;
+  if (isfinite(mat.yield_stretch))  // needs the whole theta_i
+    for (std::uint64_t e = b.offset[id]; e < b.offset[id + 1]; ++e)
+      if (!b.broken[e]) {
+        const Real x = b.rest[e], ext = bond_geometry(p, b, i, b.partner_index[e], e).e;
         b.plastic[e] = pd_plastic_update(p.dilation[i], x, ext, b.plastic[e], mat.yield_stretch);
-    }
-    broken += b.broken[e];
-  }
+      }
   const std::uint64_t total = b.offset[id + 1] - b.offset[id];
   p.damage[i] = total ? static_cast<Real>(broken) / static_cast<Real>(total) : Real(0);
+}
+
+template <typename Real>
+__global__ void dilation_kernel(Particles<Real> p, BondsView<Real> b, Materials<Real> m,
+                                const std::uint32_t* solids, std::int64_t ns, bool update) {
+  const std::int64_t a = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
+  if (a < ns) dilation_and_bonds(p, b, m, solids[a], update);
+}
+
+// Each bond's partner position, after a reorder moved the particles.
+__global__ void partner_index_kernel(const std::int64_t* partner, const std::uint32_t* index_of_id,
+                                     std::uint64_t bonds, std::uint32_t* partner_index) {
+  const std::uint64_t e = blockIdx.x * std::uint64_t(blockDim.x) + threadIdx.x;
+  if (e < bonds) partner_index[e] = index_of_id[partner[e]];
 }
 
 template <typename Real>
@@ -95,7 +104,7 @@ __global__ void solid_velocity_kernel(Particles<Real> p, BondsView<Real> b, Mate
   Vec3<Real> f;
   for (std::uint64_t e = b.offset[id]; e < b.offset[id + 1]; ++e) {
     if (b.broken[e]) continue;
-    const std::uint32_t q = b.index_of_id[b.partner[e]];
+    const std::uint32_t q = b.partner_index[e];
     const PdBondGeometry<Real> g = bond_geometry(p, b, i, q, e);
     if (!(g.y > 0)) continue;
     const Real t =
@@ -144,10 +153,20 @@ __global__ void solid_position_kernel(Particles<Real> p, Materials<Real> m,
 }  // namespace
 
 template <typename Real>
-void CudaBackend<Real>::solid_dilation() {
-  dilation_kernel<<<blocks_for(n_solid_, kThreads), kThreads>>>(particles(), bonds(), materials(),
-                                                                solids_.data(), n_solid_);
+void CudaBackend<Real>::solid_dilation(bool update_bonds) {
+  dilation_kernel<<<blocks_for(n_solid_, kThreads), kThreads>>>(
+      particles(), bonds(), materials(), solids_.data(), n_solid_, update_bonds);
   check_launch(pass_, "dilation_kernel");
+}
+
+template <typename Real>
+void CudaBackend<Real>::index_bond_partners() {
+  const std::uint64_t bonds = bond_partner_.size();
+  bond_partner_index_.resize(bonds, pass_, "bond partner positions");
+  if (bonds == 0) return;
+  partner_index_kernel<<<static_cast<unsigned>((bonds + 255) / 256), 256>>>(
+      bond_partner_.data(), index_of_id_.data(), bonds, bond_partner_index_.data());
+  check_launch(pass_, "partner_index_kernel");
 }
 
 // The substeps of CpuBackend::solid_forces, each four kernels.
@@ -162,10 +181,7 @@ void CudaBackend<Real>::solid_forces(double t, double dt) {
   const Real reach = static_cast<Real>(params_.spacing);
   const unsigned blocks = blocks_for(n_solid_, kThreads);
   for (int k = 0; k < n; ++k) {
-    solid_dilation();
-    bond_update_kernel<<<blocks, kThreads>>>(particles(), bonds(), materials(), solids_.data(),
-                                             n_solid_);
-    check_launch(pass_, "bond_update_kernel");
+    solid_dilation(true);
     solid_velocity_kernel<<<blocks, kThreads>>>(particles(), bonds(), materials(), neighbors(),
                                                 solids_.data(), n_solid_, g, reach, acc_.data());
     check_launch(pass_, "solid_velocity_kernel");
@@ -178,8 +194,9 @@ void CudaBackend<Real>::solid_forces(double t, double dt) {
   solid_dilation();  // the dilation written out belongs to the final positions
 }
 
-#define PEC_INSTANTIATE(R)                        \
-  template void CudaBackend<R>::solid_dilation(); \
+#define PEC_INSTANTIATE(R)                             \
+  template void CudaBackend<R>::solid_dilation(bool);  \
+  template void CudaBackend<R>::index_bond_partners(); \
   template void CudaBackend<R>::solid_forces(double, double);
 PEC_INSTANTIATE(float)
 PEC_INSTANTIATE(double)

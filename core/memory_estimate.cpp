@@ -42,9 +42,11 @@ double backend_bytes(const ParticleState& s, const Scene& scene, double R, bool 
   double total = per * n + moving * (4 * nbrs) + 16 * n;  // neighbour lists, offsets, counts
   const double bonds = static_cast<double>(s.bonds.size());
   const double ids = s.bonds.offset.empty() ? 0 : static_cast<double>(s.bonds.offset.size());
-  // per bond: partner, reverse, broken, rest length, plastic extension and the two weights;
-  // per id: offset, index, m; per particle the solid's moment D (sized like the state)
-  total += bonds * (17 + 4 * R) + ids * (12 + R) + (s.bonds.offset.empty() ? 0.0 : n * R);
+  // per bond: partner, reverse, broken, rest length, plastic extension and the two weights
+  // (CUDA: the partner's position too); per id: offset, index, m; per particle the solid's
+  // moment D (sized like the state)
+  total += bonds * (17 + 4 * R + (cuda ? 4 : 0)) + ids * (12 + R) +
+           (s.bonds.offset.empty() ? 0.0 : n * R);
   // The grid: two 4-byte cell bounds per cell of the support radius.
   const double h = scene.support_radius();
   double cells = 1;
