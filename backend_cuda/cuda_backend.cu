@@ -422,7 +422,7 @@ void CudaBackend<Real>::upload_particles(const ParticleState& s) {
   swell_.upload(std::vector<Real>(porous_ ? n : 0, Real(0)), pass_, "swelling");
   support_count_.upload(std::vector<Real>(porous_ ? n : 0, Real(0)), pass_, "support count");
   n_solid_ = static_cast<std::int64_t>(s.count(Kind::Solid));
-  max_id_ = 0;
+  max_id_ = -1;  // none: an emitter's first ids start at 0
   for (const std::int64_t id : s.id) max_id_ = std::max(max_id_, id);
   resize_scratch();
   index_solids();
@@ -486,6 +486,18 @@ void CudaBackend<Real>::add_particles(const ParticleState& e) {
   }
   const std::size_t m = e.size(), n0 = static_cast<std::size_t>(n_), n = n0 + m;
   if (m == 0) return;
+  // Every appended field must match the layer's size, or the arrays would fall out of step.
+  const std::size_t k = static_cast<std::size_t>(phases_), mk = e.multiphase() ? m * k : 0;
+  if (e.v.size() != m || e.x_rest.size() != m || e.displacement.size() != m || e.mass.size() != m ||
+      e.rest_volume.size() != m || e.kind.size() != m || e.material.size() != m ||
+      e.density.size() != m || e.factor.size() != m || e.kappa.size() != m ||
+      e.kappa_v.size() != m || e.pressure.size() != m || e.neighbor_count.size() != m ||
+      e.dilation.size() != m || e.damage.size() != m || e.handle.size() != m ||
+      e.fraction.size() != mk || e.phase_velocity.size() != mk ||
+      (e.porous &&
+       (e.saturation.size() != m * k || e.porosity.size() != m || e.pore_pressure.size() != m)))
+    throw std::invalid_argument("add_particles: the layer's fields are not all sized for its " +
+                                std::to_string(m) + " particles");
   if (n >= (std::size_t(1) << 32) - 1)
     throw std::runtime_error("the CUDA backend holds at most 2^32 - 2 particles, the scene has " +
                              std::to_string(n));
@@ -518,7 +530,6 @@ void CudaBackend<Real>::add_particles(const ParticleState& e) {
   damage_.append(converted<Real>(e.damage), pass_, "damage");
   handle_.append(e.handle, pass_, "handle");
   if (porous_) {
-    const std::size_t k = static_cast<std::size_t>(phases_);
     if (e.porous) {
       sat_.append(converted<Real>(e.saturation), pass_, "saturation");
       porosity_.append(converted<Real>(e.porosity), pass_, "porosity");
@@ -605,7 +616,10 @@ void CudaBackend<Real>::download(ParticleState& s) {
 // the solids alone.
 template <typename Real>
 void CudaBackend<Real>::index_solids() {
-  if (n_solid_ == 0) return;
+  if (n_solid_ == 0) {
+    bond_partner_index_.resize(0, pass_, "bond partner positions");
+    return;
+  }
   index_of_id_.resize(static_cast<std::size_t>(max_id_ + 1), pass_, "index of id");
   const std::size_t n = static_cast<std::size_t>(n_);
   solid_flag_.resize(n, pass_, "solid flags");

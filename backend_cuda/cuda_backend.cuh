@@ -224,7 +224,7 @@ class CudaBackend final : public Backend {
   DeviceArray<Real> dev_moment_;
   DeviceArray<std::uint8_t> bond_broken_;
   DeviceArray<std::uint32_t> index_of_id_, solids_, solid_flag_, solid_slot_, bond_partner_index_;
-  std::int64_t n_solid_ = 0, max_id_ = 0;
+  std::int64_t n_solid_ = 0, max_id_ = -1;
   DeviceArray<SolidTable<Real>> solid_table_;
   DeviceArray<PorousTable<Real>> porous_table_;
   DeviceArray<RigidMotion<Real>> handle_motions_;

@@ -349,46 +349,69 @@ TEST(CudaBackend, FluidThatLeavesTheDomainIsRemovedAsOnTheCpu) {
 }
 
 // Emitted layers join the state on the device (DeviceArray::append): over 60 steps of a jet
-// falling into a tank, a layer every 5 steps (arrays regrow, warm starts and lists are kept),
-// the same particles as on the CPU at the same places, frame by frame (until the jet reaches
-// the floor, where the solver's chaotic growth of rounding would take over).
+// falling into a tank, a layer about every 5 steps (arrays regrow, warm starts and lists are
+// kept), the same particles as on the CPU at the same places, frame by frame, until before
+// the jet lands (where the solver's chaotic growth of rounding would take over). Three
+// states: single phase in a tank; two phases over a porous block (the mixture and porous
+// arrays grow, the solid list and bond partners are rebuilt); an emitter alone (the state
+// starts empty: the first layer's ids start at 0).
 TEST(CudaBackend, EmittedLayersJoinTheStateAsOnTheCpu) {
   if (!have_gpu()) GTEST_SKIP() << pec::cuda::device_summary();
-  const pec::Scene scene = pec::load_scene(nlohmann::json::parse(R"({
+  const nlohmann::json base = nlohmann::json::parse(R"({
     "spacing": 0.01,
     "gravity": [0, -9.81, 0],
-    "domain": {"min": [-0.05, -0.05, -0.05], "max": [0.15, 0.35, 0.15]},
+    "domain": {"min": [-0.05, -0.05, -0.05], "max": [0.15, 0.45, 0.15]},
     "time": {"end": 0.12, "frame_dt": 0.02, "dt": 0.002},
     "emitters": [{"center": [0.05, 0.2, 0.05], "radius": 0.02, "speed": 1.0, "end": 0.1}],
-    "boundaries": [{"shape": {"type": "box_container", "min": [0, 0, 0], "max": [0.1, 0.3, 0.1]}}]
-  })"),
-                                           "test");
-  const auto frames = [&](const char* name) {
+    "boundaries": [{"shape": {"type": "box_container", "min": [0, 0, 0], "max": [0.1, 0.4, 0.1]}}]
+  })");
+  nlohmann::json mixed = base;
+  mixed["phases"] = {{{"name", "water"}, {"density", 1000.0}, {"viscosity", 1e-3}},
+                     {{"name", "oil"}, {"density", 800.0}, {"viscosity", 0.05}}};
+  mixed["emitters"][0]["center"] = {0.05, 0.3, 0.05};
+  mixed["emitters"][0]["fractions"] = {{"water", 0.5}, {"oil", 0.5}};
+  mixed["solids"] = {
+      {{"name", "block"},
+       {"density", 600.0},
+       {"young", 1e5},
+       {"shape", {{"type", "box"}, {"min", {0.02, 0.0, 0.02}}, {"max", {0.08, 0.03, 0.08}}}},
+       {"porous", {{"porosity", 0.5}, {"permeability", 1e-9}}}}};
+  nlohmann::json alone = base;
+  alone.erase("boundaries");
+  const auto frames = [](const pec::Scene& scene, const char* name) {
     const auto b = pec::make_backend(name, pec::Precision::Double);
     pec::Simulation sim(scene, *b, pec::build_particles(scene));
     std::vector<pec::ParticleState> out;
     sim.run({}, [&](const pec::ParticleState& s, const pec::FrameInfo&) { out.push_back(s); });
     return out;
   };
-  const std::vector<pec::ParticleState> cpu = frames("cpu"), gpu = frames("cuda");
-  ASSERT_EQ(cpu.size(), gpu.size());
-  for (std::size_t k = 0; k < cpu.size(); ++k) {
-    const pec::ParticleState &c = cpu[k], &g = gpu[k];
-    ASSERT_EQ(c.size(), g.size()) << "frame " << k;
-    std::map<std::int64_t, std::size_t> at;
-    for (std::size_t i = 0; i < g.size(); ++i) at[g.id[i]] = i;
-    for (std::size_t i = 0; i < c.size(); ++i) {
-      ASSERT_EQ(at.count(c.id[i]), 1u) << "frame " << k << " id " << c.id[i];
-      const std::size_t j = at[c.id[i]];
-      EXPECT_EQ(g.kind[j], c.kind[i]) << "frame " << k << " id " << c.id[i];
-      EXPECT_LT(norm(g.x[j] - c.x[i]), 1e-9) << "frame " << k << " id " << c.id[i];
-      EXPECT_LT(norm(g.v[j] - c.v[i]), 1e-8) << "frame " << k << " id " << c.id[i];
-      EXPECT_NEAR(g.pressure[j], c.pressure[i], 1e-6 * (1 + std::abs(c.pressure[i])))
-          << "frame " << k << " id " << c.id[i];
+  for (const auto& [what, j] :
+       {std::pair{"tank", base}, std::pair{"mixture over a porous block", mixed},
+        std::pair{"emitter alone", alone}}) {
+    const pec::Scene scene = pec::load_scene(j, "test");
+    const std::vector<pec::ParticleState> cpu = frames(scene, "cpu"), gpu = frames(scene, "cuda");
+    ASSERT_EQ(cpu.size(), gpu.size()) << what;
+    for (std::size_t k = 0; k < cpu.size(); ++k) {
+      const pec::ParticleState &c = cpu[k], &g = gpu[k];
+      ASSERT_EQ(c.size(), g.size()) << what << ", frame " << k;
+      std::map<std::int64_t, std::size_t> at;
+      for (std::size_t i = 0; i < g.size(); ++i) at[g.id[i]] = i;
+      for (std::size_t i = 0; i < c.size(); ++i) {
+        ASSERT_EQ(at.count(c.id[i]), 1u) << what << ", frame " << k << " id " << c.id[i];
+        const std::size_t j = at[c.id[i]];
+        EXPECT_EQ(g.kind[j], c.kind[i]) << what << ", frame " << k << " id " << c.id[i];
+        EXPECT_LT(norm(g.x[j] - c.x[i]), 1e-9) << what << ", frame " << k << " id " << c.id[i];
+        EXPECT_LT(norm(g.v[j] - c.v[i]), 1e-8) << what << ", frame " << k << " id " << c.id[i];
+        EXPECT_NEAR(g.pressure[j], c.pressure[i], 1e-6 * (1 + std::abs(c.pressure[i])))
+            << what << ", frame " << k << " id " << c.id[i];
+        for (std::size_t q = 0; q < c.fraction.size() / c.size(); ++q)
+          EXPECT_NEAR(g.fraction[j * c.n_phases + q], c.fraction[i * c.n_phases + q], 1e-10)
+              << what << ", frame " << k << " id " << c.id[i];
+      }
     }
+    // 0.1 s at 1 m/s: 10 spacings, 10 layers of 13 (2 spacings' radius)
+    EXPECT_EQ(cpu.back().count(pec::Kind::Fluid), 10u * 13u) << what;
   }
-  const std::size_t fluid = cpu.back().count(pec::Kind::Fluid);
-  EXPECT_EQ(fluid, 10u * 13u);  // 0.1 s at 1 m/s: 10 spacings, 10 layers of 13
 }
 
 TEST(CudaBackend, RunsEveryBuiltinSceneEndToEnd) {
