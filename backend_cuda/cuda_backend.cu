@@ -424,7 +424,7 @@ void CudaBackend<Real>::upload_particles(const ParticleState& s) {
   n_solid_ = static_cast<std::int64_t>(s.count(Kind::Solid));
   max_id_ = -1;  // none: an emitter's first ids start at 0
   for (const std::int64_t id : s.id) max_id_ = std::max(max_id_, id);
-  resize_scratch();
+  resize_scratch(0);
   index_solids();
   set_pec_material(false);
 }
@@ -443,27 +443,36 @@ void CudaBackend<Real>::upload_bonds(const Bonds& b) {
   bond_shear_weight_.upload(converted<Real>(b.shear_weight), pass_, "bond shear weights");
 }
 
+// Scratch arrays to n_ particles. The solver's per-particle arrays keep the first `kept`
+// particles' values (the rest start from zero) and those keep their neighbour lists; the
+// rest have none until the next build_neighbors. upload keeps none, add_particles the old.
 template <typename Real>
-void CudaBackend<Real>::resize_scratch() {
+void CudaBackend<Real>::resize_scratch(std::size_t kept) {
   const std::size_t n = static_cast<std::size_t>(n_);
   spare_v3_.resize(n, pass_, "spare vectors");
   spare_real_.resize(n, pass_, "spare scalars");
   spare_u8_.resize(n, pass_, "spare bytes");
   spare_i32_.resize(n, pass_, "spare ints");
   spare_i64_.resize(n, pass_, "spare ids");
-  dgamma_.resize(n, pass_, "solver residual");
-  dgamma_.zero(pass_, "solver residual");
-  dkappa_.resize(n, pass_, "solver increments");
-  dkappa_.zero(pass_, "solver increments");
-  dkappa_total_.resize(n, pass_, "solver totals");
-  dkappa_total_.zero(pass_, "solver totals");
-  kappa_prev_.resize(n, pass_, "solver totals");
-  kappa_prev_.zero(pass_, "solver totals");
-  acc_.resize(n, pass_, "accelerations");
-  dev_moment_.resize(n_solid_ > 0 ? n : 0, pass_, "deviatoric moments");  // solids only
-  // No lists until the next build_neighbors: every particle has none.
-  nb_offset_.resize(n + 1, pass_, "neighbour offsets");
-  nb_offset_.zero(pass_, "neighbour offsets");
+  const auto keep = [&](auto& a, std::size_t size, const char* what) {
+    a.grow(std::min(kept, size), pass_, what);  // shrinks to the kept part
+    a.grow(size, pass_, what);                  // zeroes the rest
+  };
+  keep(dgamma_, n, "solver residual");
+  keep(dkappa_, n, "solver increments");
+  keep(dkappa_total_, n, "solver totals");
+  keep(kappa_prev_, n, "solver totals");
+  keep(acc_, n, "accelerations");
+  keep(dev_moment_, n_solid_ > 0 ? n : 0, "deviatoric moments");  // solids only
+  // Offsets: entry 0 is 0 after any build; the new particles' empty lists all start where
+  // the kept particles' end.
+  std::uint64_t last = 0;
+  if (kept > 0 && nb_offset_.size() > kept)
+    check(cudaMemcpy(&last, nb_offset_.data() + kept, sizeof(last), cudaMemcpyDeviceToHost), pass_,
+          "neighbour offsets");
+  nb_offset_.grow(kept + 1, pass_, "neighbour offsets");
+  if (kept == 0) nb_offset_.zero(pass_, "neighbour offsets");
+  nb_offset_.append(std::vector<std::uint64_t>(n - kept, last), pass_, "neighbour offsets");
 }
 
 // The emitted particles join the state on the device: each array grows in place (an eighth
@@ -548,32 +557,8 @@ void CudaBackend<Real>::add_particles(const ParticleState& e) {
   max_id_ = max_id;
   id_bits_ = id_bits;
   n_solid_ += static_cast<std::int64_t>(e.count(Kind::Solid));
-  grow_scratch(n0);
+  resize_scratch(n0);
   index_solids();
-}
-
-// Scratch arrays to the new size; the solver's per-particle totals keep their values (the
-// new particles start from zero) and the new particles get empty neighbour lists.
-template <typename Real>
-void CudaBackend<Real>::grow_scratch(std::size_t n0) {
-  const std::size_t n = static_cast<std::size_t>(n_);
-  spare_v3_.resize(n, pass_, "spare vectors");
-  spare_real_.resize(n, pass_, "spare scalars");
-  spare_u8_.resize(n, pass_, "spare bytes");
-  spare_i32_.resize(n, pass_, "spare ints");
-  spare_i64_.resize(n, pass_, "spare ids");
-  dgamma_.grow(n, pass_, "solver residual");
-  dkappa_.grow(n, pass_, "solver increments");
-  dkappa_total_.grow(n, pass_, "solver totals");
-  kappa_prev_.grow(n, pass_, "solver totals");
-  acc_.grow(n, pass_, "accelerations");
-  dev_moment_.grow(n_solid_ > 0 ? n : 0, pass_, "deviatoric moments");
-  std::uint64_t last = 0;
-  if (nb_offset_.size() == n0 + 1)
-    check(cudaMemcpy(&last, nb_offset_.data() + n0, sizeof(last), cudaMemcpyDeviceToHost), pass_,
-          "neighbour offsets");
-  nb_offset_.grow(n0 + 1, pass_, "neighbour offsets");
-  nb_offset_.append(std::vector<std::uint64_t>(n - n0, last), pass_, "neighbour offsets");
 }
 
 template <typename Real>

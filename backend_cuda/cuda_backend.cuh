@@ -79,7 +79,6 @@ struct Particles {
 template <typename Real>
 struct BondsView {
   const std::uint64_t* offset;
-  const std::int64_t* partner;
   const std::uint64_t* reverse;
   const Real* rest;
   std::uint8_t* broken;
@@ -87,8 +86,7 @@ struct BondsView {
   const Real* weighted_volume;
   const Real* dilation_weight;  // a_q, c_q of each bond at its owner (peridynamics_fit.hpp)
   const Real* shear_weight;
-  Real* dev_moment;  // D_p of the last dilation kernel, by position
-  const std::uint32_t* index_of_id;
+  Real* dev_moment;                    // D_p of the last dilation kernel, by position
   const std::uint32_t* partner_index;  // each bond's partner position (index_bond_partners)
 };
 
@@ -157,10 +155,10 @@ class CudaBackend final : public Backend {
             phase_mu_.data(),   solid_table_.data(), porous_table_.data(), handle_motions_.data()};
   }
   BondsView<Real> bonds() {
-    return {bond_offset_.data(),     bond_partner_.data(),         bond_reverse_.data(),
-            bond_rest_.data(),       bond_broken_.data(),          bond_plastic_.data(),
-            weighted_volume_.data(), bond_dilation_weight_.data(), bond_shear_weight_.data(),
-            dev_moment_.data(),      index_of_id_.data(),          bond_partner_index_.data()};
+    return {bond_offset_.data(),          bond_reverse_.data(),      bond_rest_.data(),
+            bond_broken_.data(),          bond_plastic_.data(),      weighted_volume_.data(),
+            bond_dilation_weight_.data(), bond_shear_weight_.data(), dev_moment_.data(),
+            bond_partner_index_.data()};
   }
   bool porous() const { return porous_; }
   // Where each id sits and the positions of the solid particles, after every reorder.
@@ -179,10 +177,9 @@ class CudaBackend final : public Backend {
     std::vector<Real> rho, rho_solve, mu, mass, residual;
   };
   HostFields host_fields(const ParticleState& s) const;
-  void grow_scratch(std::size_t n0);
   void upload_bonds(const Bonds& b);
   void sync_phase_velocities();  // backend_cuda/mixture.cu
-  void resize_scratch();
+  void resize_scratch(std::size_t kept);
   void set_boundary_kinematics(Real t);
   void apply_pressure_velocity(const Real* kappa, Real* kappa_acc, Real* total_acc, Real dt);
   double residual(Real dt, bool density, Real cheb);

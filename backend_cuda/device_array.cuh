@@ -94,8 +94,10 @@ class DeviceArray {
   std::size_t size() const { return n_; }
 
  private:
-  // Without `keep` the old block is freed first, so that a regrown array never holds two.
+  // Unless contents are kept, the old block is freed first, so that a regrown array never
+  // holds two.
   void reallocate(std::size_t cap, bool keep, const char* pass, const char* what) {
+    keep = keep && n_ > 0;
     if (!keep) release(pass, what);
     T* q = nullptr;
     const cudaError_t e = cudaMalloc(&q, cap * sizeof(T));
@@ -106,7 +108,7 @@ class DeviceArray {
                                " MiB for " + what + " (" + cudaGetErrorString(e) + ")");
     }
     device_bytes().add(cap * sizeof(T));
-    if (keep && n_) check(cudaMemcpy(q, p_, n_ * sizeof(T), cudaMemcpyDeviceToDevice), pass, what);
+    if (keep) check(cudaMemcpy(q, p_, n_ * sizeof(T), cudaMemcpyDeviceToDevice), pass, what);
     release(pass, what);
     p_ = q;
     cap_ = cap;
