@@ -1,9 +1,12 @@
 // The peridynamic solid on the device: the passes of backend_cpu/solid_forces.cpp (seed
-// Eq. 9, 14; the reasons are written there), one thread per solid particle over the compact
-// list of solid positions, formulas from core/physics/peridynamics.hpp. Bonds are stored by
-// id; each bond's partner position (partner_index, refreshed by index_solids after every
-// reorder) saves the kernels the id lookup. Bond lengths come from rest positions and
-// displacements (pd_bond_geometry), never from x.
+// Eq. 9, 14; the reasons are written there), one warp per solid particle over the compact
+// list of solid positions, formulas from core/physics/peridynamics.hpp. A particle's bonds
+// are contiguous, so the warp's lanes take consecutive bonds and their loads coalesce (one
+// thread per particle read each bond array with a stride of the bond count); the lanes'
+// sums meet in a butterfly (warp_sum). Bonds are stored by id; each bond's partner position
+// (partner_index, refreshed by index_solids after every reorder) saves the kernels the id
+// lookup. Bond lengths come from rest positions and displacements (pd_bond_geometry), never
+// from x.
 
 #include <cmath>
 
@@ -17,6 +20,25 @@ namespace pec::cuda {
 namespace {
 
 constexpr unsigned kThreads = 128;
+constexpr unsigned kLanes = 32;  // a warp per solid particle
+
+// The sum over the warp's lanes, in every lane.
+template <typename T>
+__device__ T warp_sum(T v) {
+  for (unsigned o = kLanes / 2; o > 0; o /= 2) v += __shfl_xor_sync(0xffffffffu, v, o);
+  return v;
+}
+
+template <typename Real>
+__device__ Vec3<Real> warp_sum(Vec3<Real> v) {
+  return {warp_sum(v.x), warp_sum(v.y), warp_sum(v.z)};
+}
+
+// The solid particle of this thread's warp (a < ns uniform over the warp) and its lane.
+__device__ inline std::int64_t warp_item(unsigned& lane) {
+  lane = threadIdx.x % kLanes;
+  return (blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x) / kLanes;
+}
 
 template <typename Real>
 __device__ PdBondEnd<Real> bond_end(const Particles<Real>& p, const BondsView<Real>& b,
@@ -43,14 +65,16 @@ __device__ PdBondGeometry<Real> bond_geometry(const Particles<Real>& p, const Bo
 // the critical stretch and the plastic return mapping, on i's own bonds only. The update
 // reads no other particle's dilation or bonds, so one pass over the bonds serves both: a
 // bond breaking now still counts in this theta, as when the two ran one after the other.
+// Called by the whole warp of i; lane l takes bonds l, l + 32, ...
 template <typename Real>
 __device__ void dilation_and_bonds(Particles<Real>& p, BondsView<Real>& b, const Materials<Real>& m,
-                                   std::uint32_t i, bool update) {
+                                   std::uint32_t i, unsigned lane, bool update) {
   const std::int64_t id = p.id[i];
   const SolidTable<Real>& mat = m.solid[p.material[i]];
+  const std::uint64_t first = b.offset[id], end = b.offset[id + 1];
   PdDilationSums<Real> sums;
-  std::uint64_t broken = 0;
-  for (std::uint64_t e = b.offset[id]; e < b.offset[id + 1]; ++e) {
+  unsigned broken = 0;
+  for (std::uint64_t e = first + lane; e < end; e += kLanes) {
     if (b.broken[e]) {
       ++broken;
       continue;
@@ -63,24 +87,32 @@ __device__ void dilation_and_bonds(Particles<Real>& p, BondsView<Real>& b, const
       ++broken;
     }
   }
-  p.dilation[i] = sums.theta;
-  b.dev_moment[i] = sums.dev_moment();
+  sums.theta = warp_sum(sums.theta);
+  sums.moment = warp_sum(sums.moment);
+  sums.rest_moment = warp_sum(sums.rest_moment);
+  if (lane == 0) {
+    p.dilation[i] = sums.theta;
+    b.dev_moment[i] = sums.dev_moment();
+  }
   if (!update) return;
+  broken = warp_sum(broken);
   if (isfinite(mat.yield_stretch))  // needs the whole theta_i
-    for (std::uint64_t e = b.offset[id]; e < b.offset[id + 1]; ++e)
+    for (std::uint64_t e = first + lane; e < end; e += kLanes)
       if (!b.broken[e]) {
         const Real x = b.rest[e], ext = bond_geometry(p, b, i, b.partner_index[e], e).e;
-        b.plastic[e] = pd_plastic_update(p.dilation[i], x, ext, b.plastic[e], mat.yield_stretch);
+        b.plastic[e] = pd_plastic_update(sums.theta, x, ext, b.plastic[e], mat.yield_stretch);
       }
-  const std::uint64_t total = b.offset[id + 1] - b.offset[id];
-  p.damage[i] = total ? static_cast<Real>(broken) / static_cast<Real>(total) : Real(0);
+  if (lane == 0)
+    p.damage[i] =
+        end > first ? static_cast<Real>(broken) / static_cast<Real>(end - first) : Real(0);
 }
 
 template <typename Real>
 __global__ void dilation_kernel(Particles<Real> p, BondsView<Real> b, Materials<Real> m,
                                 const std::uint32_t* solids, std::int64_t ns, bool update) {
-  const std::int64_t a = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
-  if (a < ns) dilation_and_bonds(p, b, m, solids[a], update);
+  unsigned lane;
+  const std::int64_t a = warp_item(lane);
+  if (a < ns) dilation_and_bonds(p, b, m, solids[a], lane, update);
 }
 
 // Each bond's partner position, after a reorder moved the particles.
@@ -94,7 +126,8 @@ template <typename Real>
 __global__ void solid_velocity_kernel(Particles<Real> p, BondsView<Real> b, Materials<Real> m,
                                       Neighbors<Real> nb, const std::uint32_t* solids,
                                       std::int64_t ns, Vec3<Real> g, Real reach, Vec3<Real>* acc) {
-  const std::int64_t a = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
+  unsigned lane;
+  const std::int64_t a = warp_item(lane);
   if (a >= ns) return;
   const std::uint32_t i = solids[a];
   if (p.handle[i] >= 0) return;
@@ -102,7 +135,7 @@ __global__ void solid_velocity_kernel(Particles<Real> p, BondsView<Real> b, Mate
   const std::int64_t id = p.id[i];
   const Vec3<Real> xi = p.x[i], vi = p.v[i];
   Vec3<Real> f;
-  for (std::uint64_t e = b.offset[id]; e < b.offset[id + 1]; ++e) {
+  for (std::uint64_t e = b.offset[id] + lane; e < b.offset[id + 1]; e += kLanes) {
     if (b.broken[e]) continue;
     const std::uint32_t q = b.partner_index[e];
     const PdBondGeometry<Real> g = bond_geometry(p, b, i, q, e);
@@ -112,15 +145,16 @@ __global__ void solid_velocity_kernel(Particles<Real> p, BondsView<Real> b, Mate
                       bond_end(p, b, q, b.reverse[e]), b.rest[e], g.e, dot(p.v[q] - vi, g.r) / g.y);
     f += (t * p.volume[q] / g.y) * g.r;
   }
-  const Real rho = p.mass[i] / p.volume[i];
   Vec3<Real> contact;
   const Real omega = mi.wave_speed / reach;
-  for (std::uint64_t c = nb.offset[i]; c < nb.offset[i + 1]; ++c) {
+  for (std::uint64_t c = nb.offset[i] + lane; c < nb.offset[i + 1]; c += kLanes) {
     const std::uint32_t j = nb.index[c];
     if (p.kind[j] == static_cast<std::uint8_t>(Kind::Boundary))
       contact += wall_contact_acceleration(xi - p.x[j], vi - p.v[j], reach, omega);
   }
-  acc[i] = f / rho + g + contact;
+  f = warp_sum(f);
+  contact = warp_sum(contact);
+  if (lane == 0) acc[i] = f / (p.mass[i] / p.volume[i]) + g + contact;
 }
 
 // After every acceleration is known (the damping reads the partners' velocities).
@@ -154,7 +188,7 @@ __global__ void solid_position_kernel(Particles<Real> p, Materials<Real> m,
 
 template <typename Real>
 void CudaBackend<Real>::solid_dilation(bool update_bonds) {
-  dilation_kernel<<<blocks_for(n_solid_, kThreads), kThreads>>>(
+  dilation_kernel<<<blocks_for(n_solid_ * kLanes, kThreads), kThreads>>>(
       particles(), bonds(), materials(), solids_.data(), n_solid_, update_bonds);
   check_launch(pass_, "dilation_kernel");
 }
@@ -182,8 +216,9 @@ void CudaBackend<Real>::solid_forces(double t, double dt) {
   const unsigned blocks = blocks_for(n_solid_, kThreads);
   for (int k = 0; k < n; ++k) {
     solid_dilation(true);
-    solid_velocity_kernel<<<blocks, kThreads>>>(particles(), bonds(), materials(), neighbors(),
-                                                solids_.data(), n_solid_, g, reach, acc_.data());
+    solid_velocity_kernel<<<blocks_for(n_solid_ * kLanes, kThreads), kThreads>>>(
+        particles(), bonds(), materials(), neighbors(), solids_.data(), n_solid_, g, reach,
+        acc_.data());
     check_launch(pass_, "solid_velocity_kernel");
     solid_kick_kernel<<<blocks, kThreads>>>(particles(), solids_.data(), n_solid_, acc_.data(), h);
     check_launch(pass_, "solid_kick_kernel");
