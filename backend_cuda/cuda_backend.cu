@@ -383,34 +383,43 @@ typename CudaBackend<Real>::HostFields CudaBackend<Real>::host_fields(
   return d;
 }
 
+// The fields every particle carries, from the host state s and its derived fields d; `put`
+// uploads them (a whole state) or appends them (an emitted layer), so both see one list.
+template <typename Real>
+template <typename Put>
+void CudaBackend<Real>::put_particle_fields(const ParticleState& s, const HostFields& d, Put put) {
+  put(x_, converted_vec<Real>(s.x), "x");
+  put(v_, converted_vec<Real>(s.v), "v");
+  put(x_rest_, converted_vec<Real>(s.x_rest), "x_rest");
+  put(u_, converted_vec<Real>(s.displacement), "displacement");
+  put(mass_, d.mass, "mass");
+  put(volume_, converted<Real>(s.rest_volume), "rest_volume");
+  put(kind_, s.kind, "kind");
+  put(material_, s.material, "material");
+  put(id_, s.id, "id");
+  put(gamma_, converted<Real>(s.density), "density");
+  put(alpha_, converted<Real>(s.factor), "factor");
+  put(kappa_, converted<Real>(s.kappa), "kappa");
+  put(kappa_v_, converted<Real>(s.kappa_v), "kappa_v");
+  put(pressure_, converted<Real>(s.pressure), "pressure");
+  put(neighbor_count_, s.neighbor_count, "neighbor_count");
+  put(rho_, d.rho, "rest densities");
+  put(rho_solve_, d.rho_solve, "pressure-solve densities");
+  put(mu_, d.mu, "viscosities");
+  put(frac_, converted<Real>(s.fraction), "phase fractions");
+  put(phase_v_, converted_vec<Real>(s.phase_velocity), "phase velocities");
+  put(dilation_, converted<Real>(s.dilation), "dilation");
+  put(damage_, converted<Real>(s.damage), "damage");
+  put(handle_, s.handle, "handle");
+}
+
 template <typename Real>
 void CudaBackend<Real>::upload_particles(const ParticleState& s) {
   n_ = static_cast<std::int64_t>(s.size());
-  x_.upload(converted_vec<Real>(s.x), pass_, "x");
-  v_.upload(converted_vec<Real>(s.v), pass_, "v");
-  x_rest_.upload(converted_vec<Real>(s.x_rest), pass_, "x_rest");
-  u_.upload(converted_vec<Real>(s.displacement), pass_, "displacement");
-  volume_.upload(converted<Real>(s.rest_volume), pass_, "rest_volume");
-  kind_.upload(s.kind, pass_, "kind");
-  material_.upload(s.material, pass_, "material");
-  id_.upload(s.id, pass_, "id");
-  gamma_.upload(converted<Real>(s.density), pass_, "density");
-  alpha_.upload(converted<Real>(s.factor), pass_, "factor");
-  kappa_.upload(converted<Real>(s.kappa), pass_, "kappa");
-  kappa_v_.upload(converted<Real>(s.kappa_v), pass_, "kappa_v");
-  pressure_.upload(converted<Real>(s.pressure), pass_, "pressure");
-  neighbor_count_.upload(s.neighbor_count, pass_, "neighbor_count");
   porous_ = s.porous;
   const HostFields d = host_fields(s);
-  mass_.upload(d.mass, pass_, "mass");
-  rho_.upload(d.rho, pass_, "rest densities");
-  rho_solve_.upload(d.rho_solve, pass_, "pressure-solve densities");
-  mu_.upload(d.mu, pass_, "viscosities");
-  frac_.upload(converted<Real>(s.fraction), pass_, "phase fractions");
-  phase_v_.upload(converted_vec<Real>(s.phase_velocity), pass_, "phase velocities");
-  dilation_.upload(converted<Real>(s.dilation), pass_, "dilation");
-  damage_.upload(converted<Real>(s.damage), pass_, "damage");
-  handle_.upload(s.handle, pass_, "handle");
+  put_particle_fields(s, d,
+                      [&](auto& a, const auto& h, const char* what) { a.upload(h, pass_, what); });
   upload_bonds(s.bonds);
   // Porous: softening and swelling follow below from the pores' content.
   const std::size_t n = static_cast<std::size_t>(n_);
@@ -515,29 +524,8 @@ void CudaBackend<Real>::add_particles(const ParticleState& e) {
     throw std::runtime_error("CUDA neighbour search: cell and particle ids need " +
                              std::to_string(id_bits + cell_bits_) + " bits, more than 64");
   const HostFields d = host_fields(e);
-  x_.append(converted_vec<Real>(e.x), pass_, "x");
-  v_.append(converted_vec<Real>(e.v), pass_, "v");
-  x_rest_.append(converted_vec<Real>(e.x_rest), pass_, "x_rest");
-  u_.append(converted_vec<Real>(e.displacement), pass_, "displacement");
-  mass_.append(d.mass, pass_, "mass");
-  volume_.append(converted<Real>(e.rest_volume), pass_, "rest_volume");
-  kind_.append(e.kind, pass_, "kind");
-  material_.append(e.material, pass_, "material");
-  id_.append(e.id, pass_, "id");
-  gamma_.append(converted<Real>(e.density), pass_, "density");
-  alpha_.append(converted<Real>(e.factor), pass_, "factor");
-  kappa_.append(converted<Real>(e.kappa), pass_, "kappa");
-  kappa_v_.append(converted<Real>(e.kappa_v), pass_, "kappa_v");
-  pressure_.append(converted<Real>(e.pressure), pass_, "pressure");
-  neighbor_count_.append(e.neighbor_count, pass_, "neighbor_count");
-  rho_.append(d.rho, pass_, "rest densities");
-  rho_solve_.append(d.rho_solve, pass_, "pressure-solve densities");
-  mu_.append(d.mu, pass_, "viscosities");
-  frac_.append(converted<Real>(e.fraction), pass_, "phase fractions");
-  phase_v_.append(converted_vec<Real>(e.phase_velocity), pass_, "phase velocities");
-  dilation_.append(converted<Real>(e.dilation), pass_, "dilation");
-  damage_.append(converted<Real>(e.damage), pass_, "damage");
-  handle_.append(e.handle, pass_, "handle");
+  put_particle_fields(e, d,
+                      [&](auto& a, const auto& h, const char* what) { a.append(h, pass_, what); });
   if (porous_) {
     if (e.porous) {
       sat_.append(converted<Real>(e.saturation), pass_, "saturation");

@@ -177,6 +177,8 @@ class CudaBackend final : public Backend {
     std::vector<Real> rho, rho_solve, mu, mass, residual;
   };
   HostFields host_fields(const ParticleState& s) const;
+  template <typename Put>
+  void put_particle_fields(const ParticleState& s, const HostFields& d, Put put);
   void upload_bonds(const Bonds& b);
   void sync_phase_velocities();  // backend_cuda/mixture.cu
   void resize_scratch(std::size_t kept);
