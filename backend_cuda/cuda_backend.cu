@@ -269,8 +269,7 @@ void CudaBackend<Real>::upload(const ParticleState& s, const SimParams& p, doubl
     throw std::invalid_argument("state has " + std::to_string(s.n_phases) + " phases, the scene " +
                                 std::to_string(phases_));
   if (p.porous_model != PorousModel::Pec && s.porous)
-    throw std::invalid_argument(std::string("porous_model \"") +
-                                porous_model_name(p.porous_model) +
+    throw std::invalid_argument(std::string("porous_model \"") + porous_model_name(p.porous_model) +
                                 "\" runs on the CPU backend only (docs/physics.md, \"Baseline "
                                 "porous models\"): use --backend cpu");
   h_ = static_cast<Real>(p.support_radius);
@@ -347,75 +346,94 @@ void CudaBackend<Real>::upload(const ParticleState& s, const SimParams& p, doubl
   synchronize();
 }
 
+// The fields a state's own imply, computed on the host with the CPU reference's formulas
+// and precision: each fluid particle's rest density, pressure-solve density, viscosity and
+// (mixture) mass (its set_fluid_properties), and with porous_ its residual volume from its
+// saturation (its set_residual; every other particle 1).
 template <typename Real>
-void CudaBackend<Real>::upload_particles(const ParticleState& s) {
-  n_ = static_cast<std::int64_t>(s.size());
-  x_.upload(converted_vec<Real>(s.x), pass_, "x");
-  v_.upload(converted_vec<Real>(s.v), pass_, "v");
-  x_rest_.upload(converted_vec<Real>(s.x_rest), pass_, "x_rest");
-  u_.upload(converted_vec<Real>(s.displacement), pass_, "displacement");
-  mass_.upload(converted<Real>(s.mass), pass_, "mass");
-  volume_.upload(converted<Real>(s.rest_volume), pass_, "rest_volume");
-  kind_.upload(s.kind, pass_, "kind");
-  material_.upload(s.material, pass_, "material");
-  id_.upload(s.id, pass_, "id");
-  gamma_.upload(converted<Real>(s.density), pass_, "density");
-  alpha_.upload(converted<Real>(s.factor), pass_, "factor");
-  kappa_.upload(converted<Real>(s.kappa), pass_, "kappa");
-  kappa_v_.upload(converted<Real>(s.kappa_v), pass_, "kappa_v");
-  pressure_.upload(converted<Real>(s.pressure), pass_, "pressure");
-  neighbor_count_.upload(s.neighbor_count, pass_, "neighbor_count");
-  // The fluid's own rest density, pressure-solve density and viscosity, computed on the host
-  // with the CPU reference's formulas and precision (its set_fluid_properties).
+typename CudaBackend<Real>::HostFields CudaBackend<Real>::host_fields(
+    const ParticleState& s) const {
+  const std::size_t n = s.size();
+  HostFields d;
+  d.rho.assign(n, 0);
+  d.rho_solve.assign(n, 0);
+  d.mu.assign(n, 0);
+  d.mass = converted<Real>(s.mass);
+  d.residual.assign(porous_ ? n : 0, Real(1));
   const std::vector<Real> frac = converted<Real>(s.fraction);
   std::vector<Real> prho, pmu;
   for (const auto& ph : params_.phases) {
     prho.push_back(static_cast<Real>(ph.density));
     pmu.push_back(static_cast<Real>(ph.viscosity));
   }
-  const std::size_t n = static_cast<std::size_t>(n_);
-  std::vector<Real> rho(n, 0), rho_solve(n, 0), mu(n, 0), mass = converted<Real>(s.mass);
   const Real drift = static_cast<Real>(params_.mixture.drift);
+  const std::vector<Real> sat = converted<Real>(s.saturation);
   for (std::size_t i = 0; i < n; ++i) {
     if (s.kind[i] != static_cast<std::uint8_t>(Kind::Fluid)) continue;
     if (phases_ == 1) {
-      rho[i] = rho_solve[i] = static_cast<Real>(params_.fluids[s.material[i]].density);
-      mu[i] = static_cast<Real>(params_.fluids[s.material[i]].viscosity);
+      d.rho[i] = d.rho_solve[i] = static_cast<Real>(params_.fluids[s.material[i]].density);
+      d.mu[i] = static_cast<Real>(params_.fluids[s.material[i]].viscosity);
     } else {
-      mixture_properties(&frac[i * phases_], prho.data(), pmu.data(), phases_, drift, rho[i],
-                         rho_solve[i], mu[i]);
-      mass[i] = rho[i] * static_cast<Real>(s.rest_volume[i]);
+      mixture_properties(&frac[i * phases_], prho.data(), pmu.data(), phases_, drift, d.rho[i],
+                         d.rho_solve[i], d.mu[i]);
+      d.mass[i] = d.rho[i] * static_cast<Real>(s.rest_volume[i]);
     }
+    if (porous_ && s.porous) d.residual[i] = residual_fraction(&sat[i * phases_], phases_);
   }
-  mass_.upload(mass, pass_, "mass");
-  rho_.upload(rho, pass_, "rest densities");
-  rho_solve_.upload(rho_solve, pass_, "pressure-solve densities");
-  mu_.upload(mu, pass_, "viscosities");
-  frac_.upload(frac, pass_, "phase fractions");
-  phase_v_.upload(converted_vec<Real>(s.phase_velocity), pass_, "phase velocities");
-  dilation_.upload(converted<Real>(s.dilation), pass_, "dilation");
-  damage_.upload(converted<Real>(s.damage), pass_, "damage");
-  handle_.upload(s.handle, pass_, "handle");
-  upload_bonds(s.bonds);
-  // Porous: the residual volume of each fluid particle from its saturation (as the CPU
-  // reference's set_residual); softening and swelling follow below from the pores' content.
+  return d;
+}
+
+// The fields every particle carries, from the host state s and its derived fields d; `put`
+// uploads them (a whole state) or appends them (an emitted layer), so both see one list.
+template <typename Real>
+template <typename Put>
+void CudaBackend<Real>::put_particle_fields(const ParticleState& s, const HostFields& d, Put put) {
+  put(x_, converted_vec<Real>(s.x), "x");
+  put(v_, converted_vec<Real>(s.v), "v");
+  put(x_rest_, converted_vec<Real>(s.x_rest), "x_rest");
+  put(u_, converted_vec<Real>(s.displacement), "displacement");
+  put(mass_, d.mass, "mass");
+  put(volume_, converted<Real>(s.rest_volume), "rest_volume");
+  put(kind_, s.kind, "kind");
+  put(material_, s.material, "material");
+  put(id_, s.id, "id");
+  put(gamma_, converted<Real>(s.density), "density");
+  put(alpha_, converted<Real>(s.factor), "factor");
+  put(kappa_, converted<Real>(s.kappa), "kappa");
+  put(kappa_v_, converted<Real>(s.kappa_v), "kappa_v");
+  put(pressure_, converted<Real>(s.pressure), "pressure");
+  put(neighbor_count_, s.neighbor_count, "neighbor_count");
+  put(rho_, d.rho, "rest densities");
+  put(rho_solve_, d.rho_solve, "pressure-solve densities");
+  put(mu_, d.mu, "viscosities");
+  put(frac_, converted<Real>(s.fraction), "phase fractions");
+  put(phase_v_, converted_vec<Real>(s.phase_velocity), "phase velocities");
+  put(dilation_, converted<Real>(s.dilation), "dilation");
+  put(damage_, converted<Real>(s.damage), "damage");
+  put(handle_, s.handle, "handle");
+}
+
+template <typename Real>
+void CudaBackend<Real>::upload_particles(const ParticleState& s) {
+  n_ = static_cast<std::int64_t>(s.size());
   porous_ = s.porous;
-  const std::vector<Real> sat = converted<Real>(s.saturation);
-  std::vector<Real> residual(porous_ ? n : 0, Real(1));
-  for (std::size_t i = 0; i < residual.size(); ++i)
-    if (s.kind[i] == static_cast<std::uint8_t>(Kind::Fluid))
-      residual[i] = residual_fraction(&sat[i * phases_], phases_);
-  sat_.upload(sat, pass_, "saturation");
+  const HostFields d = host_fields(s);
+  put_particle_fields(s, d,
+                      [&](auto& a, const auto& h, const char* what) { a.upload(h, pass_, what); });
+  upload_bonds(s.bonds);
+  // Porous: softening and swelling follow below from the pores' content.
+  const std::size_t n = static_cast<std::size_t>(n_);
+  sat_.upload(converted<Real>(s.saturation), pass_, "saturation");
   porosity_.upload(converted<Real>(s.porosity), pass_, "porosity");
   pore_p_.upload(converted<Real>(s.pore_pressure), pass_, "pore pressure");
-  residual_.upload(residual, pass_, "residual volume");
+  residual_.upload(d.residual, pass_, "residual volume");
   soft_.upload(std::vector<Real>(porous_ ? n : 0, Real(1)), pass_, "softening");
   swell_.upload(std::vector<Real>(porous_ ? n : 0, Real(0)), pass_, "swelling");
   support_count_.upload(std::vector<Real>(porous_ ? n : 0, Real(0)), pass_, "support count");
   n_solid_ = static_cast<std::int64_t>(s.count(Kind::Solid));
-  max_id_ = 0;
+  max_id_ = -1;  // none: an emitter's first ids start at 0
   for (const std::int64_t id : s.id) max_id_ = std::max(max_id_, id);
-  resize_scratch();
+  resize_scratch(0);
   index_solids();
   set_pec_material(false);
 }
@@ -434,86 +452,101 @@ void CudaBackend<Real>::upload_bonds(const Bonds& b) {
   bond_shear_weight_.upload(converted<Real>(b.shear_weight), pass_, "bond shear weights");
 }
 
+// Scratch arrays to n_ particles. The solver's per-particle arrays keep the first `kept`
+// particles' values (the rest start from zero) and those keep their neighbour lists; the
+// rest have none until the next build_neighbors. upload keeps none, add_particles the old.
 template <typename Real>
-void CudaBackend<Real>::resize_scratch() {
+void CudaBackend<Real>::resize_scratch(std::size_t kept) {
   const std::size_t n = static_cast<std::size_t>(n_);
   spare_v3_.resize(n, pass_, "spare vectors");
   spare_real_.resize(n, pass_, "spare scalars");
   spare_u8_.resize(n, pass_, "spare bytes");
   spare_i32_.resize(n, pass_, "spare ints");
   spare_i64_.resize(n, pass_, "spare ids");
-  dgamma_.resize(n, pass_, "solver residual");
-  dgamma_.zero(pass_, "solver residual");
-  dkappa_.resize(n, pass_, "solver increments");
-  dkappa_.zero(pass_, "solver increments");
-  dkappa_total_.resize(n, pass_, "solver totals");
-  dkappa_total_.zero(pass_, "solver totals");
-  kappa_prev_.resize(n, pass_, "solver totals");
-  kappa_prev_.zero(pass_, "solver totals");
-  acc_.resize(n, pass_, "accelerations");
-  dev_moment_.resize(n_solid_ > 0 ? n : 0, pass_, "deviatoric moments");  // solids only
-  // No lists until the next build_neighbors: every particle has none.
-  nb_offset_.resize(n + 1, pass_, "neighbour offsets");
-  nb_offset_.zero(pass_, "neighbour offsets");
+  const auto keep = [&](auto& a, std::size_t size, const char* what) {
+    a.grow(std::min(kept, size), pass_, what);  // shrinks to the kept part
+    a.grow(size, pass_, what);                  // zeroes the rest
+  };
+  keep(dgamma_, n, "solver residual");
+  keep(dkappa_, n, "solver increments");
+  keep(dkappa_total_, n, "solver totals");
+  keep(kappa_prev_, n, "solver totals");
+  keep(acc_, n, "accelerations");
+  keep(dev_moment_, n_solid_ > 0 ? n : 0, "deviatoric moments");  // solids only
+  // Offsets: entry 0 is 0 after any build; the new particles' empty lists all start where
+  // the kept particles' end.
+  std::uint64_t last = 0;
+  if (kept > 0 && nb_offset_.size() > kept)
+    check(cudaMemcpy(&last, nb_offset_.data() + kept, sizeof(last), cudaMemcpyDeviceToHost), pass_,
+          "neighbour offsets");
+  nb_offset_.grow(kept + 1, pass_, "neighbour offsets");
+  if (kept == 0) nb_offset_.zero(pass_, "neighbour offsets");
+  nb_offset_.append(std::vector<std::uint64_t>(n - kept, last), pass_, "neighbour offsets");
 }
 
-// The emitted particles join the state: a round trip through the host (each emitted layer
-// costs a copy of the state; fine at the sizes emitters are used at, a device-side append
-// is left for when a scene needs it).
+// The emitted particles join the state on the device: each array grows in place (an eighth
+// of headroom, so a layer per step does not reallocate) and only the new particles cross the
+// bus. Everything the old particles hold is kept, the solver's warm start and the neighbour
+// lists included (the new particles have none until the next build), as on the CPU.
 template <typename Real>
-void CudaBackend<Real>::add_particles(const ParticleState& extra) {
+void CudaBackend<Real>::add_particles(const ParticleState& e) {
   pass_ = "add_particles";
-  if (extra.n_phases != phases_)
-    throw std::invalid_argument("added particles have " + std::to_string(extra.n_phases) +
+  if (e.n_phases != phases_)
+    throw std::invalid_argument("added particles have " + std::to_string(e.n_phases) +
                                 " phases, the scene " + std::to_string(phases_));
-  ParticleState s;
-  download(s);
-  const std::size_t n0 = s.size();
-  std::int64_t old_max = -1;
-  for (const std::int64_t id : s.id) old_max = std::max(old_max, id);
-  for (const std::int64_t id : extra.id)
-    if (id <= old_max)
+  std::int64_t max_id = max_id_;
+  for (const std::int64_t id : e.id) {
+    if (id <= max_id_)
       throw std::invalid_argument("add_particles: id " + std::to_string(id) +
-                                  " is not new (the state's ids reach " + std::to_string(old_max) +
+                                  " is not new (the state's ids reach " + std::to_string(max_id_) +
                                   ")");
-  s.resize(n0 + extra.size());
-  auto copy = [&](auto& dst, const auto& src, std::size_t per) {
-    std::copy(src.begin(), src.end(), dst.begin() + static_cast<std::ptrdiff_t>(n0 * per));
-  };
-  copy(s.x, extra.x, 1);
-  copy(s.v, extra.v, 1);
-  copy(s.x_rest, extra.x_rest, 1);
-  copy(s.displacement, extra.displacement, 1);
-  copy(s.mass, extra.mass, 1);
-  copy(s.rest_volume, extra.rest_volume, 1);
-  copy(s.kind, extra.kind, 1);
-  copy(s.material, extra.material, 1);
-  copy(s.id, extra.id, 1);
-  copy(s.density, extra.density, 1);
-  copy(s.factor, extra.factor, 1);
-  copy(s.kappa, extra.kappa, 1);
-  copy(s.kappa_v, extra.kappa_v, 1);
-  copy(s.pressure, extra.pressure, 1);
-  copy(s.neighbor_count, extra.neighbor_count, 1);
-  copy(s.dilation, extra.dilation, 1);
-  copy(s.damage, extra.damage, 1);
-  copy(s.handle, extra.handle, 1);
-  if (s.porous && extra.porous) {
-    copy(s.saturation, extra.saturation, static_cast<std::size_t>(phases_));
-    copy(s.porosity, extra.porosity, 1);
-    copy(s.pore_pressure, extra.pore_pressure, 1);
+    max_id = std::max(max_id, id);
   }
-  if (s.multiphase()) {
-    copy(s.fraction, extra.fraction, static_cast<std::size_t>(phases_));
-    copy(s.phase_velocity, extra.phase_velocity, static_cast<std::size_t>(phases_));
-  }
-  std::int64_t max_id = 0;
-  for (const std::int64_t id : s.id) max_id = std::max(max_id, id);
-  id_bits_ = bits_for(static_cast<std::uint64_t>(max_id));
-  if (id_bits_ + cell_bits_ > 64)
+  const std::size_t m = e.size(), n0 = static_cast<std::size_t>(n_), n = n0 + m;
+  if (m == 0) return;
+  // Every appended field must match the layer's size, or the arrays would fall out of step.
+  const std::size_t k = static_cast<std::size_t>(phases_), mk = e.multiphase() ? m * k : 0;
+  if (e.v.size() != m || e.x_rest.size() != m || e.displacement.size() != m || e.mass.size() != m ||
+      e.rest_volume.size() != m || e.kind.size() != m || e.material.size() != m ||
+      e.density.size() != m || e.factor.size() != m || e.kappa.size() != m ||
+      e.kappa_v.size() != m || e.pressure.size() != m || e.neighbor_count.size() != m ||
+      e.dilation.size() != m || e.damage.size() != m || e.handle.size() != m ||
+      e.fraction.size() != mk || e.phase_velocity.size() != mk ||
+      (e.porous &&
+       (e.saturation.size() != m * k || e.porosity.size() != m || e.pore_pressure.size() != m)))
+    throw std::invalid_argument("add_particles: the layer's fields are not all sized for its " +
+                                std::to_string(m) + " particles");
+  if (n >= (std::size_t(1) << 32) - 1)
+    throw std::runtime_error("the CUDA backend holds at most 2^32 - 2 particles, the scene has " +
+                             std::to_string(n));
+  const int id_bits = bits_for(static_cast<std::uint64_t>(max_id));
+  if (id_bits + cell_bits_ > 64)
     throw std::runtime_error("CUDA neighbour search: cell and particle ids need " +
-                             std::to_string(id_bits_ + cell_bits_) + " bits, more than 64");
-  upload_particles(s);
+                             std::to_string(id_bits + cell_bits_) + " bits, more than 64");
+  const HostFields d = host_fields(e);
+  put_particle_fields(e, d,
+                      [&](auto& a, const auto& h, const char* what) { a.append(h, pass_, what); });
+  if (porous_) {
+    if (e.porous) {
+      sat_.append(converted<Real>(e.saturation), pass_, "saturation");
+      porosity_.append(converted<Real>(e.porosity), pass_, "porosity");
+      pore_p_.append(converted<Real>(e.pore_pressure), pass_, "pore pressure");
+    } else {
+      sat_.grow(n * k, pass_, "saturation");
+      porosity_.grow(n, pass_, "porosity");
+      pore_p_.grow(n, pass_, "pore pressure");
+    }
+    residual_.append(d.residual, pass_, "residual volume");
+    soft_.append(std::vector<Real>(m, Real(1)), pass_, "softening");
+    swell_.grow(n, pass_, "swelling");
+    support_count_.grow(n, pass_, "support count");
+  }
+  n_ = static_cast<std::int64_t>(n);
+  max_id_ = max_id;
+  id_bits_ = id_bits;
+  n_solid_ += static_cast<std::int64_t>(e.count(Kind::Solid));
+  resize_scratch(n0);
+  index_solids();
 }
 
 template <typename Real>
@@ -551,11 +584,15 @@ void CudaBackend<Real>::download(ParticleState& s) {
   download_as(pore_p_, s.pore_pressure, "pore pressure");
 }
 
-// index_of_id for the bonds, and the solid positions in ascending order (a scan of the solid
-// flags gives each its slot), so solid kernels run over the solids alone.
+// index_of_id and each bond's partner position for the bonds, and the solid positions in
+// ascending order (a scan of the solid flags gives each its slot), so solid kernels run over
+// the solids alone.
 template <typename Real>
 void CudaBackend<Real>::index_solids() {
-  if (n_solid_ == 0) return;
+  if (n_solid_ == 0) {
+    bond_partner_index_.resize(0, pass_, "bond partner positions");
+    return;
+  }
   index_of_id_.resize(static_cast<std::size_t>(max_id_ + 1), pass_, "index of id");
   const std::size_t n = static_cast<std::size_t>(n_);
   solid_flag_.resize(n, pass_, "solid flags");
@@ -573,6 +610,7 @@ void CudaBackend<Real>::index_solids() {
         pass_, "solid scan");
   solid_list_kernel<<<blocks_for(n_, 256), 256>>>(particles(), solid_slot_.data(), solids_.data());
   check_launch(pass_, "solid_list_kernel");
+  index_bond_partners();
 }
 
 template <typename Real>

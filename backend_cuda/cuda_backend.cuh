@@ -79,7 +79,6 @@ struct Particles {
 template <typename Real>
 struct BondsView {
   const std::uint64_t* offset;
-  const std::int64_t* partner;
   const std::uint64_t* reverse;
   const Real* rest;
   std::uint8_t* broken;
@@ -87,8 +86,8 @@ struct BondsView {
   const Real* weighted_volume;
   const Real* dilation_weight;  // a_q, c_q of each bond at its owner (peridynamics_fit.hpp)
   const Real* shear_weight;
-  Real* dev_moment;  // D_p of the last dilation kernel, by position
-  const std::uint32_t* index_of_id;
+  Real* dev_moment;                    // D_p of the last dilation kernel, by position
+  const std::uint32_t* partner_index;  // each bond's partner position (index_bond_partners)
 };
 
 // CSR neighbour lists (fluid and solid particles) and the per-material tables.
@@ -156,25 +155,33 @@ class CudaBackend final : public Backend {
             phase_mu_.data(),   solid_table_.data(), porous_table_.data(), handle_motions_.data()};
   }
   BondsView<Real> bonds() {
-    return {bond_offset_.data(),     bond_partner_.data(),         bond_reverse_.data(),
-            bond_rest_.data(),       bond_broken_.data(),          bond_plastic_.data(),
-            weighted_volume_.data(), bond_dilation_weight_.data(), bond_shear_weight_.data(),
-            dev_moment_.data(),      index_of_id_.data()};
+    return {bond_offset_.data(),          bond_reverse_.data(),      bond_rest_.data(),
+            bond_broken_.data(),          bond_plastic_.data(),      weighted_volume_.data(),
+            bond_dilation_weight_.data(), bond_shear_weight_.data(), dev_moment_.data(),
+            bond_partner_index_.data()};
   }
   bool porous() const { return porous_; }
   // Where each id sits and the positions of the solid particles, after every reorder.
   void index_solids();
-  // The solid substeps (backend_cuda/solid_forces.cu).
-  void solid_dilation();
+  // The solid substeps (backend_cuda/solid_forces.cu): the dilation, with `update_bonds`
+  // fused with the substep's bond update; each bond's partner position after a reorder.
+  void solid_dilation(bool update_bonds = false);
+  void index_bond_partners();
   // Softening and swelling (Eq. 13, 14) of every porous particle, with `with_porosity` its
   // porosity too (Eq. 16).
   void set_pec_material(bool with_porosity);
   void reorder_by_cell();
-  // Uploads every per-particle field of s (upload and add_particles).
+  // Uploads every per-particle field of s.
   void upload_particles(const ParticleState& s);
+  struct HostFields {
+    std::vector<Real> rho, rho_solve, mu, mass, residual;
+  };
+  HostFields host_fields(const ParticleState& s) const;
+  template <typename Put>
+  void put_particle_fields(const ParticleState& s, const HostFields& d, Put put);
   void upload_bonds(const Bonds& b);
   void sync_phase_velocities();  // backend_cuda/mixture.cu
-  void resize_scratch();
+  void resize_scratch(std::size_t kept);
   void set_boundary_kinematics(Real t);
   void apply_pressure_velocity(const Real* kappa, Real* kappa_acc, Real* total_acc, Real dt);
   double residual(Real dt, bool density, Real cheb);
@@ -215,8 +222,8 @@ class CudaBackend final : public Backend {
       bond_shear_weight_;
   DeviceArray<Real> dev_moment_;
   DeviceArray<std::uint8_t> bond_broken_;
-  DeviceArray<std::uint32_t> index_of_id_, solids_, solid_flag_, solid_slot_;
-  std::int64_t n_solid_ = 0, max_id_ = 0;
+  DeviceArray<std::uint32_t> index_of_id_, solids_, solid_flag_, solid_slot_, bond_partner_index_;
+  std::int64_t n_solid_ = 0, max_id_ = -1;
   DeviceArray<SolidTable<Real>> solid_table_;
   DeviceArray<PorousTable<Real>> porous_table_;
   DeviceArray<RigidMotion<Real>> handle_motions_;
