@@ -25,9 +25,21 @@ namespace {
 volatile std::sig_atomic_t g_interrupt = 0;
 extern "C" void on_sigint(int) { g_interrupt = 1; }
 
-nlohmann::json summary_json(const Scene& scene, const Backend& b, const ParticleState& s,
-                            const RunTotals& tot, const Pipeline& pipe, const std::string& status,
-                            std::size_t removed) {
+// Particle counts of the last frame written (the state at the end of the run, or the last
+// good one before a stop): emitters grow a scene, so the initial state's counts are not it.
+struct ParticleCounts {
+  std::size_t total = 0, fluid = 0, boundary = 0, solid = 0, removed = 0;
+  explicit ParticleCounts(const ParticleState& s)
+      : total(s.size()),
+        fluid(s.count(Kind::Fluid)),
+        boundary(s.count(Kind::Boundary)),
+        solid(s.count(Kind::Solid)),
+        removed(s.count(Kind::Removed)) {}
+};
+
+nlohmann::json summary_json(const Scene& scene, const Backend& b, const ParticleState& initial,
+                            const ParticleCounts& n, const RunTotals& tot, const Pipeline& pipe,
+                            const std::string& status) {
   nlohmann::json j;
   j["scene"] = scene.name;
   j["source"] = scene.source;
@@ -35,11 +47,11 @@ nlohmann::json summary_json(const Scene& scene, const Backend& b, const Particle
   j["precision"] = precision_name(b.precision());
   j["device"] = b.device();
   j["status"] = status;
-  j["particles"] = {{"total", s.size()},
-                    {"fluid", s.count(Kind::Fluid)},
-                    {"boundary", s.count(Kind::Boundary)},
-                    {"solid", s.count(Kind::Solid)},
-                    {"removed_at_end", removed}};  // fluid that left the domain
+  j["particles"] = {{"total", n.total},
+                    {"fluid", n.fluid},
+                    {"boundary", n.boundary},
+                    {"solid", n.solid},
+                    {"removed_at_end", n.removed}};  // fluid that left the domain
   j["steps"] = tot.steps;
   j["frames"] = tot.frames;
   j["simulated_time_s"] = tot.sim_time;
@@ -47,15 +59,15 @@ nlohmann::json summary_json(const Scene& scene, const Backend& b, const Particle
   double pass_total = 0;
   for (const PassTimer& t : pipe.timers()) pass_total += t.total_s;
   j["steps_per_s"] = tot.wall_s > 0 ? double(tot.steps) / tot.wall_s : 0.0;
-  j["particle_steps_per_s"] =
-      pass_total > 0 ? double(tot.steps) * double(s.size()) / pass_total : 0.0;
+  j["particle_steps_per_s"] = pass_total > 0 ? tot.particle_steps / pass_total : 0.0;
   if (b.allocated_bytes() > 0) {
-    // What the run held on the device against `pec check`'s count of the same arrays.
-    const MemoryEstimate est = estimate_memory(s, scene);
+    // What the run held on the device against `pec check`'s count of the same arrays (for the
+    // initial state: an emitter's growth is not in the estimate).
+    const MemoryEstimate est = estimate_memory(initial, scene);
     const double estimate = b.precision() == Precision::Float ? est.cuda_float : est.cuda_double;
     j["memory"] = {{"device_peak_bytes", b.allocated_bytes()},
                    {"estimated_bytes", estimate},
-                   {"device_bytes_per_particle", b.allocated_bytes() / double(s.size())}};
+                   {"device_bytes_per_particle", b.allocated_bytes() / double(n.total)}};
   }
   j["passes"] = nlohmann::json::object();
   for (const PassTimer& t : pipe.timers())
@@ -107,6 +119,7 @@ int cmd_run(const RunArgs& a) {
   }
 
   Simulation sim(scene, *backend, initial);
+  ParticleCounts last(initial);
   int first_frame = 0;
   if (!a.resume.empty()) {
     try {
@@ -116,6 +129,7 @@ int cmd_run(const RunArgs& a) {
       return kExitBadInput;
     }
     first_frame = resume.next_frame;
+    last = ParticleCounts(resume.state);
     resume.state = ParticleState();
   }
   RunOptions opt;
@@ -153,6 +167,7 @@ int cmd_run(const RunArgs& a) {
           std::snprintf(name, sizeof name, "frame_%04d.vtu", f.frame);
           write_vtu(out / "frames" / name, s, f.time, colors);
           stats.row(f, s.size());
+          last = ParticleCounts(s);
           const std::size_t gone = s.count(Kind::Removed);
           if (gone > 0 && removed == 0)
             std::fprintf(stderr,
@@ -202,7 +217,7 @@ int cmd_run(const RunArgs& a) {
   try {
     write_file_atomic(
         out / "summary.json",
-        summary_json(scene, *backend, initial, tot, sim.pipeline(), status, removed).dump(2) +
+        summary_json(scene, *backend, initial, last, tot, sim.pipeline(), status).dump(2) +
             "\n");
   } catch (const IoError& e) {
     std::cerr << "pec run: " << e.what() << "\n";

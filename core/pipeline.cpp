@@ -11,9 +11,10 @@ Pipeline::Pipeline(Backend& backend, const Scene& scene, std::int64_t first_new_
   const bool fluid = !scene.fluids.empty() || !scene.emitters.empty();
   const bool mixture = scene.phase_count() > 1;
   if (!scene.emitters.empty())
-    passes_.push_back({"emit", [this](double t, double dt, StepInfo&) {
+    passes_.push_back({"emit", [this](double t, double dt, StepInfo& s) {
                          const ParticleState layer = emitters_.emit(t, dt);
                          if (layer.size() > 0) backend_.add_particles(layer);
+                         s.emitted = layer.size();
                        }});
   // A solid alone needs neither the neighbour search nor DFSPH (its bonds are built once);
   // a solid next to walls needs the search for its contacts.

@@ -33,6 +33,7 @@ struct PassTimer {
 struct StepInfo {
   SolveInfo divergence;
   SolveInfo density;
+  std::size_t emitted = 0;  // particles the emitters added at the step's start
 };
 
 class Pipeline {

@@ -11,7 +11,10 @@
 namespace pec {
 
 Simulation::Simulation(const Scene& scene, Backend& backend, const ParticleState& initial)
-    : scene_(scene), backend_(backend), pipeline_(backend, scene, first_free_id(initial)) {
+    : scene_(scene),
+      backend_(backend),
+      pipeline_(backend, scene, first_free_id(initial)),
+      particles_(initial.size()) {
   backend_.upload(initial, SimParams::from_scene(scene));
 }
 
@@ -22,6 +25,7 @@ void Simulation::resume(const Checkpoint& c) {
   backend_.upload(c.state, SimParams::from_scene(scene_), c.time);
   backend_.set_neighbor_builds(c.neighbor_builds);
   pipeline_.emitters().restore(c.next_id, c.travel);
+  particles_ = c.state.size();
   start_ = c;
   start_.state = ParticleState();
   resumed_ = true;
@@ -163,6 +167,8 @@ RunTotals Simulation::run(const RunOptions& opt, const FrameCallback& on_frame,
       tot.sim_time = t;
       tot.wall_s = wall();
       ++tot.steps;
+      particles_ += info.emitted;
+      tot.particle_steps += double(particles_);
       ++steps_in_frame;
       iters_p += info.density.iterations;
       iters_v += info.divergence.iterations;

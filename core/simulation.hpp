@@ -43,6 +43,9 @@ struct RunTotals {
   int frames = 0;
   double sim_time = 0;
   double wall_s = 0;
+  // Sum over this run's steps of the particles each step moved (emitters add some): the
+  // numerator of particle-steps per second, also for a resumed run or a growing scene.
+  double particle_steps = 0;
 };
 
 // CFL step dt = cfl * spacing / v_max, at most 0.1 sqrt(spacing / |g|), within
@@ -89,6 +92,7 @@ class Simulation {
   Pipeline pipeline_;
   RunTotals totals_;
   bool resumed_ = false;
+  std::size_t particles_ = 0;  // in the backend now
   Checkpoint start_;  // where a resumed run starts (its state is uploaded, then dropped)
 };
 

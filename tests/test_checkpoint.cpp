@@ -304,6 +304,7 @@ TEST(Checkpoint, MostOfTheFluidLeavingTheDomainStopsTheRun) {
   const auto summary = nlohmann::json::parse(slurp(dir / "b" / "summary.json"));
   EXPECT_EQ(summary["status"], "completed");
   EXPECT_EQ(summary["particles"]["removed_at_end"], 64);  // the whole 4 x 4 x 4 block
+  EXPECT_EQ(summary["particles"]["fluid"], 0);            // counts at the end, not the start
   fs::remove_all(dir);
 }
 

@@ -318,6 +318,25 @@ TEST(Emitter, RunAddsParticlesThatConserveWhatTheyBring) {
   EXPECT_NEAR(oil, 0.75 * 5 * 13 * 1e-6, 1e-15);
 }
 
+// Particle-steps per second counts the particles each step moved: a scene that emitters grow
+// is not timed at its initial (here empty) size, and the summary's counts are the end's.
+TEST(Emitter, RunTotalsCountTheParticlesEveryStepMoved) {
+  json j = emitter_scene();
+  j["time"] = {{"end", 0.08}, {"frame_dt", 0.005}, {"dt", 0.005}};  // a frame after every step
+  const pec::Scene scene = pec::load_scene(j, "test");
+  const pec::ParticleState initial = pec::build_particles(scene);
+  auto backend = pec::make_backend("cpu", pec::Precision::Double);
+  pec::Simulation sim(scene, *backend, initial);
+  double moved = 0;
+  sim.run({}, [&](const pec::ParticleState& s, const pec::FrameInfo& f) {
+    if (f.frame > 0) moved += double(s.size());
+  });
+  const pec::RunTotals& tot = sim.totals();
+  ASSERT_EQ(tot.steps, 16);
+  EXPECT_GT(moved, double(initial.size()) * 16 + 5 * 13);  // the emitted layers are in it
+  EXPECT_EQ(tot.particle_steps, moved);
+}
+
 TEST(Emitter, BackendRefusesIdsThatAreNotNew) {
   json j = emitter_scene();
   j["fluids"] = mixing_scene(1.0, 0.0)["fluids"];
