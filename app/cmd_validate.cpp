@@ -19,6 +19,7 @@ int cmd_validate(const ValidateArgs& a) {
   opt.quick = a.quick;
   opt.out_dir = a.out;
   opt.threads = a.threads;
+  opt.dt = a.dt;
   if (!a.solver.empty()) {
     try {
       opt.solver = nlohmann::json::parse(a.solver);

@@ -33,6 +33,7 @@ struct ValidateArgs {
   bool quick = false;
   int threads = 0;
   std::string solver;  // JSON object merged into every case's "solver"
+  double dt = 0;       // a fixed time step for every case [s]; 0: each case's own
 };
 
 struct RenderArgs {

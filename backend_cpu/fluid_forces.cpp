@@ -36,10 +36,11 @@ void CpuBackend<Real>::fluid_non_pressure(double dt_d) {
         if (mu > 0) force += viscous_pair_force(mu, vol_i, vol_j, r, v_[i] - v_[j], gw, h_);
         smooth += xsph_pair_term(mass_[i], mass_[j], Real(0.5) * (vol_i + vol_j), v_[j] - v_[i], w);
       } else if (kind_[j] == static_cast<std::uint8_t>(Kind::Solid)) {
-        // A solid particle smooths like a fluid one, and takes the reaction (below); no
-        // friction yet.
-        smooth +=
-            xsph_pair_term(mass_[i], mass_[j], Real(0.5) * (vol_i + volume_[j]), v_[j] - v_[i], w);
+        // A solid particle smooths like a fluid one (the free part of i for a porous one),
+        // and takes the reaction (below); no friction yet.
+        const Real share = xsph_solid_share(is_porous(j), porous() ? residual_[i] : Real(1));
+        smooth += share * xsph_pair_term(mass_[i], mass_[j], Real(0.5) * (vol_i + volume_[j]),
+                                         v_[j] - v_[i], w);
       } else {
         const Real mu = wall_mu_[material_[j]];
         if (mu > 0) force += viscous_pair_force(mu, vol_i, volume_[j], r, v_[i] - v_[j], gw, h_);
@@ -60,8 +61,9 @@ void CpuBackend<Real>::fluid_non_pressure(double dt_d) {
       for_each_neighbor(s, [&](std::uint32_t j) {
         if (!is_fluid(j)) return;
         const Real vol_j = volume_[j] / gamma_[j];
-        smooth += xsph_pair_term(mass_[s], mass_[j], Real(0.5) * (vol_j + volume_[s]),
-                                 v_[j] - v_[s], k.W(norm(x_[j] - x_[s])));
+        const Real share = xsph_solid_share(is_porous(s), porous() ? residual_[j] : Real(1));
+        smooth += share * xsph_pair_term(mass_[s], mass_[j], Real(0.5) * (vol_j + volume_[s]),
+                                         v_[j] - v_[s], k.W(norm(x_[j] - x_[s])));
       });
     acc_[s] = eps * smooth;
   }

@@ -35,7 +35,9 @@ __global__ void non_pressure_kernel(Particles<Real> p, Neighbors<Real> nb, Mater
       if (mu > 0) force += viscous_pair_force(mu, vol_i, vol_j, r, vi - vj, gw, h);
       smooth += xsph_pair_term(mass_i, p.mass[j], Real(0.5) * (vol_i + vol_j), vj - vi, w);
     } else if (p.solid(j)) {  // smooths like fluid and takes the reaction (solid_xsph_kernel)
-      smooth += xsph_pair_term(mass_i, p.mass[j], Real(0.5) * (vol_i + p.volume[j]), vj - vi, w);
+      const Real share = xsph_solid_share(p.is_porous(j), p.porous ? p.residual[i] : Real(1));
+      smooth += share * xsph_pair_term(mass_i, p.mass[j], Real(0.5) * (vol_i + p.volume[j]),
+                                       vj - vi, w);
     } else {
       const Real mu = m.wall_mu[p.material[j]];
       if (mu > 0) force += viscous_pair_force(mu, vol_i, p.volume[j], r, vi - vj, gw, h);
@@ -62,8 +64,9 @@ __global__ void solid_xsph_kernel(Particles<Real> p, Neighbors<Real> nb,
       const std::uint32_t j = nb.index[c];
       if (!p.fluid(j)) continue;
       const Real vol_j = p.volume[j] / p.gamma[j];
-      smooth += xsph_pair_term(p.mass[s], p.mass[j], Real(0.5) * (vol_j + p.volume[s]), p.v[j] - vs,
-                               k.W(norm(p.x[j] - xs)));
+      const Real share = xsph_solid_share(p.is_porous(s), p.porous ? p.residual[j] : Real(1));
+      smooth += share * xsph_pair_term(p.mass[s], p.mass[j], Real(0.5) * (vol_j + p.volume[s]),
+                                       p.v[j] - vs, k.W(norm(p.x[j] - xs)));
     }
   }
   acc[s] = eps * smooth;

@@ -508,6 +508,20 @@ TEST(PorousCases, CapillaryLawsFollowTheModelsCapillaryPressure) {
   EXPECT_LT(j.metrics.at("retention_slope_error"), 0.10);
 }
 
+// Darcy drainage of a held saturated column is set by Eq. (8)'s implicit pore drag alone:
+// the flux matches (k / eta) rho g at a step and at a quarter of it (XSPH toward the matrix
+// takes only the fluid's free part; with all of it the flux fell 1.5 % at the first step and
+// 5.3 % at the second: a drag per step, docs/physics.md).
+TEST(PorousCases, DarcyDrainageDoesNotDependOnTheTimeStep) {
+  pec::validation::CaseOptions opt;
+  opt.quick = true;
+  for (const double dt : {2.857e-3, 0.714e-3}) {
+    opt.dt = dt;
+    const pec::validation::CaseResult r = pec::validation::run_darcy(opt);
+    EXPECT_LT(r.metrics.at("flux_error"), 1e-3) << "dt " << dt;
+  }
+}
+
 TEST(PorousCases, MeetTheirLimitsAtCiSize) {
   pec::validation::CaseOptions opt;
   opt.quick = true;
