@@ -37,7 +37,7 @@ struct ParticleCounts {
         removed(s.count(Kind::Removed)) {}
 };
 
-nlohmann::json summary_json(const Scene& scene, const Backend& b, const ParticleState& initial,
+nlohmann::json summary_json(const Scene& scene, const Backend& b, const MemoryEstimate& est,
                             const ParticleCounts& n, const RunTotals& tot, const Pipeline& pipe,
                             const std::string& status) {
   nlohmann::json j;
@@ -58,12 +58,11 @@ nlohmann::json summary_json(const Scene& scene, const Backend& b, const Particle
   j["wall_s"] = tot.wall_s;
   double pass_total = 0;
   for (const PassTimer& t : pipe.timers()) pass_total += t.total_s;
-  j["steps_per_s"] = tot.wall_s > 0 ? double(tot.steps) / tot.wall_s : 0.0;
+  j["steps_per_s"] = tot.wall_s > 0 ? double(tot.run_steps) / tot.wall_s : 0.0;  // this run's
   j["particle_steps_per_s"] = pass_total > 0 ? tot.particle_steps / pass_total : 0.0;
   if (b.allocated_bytes() > 0) {
     // What the run held on the device against `pec check`'s count of the same arrays (for the
-    // initial state: an emitter's growth is not in the estimate).
-    const MemoryEstimate est = estimate_memory(initial, scene);
+    // state the run started from: an emitter's growth is not in the estimate).
     const double estimate = b.precision() == Precision::Float ? est.cuda_float : est.cuda_double;
     j["memory"] = {{"device_peak_bytes", b.allocated_bytes()},
                    {"estimated_bytes", estimate},
@@ -120,6 +119,7 @@ int cmd_run(const RunArgs& a) {
 
   Simulation sim(scene, *backend, initial);
   ParticleCounts last(initial);
+  MemoryEstimate start_memory = estimate_memory(initial, scene);
   int first_frame = 0;
   if (!a.resume.empty()) {
     try {
@@ -130,6 +130,7 @@ int cmd_run(const RunArgs& a) {
     }
     first_frame = resume.next_frame;
     last = ParticleCounts(resume.state);
+    start_memory = estimate_memory(resume.state, scene);
     resume.state = ParticleState();
   }
   RunOptions opt;
@@ -217,7 +218,7 @@ int cmd_run(const RunArgs& a) {
   try {
     write_file_atomic(
         out / "summary.json",
-        summary_json(scene, *backend, initial, last, tot, sim.pipeline(), status).dump(2) +
+        summary_json(scene, *backend, start_memory, last, tot, sim.pipeline(), status).dump(2) +
             "\n");
   } catch (const IoError& e) {
     std::cerr << "pec run: " << e.what() << "\n";

@@ -55,6 +55,16 @@ int cmd_validate(const ValidateArgs& a) {
     }
   }
 
+  // The study and the comparison choose their own steps (the study's fixed-step levels are its
+  // point): a global --dt would be silently ignored or overridden there.
+  if (a.dt > 0)
+    for (const auto* c : selected)
+      if (c->name == "convergence" || c->name == "cross") {
+        std::cerr << "pec validate " << c->name
+                  << ": --dt does not apply (it chooses its own time steps)\n";
+        return kExitBadInput;
+      }
+
   std::vector<validation::CaseResult> results;
   for (const auto* c : selected) {
     std::fprintf(stderr, "pec validate: %s (%s)...\n", c->name.c_str(), a.quick ? "quick" : "full");

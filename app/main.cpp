@@ -87,8 +87,11 @@ int main(int argc, char** argv) {
   c_val->add_option("--threads", val.threads, "OpenMP threads")->check(CLI::Range(1, 4096));
   c_val->add_option("--solver", val.solver,
                     "JSON object of solver keys for every case, e.g. '{\"chebyshev\": 0.9}'");
-  c_val->add_option("--dt", val.dt, "a fixed time step for every case [s] (default: the case's own)")
-      ->check(CLI::Range(1e-7, 0.1));
+  c_val
+      ->add_option("--dt", val.dt,
+                   "a fixed time step [s] for every case, also those that fix their own "
+                   "(default: each case's own); not for convergence or cross")
+      ->check(CLI::Range(1e-7, 5e-3));
 
   RenderArgs ren;
   auto* c_ren =

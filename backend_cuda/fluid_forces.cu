@@ -36,8 +36,8 @@ __global__ void non_pressure_kernel(Particles<Real> p, Neighbors<Real> nb, Mater
       smooth += xsph_pair_term(mass_i, p.mass[j], Real(0.5) * (vol_i + vol_j), vj - vi, w);
     } else if (p.solid(j)) {  // smooths like fluid and takes the reaction (solid_xsph_kernel)
       const Real share = xsph_solid_share(p.is_porous(j), p.porous ? p.residual[i] : Real(1));
-      smooth += share * xsph_pair_term(mass_i, p.mass[j], Real(0.5) * (vol_i + p.volume[j]),
-                                       vj - vi, w);
+      smooth +=
+          share * xsph_pair_term(mass_i, p.mass[j], Real(0.5) * (vol_i + p.volume[j]), vj - vi, w);
     } else {
       const Real mu = m.wall_mu[p.material[j]];
       if (mu > 0) force += viscous_pair_force(mu, vol_i, p.volume[j], r, vi - vj, gw, h);

@@ -85,12 +85,13 @@ double choose_time_step(const Scene& scene, double max_speed) {
 }
 
 namespace {
-void print_progress(const FrameInfo& f, std::size_t n, double steps_per_s, double eta_s) {
+void print_progress(const FrameInfo& f, double steps_per_s, double particle_steps_per_s,
+                    double eta_s) {
   std::fprintf(
       stderr,
       "frame %d/%d  t = %.4f s  step %lld  %.1f steps/s  %.3g particle-steps/s  ETA %.0f s\n",
       f.frame, f.frames_total - 1, f.time, static_cast<long long>(f.step), steps_per_s,
-      steps_per_s * static_cast<double>(n), eta_s);
+      particle_steps_per_s, eta_s);
 }
 }  // namespace
 
@@ -136,6 +137,7 @@ RunTotals Simulation::run(const RunOptions& opt, const FrameCallback& on_frame,
     backend_.compute_density();
     emit(0, 0.0);
   }
+  const double t_start = t;
   auto checkpoint = [&](int next_frame) {
     Checkpoint c;
     c.scene = scene_.name;
@@ -167,6 +169,7 @@ RunTotals Simulation::run(const RunOptions& opt, const FrameCallback& on_frame,
       tot.sim_time = t;
       tot.wall_s = wall();
       ++tot.steps;
+      ++tot.run_steps;
       particles_ += info.emitted;
       tot.particle_steps += double(particles_);
       ++steps_in_frame;
@@ -191,11 +194,12 @@ RunTotals Simulation::run(const RunOptions& opt, const FrameCallback& on_frame,
     f.divergence_iterations = steps_in_frame ? double(iters_v) / double(steps_in_frame) : 0.0;
     iters_p = iters_v = steps_in_frame = 0;
     emit(frame, t);
-    if (opt.progress) {
-      const double w = wall();
-      const double sps = w > 0 ? double(tot.steps) / w : 0.0;
-      const double eta = t > 0 ? w * (double(frames - 1) * frame_dt - t) / t : 0.0;
-      print_progress(f, snapshot.size(), sps, stop ? 0.0 : eta);  // emitters add particles
+    if (opt.progress) {  // rates of this run (a resumed one starts at the checkpoint)
+      const double w = wall(), done = t - t_start;
+      const double sps = w > 0 ? double(tot.run_steps) / w : 0.0;
+      const double psps = w > 0 ? tot.particle_steps / w : 0.0;
+      const double eta = done > 0 ? w * (double(frames - 1) * frame_dt - t) / done : 0.0;
+      print_progress(f, sps, psps, stop ? 0.0 : eta);
     }
   }
   tot.sim_time = t;

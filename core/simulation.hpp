@@ -39,7 +39,8 @@ struct FrameInfo {
 
 struct RunTotals {
   bool interrupted = false;
-  std::int64_t steps = 0;
+  std::int64_t steps = 0;      // since t = 0 (a resumed run starts at the checkpoint's)
+  std::int64_t run_steps = 0;  // taken by this run
   int frames = 0;
   double sim_time = 0;
   double wall_s = 0;
@@ -93,7 +94,7 @@ class Simulation {
   RunTotals totals_;
   bool resumed_ = false;
   std::size_t particles_ = 0;  // in the backend now
-  Checkpoint start_;  // where a resumed run starts (its state is uploaded, then dropped)
+  Checkpoint start_;           // where a resumed run starts (its state is uploaded, then dropped)
 };
 
 }  // namespace pec

@@ -77,6 +77,35 @@ TEST(Checkpoint, ResumeContinuesBitIdenticallyWithEmitterAndMixture) {
   expect_identical(run(scene, 60, 0), run(scene, 60, 25), "syrup_pour");
 }
 
+// A resumed run's totals are its own: the steps it took and the particles they moved (the
+// emitters keep adding), so its rates are not inflated by the steps before the checkpoint.
+TEST(Checkpoint, AResumedRunCountsItsOwnStepsAndParticleSteps) {
+  const pec::Scene scene = builtin("syrup_pour");
+  const pec::ParticleState initial = pec::build_particles(scene);
+  auto totals = [&](std::int64_t steps, std::string* bytes, const std::string& from) {
+    pec::cpu::CpuBackend<double> b;
+    pec::Simulation sim(scene, b, initial);
+    if (!from.empty()) sim.resume(pec::parse_checkpoint(from, "test"));
+    pec::RunOptions o;
+    o.steps = steps;
+    o.checkpoint_every = bytes ? steps : 0;
+    sim.run(
+        o, [](const pec::ParticleState&, const pec::FrameInfo&) {},
+        [&](const pec::Checkpoint& c) {
+          if (bytes) *bytes = pec::serialize_checkpoint(c);
+        });
+    return sim.totals();
+  };
+  std::string bytes;
+  const pec::RunTotals first = totals(25, &bytes, "");
+  const pec::RunTotals whole = totals(60, nullptr, "");
+  const pec::RunTotals rest = totals(60, nullptr, bytes);
+  EXPECT_EQ(rest.steps, 60);
+  EXPECT_EQ(rest.run_steps, 35);
+  EXPECT_GT(whole.particle_steps, 60.0 * double(initial.size()));  // the emitter adds
+  EXPECT_EQ(rest.particle_steps, whole.particle_steps - first.particle_steps);
+}
+
 TEST(Checkpoint, ResumeContinuesBitIdenticallyWithPorousSolid) {
   const pec::Scene scene = builtin("sponge_soak");  // bonds, handles, saturation, swelling
   expect_identical(run(scene, 24, 0), run(scene, 24, 11), "sponge_soak");

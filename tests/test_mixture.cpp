@@ -319,7 +319,7 @@ TEST(Emitter, RunAddsParticlesThatConserveWhatTheyBring) {
 }
 
 // Particle-steps per second counts the particles each step moved: a scene that emitters grow
-// is not timed at its initial (here empty) size, and the summary's counts are the end's.
+// is not timed at its initial (here empty) size.
 TEST(Emitter, RunTotalsCountTheParticlesEveryStepMoved) {
   json j = emitter_scene();
   j["time"] = {{"end", 0.08}, {"frame_dt", 0.005}, {"dt", 0.005}};  // a frame after every step

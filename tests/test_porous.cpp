@@ -515,7 +515,7 @@ TEST(PorousCases, CapillaryLawsFollowTheModelsCapillaryPressure) {
 TEST(PorousCases, DarcyDrainageDoesNotDependOnTheTimeStep) {
   pec::validation::CaseOptions opt;
   opt.quick = true;
-  for (const double dt : {2.857e-3, 0.714e-3}) {
+  for (const double dt : {0.02 / 7, 0.02 / 28}) {  // whole steps to a frame (0.02 s)
     opt.dt = dt;
     const pec::validation::CaseResult r = pec::validation::run_darcy(opt);
     EXPECT_LT(r.metrics.at("flux_error"), 1e-3) << "dt " << dt;

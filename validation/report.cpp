@@ -173,6 +173,7 @@ nlohmann::json report_json(const std::vector<CaseResult>& results, const CaseOpt
   j["precision"] = precision_name(opt.precision);
   j["quick"] = opt.quick;
   if (opt.solver.is_object()) j["solver_overrides"] = opt.solver;
+  if (opt.dt > 0) j["fixed_dt"] = opt.dt;  // --dt: every case ran at this step
   bool all = true;
   j["cases"] = nlohmann::json::array();
   for (const CaseResult& r : results) {
