@@ -113,11 +113,11 @@ int cmd_check(const std::string& arg, double resolution) {
     std::printf("  pore drag (Eq. 8): lambda %.3g /s (solid %s), lambda %s %.2f (%s %g s%s)\n",
                 drag.rate, scene.solids[drag.solid].name.c_str(), key, drag.rate * dt, key, dt,
                 fixed ? "" : "; the CFL step may be smaller");
-    if (drag.rate * dt > 0.5)
+    if (drag.rate * dt > kPoreDragStep)
       std::printf(
-          "           warning: lambda dt above 0.5 makes imbibition fast (30 %% at lambda dt = "
-          "1 in `washburn`, docs/validation.md); for rates to trust, set time.%s <= %.3g s\n",
-          key, 0.5 / drag.rate);
+          "           warning: lambda dt above %g makes imbibition fast (14 %% at lambda dt = "
+          "0.5 in `washburn`, docs/validation.md); for rates to trust, set time.%s <= %.3g s\n",
+          kPoreDragStep, key, kPoreDragStep / drag.rate);
   }
 
   auto backend = make_backend("cpu", Precision::Double);

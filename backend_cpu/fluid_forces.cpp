@@ -15,6 +15,7 @@ void CpuBackend<Real>::fluid_non_pressure(double dt_d) {
   const V3 g(params_.gravity);
   const Real eps = static_cast<Real>(params_.solver.xsph);
   const std::int64_t n = static_cast<std::int64_t>(x_.size());
+  const Real* residual = porous() ? residual_.data() : nullptr;
   // One neighbour loop for viscosity and XSPH (Schechter & Bridson 2012, Eq. 8). Both read
   // the velocities of the last step, so every particle sees the same field (Jacobi form);
   // the change is applied in a second loop. Wall particles take part in XSPH with their own
@@ -25,6 +26,7 @@ void CpuBackend<Real>::fluid_non_pressure(double dt_d) {
     if (!is_fluid(i)) continue;
     const Real mu_i = mu_[i];
     const Real vol_i = volume_[i] / gamma_[i];
+    const Real free_i = xsph_free_share(residual, i);
     V3 force, smooth;
     for_each_neighbor(i, [&](std::uint32_t j) {
       const V3 r = x_[i] - x_[j];
@@ -36,15 +38,14 @@ void CpuBackend<Real>::fluid_non_pressure(double dt_d) {
         if (mu > 0) force += viscous_pair_force(mu, vol_i, vol_j, r, v_[i] - v_[j], gw, h_);
         smooth += xsph_pair_term(mass_[i], mass_[j], Real(0.5) * (vol_i + vol_j), v_[j] - v_[i], w);
       } else if (kind_[j] == static_cast<std::uint8_t>(Kind::Solid)) {
-        // A solid particle smooths like a fluid one (the free part of i for a porous one),
-        // and takes the reaction (below); no friction yet.
-        const Real share = xsph_solid_share(is_porous(j), porous() ? residual_[i] : Real(1));
-        smooth += share * xsph_pair_term(mass_[i], mass_[j], Real(0.5) * (vol_i + volume_[j]),
-                                         v_[j] - v_[i], w);
+        // A solid particle smooths i's free part like a fluid one, and takes the reaction
+        // (below); no friction yet.
+        smooth += free_i * xsph_pair_term(mass_[i], mass_[j], Real(0.5) * (vol_i + volume_[j]),
+                                          v_[j] - v_[i], w);
       } else {
         const Real mu = wall_mu_[material_[j]];
         if (mu > 0) force += viscous_pair_force(mu, vol_i, volume_[j], r, v_[i] - v_[j], gw, h_);
-        smooth += xsph_wall_term(volume_[j], v_[j] - v_[i], w);
+        smooth += free_i * xsph_wall_term(volume_[j], v_[j] - v_[i], w);
       }
     });
     acc_[i] = (g + force / mass_[i]) * dt + eps * smooth;
@@ -61,7 +62,7 @@ void CpuBackend<Real>::fluid_non_pressure(double dt_d) {
       for_each_neighbor(s, [&](std::uint32_t j) {
         if (!is_fluid(j)) return;
         const Real vol_j = volume_[j] / gamma_[j];
-        const Real share = xsph_solid_share(is_porous(s), porous() ? residual_[j] : Real(1));
+        const Real share = xsph_free_share(residual, j);
         smooth += share * xsph_pair_term(mass_[s], mass_[j], Real(0.5) * (vol_j + volume_[s]),
                                          v_[j] - v_[s], k.W(norm(x_[j] - x_[s])));
       });

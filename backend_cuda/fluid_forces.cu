@@ -22,6 +22,7 @@ __global__ void non_pressure_kernel(Particles<Real> p, Neighbors<Real> nb, Mater
   const Real mu_i = p.mu[i];
   const Real mass_i = p.mass[i];
   const Real vol_i = p.volume[i] / p.gamma[i];
+  const Real free_i = xsph_free_share(p.porous ? p.residual : nullptr, i);
   Vec3<Real> force, smooth;
   for (std::uint64_t a = nb.offset[i]; a < nb.offset[i + 1]; ++a) {
     const std::uint32_t j = nb.index[a];
@@ -35,13 +36,12 @@ __global__ void non_pressure_kernel(Particles<Real> p, Neighbors<Real> nb, Mater
       if (mu > 0) force += viscous_pair_force(mu, vol_i, vol_j, r, vi - vj, gw, h);
       smooth += xsph_pair_term(mass_i, p.mass[j], Real(0.5) * (vol_i + vol_j), vj - vi, w);
     } else if (p.solid(j)) {  // smooths like fluid and takes the reaction (solid_xsph_kernel)
-      const Real share = xsph_solid_share(p.is_porous(j), p.porous ? p.residual[i] : Real(1));
       smooth +=
-          share * xsph_pair_term(mass_i, p.mass[j], Real(0.5) * (vol_i + p.volume[j]), vj - vi, w);
+          free_i * xsph_pair_term(mass_i, p.mass[j], Real(0.5) * (vol_i + p.volume[j]), vj - vi, w);
     } else {
       const Real mu = m.wall_mu[p.material[j]];
       if (mu > 0) force += viscous_pair_force(mu, vol_i, p.volume[j], r, vi - vj, gw, h);
-      smooth += xsph_wall_term(p.volume[j], vj - vi, w);
+      smooth += free_i * xsph_wall_term(p.volume[j], vj - vi, w);
     }
   }
   acc[i] = (g + force / mass_i) * dt + eps * smooth;
@@ -64,7 +64,7 @@ __global__ void solid_xsph_kernel(Particles<Real> p, Neighbors<Real> nb,
       const std::uint32_t j = nb.index[c];
       if (!p.fluid(j)) continue;
       const Real vol_j = p.volume[j] / p.gamma[j];
-      const Real share = xsph_solid_share(p.is_porous(s), p.porous ? p.residual[j] : Real(1));
+      const Real share = xsph_free_share(p.porous ? p.residual : nullptr, j);
       smooth += share * xsph_pair_term(p.mass[s], p.mass[j], Real(0.5) * (vol_j + p.volume[s]),
                                        p.v[j] - vs, k.W(norm(p.x[j] - xs)));
     }

@@ -56,9 +56,11 @@ double choose_time_step(const Scene& scene, double max_speed);
 // Eq. (8)'s pore drag rate at rest porosity, lambda = psi_st + eta phi_0 / (rho k)
 // (pore_drag_rate at kappa = 1), the fastest over the scene's porous bodies and the fluids
 // each lets in (rate 0: no permeable body), and that body's index. The step should keep
-// lambda dt below about 0.5 for the imbibition rate (`washburn` read 30 % fast at lambda dt
-// = 1, docs/validation.md). choose_time_step does not bound it, since a low permeability
-// would make every step tiny for an accuracy the scene may not need; `pec check` warns.
+// lambda dt below kPoreDragStep for the imbibition rate (`washburn` read 14 % fast at
+// lambda dt = 0.5 and within 2 % at 0.25, docs/validation.md). choose_time_step does not
+// bound it, since a low permeability would make every step tiny for an accuracy the scene
+// may not need; `pec check` warns.
+constexpr double kPoreDragStep = 0.25;
 struct PoreDrag {
   double rate = 0;  // [1/s]
   std::size_t solid = 0;

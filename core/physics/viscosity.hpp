@@ -26,15 +26,16 @@ PEC_HD inline Vec3<T> xsph_pair_term(T m_i, T m_j, T vol_ij, const Vec3<T>& v_ji
   return (T(2) * m_j / (m_i + m_j) * vol_ij * W_ij) * v_ji;
 }
 
-// The share of fluid particle f that a solid particle's XSPH pair term smooths: for a
-// porous solid only f's residual (free) part r_f (Eq. 18), all of f otherwise. Absorbed
-// fluid moves against the matrix by Eq. (8)'s pore drag (implicit, a rate per second); a
-// velocity filter toward the matrix at every step would add a drag of rate
-// eps sum V W / dt on top, growing as the step shrinks: the `darcy` column drained 1.5, 2.6
+// The share of fluid particle f that XSPH smooths toward a wall or solid particle: f's
+// residual (free) part r_f (Eq. 18; 1 without porous bodies). Absorbed fluid moves against
+// the matrix by Eq. (8)'s pore drag (implicit, a rate per second); a velocity filter toward
+// the matrix, or toward a wall beside the pores, at every step adds a drag of rate
+// ~eps sum V W / dt on top, growing as the step shrinks: the `darcy` column drained 1.5, 2.6
 // and 5.3 % slow at dt = 2.9, 1.4 and 0.7 ms with it, 2e-5 without (docs/physics.md, XSPH).
+// `residual` is null without porous bodies (all fluid is free).
 template <typename T>
-PEC_HD inline T xsph_solid_share(bool porous_solid, T residual_f) {
-  return porous_solid ? residual_f : T(1);
+PEC_HD inline T xsph_free_share(const T* residual, std::int64_t f) {
+  return residual ? residual[f] : T(1);
 }
 
 // XSPH toward a wall particle b (static or kinematic): weight V_b W_ib, no reaction.

@@ -38,10 +38,10 @@ ImbibitionRun imbibition(const CaseOptions& opt, double psi_c, nlohmann::json& s
       {"spacing", dx},
       {"gravity", {0, -g, 0}},
       {"domain", {{"min", {-0.02, -0.02, -0.02}}, {"max", {length + 0.02, 0.17, w + 0.02}}}},
-      // dt <= 1 ms: the pore drag's rate lambda = eta phi / (rho k) is 500 /s here, and at
-      // lambda dt = 1 (2 ms) the front ran 15-30 % ahead of the law, at 0.5 within 2 %
-      // (`pec validate convergence`, docs/validation.md).
-      {"time", {{"end", end}, {"frame_dt", end / 40}, {"dt_max", 0.001}}},
+      // dt <= 0.5 ms: the pore drag's rate lambda = eta phi / (rho k) is 500 /s here, and at
+      // lambda dt = 0.5 (1 ms) the front ran 8-14 % ahead of the law, at 0.25 within 2 %
+      // (docs/validation.md, "washburn").
+      {"time", {{"end", end}, {"frame_dt", end / 40}, {"dt_max", 0.0005}}},
       {"fluids",
        {{{"name", "water"},
          {"density", rho},
