@@ -149,7 +149,6 @@ int cmd_run(const RunArgs& a) {
                  backend->name().c_str(), a.precision.c_str(), out.string().c_str());
   std::string status = "completed";
   int code = kExitOk;
-  std::size_t removed = 0;
   try {
     if (!a.resume.empty()) {
       // A run killed while writing leaves NAME.tmp beside the intact NAME; clear them.
@@ -168,17 +167,17 @@ int cmd_run(const RunArgs& a) {
           std::snprintf(name, sizeof name, "frame_%04d.vtu", f.frame);
           write_vtu(out / "frames" / name, s, f.time, colors);
           stats.row(f, s.size());
+          const std::size_t gone_before = last.removed;
           last = ParticleCounts(s);
-          const std::size_t gone = s.count(Kind::Removed);
-          if (gone > 0 && removed == 0)
+          const std::size_t gone = last.removed;
+          if (gone > 0 && gone_before == 0)
             std::fprintf(stderr,
                          "pec run: t = %.4g s: fluid has left the domain (%zu particles so far); "
                          "it is removed from the simulation and kept in the frames as kind 3\n",
                          f.time, gone);
-          removed = gone;
           // Fluid that leaves is removed quietly (a splash over a wall); most of it leaving
           // is a blow-up or a domain too small, and a result that looks complete would hide it.
-          const std::size_t fluid = s.count(Kind::Fluid) + gone;
+          const std::size_t fluid = last.fluid + gone;
           if (gone > 0 && double(gone) > scene.max_removed_fraction * double(fluid)) {
             char msg[320];
             std::snprintf(msg, sizeof msg,
