@@ -396,6 +396,73 @@ void check_box_container(bool open_top) {
 TEST(ShapesBoundary, BoxContainerOpenTop) { check_box_container(true); }
 TEST(ShapesBoundary, BoxContainerClosed) { check_box_container(false); }
 
+// A cavity 6.4 x 4.7 x 5.5 spacings wide (the seed scenes at a --resolution rarely fit a whole
+// number): every face, the max faces too, gets its `layers` planes at (k + 1/2) h outside it,
+// each plane a full grid whose rows are never further apart than a spacing (a wider seam let
+// fluid through the floor). The fluid box that fills the cavity (whole cells) is one spacing
+// from the min face's first plane and less than two from the max face's.
+TEST(ShapesBoundary, BoxContainerKeepsItsLayersWhenTheWidthIsNoWholeNumberOfSpacings) {
+  const int layers = 2;
+  const Vec3d mn{0.1, -0.05, 0.3}, size{6.4 * kH, 4.7 * kH, 5.5 * kH};
+  Shape s = make_box(mn, mn + size, ShapeType::BoxContainer);
+  s.open_top = false;
+  const std::vector<Vec3d> pts = sample_boundary(s, kH, layers);
+  const auto key = [](double x) { return std::llround(x / (1e-6 * kH)); };
+  std::set<std::array<long long, 3>> cells;
+  std::array<std::set<long long>, 3> coords;
+  for (const Vec3d& p : pts) {
+    cells.insert({key(p.x), key(p.y), key(p.z)});
+    for (int i = 0; i < 3; ++i) coords[static_cast<std::size_t>(i)].insert(key(p[i]));
+  }
+  EXPECT_EQ(cells.size(), pts.size()) << "duplicate particles";
+  for (int axis = 0; axis < 3; ++axis) {
+    const auto& c = coords[static_cast<std::size_t>(axis)];
+    // Planes at (k + 1/2) h outside both faces, exactly `layers` of them on each side.
+    std::vector<double> out_min, out_max;
+    for (long long k : c) {
+      const double x = static_cast<double>(k) * 1e-6 * kH;
+      if (x < s.min[axis]) out_min.push_back(s.min[axis] - x);
+      if (x > s.max[axis]) out_max.push_back(x - s.max[axis]);
+    }
+    for (auto* o : {&out_min, &out_max}) {
+      std::sort(o->begin(), o->end());
+      ASSERT_EQ(o->size(), static_cast<std::size_t>(layers)) << "axis " << axis;
+      for (int k = 0; k < layers; ++k) EXPECT_NEAR((*o)[k], (k + 0.5) * kH, 1e-9);
+    }
+    // Rows of the grid across the axis: no gap wider than a spacing, none below half of one.
+    long long last = *c.begin();
+    for (long long k : c) {
+      if (k == last) continue;
+      EXPECT_LE(static_cast<double>(k - last) * 1e-6 * kH, kH * (1 + 1e-6)) << "axis " << axis;
+      EXPECT_GE(static_cast<double>(k - last) * 1e-6 * kH, 0.5 * kH) << "axis " << axis;
+      last = k;
+    }
+  }
+  // Each wall plane is a full grid of the other two axes' coordinates.
+  for (int axis = 0; axis < 3; ++axis) {
+    const int a = (axis + 1) % 3, b = (axis + 2) % 3;
+    for (long long k : coords[static_cast<std::size_t>(axis)]) {
+      const double x = static_cast<double>(k) * 1e-6 * kH;
+      if (x > s.min[axis] && x < s.max[axis]) continue;
+      std::size_t n = 0;
+      for (const Vec3d& p : pts) n += key(p[axis]) == k;
+      EXPECT_EQ(n, coords[static_cast<std::size_t>(a)].size() *
+                       coords[static_cast<std::size_t>(b)].size())
+          << "axis " << axis << " plane " << x;
+    }
+  }
+  const std::vector<Vec3d> fluid = sample_volume(make_box(s.min, s.max), kH);
+  for (int i = 0; i < 3; ++i) {
+    double lo = 1e9, hi = -1e9;
+    for (const Vec3d& p : fluid) {
+      lo = std::min(lo, p[i]);
+      hi = std::max(hi, p[i]);
+    }
+    EXPECT_NEAR(lo - (s.min[i] - 0.5 * kH), kH, 1e-9);
+    EXPECT_LT(s.max[i] + 0.5 * kH - hi, 2 * kH - 1e-9);
+  }
+}
+
 TEST(ShapesBoundary, CylinderTank) {
   const int layers = 2;
   const Vec3d bottom{0.05, -0.2, 0.1}, up{0, 1, 0};

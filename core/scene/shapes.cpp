@@ -68,15 +68,6 @@ double box_sdf(const Vec3d& mn, const Vec3d& mx, const Vec3d& p) {
   return outside2 > 0 ? std::sqrt(outside2) : inside;
 }
 
-// Chebyshev (max-norm) distance to the box: the wall shell it bounds is the full layered box,
-// edges and corners included, i.e. every lattice cell of the (n + 2 layers)^3 block that is not
-// a cavity cell. The Euclidean distance would leave the outer edge and corner cells out.
-double box_max_norm_distance(const Vec3d& mn, const Vec3d& mx, const Vec3d& p) {
-  double d = -std::numeric_limits<double>::infinity();
-  for (int i = 0; i < 3; ++i) d = std::max(d, std::max(mn[i] - p[i], p[i] - mx[i]));
-  return d;
-}
-
 // Cylinder of the given radius and total height whose axis midpoint is c.
 double cylinder_sdf(const Vec3d& c, const Vec3d& axis, double radius, double height,
                     const Vec3d& p) {
@@ -289,15 +280,64 @@ std::vector<Vec3d> sample_box_volume(const Shape& s, double spacing) {
   return pts;
 }
 
+// One axis of a box container's wall lattice: `layers` planes at (k + 1/2) spacing outside
+// each face and, between them, the cavity's own lattice min + (k + 1/2) spacing (the one a fluid
+// box filling the cavity gets). A single lattice through min + spacing / 2 puts the planes off
+// the max face wherever the width is not a whole number of spacings: they started up to a
+// spacing too far out and the wall lost a layer there (the duck's tank, 37.5 spacings wide, had
+// one layer two spacings from its fluid, which leaked into it). Along the faces the wall is
+// never sparser than the lattice (see the gap rule below).
+struct WallCoordinate {
+  double x;
+  bool outside;  // a wall plane, not the cavity's lattice
+};
+
+std::vector<WallCoordinate> box_wall_axis(double mn, double mx, double spacing, int layers) {
+  const double tol = kRelTol * spacing;
+  std::vector<WallCoordinate> c;
+  for (int k = layers - 1; k >= 0; --k) c.push_back({mn - (k + 0.5) * spacing, true});
+  const double inner = std::floor((mx - mn) / spacing + 0.5 - kRelTol);  // min + (k + 1/2) h < max
+  if (!std::isfinite(inner) || inner > kMaxLatticeCells)
+    throw std::invalid_argument("shape sampling: spacing " + std::to_string(spacing) +
+                                " is too small for the container");
+  for (long long k = 0; k < static_cast<long long>(inner); ++k)
+    c.push_back({mn + (static_cast<double>(k) + 0.5) * spacing, false});
+  if (!c.empty() && !c.back().outside && c.back().x > mx - tol) c.pop_back();
+  // The planes across this axis (the floor, for x) must not open a gap wider than a spacing
+  // before the max face's first plane, or fluid leaks along that seam: one more point halves
+  // it (a denser wall is what the Akinci volume corrects).
+  const double first = mx + 0.5 * spacing;
+  if (first - c.back().x > spacing * (1 + 1e-6)) c.push_back({0.5 * (c.back().x + first), false});
+  for (int k = 0; k < layers; ++k) c.push_back({mx + (k + 0.5) * spacing, true});
+  return c;
+}
+
+std::vector<Vec3d> sample_box_container(const Shape& s, double spacing, int layers) {
+  const std::vector<WallCoordinate> ax = box_wall_axis(s.min.x, s.max.x, spacing, layers),
+                                    ay = box_wall_axis(s.min.y, s.max.y, spacing, layers),
+                                    az = box_wall_axis(s.min.z, s.max.z, spacing, layers);
+  if (static_cast<double>(ax.size()) * ay.size() * az.size() > kMaxLatticeCells)
+    throw std::invalid_argument("shape sampling: spacing " + std::to_string(spacing) +
+                                " is too small for the shape (more than 2^31 lattice cells)");
+  std::vector<Vec3d> out;
+  for (const WallCoordinate& z : az)
+    for (const WallCoordinate& y : ay) {
+      if (s.open_top && y.outside && y.x > s.max.y) continue;
+      for (const WallCoordinate& x : ax)
+        if (x.outside || y.outside || z.outside) out.push_back({x.x, y.x, z.x});
+    }
+  return out;
+}
+
 // Curved containers centre their lattice on `center` offset by half a spacing on every world
 // axis: with an upright axis the bottom of a tank or funnel is then at (k + 1/2) spacing below
-// the cavity, like the box_container walls, so a fluid box resting on the bottom (particles at
-// min + (i + 1/2) spacing) is one spacing from the first wall layer and `layers` planes of wall
-// lie under it. A lattice through `center` itself would put a plane on the cavity surface (not
-// a wall particle) and keep only layers - 1 planes below it.
+// the cavity, like the box_container walls (sample_box_container), so a fluid box resting on the
+// bottom (particles at min + (i + 1/2) spacing) is one spacing from the first wall layer and
+// `layers` planes of wall lie under it. A lattice through `center` itself would put a plane on the
+// cavity surface (not a wall particle) and keep only layers - 1 planes below it.
 Vec3d container_lattice_origin(const Shape& s, double spacing) {
   const Vec3d half{0.5 * spacing, 0.5 * spacing, 0.5 * spacing};
-  return (s.type == ShapeType::BoxContainer ? s.min : s.center) + half;
+  return s.center + half;
 }
 
 }  // namespace
@@ -422,10 +462,7 @@ std::vector<Vec3d> sample_boundary(const Shape& s, double spacing, int layers) {
 
   switch (s.type) {
     case ShapeType::BoxContainer:
-      return sample_lattice(origin, spacing, lo, hi, [&](const Vec3d& p) {
-        if (s.open_top && p.y > s.max.y - tol) return false;
-        return in_wall(box_max_norm_distance(s.min, s.max, p));
-      });
+      return sample_box_container(s, spacing, layers);
     case ShapeType::CylinderTank:
       return sample_lattice(origin, spacing, lo, hi, [&](const Vec3d& p) {
         if (s.open_top && dot(p - s.center, axis) > s.height - tol) return false;
