@@ -294,21 +294,30 @@ struct WallCoordinate {
 
 std::vector<WallCoordinate> box_wall_axis(double mn, double mx, double spacing, int layers) {
   const double tol = kRelTol * spacing;
-  std::vector<WallCoordinate> c;
-  for (int k = layers - 1; k >= 0; --k) c.push_back({mn - (k + 0.5) * spacing, true});
-  const double inner = std::floor((mx - mn) / spacing + 0.5 - kRelTol);  // min + (k + 1/2) h < max
-  if (!std::isfinite(inner) || inner > kMaxLatticeCells)
+  // Each coordinate is origin + i spacing, as sample_lattice computes it, so that a cavity a
+  // whole number of spacings wide gets the very lattice it always had.
+  const double origin = mn + 0.5 * spacing;
+  const double cells = (mx - mn) / spacing, whole = std::round(cells);
+  if (!std::isfinite(cells) || cells > kMaxLatticeCells)
     throw std::invalid_argument("shape sampling: spacing " + std::to_string(spacing) +
                                 " is too small for the container");
-  for (long long k = 0; k < static_cast<long long>(inner); ++k)
-    c.push_back({mn + (static_cast<double>(k) + 0.5) * spacing, false});
-  if (!c.empty() && !c.back().outside && c.back().x > mx - tol) c.pop_back();
+  std::vector<WallCoordinate> c;
+  for (int k = layers; k >= 1; --k) c.push_back({origin - k * spacing, true});
+  for (long long i = 0;; ++i) {
+    const double x = origin + static_cast<double>(i) * spacing;
+    if (!(x < mx - tol)) break;
+    c.push_back({x, false});
+  }
+  const bool on_lattice = std::abs(cells - whole) < kRelTol;
+  const auto plane = [&](int k) {
+    return on_lattice ? origin + (whole + k) * spacing : mx + (k + 0.5) * spacing;
+  };
   // The planes across this axis (the floor, for x) must not open a gap wider than a spacing
   // before the max face's first plane, or fluid leaks along that seam: one more point halves
   // it (a denser wall is what the Akinci volume corrects).
-  const double first = mx + 0.5 * spacing;
-  if (first - c.back().x > spacing * (1 + 1e-6)) c.push_back({0.5 * (c.back().x + first), false});
-  for (int k = 0; k < layers; ++k) c.push_back({mx + (k + 0.5) * spacing, true});
+  if (plane(0) - c.back().x > spacing * (1 + 1e-6))
+    c.push_back({0.5 * (c.back().x + plane(0)), false});
+  for (int k = 0; k < layers; ++k) c.push_back({plane(k), true});
   return c;
 }
 
