@@ -396,71 +396,84 @@ void check_box_container(bool open_top) {
 TEST(ShapesBoundary, BoxContainerOpenTop) { check_box_container(true); }
 TEST(ShapesBoundary, BoxContainerClosed) { check_box_container(false); }
 
-// A cavity 6.4 x 4.7 x 5.5 spacings wide (the seed scenes at a --resolution rarely fit a whole
-// number): every face, the max faces too, gets its `layers` planes at (k + 1/2) h outside it,
-// each plane a full grid whose rows are never further apart than a spacing (a wider seam let
-// fluid through the floor). The fluid box that fills the cavity (whole cells) is one spacing
-// from the min face's first plane and less than two from the max face's.
-TEST(ShapesBoundary, BoxContainerKeepsItsLayersWhenTheWidthIsNoWholeNumberOfSpacings) {
-  const int layers = 2;
-  const Vec3d mn{0.1, -0.05, 0.3}, size{6.4 * kH, 4.7 * kH, 5.5 * kH};
-  Shape s = make_box(mn, mn + size, ShapeType::BoxContainer);
-  s.open_top = false;
+// A box container whose widths are no whole number of spacings (the seed scenes at a
+// --resolution rarely fit one): every face, the max faces too, gets exactly `layers` planes at
+// (k + 1/2) h outside it; each plane is a full grid of the other two axes' rows; no point lies
+// in the cavity or the lid of an open top; the rows across an axis are never further apart
+// than 1.25 h (a 1.5 h seam let fluid through the floor) nor closer than h / 2; the fluid box
+// that fills the cavity (whole cells) is one spacing from the min face's first plane and
+// 1 + f spacings from the max face's, for a width of m + f spacings.
+void check_box_container_off_lattice(const Vec3d& cells, int layers, bool open_top) {
+  SCOPED_TRACE(::testing::Message() << "cells " << cells.x << " " << cells.y << " " << cells.z
+                                    << " layers " << layers << " open_top " << open_top);
+  const Vec3d mn{0.100000013, -0.05, 0.3};
+  Shape s = make_box(mn, mn + kH * cells, ShapeType::BoxContainer);
+  s.open_top = open_top;
   const std::vector<Vec3d> pts = sample_boundary(s, kH, layers);
-  const auto key = [](double x) { return std::llround(x / (1e-6 * kH)); };
-  std::set<std::array<long long, 3>> cells;
-  std::array<std::set<long long>, 3> coords;
+  std::array<std::vector<double>, 3> rows;
+  for (const Vec3d& p : pts)
+    for (int i = 0; i < 3; ++i) rows[static_cast<std::size_t>(i)].push_back(p[i]);
+  for (auto& r : rows) {  // the distinct coordinates (each computed once per row: exact)
+    std::sort(r.begin(), r.end());
+    r.erase(std::unique(r.begin(), r.end()), r.end());
+  }
+  std::set<std::array<double, 3>> distinct;
   for (const Vec3d& p : pts) {
-    cells.insert({key(p.x), key(p.y), key(p.z)});
-    for (int i = 0; i < 3; ++i) coords[static_cast<std::size_t>(i)].insert(key(p[i]));
-  }
-  EXPECT_EQ(cells.size(), pts.size()) << "duplicate particles";
-  for (int axis = 0; axis < 3; ++axis) {
-    const auto& c = coords[static_cast<std::size_t>(axis)];
-    // Planes at (k + 1/2) h outside both faces, exactly `layers` of them on each side.
-    std::vector<double> out_min, out_max;
-    for (long long k : c) {
-      const double x = static_cast<double>(k) * 1e-6 * kH;
-      if (x < s.min[axis]) out_min.push_back(s.min[axis] - x);
-      if (x > s.max[axis]) out_max.push_back(x - s.max[axis]);
-    }
-    for (auto* o : {&out_min, &out_max}) {
-      std::sort(o->begin(), o->end());
-      ASSERT_EQ(o->size(), static_cast<std::size_t>(layers)) << "axis " << axis;
-      for (int k = 0; k < layers; ++k) EXPECT_NEAR((*o)[k], (k + 0.5) * kH, 1e-9);
-    }
-    // Rows of the grid across the axis: no gap wider than a spacing, none below half of one.
-    long long last = *c.begin();
-    for (long long k : c) {
-      if (k == last) continue;
-      EXPECT_LE(static_cast<double>(k - last) * 1e-6 * kH, kH * (1 + 1e-6)) << "axis " << axis;
-      EXPECT_GE(static_cast<double>(k - last) * 1e-6 * kH, 0.5 * kH) << "axis " << axis;
-      last = k;
+    distinct.insert({p.x, p.y, p.z});
+    EXPECT_GT(signed_distance(s, p), 0.0);
+    if (open_top) {
+      EXPECT_LT(p.y, s.max.y);
     }
   }
-  // Each wall plane is a full grid of the other two axes' coordinates.
-  for (int axis = 0; axis < 3; ++axis) {
-    const int a = (axis + 1) % 3, b = (axis + 2) % 3;
-    for (long long k : coords[static_cast<std::size_t>(axis)]) {
-      const double x = static_cast<double>(k) * 1e-6 * kH;
-      if (x > s.min[axis] && x < s.max[axis]) continue;
-      std::size_t n = 0;
-      for (const Vec3d& p : pts) n += key(p[axis]) == k;
-      EXPECT_EQ(n, coords[static_cast<std::size_t>(a)].size() *
-                       coords[static_cast<std::size_t>(b)].size())
-          << "axis " << axis << " plane " << x;
+  EXPECT_EQ(distinct.size(), pts.size()) << "duplicate particles";
+  std::array<std::size_t, 3> inside{};
+  for (int a = 0; a < 3; ++a) {
+    const std::vector<double>& r = rows[static_cast<std::size_t>(a)];
+    std::vector<double> below, above;
+    for (double x : r) {
+      if (x < s.min[a]) below.push_back(s.min[a] - x);
+      if (x > s.max[a]) above.push_back(x - s.max[a]);
+      if (x > s.min[a] && x < s.max[a]) ++inside[static_cast<std::size_t>(a)];
+    }
+    std::sort(below.begin(), below.end());
+    ASSERT_EQ(below.size(), static_cast<std::size_t>(layers)) << "axis " << a;
+    for (int k = 0; k < layers; ++k) EXPECT_NEAR(below[k], (k + 0.5) * kH, 1e-12) << "axis " << a;
+    const std::size_t planes_above = a == 1 && open_top ? 0 : static_cast<std::size_t>(layers);
+    ASSERT_EQ(above.size(), planes_above) << "axis " << a;
+    for (std::size_t k = 0; k < planes_above; ++k)
+      EXPECT_NEAR(above[k], (k + 0.5) * kH, 1e-12) << "axis " << a;
+    for (std::size_t k = 1; k < r.size(); ++k) {
+      EXPECT_LE(r[k] - r[k - 1], 1.25 * kH + 1e-12) << "axis " << a << " row " << k;
+      EXPECT_GE(r[k] - r[k - 1], 0.5 * kH - 1e-12) << "axis " << a << " row " << k;
     }
   }
+  // The shell: every row triple but the cavity's (and, open, the lid's, which has no rows).
+  const std::size_t all = rows[0].size() * rows[1].size() * rows[2].size();
+  EXPECT_EQ(pts.size(), all - inside[0] * inside[1] * inside[2]);
+  // The fluid box filling the cavity against the planes actually sampled.
   const std::vector<Vec3d> fluid = sample_volume(make_box(s.min, s.max), kH);
-  for (int i = 0; i < 3; ++i) {
+  for (int a = 0; a < 3; ++a) {
     double lo = 1e9, hi = -1e9;
     for (const Vec3d& p : fluid) {
-      lo = std::min(lo, p[i]);
-      hi = std::max(hi, p[i]);
+      lo = std::min(lo, p[a]);
+      hi = std::max(hi, p[a]);
     }
-    EXPECT_NEAR(lo - (s.min[i] - 0.5 * kH), kH, 1e-9);
-    EXPECT_LT(s.max[i] + 0.5 * kH - hi, 2 * kH - 1e-9);
+    const std::vector<double>& r = rows[static_cast<std::size_t>(a)];
+    const double first_below = *std::prev(std::lower_bound(r.begin(), r.end(), s.min[a]));
+    EXPECT_NEAR(lo - first_below, kH, 1e-12) << "axis " << a;
+    if (a == 1 && open_top) continue;
+    const double first_above = *std::upper_bound(r.begin(), r.end(), s.max[a]);
+    const double f = cells[a] - std::floor(cells[a]);
+    EXPECT_NEAR(first_above - hi, (1 + f) * kH, 1e-9) << "axis " << a;
   }
+}
+
+TEST(ShapesBoundary, BoxContainerKeepsItsLayersWhenTheWidthIsNoWholeNumberOfSpacings) {
+  for (const int layers : {1, 2, 8})
+    for (const bool open_top : {false, true}) {
+      check_box_container_off_lattice({6.4, 4.7, 5.5}, layers, open_top);
+      check_box_container_off_lattice({5.1, 3.25, 7.9}, layers, open_top);
+    }
 }
 
 TEST(ShapesBoundary, CylinderTank) {

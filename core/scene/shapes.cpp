@@ -281,16 +281,25 @@ std::vector<Vec3d> sample_box_volume(const Shape& s, double spacing) {
 }
 
 // One axis of a box container's wall lattice: `layers` planes at (k + 1/2) spacing outside
-// each face and, between them, the cavity's own lattice min + (k + 1/2) spacing (the one a fluid
-// box filling the cavity gets). A single lattice through min + spacing / 2 puts the planes off
-// the max face wherever the width is not a whole number of spacings: they started up to a
-// spacing too far out and the wall lost a layer there (the duck's tank, 37.5 spacings wide, had
-// one layer two spacings from its fluid, which leaked into it). Along the faces the wall is
-// never sparser than the lattice (see the gap rule below).
+// each face and, between them, the cavity's own lattice min + (i + 1/2) spacing (the one a fluid
+// box filling the cavity gets). A single lattice through min + spacing / 2, as before, put the
+// max face's planes on that lattice instead: (1/2 - f) spacing outside the face for a width of
+// m + f spacings with f < 1/2, (3/2 - f) for f > 1/2, and at f = 1/2 a plane fell on the face and
+// was dropped (the duck's tank, 37.5 spacings wide, had one plane, two spacings from its fluid,
+// and fluid leaked into it).
 struct WallCoordinate {
   double x;
   bool outside;  // a wall plane, not the cavity's lattice
 };
+
+// Rows of a box container along one axis (cavity lattice plus planes), an upper bound, from
+// the arithmetic alone so that a hopeless spacing is refused before anything is allocated.
+double box_wall_axis_rows(double mn, double mx, double spacing, int layers) {
+  const double cells = (mx - mn) / spacing;
+  if (!std::isfinite(cells))
+    throw std::invalid_argument("shape sampling: the container has non-finite coordinates");
+  return std::ceil(cells) + 2.0 * layers + 1.0;
+}
 
 std::vector<WallCoordinate> box_wall_axis(double mn, double mx, double spacing, int layers) {
   const double tol = kRelTol * spacing;
@@ -298,9 +307,6 @@ std::vector<WallCoordinate> box_wall_axis(double mn, double mx, double spacing, 
   // whole number of spacings wide gets the very lattice it always had.
   const double origin = mn + 0.5 * spacing;
   const double cells = (mx - mn) / spacing, whole = std::round(cells);
-  if (!std::isfinite(cells) || cells > kMaxLatticeCells)
-    throw std::invalid_argument("shape sampling: spacing " + std::to_string(spacing) +
-                                " is too small for the container");
   std::vector<WallCoordinate> c;
   for (int k = layers; k >= 1; --k) c.push_back({origin - k * spacing, true});
   for (long long i = 0;; ++i) {
@@ -312,22 +318,25 @@ std::vector<WallCoordinate> box_wall_axis(double mn, double mx, double spacing, 
   const auto plane = [&](int k) {
     return on_lattice ? origin + (whole + k) * spacing : mx + (k + 0.5) * spacing;
   };
-  // The planes across this axis (the floor, for x) must not open a gap wider than a spacing
-  // before the max face's first plane, or fluid leaks along that seam: one more point halves
-  // it (a denser wall is what the Akinci volume corrects).
-  if (plane(0) - c.back().x > spacing * (1 + 1e-6))
-    c.push_back({0.5 * (c.back().x + plane(0)), false});
+  // The last cavity row is 1 + f spacings from the max face's first plane (f < 1/2) or f
+  // (f > 1/2). The planes across this axis (the floor, for x) leaked fluid through that seam
+  // at 1.5 spacings, so above 1.25 one row is added halfway (two gaps of 0.63-0.75 spacings,
+  // a denser wall that the Akinci volume of compute_boundary_volumes reduces only where its
+  // sum exceeds the lattice's); up to 1.25 the seam is left as it is.
+  if (plane(0) - c.back().x > 1.25 * spacing) c.push_back({0.5 * (c.back().x + plane(0)), false});
   for (int k = 0; k < layers; ++k) c.push_back({plane(k), true});
   return c;
 }
 
 std::vector<Vec3d> sample_box_container(const Shape& s, double spacing, int layers) {
+  double rows = 1;
+  for (int i = 0; i < 3; ++i) rows *= box_wall_axis_rows(s.min[i], s.max[i], spacing, layers);
+  if (rows > kMaxLatticeCells)
+    throw std::invalid_argument("shape sampling: spacing " + std::to_string(spacing) +
+                                " is too small for the shape (more than 2^31 lattice cells)");
   const std::vector<WallCoordinate> ax = box_wall_axis(s.min.x, s.max.x, spacing, layers),
                                     ay = box_wall_axis(s.min.y, s.max.y, spacing, layers),
                                     az = box_wall_axis(s.min.z, s.max.z, spacing, layers);
-  if (static_cast<double>(ax.size()) * ay.size() * az.size() > kMaxLatticeCells)
-    throw std::invalid_argument("shape sampling: spacing " + std::to_string(spacing) +
-                                " is too small for the shape (more than 2^31 lattice cells)");
   std::vector<Vec3d> out;
   for (const WallCoordinate& z : az)
     for (const WallCoordinate& y : ay) {

@@ -4,7 +4,8 @@
 // are filled for fluid bodies, or sampled as a shell `layers` spacings thick for boundary
 // bodies. Containers (box_container, cylinder_tank, funnel, bowl) are walls around a cavity:
 // their particles sit at (k + 1/2) spacing outside the cavity, k = 0 .. layers-1, so a fluid
-// lattice aligned with the cavity keeps one spacing from the first wall layer.
+// lattice that starts half a spacing in from a face is one spacing from its first wall layer
+// (from a box container's max face, 1 + f spacings when its width is m + f spacings).
 
 #include <memory>
 #include <string>
