@@ -400,7 +400,7 @@ TEST(ShapesBoundary, BoxContainerClosed) { check_box_container(false); }
 // --resolution rarely fit one): every face, the max faces too, gets exactly `layers` planes at
 // (k + 1/2) h outside it; each plane is a full grid of the other two axes' rows; no point lies
 // in the cavity or the lid of an open top; the rows across an axis are never further apart
-// than 1.25 h (a 1.5 h seam let fluid through the floor) nor closer than h / 2; the fluid box
+// than h (a wider seam let fluid through the floor) nor closer than h / 2; the fluid box
 // that fills the cavity (whole cells) is one spacing from the min face's first plane and
 // 1 + f spacings from the max face's, for a width of m + f spacings.
 void check_box_container_off_lattice(const Vec3d& cells, int layers, bool open_top) {
@@ -443,7 +443,7 @@ void check_box_container_off_lattice(const Vec3d& cells, int layers, bool open_t
     for (std::size_t k = 0; k < planes_above; ++k)
       EXPECT_NEAR(above[k], (k + 0.5) * kH, 1e-12) << "axis " << a;
     for (std::size_t k = 1; k < r.size(); ++k) {
-      EXPECT_LE(r[k] - r[k - 1], 1.25 * kH + 1e-12) << "axis " << a << " row " << k;
+      EXPECT_LE(r[k] - r[k - 1], kH * (1 + 1e-6)) << "axis " << a << " row " << k;
       EXPECT_GE(r[k] - r[k - 1], 0.5 * kH - 1e-12) << "axis " << a << " row " << k;
     }
   }

@@ -319,11 +319,12 @@ std::vector<WallCoordinate> box_wall_axis(double mn, double mx, double spacing, 
     return on_lattice ? origin + (whole + k) * spacing : mx + (k + 0.5) * spacing;
   };
   // The last cavity row is 1 + f spacings from the max face's first plane (f < 1/2) or f
-  // (f > 1/2). The planes across this axis (the floor, for x) leaked fluid through that seam
-  // at 1.5 spacings, so above 1.25 one row is added halfway (two gaps of 0.63-0.75 spacings,
-  // a denser wall that the Akinci volume of compute_boundary_volumes reduces only where its
-  // sum exceeds the lattice's); up to 1.25 the seam is left as it is.
-  if (plane(0) - c.back().x > 1.25 * spacing) c.push_back({0.5 * (c.back().x + plane(0)), false});
+  // (f > 1/2). The planes across this axis (the floor, for x) leak fluid through a seam wider
+  // than the lattice (1.5 spacings let water through the duck's floor, 1.25 still did: its
+  // step fell from 1.2 to 0.34 ms), so one row is added halfway wherever the seam is wider than
+  // a spacing: a wall denser there (gaps of 0.5-0.75 spacings), never sparser.
+  if (plane(0) - c.back().x > spacing * (1 + 1e-6))
+    c.push_back({0.5 * (c.back().x + plane(0)), false});
   for (int k = 0; k < layers; ++k) c.push_back({plane(k), true});
   return c;
 }
