@@ -431,6 +431,38 @@ TEST(TimeStep, FluidThatLeavesTheDomainIsRemoved) {
   EXPECT_TRUE(c.neighbor_indices().empty());
 }
 
+// The built-in duck's tank is 37.5 spacings wide: its +x and +y walls once had a single plane
+// two spacings from the water, which fell into the seam and ran up inside the wall at
+// 1.2-1.4 m/s within 80 ms (docs/physics.md, "Boundaries"). With both planes at (k + 1/2)
+// spacing outside every face the water stays in the cavity (it reaches 0.1 spacing past the
+// +x face as it spreads into the 1.5-spacing gap there) and the fastest water is the
+// duck's splash, 0.68 m/s at 40 ms and 0.33 at 80 ms.
+TEST(Boundaries, TheDucksTankHoldsItsWaterAtEveryFace) {
+  const pec::Scene scene =
+      pec::load_scene(nlohmann::json::parse(*pec::builtin_scene_text("duck")), "builtin:duck");
+  pec::cpu::CpuBackend<double> b;
+  pec::Simulation sim(scene, b, pec::build_particles(scene));
+  pec::RunOptions o;
+  o.steps = 40;
+  const double dx = scene.spacing, margin = 0.25 * dx;
+  double fastest = 0;
+  pec::ParticleState last;
+  sim.run(o, [&](const pec::ParticleState& s, const pec::FrameInfo& f) {
+    fastest = std::max(fastest, f.red.max_speed);
+    last = s;
+  });
+  ASSERT_GT(last.size(), 0u);
+  std::size_t outside = 0;
+  for (std::size_t i = 0; i < last.size(); ++i) {
+    if (last.kind[i] != static_cast<std::uint8_t>(pec::Kind::Fluid)) continue;
+    const Vec3d& x = last.x[i];
+    outside +=
+        x.x < -margin || x.x > 0.3 + margin || x.y < -margin || x.z < -margin || x.z > 0.2 + margin;
+  }
+  EXPECT_EQ(outside, 0u);
+  EXPECT_LT(fastest, 1.0);
+}
+
 }  // namespace
 
 // Every sum of the CPU backend is blocked (backend_cpu/blocked_reduce.hpp) and every loop
