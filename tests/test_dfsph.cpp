@@ -444,6 +444,8 @@ TEST(Boundaries, TheDucksTankHoldsItsWaterAtEveryFace) {
   pec::Simulation sim(scene, b, pec::build_particles(scene));
   pec::RunOptions o;
   o.steps = 40;
+  ASSERT_EQ(scene.boundaries.size(), 1u);
+  const pec::Shape& tank = scene.boundaries[0].shape;  // the cavity [0, 0.3] x [0, 0.3] x [0, 0.2]
   const double dx = scene.spacing, margin = 0.25 * dx;
   double fastest = 0;
   pec::ParticleState last;
@@ -456,8 +458,8 @@ TEST(Boundaries, TheDucksTankHoldsItsWaterAtEveryFace) {
   for (std::size_t i = 0; i < last.size(); ++i) {
     if (last.kind[i] != static_cast<std::uint8_t>(pec::Kind::Fluid)) continue;
     const Vec3d& x = last.x[i];
-    outside +=
-        x.x < -margin || x.x > 0.3 + margin || x.y < -margin || x.z < -margin || x.z > 0.2 + margin;
+    outside += x.x < tank.min.x - margin || x.x > tank.max.x + margin ||
+               x.y < tank.min.y - margin || x.z < tank.min.z - margin || x.z > tank.max.z + margin;
   }
   EXPECT_EQ(outside, 0u);
   EXPECT_LT(fastest, 1.0);

@@ -472,6 +472,8 @@ std::vector<Vec3d> sample_boundary(const Shape& s, double spacing, int layers) {
         pts.end());
     return pts;
   }
+  // A box takes its planes from each face; the curved containers below share one lattice.
+  if (s.type == ShapeType::BoxContainer) return sample_box_container(s, spacing, layers);
 
   Vec3d lo, hi;
   shape_bounds(s, spacing, layers, lo, hi);
@@ -480,8 +482,6 @@ std::vector<Vec3d> sample_boundary(const Shape& s, double spacing, int layers) {
   const Vec3d axis = unit_or_up(s.axis);
 
   switch (s.type) {
-    case ShapeType::BoxContainer:
-      return sample_box_container(s, spacing, layers);
     case ShapeType::CylinderTank:
       return sample_lattice(origin, spacing, lo, hi, [&](const Vec3d& p) {
         if (s.open_top && dot(p - s.center, axis) > s.height - tol) return false;
