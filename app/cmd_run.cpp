@@ -52,6 +52,8 @@ nlohmann::json summary_json(const Scene& scene, const Backend& b, const MemoryEs
                     {"boundary", n.boundary},
                     {"solid", n.solid},
                     {"removed_at_end", n.removed}};  // fluid that left the domain
+  if (!scene.emitters.empty())  // slots a particle filled, left empty (core/scene/emitter.hpp)
+    j["emitter_blocked_slots"] = pipe.emitters().blocked_slots();
   j["steps"] = tot.steps;
   j["frames"] = tot.frames;
   j["simulated_time_s"] = tot.sim_time;

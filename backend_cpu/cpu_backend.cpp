@@ -13,6 +13,7 @@
 #include "backend_cpu/blocked_reduce.hpp"
 #include "core/physics/advect.hpp"
 #include "core/physics/dfsph.hpp"
+#include "core/physics/emitter_slots.hpp"
 #include "core/physics/peridynamics.hpp"
 
 namespace pec::cpu {
@@ -443,6 +444,23 @@ NonFinite CpuBackend<Real>::find_non_finite() {
     if (i < first && bad_field(i)) first = i;
   if (first == n) return {};
   return {first, bad_field(static_cast<std::size_t>(first))};
+}
+
+template <typename Real>
+std::vector<std::uint8_t> CpuBackend<Real>::occupied(const std::vector<Vec3d>& points,
+                                                     double clearance) {
+  std::vector<V3> slots(points.size());
+  for (std::size_t s = 0; s < points.size(); ++s) slots[s] = V3(points[s]);
+  const auto count = static_cast<std::int64_t>(slots.size());
+  const SlotQuery<Real> q = make_slot_query(slots.data(), count, static_cast<Real>(clearance));
+  std::vector<std::uint8_t> flag(slots.size(), 0);
+  std::uint8_t* f = flag.data();
+  const std::int64_t n = static_cast<std::int64_t>(x_.size());
+#pragma omp parallel for schedule(runtime) reduction(| : f[:count])
+  for (std::int64_t i = 0; i < n; ++i)
+    if (kind_[i] != static_cast<std::uint8_t>(Kind::Removed))
+      mark_occupied_slots(q, x_[i], [f](std::int64_t s) { f[s] = 1; });
+  return flag;
 }
 
 template class CpuBackend<float>;

@@ -12,6 +12,7 @@
 #include "backend_cuda/reduce.cuh"
 #include "core/physics/advect.hpp"
 #include "core/physics/dfsph.hpp"
+#include "core/physics/emitter_slots.hpp"
 #include "core/physics/mixture.hpp"
 
 namespace pec::cuda {
@@ -547,6 +548,38 @@ void CudaBackend<Real>::add_particles(const ParticleState& e) {
   n_solid_ += static_cast<std::int64_t>(e.count(Kind::Solid));
   resize_scratch(n0);
   index_solids();
+}
+
+template <typename Real>
+__global__ void occupied_kernel(Particles<Real> p, SlotQuery<Real> q, std::uint8_t* flag) {
+  const std::int64_t i = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
+  if (i >= p.n || p.kind[i] == static_cast<std::uint8_t>(Kind::Removed)) return;
+  mark_occupied_slots(q, p.x[i], [flag](std::int64_t s) { flag[s] = 1; });
+}
+
+// The layer's slots cross the bus, the particles stay: one thread per particle, and only
+// those inside the slots' box loop over them.
+template <typename Real>
+std::vector<std::uint8_t> CudaBackend<Real>::occupied(const std::vector<Vec3d>& points,
+                                                      double clearance) {
+  const char* pass = pass_;
+  pass_ = "occupied";
+  std::vector<V3> slots(points.size());
+  for (std::size_t s = 0; s < points.size(); ++s) slots[s] = V3(points[s]);
+  std::vector<std::uint8_t> flag(slots.size(), 0);
+  if (!slots.empty() && n_ > 0) {
+    slot_x_.upload(slots, pass_, "emitter slots");
+    slot_flag_.resize(slots.size(), pass_, "emitter slot flags");
+    slot_flag_.zero(pass_, "emitter slot flags");
+    SlotQuery<Real> q = make_slot_query(slots.data(), static_cast<std::int64_t>(slots.size()),
+                                        static_cast<Real>(clearance));
+    q.slot = slot_x_.data();
+    occupied_kernel<<<blocks_for(n_, 256), 256>>>(particles(), q, slot_flag_.data());
+    check_launch(pass_, "occupied_kernel");
+    slot_flag_.download(flag, pass_, "emitter slot flags");
+  }
+  pass_ = pass;
+  return flag;
 }
 
 template <typename Real>

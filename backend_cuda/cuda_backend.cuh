@@ -143,6 +143,7 @@ class CudaBackend final : public Backend {
   void split_pressure_to_phases() override;
   void phase_transport(double dt) override;
   void add_particles(const ParticleState& extra) override;
+  std::vector<std::uint8_t> occupied(const std::vector<Vec3d>& points, double clearance) override;
 
   Reductions reduce() override;
   NonFinite find_non_finite() override;
@@ -203,6 +204,8 @@ class CudaBackend final : public Backend {
   int phases_ = 1;
   DeviceArray<RigidMotion<Real>> motions_;
   DeviceArray<std::uint8_t> moving_;
+  DeviceArray<V3> slot_x_;  // an emitter layer's slots and which are occupied
+  DeviceArray<std::uint8_t> slot_flag_;
 
   // particle fields
   DeviceArray<V3> x_, v_, x_rest_, u_;

@@ -12,7 +12,10 @@ Pipeline::Pipeline(Backend& backend, const Scene& scene, std::int64_t first_new_
   const bool mixture = scene.phase_count() > 1;
   if (!scene.emitters.empty())
     passes_.push_back({"emit", [this](double t, double dt, StepInfo& s) {
-                         const ParticleState layer = emitters_.emit(t, dt);
+                         const ParticleState layer = emitters_.emit(
+                             t, dt, [this](const std::vector<Vec3d>& p, double clearance) {
+                               return backend_.occupied(p, clearance);
+                             });
                          if (layer.size() > 0) backend_.add_particles(layer);
                          s.emitted = layer.size();
                        }});

@@ -10,6 +10,7 @@
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <random>
 
 #include "backend_cpu/cpu_backend.hpp"
 #include "backend_cuda/device_query.hpp"
@@ -24,6 +25,7 @@
 namespace {
 
 using pec::Precision;
+using pec::Vec3d;
 using pec::validation::CrossOptions;
 using pec::validation::CrossResult;
 using pec::validation::FieldDiff;
@@ -411,6 +413,40 @@ TEST(CudaBackend, EmittedLayersJoinTheStateAsOnTheCpu) {
     }
     // 0.1 s at 1 m/s: 10 spacings, 10 layers of 13 (2 spacings' radius)
     EXPECT_EQ(cpu.back().count(pec::Kind::Fluid), 10u * 13u) << what;
+  }
+}
+
+// Backend::occupied (the emitters' slot test) gives the CPU's flags on the device in both
+// precisions: slots half a clearance from a particle, slots in empty space, and random ones.
+TEST(CudaBackend, OccupiedSlotsMatchTheCpu) {
+  if (!have_gpu()) GTEST_SKIP() << pec::cuda::device_summary();
+  auto c = pec::validation::random_cross_state(3);
+  const auto params = pec::SimParams::from_scene(c.scene);
+  const double clearance = 0.9 * c.scene.spacing;
+  std::vector<Vec3d> points;
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (std::size_t i = 0; i < c.state.size(); i += 7)
+    points.push_back(c.state.x[i] + Vec3d(0.5 * clearance, 0, 0));
+  const Vec3d lo = c.scene.domain_min, hi = c.scene.domain_max;
+  for (int k = 0; k < 500; ++k)
+    points.push_back(lo +
+                     Vec3d(u(rng) * (hi.x - lo.x), u(rng) * (hi.y - lo.y), u(rng) * (hi.z - lo.z)));
+  points.push_back(hi + Vec3d(1, 1, 1));  // nothing there
+  auto ref = pec::make_backend("cpu", Precision::Double);
+  ref->upload(c.state, params, 0.0);
+  const std::vector<std::uint8_t> want = ref->occupied(points, clearance);
+  std::size_t filled = 0;
+  for (const std::uint8_t f : want) filled += f;
+  EXPECT_GT(filled, c.state.size() / 7 / 2);
+  EXPECT_LT(filled, points.size());
+  EXPECT_EQ(want.back(), 0);
+  for (const Precision p : {Precision::Double, Precision::Float}) {
+    auto test = pec::make_backend("cuda", p);
+    test->upload(c.state, params, 0.0);
+    test->build_neighbors();  // reorders the particles: the flags must not depend on it
+    EXPECT_EQ(test->occupied(points, clearance), want) << pec::precision_name(p);
+    EXPECT_TRUE(test->occupied({}, clearance).empty());
   }
 }
 

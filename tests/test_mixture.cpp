@@ -350,6 +350,52 @@ TEST(Emitter, BackendRefusesIdsThatAreNotNew) {
   EXPECT_THROW(b.add_particles(layer), std::invalid_argument);
 }
 
+// A slot with a particle closer than 0.9 spacings stays empty (core/physics/emitter_slots.hpp):
+// one fluid particle 0.3 spacings from the layer's centre slot blocks that slot and its +x
+// neighbour (0.7 spacings), not the others (1.04 spacings and more); a removed particle
+// blocks nothing. The ids stay consecutive and the count of blocked slots adds up.
+TEST(Emitter, LeavesTheSlotsThatAParticleFillsEmpty) {
+  const pec::Scene scene = pec::load_scene(emitter_scene(), "test");
+  const double dx = scene.spacing;
+  // 1.5 spacings in the first step: one layer half a spacing below the nozzle's centre
+  const Vec3d centre = scene.emitters[0].center + 0.5 * dx * scene.emitters[0].direction;
+  for (const auto kind : {pec::Kind::Fluid, pec::Kind::Removed}) {
+    pec::ParticleState s;
+    s.n_phases = scene.phase_count();
+    s.push_back(centre + Vec3d(0.3 * dx, 0, 0), Vec3d(), 1e-3, 1e-6, kind, 0);
+    s.id[0] = 0;
+    s.fraction = {0.25, 0.75};
+    s.phase_velocity.assign(2, Vec3d());
+    pec::cpu::CpuBackend<double> b;
+    b.upload(s, pec::SimParams::from_scene(scene));
+    pec::EmitterState e(scene, 1);
+    const pec::ParticleState layer =
+        e.emit(0.0, 0.015, [&](const std::vector<Vec3d>& p, double clearance) {
+          EXPECT_DOUBLE_EQ(clearance, 0.9 * dx);
+          return b.occupied(p, clearance);
+        });
+    const std::size_t blocked = kind == pec::Kind::Fluid ? 2 : 0;
+    ASSERT_EQ(layer.size(), 13u - blocked);
+    EXPECT_EQ(e.blocked_slots(), static_cast<std::int64_t>(blocked));
+    EXPECT_EQ(layer.id.back(), static_cast<std::int64_t>(layer.size()));
+    for (std::size_t i = 0; i < layer.size() && blocked > 0; ++i)
+      EXPECT_GE(norm(layer.x[i] - s.x[0]), 0.9 * dx - 1e-12) << i;
+  }
+}
+
+// Two nozzles open at once in the same place do not fill each other's slots: the second
+// emitter's layer is left out where the first one's already is.
+TEST(Emitter, TwoNozzlesInOnePlaceDoNotOverlap) {
+  json j = emitter_scene();
+  j["emitters"].push_back(j["emitters"][0]);
+  j["emitters"][1]["name"] = "second";
+  const pec::Scene scene = pec::load_scene(j, "test");
+  pec::EmitterState e(scene, 0);
+  const pec::ParticleState layer = e.emit(0.0, 0.015);
+  EXPECT_EQ(layer.size(), 13u);
+  EXPECT_EQ(e.blocked_slots(), 13);
+}
+
 TEST(Emitter, BadEmitterKeys) {
   json j = emitter_scene();
   j["emitters"][0]["radius"] = 0.001;

@@ -5,6 +5,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "core/physics/emitter_slots.hpp"
+
 namespace pec {
 
 namespace {
@@ -33,30 +35,56 @@ EmitterState::EmitterState(const Scene& scene, std::int64_t first_id)
   }
 }
 
-ParticleState EmitterState::emit(double t, double dt) {
+ParticleState EmitterState::emit(double t, double dt, const Occupancy& occupied) {
   ParticleState out;
   out.n_phases = scene_.phase_count();
   const double dx = scene_.spacing, volume = dx * dx * dx;
+  // Every slot of every layer that leaves a nozzle in this step, then one query for all.
+  std::vector<Vec3d> slot;
+  std::vector<std::size_t> owner;
   for (std::size_t e = 0; e < scene_.emitters.size(); ++e) {
     const Emitter& em = scene_.emitters[e];
     const double active = std::min(t + dt, em.end) - std::max(t, em.start);
     if (active <= 0) continue;
     travel_[e] += em.speed * active;
-    const Vec3d vel = em.speed * em.direction;
-    const double density = em.density;
-    const auto material = static_cast<std::int32_t>(scene_.fluids.size() + e);
     while (travel_[e] >= dx) {
       travel_[e] -= dx;
       const Vec3d base = em.center + travel_[e] * em.direction;
       for (const Vec3d& off : disc_[e]) {
-        out.push_back(base + off, vel, density * volume, volume, Kind::Fluid, material);
-        const std::size_t i = out.size() - 1;
-        out.id[i] = next_id_++;
-        for (int k = 0; k < (out.multiphase() ? out.n_phases : 0); ++k) {
-          out.fraction[i * out.n_phases + k] = em.fractions[k];
-          out.phase_velocity[i * out.n_phases + k] = vel;
-        }
+        slot.push_back(base + off);
+        owner.push_back(e);
       }
+    }
+  }
+  if (slot.empty()) return out;
+  const double clearance = kEmitterClearance * dx;
+  std::vector<std::uint8_t> taken =
+      occupied ? occupied(slot, clearance) : std::vector<std::uint8_t>(slot.size(), 0);
+  if (taken.size() != slot.size())
+    throw std::logic_error("emit: the occupancy query answered for " +
+                           std::to_string(taken.size()) + " of " + std::to_string(slot.size()) +
+                           " slots");
+  // Two nozzles open at once in the same place must not fill each other's slots either.
+  const bool several =
+      std::any_of(owner.begin(), owner.end(), [&](std::size_t e) { return e != owner.front(); });
+  for (std::size_t a = 0; several && a < slot.size(); ++a)
+    for (std::size_t b = 0; b < a && !taken[a]; ++b)
+      if (owner[b] != owner[a] && !taken[b] && norm2(slot[a] - slot[b]) < clearance * clearance)
+        taken[a] = 1;
+  for (std::size_t a = 0; a < slot.size(); ++a) {
+    if (taken[a]) {
+      ++blocked_;
+      continue;
+    }
+    const Emitter& em = scene_.emitters[owner[a]];
+    const Vec3d vel = em.speed * em.direction;
+    const auto material = static_cast<std::int32_t>(scene_.fluids.size() + owner[a]);
+    out.push_back(slot[a], vel, em.density * volume, volume, Kind::Fluid, material);
+    const std::size_t i = out.size() - 1;
+    out.id[i] = next_id_++;
+    for (int k = 0; k < (out.multiphase() ? out.n_phases : 0); ++k) {
+      out.fraction[i * out.n_phases + k] = em.fractions[k];
+      out.phase_velocity[i * out.n_phases + k] = vel;
     }
   }
   return out;

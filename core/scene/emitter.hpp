@@ -1,8 +1,11 @@
 #pragma once
 // Emitters (a nozzle, a faucet): layers of fluid particles on a disc, one layer each time the
-// emitted column has advanced one spacing.
+// emitted column has advanced one spacing. A slot that another particle already fills (fluid
+// splashed back into the nozzle, a solid in front of it) stays empty: the nozzle is blocked
+// there (core/physics/emitter_slots.hpp).
 
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include "core/scene/scene.hpp"
@@ -18,7 +21,14 @@ class EmitterState {
   // The layers that leave the nozzles during [t, t + dt]: fluid particles with their
   // emitter's material, fractions and velocity. A layer sits on the nozzle's plane moved
   // along its direction by how far it has travelled since it left.
-  ParticleState emit(double t, double dt);
+  // `occupied(points, clearance)` says which points have a particle closer than clearance
+  // (Backend::occupied); without it every slot is free.
+  using Occupancy =
+      std::function<std::vector<std::uint8_t>(const std::vector<Vec3d>&, double clearance)>;
+  ParticleState emit(double t, double dt, const Occupancy& occupied = {});
+
+  // Slots left empty since construction because a particle filled them.
+  std::int64_t blocked_slots() const { return blocked_; }
 
   std::int64_t next_id() const { return next_id_; }
   // Particles in one layer of emitter e.
@@ -33,6 +43,7 @@ class EmitterState {
  private:
   const Scene& scene_;
   std::int64_t next_id_;
+  std::int64_t blocked_ = 0;
   std::vector<double> travel_;
   std::vector<std::vector<Vec3d>> disc_;  // per emitter: lattice offsets in its disc
 };
