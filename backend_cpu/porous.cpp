@@ -114,9 +114,9 @@ void CpuBackend<Real>::darcy_flux(double dt_d) {
       if (!is_porous(p)) return;
       const PorousTable<Real>& m = porous_table_[material_[p]];
       const V3 r = x_[f] - x_[p];
-      held |= add_pair_absorption(m, fp, sf, &sat_[std::size_t(p) * np], volume_[p],
-                                  laplacian_weight(r, kern.gradW(r), h_),
-                                  kozeny_carman(porosity_[p], m.porosity0), pore_p_[p], rate);
+      held |= add_pair_absorption(
+          m, fp, sf, &sat_[std::size_t(p) * np], volume_[p], laplacian_weight(r, kern.gradW(r), h_),
+          kozeny_carman(porosity_[p], m.porosity0), pore_p_[p], pressure_[f], rate);
     });
     release_unheld(rate, sf, held, np, dt, limit);
   }

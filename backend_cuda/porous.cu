@@ -84,15 +84,17 @@ __global__ void darcy_flux_kernel(Particles<Real> p, Neighbors<Real> nb, Materia
     const CubicSpline<Real> kern(h);
     const PhaseView<Real> fp = phases_of(p, m, f);
     const Vec3<Real> xf = p.x[f];
+    const Real pf = p.pressure[f];
     unsigned held = 0;
     for (std::uint64_t c = nb.offset[f]; c < nb.offset[f + 1]; ++c) {
       const std::uint32_t j = nb.index[c];
       if (!p.is_porous(j)) continue;
       const PorousTable<Real>& mat = m.porous[p.material[j]];
       const Vec3<Real> r = xf - p.x[j];
-      held |= add_pair_absorption(mat, fp, p.sat + f * np, p.sat + std::int64_t(j) * np,
-                                  p.volume[j], laplacian_weight(r, kern.gradW(r), h),
-                                  kozeny_carman(p.porosity[j], mat.porosity0), p.pore_p[j], r_k);
+      held |=
+          add_pair_absorption(mat, fp, p.sat + f * np, p.sat + std::int64_t(j) * np, p.volume[j],
+                              laplacian_weight(r, kern.gradW(r), h),
+                              kozeny_carman(p.porosity[j], mat.porosity0), p.pore_p[j], pf, r_k);
     }
     release_unheld(r_k, p.sat + f * np, held, np, dt, limit);
   }

@@ -264,10 +264,21 @@ TEST(PorousPasses, SaturationGatherAndPorePressureByHand) {
 
 TEST(PorousLaws, AbsorptionRateByHand) {
   // (k / eta) kappa V_p F (p0 - p^D) w: drawing in, w = R_f + S_p; pressing out, w = S_f.
-  EXPECT_DOUBLE_EQ(pec::absorption_rate(1e-6, 2.0, 1e-6, 3e4, 1000.0, 400.0, 0.7, 0.2, 0.3),
-                   1e-6 * 2.0 * 1e-6 * 3e4 * 600.0 * 0.9);
-  EXPECT_DOUBLE_EQ(pec::absorption_rate(1e-6, 2.0, 1e-6, 3e4, 1000.0, 1500.0, 0.7, 0.2, 0.3),
+  // The fluid's pressure p_f does not change drawing in (even under pressure)...
+  for (const double pf : {0.0, 300.0})
+    EXPECT_DOUBLE_EQ(pec::absorption_rate(1e-6, 2.0, 1e-6, 3e4, 1000.0, 400.0, 0.7, 0.2, 0.3, pf),
+                     1e-6 * 2.0 * 1e-6 * 3e4 * 600.0 * 0.9);
+  EXPECT_DOUBLE_EQ(pec::absorption_rate(1e-6, 2.0, 1e-6, 3e4, 1000.0, 1500.0, 0.7, 0.2, 0.3, 0.0),
                    1e-6 * 2.0 * 1e-6 * 3e4 * -500.0 * 0.3);
+  // ...and pressing out works against it: (p0 + p_f - p^D) S_f while negative, else nothing;
+  // a negative p_f (none from the solve, which clamps) counts as 0.
+  EXPECT_DOUBLE_EQ(pec::absorption_rate(1e-6, 2.0, 1e-6, 3e4, 1000.0, 1500.0, 0.7, 0.2, 0.3, 200.0),
+                   1e-6 * 2.0 * 1e-6 * 3e4 * -300.0 * 0.3);
+  EXPECT_EQ(pec::absorption_rate(1e-6, 2.0, 1e-6, 3e4, 1000.0, 1500.0, 0.7, 0.2, 0.3, 500.0), 0.0);
+  EXPECT_EQ(pec::absorption_rate(1e-6, 2.0, 1e-6, 3e4, 1000.0, 1500.0, 0.7, 0.2, 0.3, 900.0), 0.0);
+  EXPECT_DOUBLE_EQ(
+      pec::absorption_rate(1e-6, 2.0, 1e-6, 3e4, 1000.0, 1500.0, 0.7, 0.2, 0.3, -100.0),
+      1e-6 * 2.0 * 1e-6 * 3e4 * -500.0 * 0.3);
   // Brookshaw's weight is positive and scales as 1 / h^2 per unit volume
   const pec::CubicSpline<double> k(0.02);
   const Vec3d r(0.01, 0.0, 0.0);
@@ -391,10 +402,10 @@ TEST(PorousLaws, ReleaseOfUnheldPhases) {
   const pec::PhaseView<double> f = pec::phase_view(2, frac, rho, mu, 900.0, 0.0, &v, pv);
   const double sf[2] = {0.1, 0.0}, sp[2] = {0.2, 0.0};
   double r[2] = {0, 0};
-  EXPECT_EQ(pec::add_pair_absorption(m, f, sf, sp, 1e-6, 3e4, 1.0, 500.0, r), 0b01u);
+  EXPECT_EQ(pec::add_pair_absorption(m, f, sf, sp, 1e-6, 3e4, 1.0, 500.0, 0.0, r), 0b01u);
   EXPECT_GT(r[0], 0.0);
   EXPECT_EQ(r[1], 0.0);
-  EXPECT_EQ(pec::add_pair_absorption(m, f, sf, sp, 1e-6, 0.0, 1.0, 500.0, r), 0u);
+  EXPECT_EQ(pec::add_pair_absorption(m, f, sf, sp, 1e-6, 0.0, 1.0, 500.0, 0.0, r), 0u);
 }
 
 // Absorbed fluid with no porous particle within its support is outside every pore: it

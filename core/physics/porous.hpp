@@ -166,13 +166,19 @@ PEC_HD inline T laplacian_weight(const Vec3<T>& x_ij, const Vec3<T>& grad_w, T h
 //   dS_f,k/dt = (k_p,k / eta_k) kappa(phi_p) V_p F_fp (p_0 - p^D_p) w,
 // with Eq. (10)'s weight w = R_f,k + S_p,k while the pores draw fluid in (p^D_p < p_0) and
 // w = S_f,k while they press it out (only absorbed fluid can leave). docs/physics.md says why
-// the fluid side is p_0 rather than p_0 R_f,k.
+// the fluid side is p_0 rather than p_0 R_f,k. Pressing out works against the pressure p_f
+// that the free fluid at f carries (the last density solve's, >= 0): the rate is
+//   (p_0 + p_f - p^D_p) w, while p^D_p > p_0 + p_f, else 0,
+// Darcy's law between the pore and the free fluid it flows into. Without p_f a squeezed
+// sponge released its fluid in its interior, where the freed volume has no room: the wring
+// compressed it by 55 % and stopped at Table 2's size (docs/physics.md, "Release").
 template <typename T>
 PEC_HD inline T absorption_rate(T mobility, T kappa, T vol_p, T weight, T p0, T pore_p,
-                                T residual_fk, T sat_pk, T sat_fk) {
-  const T dp = p0 - pore_p;
-  const T w = dp > T(0) ? residual_fk + sat_pk : sat_fk;
-  return mobility * kappa * vol_p * weight * dp * w;
+                                T residual_fk, T sat_pk, T sat_fk, T fluid_p) {
+  T dp = p0 - pore_p;
+  if (dp > T(0)) return mobility * kappa * vol_p * weight * dp * (residual_fk + sat_pk);
+  dp += fluid_p > T(0) ? fluid_p : T(0);
+  return dp < T(0) ? mobility * kappa * vol_p * weight * dp * sat_fk : T(0);
 }
 
 // Eq. (18): V_R / V^0 = sum_k R_k = 1 - sum_k S_f,k, the free part of fluid particle f.
@@ -230,19 +236,20 @@ PEC_HD inline PhaseView<T> phase_view(int phases, const T* frac_f, const T* phas
 
 // Eq. (10), (11), (15), (22) for one pair: adds to rate[k] the absorption rate of each phase
 // of f that p's material lets through (k_p,k > 0), with p's own permeability (Eq. 22) and
-// Kozeny-Carman factor kappa. A phase of zero viscosity is given 1e-6 Pa s. Returns the
-// phases p can hold for f (bit k: phase k; none when p lies outside f's support, weight 0).
+// Kozeny-Carman factor kappa; fluid_p is f's pressure (absorption_rate). A phase of zero
+// viscosity is given 1e-6 Pa s. Returns the phases p can hold for f (bit k: phase k; none
+// when p lies outside f's support, weight 0).
 template <typename T>
 PEC_HD inline unsigned add_pair_absorption(const PorousTable<T>& m, const PhaseView<T>& f,
                                            const T* sat_f, const T* sat_p, T vol_p, T weight,
-                                           T kappa, T pore_p, T* rate) {
+                                           T kappa, T pore_p, T fluid_p, T* rate) {
   unsigned held = 0;
   if (!(weight > T(0))) return held;
   for (int k = 0; k < f.n; ++k) {
     if (m.permeability[k] <= T(0)) continue;  // impermeable to this phase
     const T eta = f.mu[k] > T(1e-6) ? f.mu[k] : T(1e-6);
     rate[k] += absorption_rate(m.permeability[k] / eta, kappa, vol_p, weight, m.p0, pore_p,
-                               f.alpha[k] - sat_f[k], sat_p[k], sat_f[k]);
+                               f.alpha[k] - sat_f[k], sat_p[k], sat_f[k], fluid_p);
     held |= 1u << k;
   }
   return held;
