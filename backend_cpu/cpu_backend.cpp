@@ -454,6 +454,8 @@ std::vector<std::uint8_t> CpuBackend<Real>::occupied(const std::vector<Vec3d>& p
   const auto count = static_cast<std::int64_t>(slots.size());
   const SlotQuery<Real> q = make_slot_query(slots.data(), count, static_cast<Real>(clearance));
   std::vector<std::uint8_t> flag(slots.size(), 0);
+  // GCC's array-section reduction faults on an empty section.
+  if (slots.empty() || x_.empty()) return flag;
   std::uint8_t* f = flag.data();
   const std::int64_t n = static_cast<std::int64_t>(x_.size());
 #pragma omp parallel for schedule(runtime) reduction(| : f[:count])

@@ -355,11 +355,14 @@ TEST(Emitter, BackendRefusesIdsThatAreNotNew) {
 // neighbour (0.7 spacings), not the others (1.04 spacings and more); a removed particle
 // blocks nothing. The ids stay consecutive and the count of blocked slots adds up.
 TEST(Emitter, LeavesTheSlotsThatAParticleFillsEmpty) {
-  const pec::Scene scene = pec::load_scene(emitter_scene(), "test");
+  json j = emitter_scene();  // a wall body, so that a Boundary particle has a material
+  j["boundaries"] = {
+      {{"shape", {{"type", "box_container"}, {"min", {0, 0, 0}}, {"max", {0.1, 0.1, 0.1}}}}}};
+  const pec::Scene scene = pec::load_scene(j, "test");
   const double dx = scene.spacing;
   // 1.5 spacings in the first step: one layer half a spacing below the nozzle's centre
   const Vec3d centre = scene.emitters[0].center + 0.5 * dx * scene.emitters[0].direction;
-  for (const auto kind : {pec::Kind::Fluid, pec::Kind::Removed}) {
+  for (const auto kind : {pec::Kind::Fluid, pec::Kind::Boundary, pec::Kind::Removed}) {
     pec::ParticleState s;
     s.n_phases = scene.phase_count();
     s.push_back(centre + Vec3d(0.3 * dx, 0, 0), Vec3d(), 1e-3, 1e-6, kind, 0);
@@ -374,7 +377,8 @@ TEST(Emitter, LeavesTheSlotsThatAParticleFillsEmpty) {
           EXPECT_DOUBLE_EQ(clearance, 0.9 * dx);
           return b.occupied(p, clearance);
         });
-    const std::size_t blocked = kind == pec::Kind::Fluid ? 2 : 0;
+    EXPECT_TRUE(b.occupied({}, 0.9 * dx).empty());
+    const std::size_t blocked = kind == pec::Kind::Removed ? 0 : 2;
     ASSERT_EQ(layer.size(), 13u - blocked);
     EXPECT_EQ(e.blocked_slots(), static_cast<std::int64_t>(blocked));
     EXPECT_EQ(layer.id.back(), static_cast<std::int64_t>(layer.size()));

@@ -279,6 +279,12 @@ TEST(PorousLaws, AbsorptionRateByHand) {
   EXPECT_DOUBLE_EQ(
       pec::absorption_rate(1e-6, 2.0, 1e-6, 3e4, 1000.0, 1500.0, 0.7, 0.2, 0.3, -100.0),
       1e-6 * 2.0 * 1e-6 * 3e4 * -500.0 * 0.3);
+  // A NaN on either side stays a NaN, for the guard after the pass to find.
+  const double nan = std::nan("");
+  EXPECT_TRUE(
+      std::isnan(pec::absorption_rate(1e-6, 2.0, 1e-6, 3e4, 1000.0, nan, 0.7, 0.2, 0.3, 0.0)));
+  EXPECT_TRUE(
+      std::isnan(pec::absorption_rate(1e-6, 2.0, 1e-6, 3e4, 1000.0, 1500.0, 0.7, 0.2, 0.3, nan)));
   // Brookshaw's weight is positive and scales as 1 / h^2 per unit volume
   const pec::CubicSpline<double> k(0.02);
   const Vec3d r(0.01, 0.0, 0.0);

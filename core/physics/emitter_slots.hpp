@@ -6,15 +6,17 @@
 
 #include <cstdint>
 
+#include "core/grid_index.hpp"
 #include "core/math.hpp"
 #include "core/physics/advect.hpp"
 
 namespace pec {
 
-// An emitter slot counts as filled when a particle lies closer than this many spacings: at
-// 0.9 spacings a particle adds 2.6 % to the new one's compression (cubic spline, support two
-// spacings), which the density solve absorbs; a jet's own previous layer sits a spacing or
-// more ahead.
+// An emitter slot counts as filled when a particle lies closer than this many spacings: a
+// neighbour at 0.9 spacings adds 2.6 % more to the new one's compression than one at its
+// lattice place a spacing away (cubic spline, support two spacings: W(0.45 h) - W(0.5 h)
+// against the lattice sum), which the density solve absorbs; a downward or fast jet's own
+// previous layer sits a spacing or more ahead.
 constexpr double kEmitterClearance = 0.9;
 
 template <typename T>
@@ -29,10 +31,9 @@ struct SlotQuery {
 template <typename T, typename Mark>
 PEC_HD inline void mark_occupied_slots(const SlotQuery<T>& q, const Vec3<T>& x, Mark&& mark) {
   if (outside_box(x, q.lo, q.hi)) return;
-  for (std::int64_t s = 0; s < q.count; ++s) {
-    const Vec3<T> d = x - q.slot[s];
-    if (dot(d, d) < q.clearance2) mark(s);
-  }
+  // within_support rounds alike on both backends, so they block the same slots.
+  for (std::int64_t s = 0; s < q.count; ++s)
+    if (within_support(x, q.slot[s], q.clearance2)) mark(s);
 }
 
 // The query for `slots` (already in the backend's precision) at `clearance` [m].

@@ -177,8 +177,8 @@ PEC_HD inline T absorption_rate(T mobility, T kappa, T vol_p, T weight, T p0, T 
                                 T residual_fk, T sat_pk, T sat_fk, T fluid_p) {
   T dp = p0 - pore_p;
   if (dp > T(0)) return mobility * kappa * vol_p * weight * dp * (residual_fk + sat_pk);
-  dp += fluid_p > T(0) ? fluid_p : T(0);
-  return dp < T(0) ? mobility * kappa * vol_p * weight * dp * sat_fk : T(0);
+  dp += fluid_p < T(0) ? T(0) : fluid_p;  // a NaN on either side stays NaN (find_non_finite)
+  return dp >= T(0) ? T(0) : mobility * kappa * vol_p * weight * dp * sat_fk;
 }
 
 // Eq. (18): V_R / V^0 = sum_k R_k = 1 - sum_k S_f,k, the free part of fluid particle f.
