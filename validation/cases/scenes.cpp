@@ -242,7 +242,7 @@ CaseResult run_wring_scene(const CaseOptions& opt) {
     handle["motion"]["angular_velocity"] = 0;
   }
   struct Run {
-    double before = NAN, after = NAN, stray = NAN;
+    double before = NAN, after = NAN, stray = NAN, twist_compression = 0;
     nlohmann::json series = nlohmann::json::array();
   };
   // Absorbed volume held by fluid particles with no solid particle within the support
@@ -251,7 +251,10 @@ CaseResult run_wring_scene(const CaseOptions& opt) {
   const auto run = [&](const nlohmann::json& j, const std::string& tag) {
     Run out;
     run_case_scene(j, r.name + tag, opt, [&](const ParticleState& s, const FrameInfo& f) {
-      if (f.time <= twist + 1e-9) out.before = f.red.absorbed_volume;
+      if (f.time <= twist + 1e-9)
+        out.before = f.red.absorbed_volume;
+      else
+        out.twist_compression = std::max(out.twist_compression, f.red.max_density_error);
       out.after = f.red.absorbed_volume;
       out.series.push_back({{"t", f.time}, {"absorbed_volume", out.after}});
       if (f.frame != f.frames_total - 1) return;
@@ -281,6 +284,11 @@ CaseResult run_wring_scene(const CaseOptions& opt) {
   // What the twist presses out beyond the still sponge's dripping, per absorbed volume.
   r.bound_below("released_by_twist", released(w) - released(c), 0.05);
   r.metrics["absorbed_outside_the_sponge"] = w.stray;
+  // The squeeze must not crush the fluid it frees inside the sponge (docs/physics.md,
+  // "Pressing out works against the free fluid's pressure"): the largest compression of any
+  // fluid particle in the frames after the twist starts (0.058 at 8 mm, 0.088 at 5 mm; 0.57
+  // at both before the outflow rule).
+  r.bound("max_compression_in_twist", w.twist_compression, 0.15);
   // A particle that leaves the pores is released over up to 1 / max_saturation_change steps, so
   // some absorbed volume is in transit at any frame; before the release it was 82 %.
   r.bound("absorbed_outside_fraction", w.after > 0 ? w.stray / w.after : NAN, 0.05);
