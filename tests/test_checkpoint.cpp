@@ -106,6 +106,36 @@ TEST(Checkpoint, AResumedRunCountsItsOwnStepsAndParticleSteps) {
   EXPECT_EQ(rest.particle_steps, whole.particle_steps - first.particle_steps);
 }
 
+// A checkpoint resumed with a scene edited since (same name, a wall body fewer) is a clear
+// error naming the particle and the body, not an index past the scene's tables in a pass.
+TEST(Checkpoint, ResumeWithAnEditedSceneIsAClearError) {
+  const pec::Scene scene = builtin("dam_break");
+  ASSERT_FALSE(scene.boundaries.empty());
+  pec::Checkpoint c;
+  c.scene = scene.name;
+  c.state = pec::build_particles(scene);
+  pec::Scene edited = scene;
+  edited.boundaries.pop_back();
+  const auto message = [&](const pec::Scene& sc, const pec::Checkpoint& cp) -> std::string {
+    pec::cpu::CpuBackend<double> b;
+    pec::Simulation sim(sc, b, pec::build_particles(sc));
+    try {
+      sim.resume(cp);
+    } catch (const std::invalid_argument& e) {
+      return e.what();
+    }
+    return "";
+  };
+  EXPECT_EQ(message(scene, c), "");
+  const std::string m = message(edited, c);
+  EXPECT_NE(m.find("boundaries, which has " + std::to_string(edited.boundaries.size())),
+            std::string::npos)
+      << m;
+  EXPECT_NE(m.find("edited"), std::string::npos) << m;
+  c.state.kind[0] = 7;
+  EXPECT_NE(message(scene, c).find("has kind 7"), std::string::npos);
+}
+
 TEST(Checkpoint, ResumeContinuesBitIdenticallyWithPorousSolid) {
   const pec::Scene scene = builtin("sponge_soak");  // bonds, handles, saturation, swelling
   expect_identical(run(scene, 24, 0), run(scene, 24, 11), "sponge_soak");
