@@ -417,6 +417,59 @@ TEST(PorousLaws, ReleaseOfUnheldPhases) {
 // Absorbed fluid with no porous particle within its support is outside every pore: it
 // returns to the free fluid at max_saturation_change per step; fluid beside the sponge is
 // still governed by the Darcy flux (here it absorbs more).
+// Pressing out works against the free fluid's pressure (absorption_rate): in an over-full
+// sponge (each absorbed particle brings a spacing^3 of water to pores of 0.6 of it, so
+// p^D = p_0 / 0.6), absorbed fluid at zero pressure is pressed out, and the same fluid
+// carrying more pressure than the pores' excess (2000 Pa against ~667) is not.
+TEST(PorousPasses, PressingOutStopsWhereTheFreeFluidCarriesThePoresPressure) {
+  json j = porous_scene();
+  j.erase("phases");
+  j["solids"][0]["porous"] = {{"porosity", 0.6}, {"permeability", 1e-9}};
+  j["fluids"][0] = {
+      {"name", "held"},
+      {"absorbed", true},
+      {"shape", {{"type", "box"}, {"min", {0.005, 0.005, 0.005}}, {"max", {0.035, 0.035, 0.035}}}}};
+  const pec::Scene scene = pec::load_scene(j, "test");
+  pec::ParticleState s = pec::build_particles(scene);
+  std::vector<std::size_t> fluid;
+  for (std::size_t i = 0; i < s.size(); ++i)
+    if (s.kind[i] == static_cast<std::uint8_t>(pec::Kind::Fluid)) {
+      s.pressure[i] = fluid.size() % 2 ? 2000.0 : 0.0;
+      fluid.push_back(i);
+    }
+  ASSERT_GT(fluid.size(), 8u);
+  for (const std::size_t f : fluid) ASSERT_DOUBLE_EQ(s.saturation[f], 1.0);
+  pec::cpu::CpuBackend<double> b;
+  b.upload(s, pec::SimParams::from_scene(scene));
+  b.build_neighbors();
+  b.pore_pressure();
+  b.darcy_flux(1e-3);
+  b.update_saturation(1e-3);
+  pec::ParticleState out;
+  b.download(out);
+  std::vector<std::size_t> at(out.size());
+  for (std::size_t i = 0; i < out.size(); ++i) at[out.id[i]] = i;
+  double pore_p = 0;
+  std::size_t porous = 0;
+  for (std::size_t i = 0; i < out.size(); ++i)
+    if (out.kind[i] == static_cast<std::uint8_t>(pec::Kind::Solid) && out.pore_pressure[i] > 0) {
+      pore_p = std::max(pore_p, out.pore_pressure[i]);
+      ++porous;
+    }
+  ASSERT_GT(porous, 0u);
+  EXPECT_GT(pore_p, 1000.0);  // over-full: the pores press out
+  EXPECT_LT(pore_p, 3000.0);  // but less than the pressed fluid's 2000 Pa beyond p_0
+  int pressed_out = 0;
+  for (const std::size_t f : fluid) {
+    const std::size_t k = at[s.id[f]];
+    if (s.pressure[f] > 0)
+      EXPECT_DOUBLE_EQ(out.saturation[k], 1.0) << "id " << s.id[f];
+    else
+      pressed_out += out.saturation[k] < 1.0;
+  }
+  EXPECT_GT(pressed_out, 0);
+}
+
 TEST(PorousPasses, AbsorbedFluidOutsideThePoresIsReleased) {
   json j = porous_scene();
   j.erase("phases");
