@@ -449,8 +449,8 @@ NonFinite CpuBackend<Real>::find_non_finite() {
 template <typename Real>
 std::vector<std::uint8_t> CpuBackend<Real>::occupied(const std::vector<Vec3d>& points,
                                                      double clearance) {
-  std::vector<V3> slots(points.size());
-  for (std::size_t s = 0; s < points.size(); ++s) slots[s] = V3(points[s]);
+  std::vector<V3> slots;
+  convert_vec(slots, points);
   const auto count = static_cast<std::int64_t>(slots.size());
   const SlotQuery<Real> q = make_slot_query(slots.data(), count, static_cast<Real>(clearance));
   std::vector<std::uint8_t> flag(slots.size(), 0);

@@ -564,8 +564,7 @@ std::vector<std::uint8_t> CudaBackend<Real>::occupied(const std::vector<Vec3d>& 
                                                       double clearance) {
   const char* pass = pass_;
   pass_ = "occupied";
-  std::vector<V3> slots(points.size());
-  for (std::size_t s = 0; s < points.size(); ++s) slots[s] = V3(points[s]);
+  const std::vector<V3> slots = converted_vec<Real>(points);
   std::vector<std::uint8_t> flag(slots.size(), 0);
   if (!slots.empty() && n_ > 0) {
     slot_x_.upload(slots, pass_, "emitter slots");
