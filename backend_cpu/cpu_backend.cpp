@@ -15,6 +15,7 @@
 #include "core/physics/dfsph.hpp"
 #include "core/physics/emitter_slots.hpp"
 #include "core/physics/peridynamics.hpp"
+#include "core/scene/particles.hpp"
 
 namespace pec::cpu {
 
@@ -85,14 +86,18 @@ void CpuBackend<Real>::upload(const ParticleState& s, const SimParams& p, double
     phase_mu_.push_back(static_cast<Real>(ph.viscosity));
   }
   wall_mu_.clear();
+  wall_friction_.clear();
   motions_.clear();
   moving_.clear();
   for (const auto& b : p.boundaries) {
     wall_mu_.push_back(static_cast<Real>(b.viscosity));
+    wall_friction_.push_back(static_cast<Real>(b.friction));
     motions_.push_back(rigid_motion<Real>(b.motion));
     moving_.push_back(b.motion.active ? 1 : 0);
   }
 
+  convert_vec(wall_normal_rest_, wall_face_normals_by_id(s, p.support_radius));
+  wall_normal_ = wall_normal_rest_;
   convert_vec(x_, s.x);
   convert_vec(v_, s.v);
   convert_vec(x_rest_, s.x_rest);
@@ -308,7 +313,14 @@ void CpuBackend<Real>::set_boundary_kinematics(Real t) {
 #pragma omp parallel for schedule(runtime)
   for (std::int64_t i = 0; i < n; ++i) {
     if (kind_[i] != static_cast<std::uint8_t>(Kind::Boundary) || !moving_[material_[i]]) continue;
-    rigid_motion_pose(motions_[material_[i]], x_rest_[i], t, x_[i], v_[i]);
+    const RigidMotion<Real>& m = motions_[material_[i]];
+    rigid_motion_pose(m, x_rest_[i], t, x_[i], v_[i]);
+    if (wall_normal_.empty()) continue;
+    // The pose of the normal's tip minus the particle's: the rotation alone.
+    const std::size_t id = static_cast<std::size_t>(id_[i]);
+    V3 tip, tip_v;
+    rigid_motion_pose(m, x_rest_[i] + wall_normal_rest_[id], t, tip, tip_v);
+    wall_normal_[id] = tip - x_[i];
   }
 }
 

@@ -122,7 +122,10 @@ class CpuBackend final : public Backend {
   SimParams params_;
   std::vector<RigidMotion<Real>> motions_;  // per boundary body
   std::vector<std::uint8_t> moving_;        // per boundary body
-  std::vector<Real> fluid_rho0_, fluid_mu_, wall_mu_;
+  std::vector<Real> fluid_rho0_, fluid_mu_, wall_mu_, wall_friction_;
+  // Wall face normals by particle id (wall_face_normals_by_id): at rest, and as the walls'
+  // motions turn them (set_boundary_kinematics); empty without solids.
+  std::vector<V3> wall_normal_rest_, wall_normal_;
   int phases_ = 1;
   std::vector<Real> phase_rho_, phase_mu_;
   Real h_ = 0;

@@ -67,7 +67,7 @@ void CpuBackend<Real>::solid_bond_update() {
 template <typename Real>
 void CpuBackend<Real>::solid_velocity_update(Real h) {
   const V3 g(params_.gravity);
-  const bool contacts = nb_offset_.size() == x_.size() + 1;
+  const bool contacts = nb_offset_.size() == x_.size() + 1 && !wall_normal_.empty();
   const Real reach = static_cast<Real>(params_.spacing);
   const std::int64_t ns = static_cast<std::int64_t>(solids_.size());
   PEC_OMP_FOR_SOLIDS
@@ -89,15 +89,23 @@ void CpuBackend<Real>::solid_velocity_update(Real h) {
       f += (t * volume_[q] / b.y) * b.r;
     }
     const Real rho = mass_[i] / volume_[i];
-    V3 contact;
+    V3 ai = f / rho + g;
     if (contacts) {
+      WallContactSums<Real> walls;
       const Real omega = mi.wave_speed / reach;
       for_each_neighbor(i, [&](std::uint32_t j) {
-        if (kind_[j] == static_cast<std::uint8_t>(Kind::Boundary))
-          contact += wall_contact_acceleration(x_[i] - x_[j], v_[i] - v_[j], reach, omega);
+        if (kind_[j] != static_cast<std::uint8_t>(Kind::Boundary)) return;
+        walls.add(x_[i] - x_[j], v_[i] - v_[j], wall_normal_[static_cast<std::size_t>(id_[j])],
+                  v_[j], wall_friction_[material_[j]], reach, omega);
       });
+      const V3 contact = walls.contact();
+      ai += contact;
+      const Real mu = walls.mean_mu();
+      if (mu > 0)
+        ai +=
+            wall_friction_acceleration(contact, mu, v_[i] + h * ai - walls.mean_wall_velocity(), h);
     }
-    acc_[i] = f / rho + g + contact;
+    acc_[i] = ai;
   }
   // Applied after every acceleration is known: the bond damping reads the partners'
   // velocities, which an in-place update would mix from before and after.

@@ -14,6 +14,7 @@
 #include "core/physics/dfsph.hpp"
 #include "core/physics/emitter_slots.hpp"
 #include "core/physics/mixture.hpp"
+#include "core/scene/particles.hpp"
 
 namespace pec::cuda {
 
@@ -51,11 +52,19 @@ int bits_for(std::uint64_t max_value) {
 
 template <typename Real>
 __global__ void boundary_kinematics_kernel(Particles<Real> p, const RigidMotion<Real>* motions,
-                                           const std::uint8_t* moving, Real t) {
+                                           const std::uint8_t* moving, Real t,
+                                           const Vec3<Real>* normal_rest, Vec3<Real>* normal) {
   const std::int64_t i = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
   if (i >= p.n || p.kind[i] != static_cast<std::uint8_t>(Kind::Boundary) || !moving[p.material[i]])
     return;
-  rigid_motion_pose(motions[p.material[i]], p.x_rest[i], t, p.x[i], p.v[i]);
+  const RigidMotion<Real>& m = motions[p.material[i]];
+  rigid_motion_pose(m, p.x_rest[i], t, p.x[i], p.v[i]);
+  if (!normal) return;
+  // The pose of the normal's tip minus the particle's: the rotation alone.
+  const std::int64_t id = p.id[i];
+  Vec3<Real> tip, tip_v;
+  rigid_motion_pose(m, p.x_rest[i] + normal_rest[id], t, tip, tip_v);
+  normal[id] = tip - p.x[i];
 }
 
 template <typename Real>
@@ -288,7 +297,7 @@ void CudaBackend<Real>::upload(const ParticleState& s, const SimParams& p, doubl
     throw std::runtime_error("CUDA neighbour search: cell and particle ids need " +
                              std::to_string(id_bits_ + cell_bits_) + " bits, more than 64");
 
-  std::vector<Real> rho0, mu, wmu;
+  std::vector<Real> rho0, mu, wmu, wfric;
   for (const auto& f : p.fluids) {
     rho0.push_back(static_cast<Real>(f.density));
     mu.push_back(static_cast<Real>(f.viscosity));
@@ -298,6 +307,7 @@ void CudaBackend<Real>::upload(const ParticleState& s, const SimParams& p, doubl
   any_moving_ = false;
   for (const auto& b : p.boundaries) {
     wmu.push_back(static_cast<Real>(b.viscosity));
+    wfric.push_back(static_cast<Real>(b.friction));
     motions.push_back(rigid_motion<Real>(b.motion));
     moving.push_back(b.motion.active ? 1 : 0);
     any_moving_ = any_moving_ || b.motion.active;
@@ -305,7 +315,7 @@ void CudaBackend<Real>::upload(const ParticleState& s, const SimParams& p, doubl
   // Empty tables still get one element, so every pointer a kernel sees is valid.
   if (rho0.empty()) rho0 = mu = {Real(0)};
   if (wmu.empty()) {
-    wmu = {Real(0)};
+    wmu = wfric = {Real(0)};
     motions.resize(1);
     moving = {0};
   }
@@ -320,6 +330,7 @@ void CudaBackend<Real>::upload(const ParticleState& s, const SimParams& p, doubl
   phase_rho_.upload(prho, pass_, "phase densities");
   phase_mu_.upload(pmu, pass_, "phase viscosities");
   wall_mu_.upload(wmu, pass_, "wall viscosities");
+  wall_friction_.upload(wfric, pass_, "wall friction coefficients");
   motions_.upload(motions, pass_, "boundary motions");
   moving_.upload(moving, pass_, "boundary motion flags");
   std::vector<SolidTable<Real>> solids;
@@ -340,6 +351,9 @@ void CudaBackend<Real>::upload(const ParticleState& s, const SimParams& p, doubl
   handle_motions_.upload(handles, pass_, "handle motions");
 
   upload_particles(s);
+  const std::vector<V3> normals = converted_vec<Real>(wall_face_normals_by_id(s, p.support_radius));
+  wall_normal_rest_.upload(normals, pass_, "wall face normals");
+  wall_normal_.upload(normals, pass_, "wall face normals");
   cell_start_.resize(static_cast<std::size_t>(grid_.cell_count()), pass_, "grid cell starts");
   cell_end_.resize(static_cast<std::size_t>(grid_.cell_count()), pass_, "grid cell ends");
   time_ = static_cast<Real>(time);
@@ -653,8 +667,9 @@ void CudaBackend<Real>::synchronize() {
 template <typename Real>
 void CudaBackend<Real>::set_boundary_kinematics(Real t) {
   if (!any_moving_ || n_ == 0) return;
-  boundary_kinematics_kernel<<<blocks_for(n_, 256), 256>>>(particles(), motions_.data(),
-                                                           moving_.data(), t);
+  boundary_kinematics_kernel<<<blocks_for(n_, 256), 256>>>(
+      particles(), motions_.data(), moving_.data(), t, wall_normal_rest_.data(),
+      wall_normal_.size() ? wall_normal_.data() : nullptr);
   check_launch(pass_, "boundary_kinematics_kernel");
 }
 

@@ -102,7 +102,8 @@ struct Materials {
   const Real* fluid_rho0;
   const Real* fluid_mu;
   const Real* wall_mu;
-  const Real* phase_rho;  // multiphase: rho_k, mu_k
+  const Real* wall_friction;  // Coulomb coefficient of solid-wall contact, per wall body
+  const Real* phase_rho;      // multiphase: rho_k, mu_k
   const Real* phase_mu;
   const SolidTable<Real>* solid;
   const PorousTable<Real>* porous;
@@ -152,8 +153,9 @@ class CudaBackend final : public Backend {
   Particles<Real> particles();
   Neighbors<Real> neighbors() const { return {nb_offset_.data(), nb_index_.data()}; }
   Materials<Real> materials() const {
-    return {fluid_rho0_.data(), fluid_mu_.data(),    wall_mu_.data(),      phase_rho_.data(),
-            phase_mu_.data(),   solid_table_.data(), porous_table_.data(), handle_motions_.data()};
+    return {fluid_rho0_.data(),    fluid_mu_.data(),     wall_mu_.data(),
+            wall_friction_.data(), phase_rho_.data(),    phase_mu_.data(),
+            solid_table_.data(),   porous_table_.data(), handle_motions_.data()};
   }
   BondsView<Real> bonds() {
     return {bond_offset_.data(),          bond_reverse_.data(),      bond_rest_.data(),
@@ -200,10 +202,13 @@ class CudaBackend final : public Backend {
   std::int64_t n_ = 0;
   bool any_moving_ = false;
 
-  DeviceArray<Real> fluid_rho0_, fluid_mu_, wall_mu_, phase_rho_, phase_mu_;
+  DeviceArray<Real> fluid_rho0_, fluid_mu_, wall_mu_, wall_friction_, phase_rho_, phase_mu_;
   int phases_ = 1;
   DeviceArray<RigidMotion<Real>> motions_;
   DeviceArray<std::uint8_t> moving_;
+  // Wall face normals by particle id (wall_face_normals_by_id): at rest, and as the walls'
+  // motions turn them (set_boundary_kinematics); empty without solids.
+  DeviceArray<V3> wall_normal_rest_, wall_normal_;
   DeviceArray<V3> slot_x_;  // an emitter layer's slots and which are occupied
   DeviceArray<std::uint8_t> slot_flag_;
 

@@ -125,7 +125,8 @@ __global__ void partner_index_kernel(const std::int64_t* partner, const std::uin
 template <typename Real>
 __global__ void solid_velocity_kernel(Particles<Real> p, BondsView<Real> b, Materials<Real> m,
                                       Neighbors<Real> nb, const std::uint32_t* solids,
-                                      std::int64_t ns, Vec3<Real> g, Real reach, Vec3<Real>* acc) {
+                                      std::int64_t ns, Vec3<Real> g, Real reach, Real h,
+                                      const Vec3<Real>* wall_normal, Vec3<Real>* acc) {
   unsigned lane;
   const std::int64_t a = warp_item(lane);
   if (a >= ns) return;
@@ -145,16 +146,28 @@ __global__ void solid_velocity_kernel(Particles<Real> p, BondsView<Real> b, Mate
                       bond_end(p, b, q, b.reverse[e]), b.rest[e], g.e, dot(p.v[q] - vi, g.r) / g.y);
     f += (t * p.volume[q] / g.y) * g.r;
   }
-  Vec3<Real> contact;
-  const Real omega = mi.wave_speed / reach;
-  for (std::uint64_t c = nb.offset[i] + lane; c < nb.offset[i + 1]; c += kLanes) {
-    const std::uint32_t j = nb.index[c];
-    if (p.kind[j] == static_cast<std::uint8_t>(Kind::Boundary))
-      contact += wall_contact_acceleration(xi - p.x[j], vi - p.v[j], reach, omega);
+  WallContactSums<Real> walls;
+  if (wall_normal) {
+    const Real omega = mi.wave_speed / reach;
+    for (std::uint64_t c = nb.offset[i] + lane; c < nb.offset[i + 1]; c += kLanes) {
+      const std::uint32_t j = nb.index[c];
+      if (p.kind[j] != static_cast<std::uint8_t>(Kind::Boundary)) continue;
+      walls.add(xi - p.x[j], vi - p.v[j], wall_normal[p.id[j]], p.v[j],
+                m.wall_friction[p.material[j]], reach, omega);
+    }
   }
   f = warp_sum(f);
-  contact = warp_sum(contact);
-  if (lane == 0) acc[i] = f / (p.mass[i] / p.volume[i]) + g + contact;
+  walls.push = warp_sum(walls.push);
+  walls.weight = warp_sum(walls.weight);
+  walls.mu = warp_sum(walls.mu);
+  if (walls.mu > Real(0)) walls.wall_v = warp_sum(walls.wall_v);  // the same on every lane
+  if (lane != 0) return;
+  const Vec3<Real> contact = walls.contact();
+  Vec3<Real> ai = f / (p.mass[i] / p.volume[i]) + g + contact;
+  const Real mu = walls.mean_mu();
+  if (mu > Real(0))
+    ai += wall_friction_acceleration(contact, mu, vi + h * ai - walls.mean_wall_velocity(), h);
+  acc[i] = ai;
 }
 
 // After every acceleration is known (the damping reads the partners' velocities).
@@ -217,8 +230,8 @@ void CudaBackend<Real>::solid_forces(double t, double dt) {
   for (int k = 0; k < n; ++k) {
     solid_dilation(true);
     solid_velocity_kernel<<<blocks_for(n_solid_ * kLanes, kThreads), kThreads>>>(
-        particles(), bonds(), materials(), neighbors(), solids_.data(), n_solid_, g, reach,
-        acc_.data());
+        particles(), bonds(), materials(), neighbors(), solids_.data(), n_solid_, g, reach, h,
+        wall_normal_.size() ? wall_normal_.data() : nullptr, acc_.data());
     check_launch(pass_, "solid_velocity_kernel");
     solid_kick_kernel<<<blocks, kThreads>>>(particles(), solids_.data(), n_solid_, acc_.data(), h);
     check_launch(pass_, "solid_kick_kernel");

@@ -65,7 +65,8 @@ SimParams SimParams::from_scene(const Scene& s) {
   if (s.phase_count() > 1)
     for (const Phase& ph : s.phases) p.phases.push_back({ph.density, ph.viscosity});
   p.mixture = s.mixture;
-  for (const pec::BoundaryBody& b : s.boundaries) p.boundaries.push_back({b.viscosity, b.motion});
+  for (const pec::BoundaryBody& b : s.boundaries)
+    p.boundaries.push_back({b.viscosity, b.motion, b.friction});
   for (const pec::SolidBody& b : s.solids) {
     const double K = bulk_modulus(b.young, b.poisson), mu = shear_modulus(b.young, b.poisson);
     SolidMaterial m{b.density,

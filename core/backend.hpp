@@ -25,6 +25,7 @@ struct SimParams {
   struct BoundaryBody {
     double viscosity;  // fluid-wall friction mu [Pa s]
     Motion motion;
+    double friction = 0;  // Coulomb coefficient of solid-wall contact
   };
   struct SolidMaterial {
     double density;           // [kg/m^3]

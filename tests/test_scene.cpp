@@ -284,6 +284,12 @@ TEST_F(BadInput, SolidMaterialRanges) {
       json::array({{{"region", {{"type", "bowl"}, {"center", {0, 0, 0}}, {"radius", 0.1}}},
                     {"motion", json::object()}}});
   expect_rejected(run_json(j), "solids[0].handles[0].region.type", "solid shape");
+  j["solids"][0].erase("handles");
+  j["boundaries"][0]["friction"] = -0.1;
+  expect_rejected(run_json(j), "boundaries[0].friction", "[0, inf)");
+  j["boundaries"][0]["friction"] = 0.3;
+  j["boundaries"][0]["layers"] = 1;  // a one-layer sheet has no face for the solid
+  expect_rejected(run_json(j), "boundaries[0].layers", "[2, 8] in a scene with solids");
 }
 
 TEST_F(BadInput, MaxRemovedFractionOutsideItsRange) {

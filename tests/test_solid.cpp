@@ -3,8 +3,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
 
 #include "backend_cpu/cpu_backend.hpp"
+#include "core/physics/contact.hpp"
 #include "core/physics/peridynamics.hpp"
 #include "core/scene/particles.hpp"
 #include "core/scene/scene_loader.hpp"
@@ -195,6 +197,177 @@ TEST(SolidWallContact, ADroppedBlockComesToRestOnTheFloorWithoutTunnelling) {
   EXPECT_GT(lowest, 0.0);
   // The block as a whole has stopped (its elastic vibration, undamped, goes on).
   EXPECT_LT(com_speed, 0.05);
+}
+
+// Coulomb friction of the walls (wall_friction_acceleration, by hand): at most the budget,
+// at most what stops the tangential velocity in the substep, nothing along the normal.
+TEST(SolidWallContact, FrictionByHand) {
+  const Vec3d n(0, 9.81, 0);
+  const Vec3d a = pec::wall_friction_acceleration(n, 0.5, Vec3d(0.2, 0.3, 0), 1e-3);
+  EXPECT_NEAR(a.x, -0.5 * 9.81, 1e-12);
+  EXPECT_EQ(a.y, 0.0);
+  EXPECT_EQ(a.z, 0.0);
+  const Vec3d stop = pec::wall_friction_acceleration(n, 0.5, Vec3d(0, 0, -1e-3), 1e-3);
+  EXPECT_NEAR(stop.z, 1.0, 1e-12);  // stops the sliding in the substep, no further
+  EXPECT_EQ(norm(pec::wall_friction_acceleration(n, 0.5, Vec3d(0, -2, 0), 1e-3)), 0.0);
+  EXPECT_EQ(norm(pec::wall_friction_acceleration(n, 0.0, Vec3d(1, 0, 0), 1e-3)), 0.0);
+  EXPECT_EQ(norm(pec::wall_friction_acceleration(Vec3d(), 0.5, Vec3d(1, 0, 0), 1e-3)), 0.0);
+}
+
+// Face normals of a box container's two-layer walls (wall_face_normals_by_id): on the floor,
+// away from the side walls, the inner layer's points up into the cavity and the outer
+// layer's down, exactly (the in-plane neighbours cancel on the lattice); a wall of four
+// layers has no face in its two middle layers.
+TEST(SolidWallContact, FaceNormalsPointOutOfEachSideOfTheWall) {
+  const auto normals = [](int layers) {
+    const nlohmann::json j = {
+        {"spacing", 0.01},
+        {"domain", {{"min", {-0.1, -0.1, -0.1}}, {"max", {0.3, 0.3, 0.3}}}},
+        {"boundaries",
+         {{{"layers", layers},
+           {"shape", {{"type", "box_container"}, {"min", {0, 0, 0}}, {"max", {0.2, 0.1, 0.2}}}}}}},
+        {"solids",
+         {{{"young", 1e5},
+           {"shape",
+            {{"type", "box"}, {"min", {0.05, 0.0, 0.05}}, {"max", {0.09, 0.04, 0.09}}}}}}}};
+    const pec::Scene scene = pec::load_scene(j, "test");
+    const pec::ParticleState s = pec::build_particles(scene);
+    const auto n = pec::wall_face_normals_by_id(s, scene.support_radius());
+    std::map<int, std::pair<int, Vec3d>> by_layer;  // floor layers under the cavity's middle
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      const Vec3d x = s.x[i];
+      if (s.kind[i] != static_cast<std::uint8_t>(pec::Kind::Boundary) || x.y > 0 || x.x < 0.05 ||
+          x.x > 0.15 || x.z < 0.05 || x.z > 0.15)
+        continue;
+      const int layer = static_cast<int>(std::lround(-x.y / 0.01 - 0.5));
+      auto& [count, sum] = by_layer[layer];
+      const Vec3d ni = n[static_cast<std::size_t>(s.id[i])];
+      EXPECT_NEAR(ni.x, 0.0, 1e-12);
+      EXPECT_NEAR(ni.z, 0.0, 1e-12);
+      ++count;
+      sum += ni;
+    }
+    return by_layer;
+  };
+  const auto two = normals(2);
+  ASSERT_EQ(two.size(), 2u);
+  EXPECT_NEAR(two.at(0).second.y / two.at(0).first, 1.0, 1e-12);   // inner layer: up
+  EXPECT_NEAR(two.at(1).second.y / two.at(1).first, -1.0, 1e-12);  // outer layer: down
+  const auto four = normals(4);
+  ASSERT_EQ(four.size(), 4u);
+  EXPECT_NEAR(four.at(0).second.y / four.at(0).first, 1.0, 1e-12);
+  EXPECT_EQ(four.at(1).second.y, 0.0);
+  EXPECT_EQ(four.at(2).second.y, 0.0);
+  EXPECT_NEAR(four.at(3).second.y / four.at(3).first, -1.0, 1e-12);
+}
+
+// The push of a lattice floor on a solid particle a little inside one spacing of it
+// (WallContactSums): the same wherever along the floor the particle is (the springs to single
+// wall particles varied by more than the weight), omega^2 times the depth, straight up; the
+// floor's downward faces behind it add nothing.
+TEST(SolidWallContact, AFlatWallPushesTheSameEverywhereAlongIt) {
+  const double dx = 0.01, reach = dx, omega = 1400.0, depth = 0.02 * dx;
+  std::vector<Vec3d> wall, normal;
+  for (int layer = 0; layer < 2; ++layer)
+    for (int a = -4; a <= 4; ++a)
+      for (int b = -4; b <= 4; ++b) {
+        wall.emplace_back(a * dx, -layer * dx, b * dx);
+        normal.emplace_back(0, layer == 0 ? 1 : -1, 0);
+      }
+  for (const double ox : {0.0, 0.13, 0.5, 0.77})
+    for (const double oz : {0.0, 0.31, 0.5}) {
+      const Vec3d xi(ox * dx, reach - depth, oz * dx);
+      pec::WallContactSums<double> sums;
+      for (std::size_t j = 0; j < wall.size(); ++j)
+        if (norm(xi - wall[j]) < 2 * dx)
+          sums.add(xi - wall[j], Vec3d(), normal[j], Vec3d(), 0.0, reach, omega);
+      const Vec3d a = sums.contact();
+      EXPECT_NEAR(a.y, omega * omega * depth, 1e-9 * omega * omega * depth) << ox << " " << oz;
+      EXPECT_EQ(a.x, 0.0);
+      EXPECT_EQ(a.z, 0.0);
+    }
+}
+
+// A block sliding on a floor with friction mu stops after v0^2 / (2 mu g), as Coulomb's law
+// says for the whole body (the bottom layer carries the block's weight, so its friction
+// budget is mu times the weight); without friction it keeps its speed.
+TEST(SolidWallContact, ASlidingBlockStopsWhereCoulombSays) {
+  const double dx = 0.01, v0 = 0.5, g = 9.81;
+  const auto slide = [&](double mu) {
+    nlohmann::json scene = {
+        {"spacing", dx},
+        {"domain", {{"min", {-0.05, -0.05, -0.05}}, {"max", {0.35, 0.15, 0.15}}}},
+        {"time", {{"end", 0.2}, {"frame_dt", 0.01}, {"dt_max", 0.002}}},
+        {"boundaries",
+         {{{"layers", 2},
+           {"friction", mu},
+           {"shape", {{"type", "box_container"}, {"min", {0, 0, 0}}, {"max", {0.3, 0.1, 0.1}}}}}}},
+        {"solids",
+         {{{"young", 2e5},
+           {"damping", 0.3},
+           {"velocity", {v0, 0, 0}},
+           {"shape",
+            {{"type", "box"}, {"min", {0.02, 0.0, 0.03}}, {"max", {0.08, 0.04, 0.07}}}}}}}};
+    std::vector<double> x, v;
+    pec::validation::CaseOptions opt;
+    pec::validation::run_case_scene(
+        scene, "slide", opt, [&](const pec::ParticleState& s, const pec::FrameInfo&) {
+          double m = 0, mx = 0, mv = 0;
+          for (std::size_t i = 0; i < s.size(); ++i)
+            if (s.kind[i] == static_cast<std::uint8_t>(pec::Kind::Solid)) {
+              m += s.mass[i];
+              mx += s.mass[i] * s.x[i].x;
+              mv += s.mass[i] * s.v[i].x;
+            }
+          x.push_back(mx / m);
+          v.push_back(mv / m);
+        });
+    return std::pair{x.back() - x.front(), v.back()};
+  };
+  const auto [free_distance, free_speed] = slide(0.0);
+  EXPECT_GT(free_distance, 0.99 * v0 * 0.2);  // 0.1000 m measured
+  EXPECT_GT(free_speed, 0.99 * v0);           // 0.5000 m/s
+  const double mu = 0.5, expected = v0 * v0 / (2 * mu * g);
+  const auto [distance, speed] = slide(mu);
+  EXPECT_NEAR(distance, expected, 0.05 * expected) << "stopping distance";  // 25.41 mm
+  EXPECT_LT(std::abs(speed), 0.01);
+}
+
+// Friction acts on the velocity relative to the wall: a block set down at rest on a plate
+// that moves at 0.3 m/s is dragged at mu g until it moves with the plate.
+TEST(SolidWallContact, AMovingPlateCarriesABlockAlong) {
+  const double dx = 0.01, u = 0.3, mu = 0.5, g = 9.81;
+  nlohmann::json scene = {
+      {"spacing", dx},
+      {"domain", {{"min", {-0.05, -0.05, -0.05}}, {"max", {0.4, 0.15, 0.15}}}},
+      {"time", {{"end", 0.2}, {"frame_dt", 0.01}, {"dt_max", 0.002}}},
+      {"boundaries",
+       {{{"layers", 2},
+         {"friction", mu},
+         {"shape", {{"type", "box"}, {"min", {0, -0.02, 0}}, {"max", {0.25, 0, 0.1}}}},
+         {"motion", {{"velocity", {u, 0, 0}}}}}}},
+      {"solids",
+       {{{"young", 2e5},
+         {"damping", 0.3},
+         {"shape", {{"type", "box"}, {"min", {0.02, 0.0, 0.03}}, {"max", {0.08, 0.04, 0.07}}}}}}}};
+  std::vector<double> t, v;
+  pec::validation::CaseOptions opt;
+  pec::validation::run_case_scene(
+      scene, "carry", opt, [&](const pec::ParticleState& s, const pec::FrameInfo& f) {
+        double m = 0, mv = 0;
+        for (std::size_t i = 0; i < s.size(); ++i)
+          if (s.kind[i] == static_cast<std::uint8_t>(pec::Kind::Solid)) {
+            m += s.mass[i];
+            mv += s.mass[i] * s.v[i].x;
+          }
+        t.push_back(f.time);
+        v.push_back(mv / m);
+      });
+  ASSERT_GE(t.size(), 10u);
+  // Coulomb: v = mu g t until u (at 0.061 s), then u.
+  for (std::size_t k = 0; k < t.size(); ++k)
+    EXPECT_NEAR(v[k], std::min(u, mu * g * t[k]), 0.1 * u) << "t = " << t[k];
+  EXPECT_NEAR(v.back(), u, 0.01 * u);
 }
 
 TEST(SolidFluidCoupling, PressureAndXsphConserveTheMomentumOfFluidAndSolidTogether) {

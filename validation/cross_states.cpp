@@ -146,6 +146,7 @@ CrossState random_porous_state(unsigned seed, bool mixture) {
        {{{"name", "tank"},
          {"layers", 2},
          {"viscosity", 0.01},
+         {"friction", 0.4},  // the sponge rests on the floor: its contact and friction
          {"shape", {{"type", "box_container"}, {"min", {0, 0, 0}}, {"max", {0.4, 0.4, 0.24}}}}}}},
       {"solids",
        {{{"name", "sponge"},

@@ -1,23 +1,69 @@
 #pragma once
-// Solid-wall contact: a wall particle closer than `reach` (one spacing) pushes a solid
-// particle back with a spring of the solid's own frequency, omega = c_p / spacing (stable in
-// the solid substep, where omega h = solid_cfl), critically damped along the normal while in
-// reach; the push never turns into a pull. Walls are static or scripted, so they take no
-// reaction. r = x_solid - x_wall.
+// Solid-wall contact against the walls' faces (docs/physics.md, "Solid-wall contact").
+//
+// Each wall particle j carries the normal n_j of its wall's face (wall_face_normals,
+// core/scene/particles.hpp; zero inside a thick wall or in a one-layer sheet, where no side
+// is a face). A solid particle i is pushed by the faces it stands in front of: every j with
+// s_j = (x_i - x_j) . n_j > 0 and a lateral offset l_j below `lateral` (1.5 spacings)
+// contributes, with weight w_j = (1 - l_j^2 / lateral^2)^3, a spring of the solid's own
+// frequency omega = c_p / spacing on its depth reach - s_j, critically damped along n_j and
+// never pulling. The push is the weighted mean over those faces. On a flat wall of lattice
+// particles every face reads the same s_j, so the push does not depend on where along the
+// wall the particle is: a frictionless block slides without the bumps that springs to the
+// single wall particles gave (each had a hollow between wall particles, ~30x the weight
+// against a stiff solid). Walls are static or scripted; they take no reaction.
 
 #include "core/math.hpp"
 
 namespace pec {
 
+// The sums over one solid particle's wall neighbours; contact() and friction() read them.
 template <typename T>
-PEC_HD inline Vec3<T> wall_contact_acceleration(const Vec3<T>& r, const Vec3<T>& v_rel, T reach,
-                                                T omega) {
-  const T d = norm(r);
-  if (!(d < reach) || !(d > T(0))) return Vec3<T>();
-  const Vec3<T> n = r / d;
-  const T vn = dot(v_rel, n);
-  const T a = omega * omega * (reach - d) - T(2) * omega * vn;
-  return (a > T(0) ? a : T(0)) * n;
+struct WallContactSums {
+  Vec3<T> push;    // sum_j w_j a_j n_j
+  Vec3<T> wall_v;  // sum_j w_j v_j
+  T weight = 0;    // sum_j w_j
+  T mu = 0;        // sum_j w_j mu_j
+
+  // r = x_i - x_j, v_rel = v_i - v_j, n = n_j, mu_j the wall body's Coulomb coefficient.
+  PEC_HD void add(const Vec3<T>& r, const Vec3<T>& v_rel, const Vec3<T>& n, const Vec3<T>& v_j,
+                  T mu_j, T reach, T omega) {
+    const T s = dot(r, n);
+    if (!(s > T(0))) return;  // behind the face, or no face (n = 0)
+    const T lateral2 = T(2.25) * reach * reach;
+    const T l2 = dot(r, r) - s * s;
+    if (!(l2 < lateral2)) return;
+    const T q = T(1) - l2 / lateral2;
+    const T w = q * q * q;
+    const T a = omega * omega * (reach - s) - T(2) * omega * dot(v_rel, n);
+    if (a > T(0)) push += (w * a) * n;
+    wall_v += w * v_j;
+    weight += w;
+    mu += w * mu_j;
+  }
+  PEC_HD Vec3<T> contact() const { return weight > T(0) ? push / weight : Vec3<T>(); }
+  PEC_HD T mean_mu() const { return weight > T(0) ? mu / weight : T(0); }
+  PEC_HD Vec3<T> mean_wall_velocity() const { return weight > T(0) ? wall_v / weight : Vec3<T>(); }
+};
+
+// Coulomb friction of the walls, from the contact acceleration `normal` (WallContactSums::
+// contact), the faces' mean coefficient mu, the particle's velocity relative to the walls
+// after the substep's other accelerations v_rel, and the substep h. It opposes v_rel's part
+// tangent to `normal`, at most mu |normal| and at most what stops that part within the
+// substep (so it never reverses the sliding, and a particle pulled sideways by less than
+// the bound sticks).
+template <typename T>
+PEC_HD inline Vec3<T> wall_friction_acceleration(const Vec3<T>& normal, T mu, const Vec3<T>& v_rel,
+                                                 T h) {
+  const T cn = norm(normal);
+  const T budget = mu * cn;
+  if (!(budget > T(0)) || !(h > T(0))) return Vec3<T>();
+  const Vec3<T> n = normal / cn;
+  const Vec3<T> vt = v_rel - dot(v_rel, n) * n;
+  const T s = norm(vt);
+  if (!(s > T(0))) return Vec3<T>();
+  const T a = budget < s / h ? budget : s / h;
+  return (-a / s) * vt;
 }
 
 }  // namespace pec

@@ -130,6 +130,39 @@ void compute_boundary_volumes(ParticleState& s, double support_radius, double sp
   }
 }
 
+std::vector<Vec3d> wall_face_normals_by_id(const ParticleState& s, double support_radius) {
+  std::vector<Vec3d> wall;
+  std::vector<std::size_t> index;
+  bool solids = false;
+  std::int64_t max_id = -1;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    solids = solids || s.kind[i] == static_cast<std::uint8_t>(Kind::Solid);
+    if (s.kind[i] != static_cast<std::uint8_t>(Kind::Boundary)) continue;
+    wall.push_back(s.x_rest[i]);
+    index.push_back(i);
+    max_id = std::max(max_id, s.id[i]);
+  }
+  if (!solids || wall.empty()) return {};
+  std::vector<Vec3d> normal(static_cast<std::size_t>(max_id + 1));
+  const CubicSpline<double> kernel(support_radius);
+  const SetupGrid grid(wall, support_radius);
+#pragma omp parallel for schedule(static)
+  for (std::int64_t a = 0; a < static_cast<std::int64_t>(wall.size()); ++a) {
+    const std::size_t i = index[a];
+    Vec3d sum;
+    double magnitude = 0;
+    grid.for_each_near(wall[a], support_radius, [&](std::size_t b) {
+      if (s.material[index[b]] != s.material[i]) return;
+      const Vec3d g = kernel.gradW(wall[a] - wall[b]);
+      sum -= g;
+      magnitude += norm(g);
+    });
+    const double n = norm(sum);
+    if (n > 0.1 * magnitude && n > 0) normal[static_cast<std::size_t>(s.id[i])] = sum / n;
+  }
+  return normal;
+}
+
 std::vector<double> pore_shepard_sums(const ParticleState& s, const Scene& scene,
                                       std::size_t solid_body) {
   std::vector<double> out(s.size(), NAN);

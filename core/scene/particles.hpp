@@ -39,6 +39,13 @@ void build_bonds(ParticleState& s, const std::vector<double>& horizon);
 // See docs/physics.md, "Boundaries".
 void compute_boundary_volumes(ParticleState& s, double support_radius, double spacing);
 
+// The face normal of every wall particle, by particle id (core/physics/contact.hpp): the
+// unit vector of -sum_k gradW_jk over the particles k of j's own wall body at rest, which
+// points out of the wall's material; zero where that sum is below a tenth of sum_k |gradW_jk|
+// (inside a wall three or more layers thick, or in a one-layer sheet: no side is a face
+// there). Empty when the state has no solid particle (only solids touch the faces).
+std::vector<Vec3d> wall_face_normals_by_id(const ParticleState& s, double support_radius);
+
 // What Eq. (19) makes of a microscale body's sampling (`pec check`): the range of its pore
 // particles' capillary porosity phi_p at rest, and how many sit in a cavity one particle
 // across (shepard < 1/2: a line of pore particles, whose capillary lift is about half of

@@ -88,6 +88,7 @@ struct BoundaryBody {
   Shape shape;
   int layers = 2;
   double viscosity = 0;  // dynamic viscosity of the fluid-wall friction [Pa s]
+  double friction = 0;   // Coulomb coefficient of solid-wall contact (0: frictionless)
   Motion motion;
 };
 

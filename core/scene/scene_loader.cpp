@@ -539,11 +539,12 @@ Scene load_scene(const json& j, const std::string& source) {
   for (std::size_t i = 0; i < bounds.size(); ++i) {
     const std::string p = index_path("boundaries", i);
     const json& o = bounds[i];
-    expect_object(o, p, {"name", "shape", "layers", "viscosity", "motion"});
+    expect_object(o, p, {"name", "shape", "layers", "viscosity", "friction", "motion"});
     BoundaryBody b;
     b.name = string(o, p, "name", "boundary" + std::to_string(i));
     b.layers = integer(o, p, "layers", b.layers, closed(1, 8));
     b.viscosity = number(o, p, "viscosity", b.viscosity, non_negative());
+    b.friction = number(o, p, "friction", b.friction, non_negative());
     require_key(o, p, "shape");
     b.shape = parse_shape(o.at("shape"), key_path(p, "shape"));
     if (o.contains("motion")) b.motion = parse_motion(o.at("motion"), key_path(p, "motion"));
@@ -589,6 +590,12 @@ Scene load_scene(const json& j, const std::string& source) {
     if (o.contains("porous")) b.porous = parse_porous(o.at("porous"), key_path(p, "porous"), s);
     s.solids.push_back(b);
   }
+  // Solids touch the walls' faces (core/physics/contact.hpp); a one-layer sheet has none.
+  for (std::size_t i = 0; i < s.boundaries.size() && !s.solids.empty(); ++i)
+    if (s.boundaries[i].layers < 2)
+      throw SceneError(key_path(index_path("boundaries", i), "layers"),
+                       "must be in [2, 8] in a scene with solids (a one-layer wall has no face "
+                       "for a solid to rest on)");
   if (j.contains("solid_cfl"))
     s.solid_cfl = number(j, "", "solid_cfl", s.solid_cfl, open_closed(0, 1));
   {
