@@ -6,6 +6,7 @@
 #include <map>
 
 #include "backend_cpu/cpu_backend.hpp"
+#include "backend_cuda/device_query.hpp"
 #include "core/physics/contact.hpp"
 #include "core/physics/peridynamics.hpp"
 #include "core/scene/particles.hpp"
@@ -261,31 +262,52 @@ TEST(SolidWallContact, FaceNormalsPointOutOfEachSideOfTheWall) {
   EXPECT_NEAR(four.at(3).second.y / four.at(3).first, -1.0, 1e-12);
 }
 
-// The push of a lattice floor on a solid particle a little inside one spacing of it
-// (WallContactSums): the same wherever along the floor the particle is (the springs to single
-// wall particles varied by more than the weight), omega^2 times the depth, straight up; the
-// floor's downward faces behind it add nothing.
-TEST(SolidWallContact, AFlatWallPushesTheSameEverywhereAlongIt) {
+// The push of a box container's floor on a solid particle a little inside one spacing of it
+// (WallContactSums, the container's own face normals): omega^2 times the depth, straight up,
+// wherever along the floor the particle is (the springs to single wall particles varied by
+// more than the weight) and however near a side wall it rests without touching it; damped by
+// the approach speed; never a pull.
+TEST(SolidWallContact, AFloorPushesTheSameEverywhereAlongIt) {
   const double dx = 0.01, reach = dx, omega = 1400.0, depth = 0.02 * dx;
-  std::vector<Vec3d> wall, normal;
-  for (int layer = 0; layer < 2; ++layer)
-    for (int a = -4; a <= 4; ++a)
-      for (int b = -4; b <= 4; ++b) {
-        wall.emplace_back(a * dx, -layer * dx, b * dx);
-        normal.emplace_back(0, layer == 0 ? 1 : -1, 0);
-      }
-  for (const double ox : {0.0, 0.13, 0.5, 0.77})
-    for (const double oz : {0.0, 0.31, 0.5}) {
-      const Vec3d xi(ox * dx, reach - depth, oz * dx);
-      pec::WallContactSums<double> sums;
-      for (std::size_t j = 0; j < wall.size(); ++j)
-        if (norm(xi - wall[j]) < 2 * dx)
-          sums.add(xi - wall[j], Vec3d(), normal[j], Vec3d(), 0.0, reach, omega);
-      const Vec3d a = sums.contact();
-      EXPECT_NEAR(a.y, omega * omega * depth, 1e-9 * omega * omega * depth) << ox << " " << oz;
-      EXPECT_EQ(a.x, 0.0);
-      EXPECT_EQ(a.z, 0.0);
+  const nlohmann::json j = {
+      {"spacing", dx},
+      {"domain", {{"min", {-0.1, -0.1, -0.1}}, {"max", {0.3, 0.3, 0.3}}}},
+      {"boundaries",
+       {{{"layers", 2},
+         {"shape", {{"type", "box_container"}, {"min", {0, 0, 0}}, {"max", {0.2, 0.1, 0.2}}}}}}},
+      {"solids",
+       {{{"young", 1e5},
+         {"shape", {{"type", "box"}, {"min", {0.05, 0.0, 0.05}}, {"max", {0.09, 0.04, 0.09}}}}}}}};
+  const pec::Scene scene = pec::load_scene(j, "test");
+  const pec::ParticleState s = pec::build_particles(scene);
+  const auto normal = pec::wall_face_normals_by_id(s, scene.support_radius());
+  const auto push = [&](const Vec3d& xi, const Vec3d& vi) {
+    pec::WallContactSums<double> sums;
+    for (std::size_t k = 0; k < s.size(); ++k)
+      if (s.kind[k] == static_cast<std::uint8_t>(pec::Kind::Boundary) &&
+          norm(xi - s.x[k]) < scene.support_radius())
+        sums.add(xi - s.x[k], vi, normal[static_cast<std::size_t>(s.id[k])], Vec3d(), 0.0, reach,
+                 omega);
+    return sums.contact();
+  };
+  const double y = -0.5 * dx + reach - depth;  // the floor's faces are at y = -dx / 2
+  const double a0 = omega * omega * depth;
+  for (const double from_wall : {5.0, 3.0, 2.0, 1.7, 1.2})  // spacings from the side wall's faces
+    for (const double oz : {0.0, 0.13, 0.5, 0.77}) {
+      const Vec3d xi((from_wall - 0.5) * dx, y, (10 + oz) * dx);
+      const Vec3d a = push(xi, Vec3d());
+      // At 1.2 spacings a floor face beside the corner, its normal tilted by the side wall,
+      // just touches: 0.988 measured.
+      const double tol = from_wall < 1.5 ? 0.02 : 1e-12;
+      EXPECT_NEAR(a.y, a0, tol * a0) << from_wall << " spacings from the side wall, z + " << oz;
+      EXPECT_NEAR(a.x, 0.0, tol * a0);
+      EXPECT_NEAR(a.z, 0.0, 1e-12 * a0);
     }
+  const Vec3d mid(0.1, y, 0.1);
+  const double vn = -0.5 * omega * depth;  // approaching: the damping adds 2 omega |vn|
+  EXPECT_NEAR(push(mid, Vec3d(0, vn, 0)).y, a0 - 2 * omega * vn, 1e-9 * a0);
+  EXPECT_EQ(norm(push(mid, Vec3d(0, -2 * vn, 0))), 0.0);                   // leaving fast: no pull
+  EXPECT_EQ(norm(push(Vec3d(0.1, y + 1.01 * depth, 0.1), Vec3d())), 0.0);  // out of reach
 }
 
 // A block sliding on a floor with friction mu stops after v0^2 / (2 mu g), as Coulomb's law
@@ -368,6 +390,58 @@ TEST(SolidWallContact, AMovingPlateCarriesABlockAlong) {
   for (std::size_t k = 0; k < t.size(); ++k)
     EXPECT_NEAR(v[k], std::min(u, mu * g * t[k]), 0.1 * u) << "t = " << t[k];
   EXPECT_NEAR(v.back(), u, 0.01 * u);
+}
+
+// The faces turn with their wall: a plate flipped upside down (a half turn about its long
+// axis) before a block lands on it holds the block on its new top face, the layer that was
+// its underside (with the normals left as they were at rest, the block would sink through
+// that layer and rest a spacing lower, on the old top layer). On every backend built.
+TEST(SolidWallContact, AFlippedPlateHoldsABlockOnItsNewTopFace) {
+  const double dx = 0.01, flip = 0.05;
+  const nlohmann::json scene = {
+      {"spacing", dx},
+      {"domain", {{"min", {-0.05, -0.1, -0.05}}, {"max", {0.3, 0.15, 0.15}}}},
+      {"time", {{"end", 0.4}, {"frame_dt", 0.05}, {"dt_max", 0.002}}},
+      {"boundaries",
+       {{{"layers", 2},
+         {"shape", {{"type", "box"}, {"min", {0, -0.02, 0}}, {"max", {0.25, 0, 0.1}}}},
+         {"motion",
+          {{"axis", {1, 0, 0}},
+           {"center", {0.125, -0.01, 0.05}},
+           {"angular_velocity", M_PI / flip},
+           {"start", 0.0},
+           {"end", flip}}}}}},
+      {"solids",
+       {{{"young", 2e5},
+         {"damping", 0.3},
+         {"shape", {{"type", "box"}, {"min", {0.1, 0.05, 0.03}}, {"max", {0.16, 0.09, 0.07}}}}}}}};
+  std::vector<std::pair<std::string, pec::Precision>> backends = {{"cpu", pec::Precision::Double}};
+  if (pec::cuda::built_with_cuda() && pec::cuda::device_count() > 0) {
+    backends.emplace_back("cuda", pec::Precision::Double);
+    backends.emplace_back("cuda", pec::Precision::Float);
+  }
+  for (const auto& [backend, precision] : backends) {
+    double lowest = 1e9, speed = 0;
+    pec::validation::CaseOptions opt;
+    opt.backend = backend;
+    opt.precision = precision;
+    pec::validation::run_case_scene(
+        scene, "flip", opt, [&](const pec::ParticleState& s, const pec::FrameInfo& f) {
+          if (f.frame != f.frames_total - 1) return;
+          double m = 0;
+          Vec3d mv;
+          for (std::size_t i = 0; i < s.size(); ++i)
+            if (s.kind[i] == static_cast<std::uint8_t>(pec::Kind::Solid)) {
+              lowest = std::min(lowest, s.x[i].y);
+              m += s.mass[i];
+              mv += s.mass[i] * s.v[i];
+            }
+          speed = norm(mv / m);
+        });
+    // The bottom layer rests a spacing above the top face (y = -dx / 2).
+    EXPECT_NEAR(lowest, 0.5 * dx, 0.25 * dx) << backend << " " << pec::precision_name(precision);
+    EXPECT_LT(speed, 0.02) << backend;
+  }
 }
 
 TEST(SolidFluidCoupling, PressureAndXsphConserveTheMomentumOfFluidAndSolidTogether) {

@@ -1,26 +1,30 @@
 #pragma once
 // Solid-wall contact against the walls' faces (docs/physics.md, "Solid-wall contact").
 //
-// Each wall particle j carries the normal n_j of its wall's face (wall_face_normals,
+// Each wall particle j carries the normal n_j of its wall's face (wall_face_normals_by_id,
 // core/scene/particles.hpp; zero inside a thick wall or in a one-layer sheet, where no side
-// is a face). A solid particle i is pushed by the faces it stands in front of: every j with
-// s_j = (x_i - x_j) . n_j > 0 and a lateral offset l_j below `lateral` (1.5 spacings)
-// contributes, with weight w_j = (1 - l_j^2 / lateral^2)^3, a spring of the solid's own
-// frequency omega = c_p / spacing on its depth reach - s_j, critically damped along n_j and
-// never pulling. The push is the weighted mean over those faces. On a flat wall of lattice
-// particles every face reads the same s_j, so the push does not depend on where along the
-// wall the particle is: a frictionless block slides without the bumps that springs to the
-// single wall particles gave (each had a hollow between wall particles, ~30x the weight
-// against a stiff solid). Walls are static or scripted; they take no reaction.
+// is a face). A solid particle i is pushed by the faces it touches: every j with
+// 0 < s_j = (x_i - x_j) . n_j < reach (one spacing) and a lateral offset l_j below 1.5
+// spacings contributes a spring of the solid's own frequency omega = c_p / spacing on its
+// depth reach - s_j, critically damped along n_j and never pulling. The push is the mean of
+// those springs with weights w_j = (1 - l_j^2 / (1.5 reach)^2)^3 (reach - s_j): smooth in
+// the particle's position, and zero for a face not touched, so a wall beside a particle
+// resting on a floor does not dilute the floor's push, nor a body not touched the friction
+// coefficient or wall velocity. On a flat wall of lattice particles every face reads the
+// same s_j, so the push does not depend on where along the wall the particle is: a
+// frictionless block slides without the bumps that springs to the single wall particles
+// gave (each had a hollow between wall particles, ~30x the weight against a stiff solid).
+// Walls are static or scripted; they take no reaction.
 
 #include "core/math.hpp"
 
 namespace pec {
 
-// The sums over one solid particle's wall neighbours; contact() and friction() read them.
+// The sums over one solid particle's wall neighbours; contact(), mean_mu() and
+// mean_wall_velocity() read them.
 template <typename T>
 struct WallContactSums {
-  Vec3<T> push;    // sum_j w_j a_j n_j
+  Vec3<T> push;    // sum_j w_j a_j n_j over the faces touched
   Vec3<T> wall_v;  // sum_j w_j v_j
   T weight = 0;    // sum_j w_j
   T mu = 0;        // sum_j w_j mu_j
@@ -33,8 +37,9 @@ struct WallContactSums {
     const T lateral2 = T(2.25) * reach * reach;
     const T l2 = dot(r, r) - s * s;
     if (!(l2 < lateral2)) return;
+    if (!(s < reach)) return;  // not touching: no push, and no say in the means
     const T q = T(1) - l2 / lateral2;
-    const T w = q * q * q;
+    const T w = q * q * q * (reach - s);
     const T a = omega * omega * (reach - s) - T(2) * omega * dot(v_rel, n);
     if (a > T(0)) push += (w * a) * n;
     wall_v += w * v_j;
