@@ -56,11 +56,20 @@ int cmd_check(const std::string& arg, double resolution) {
           std::max(0.0, std::floor(layers)) * double(per_layer), e.density);
     }
   }
-  for (std::size_t i = 0; i < scene.boundaries.size(); ++i)
+  const std::vector<std::size_t> sheets =
+      wall_sheet_particles(s, scene.support_radius(), scene.boundaries.size());
+  for (std::size_t i = 0; i < scene.boundaries.size(); ++i) {
     std::printf("  boundary %-16s %-14s %9zu particles  %d layers%s\n",
                 scene.boundaries[i].name.c_str(), shape_type_name(scene.boundaries[i].shape.type),
                 rep.boundary_counts[i], scene.boundaries[i].layers,
                 scene.boundaries[i].motion.active ? ", kinematic" : "");
+    if (sheets[i] > 0)
+      std::printf(
+          "           warning: %zu of its particles lie in a sheet one particle thick: a solid "
+          "there has no face to rest on and falls through (docs/physics.md, \"Solid-wall "
+          "contact\"); make the shape two or more spacings thick\n",
+          sheets[i]);
+  }
   const SimParams params = SimParams::from_scene(scene);
   for (std::size_t i = 0; i < scene.solids.size(); ++i) {
     const SolidBody& b = scene.solids[i];

@@ -262,6 +262,29 @@ TEST(SolidWallContact, FaceNormalsPointOutOfEachSideOfTheWall) {
   EXPECT_NEAR(four.at(3).second.y / four.at(3).first, -1.0, 1e-12);
 }
 
+// A plate sampled one particle thick has faces only at its rim: wall_sheet_particles finds
+// the rest (what `pec check` warns of); a container's two-layer walls have none.
+TEST(SolidWallContact, ASheetOneParticleThickIsFound) {
+  const nlohmann::json j = {
+      {"spacing", 0.01},
+      {"domain", {{"min", {-0.1, -0.1, -0.1}}, {"max", {0.4, 0.3, 0.3}}}},
+      {"boundaries",
+       {{{"shape", {{"type", "box_container"}, {"min", {0, 0, 0}}, {"max", {0.3, 0.2, 0.2}}}}},
+        {{"shape", {{"type", "box"}, {"min", {0.05, 0.1, 0.05}}, {"max", {0.25, 0.11, 0.15}}}}}}},
+      {"solids",
+       {{{"young", 1e5},
+         {"shape", {{"type", "box"}, {"min", {0.1, 0.13, 0.08}}, {"max", {0.14, 0.17, 0.12}}}}}}}};
+  const pec::Scene scene = pec::load_scene(j, "test");
+  const pec::ParticleState s = pec::build_particles(scene);
+  const auto sheets = pec::wall_sheet_particles(s, scene.support_radius(), 2);
+  EXPECT_EQ(sheets[0], 0u);
+  std::size_t plate = 0;
+  for (std::size_t i = 0; i < s.size(); ++i)
+    plate += s.kind[i] == static_cast<std::uint8_t>(pec::Kind::Boundary) && s.material[i] == 1;
+  EXPECT_EQ(plate, 200u);                       // 20 x 10 x 1
+  EXPECT_EQ(sheets[1], (20u - 2) * (10u - 2));  // all but the rim, which has in-plane faces
+}
+
 // The push of a box container's floor on a solid particle a little inside one spacing of it
 // (WallContactSums, the container's own face normals): omega^2 times the depth, straight up,
 // wherever along the floor the particle is (the springs to single wall particles varied by

@@ -163,6 +163,41 @@ std::vector<Vec3d> wall_face_normals_by_id(const ParticleState& s, double suppor
   return normal;
 }
 
+std::vector<std::size_t> wall_sheet_particles(const ParticleState& s, double support_radius,
+                                              std::size_t bodies) {
+  std::vector<std::size_t> count(bodies, 0);
+  const std::vector<Vec3d> normal = wall_face_normals_by_id(s, support_radius);
+  if (normal.empty()) return count;
+  std::vector<Vec3d> wall;
+  std::vector<std::size_t> index;
+  for (std::size_t i = 0; i < s.size(); ++i)
+    if (s.kind[i] == static_cast<std::uint8_t>(Kind::Boundary)) {
+      wall.push_back(s.x_rest[i]);
+      index.push_back(i);
+    }
+  const SetupGrid grid(wall, support_radius);
+  for (std::size_t a = 0; a < wall.size(); ++a) {
+    const std::size_t i = index[a];
+    if (norm2(normal[static_cast<std::size_t>(s.id[i])]) > 0) continue;
+    // The second moment of the neighbours' offsets: singular for a plane or a line.
+    double c[3][3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}};
+    grid.for_each_near(wall[a], support_radius, [&](std::size_t b) {
+      if (s.material[index[b]] != s.material[i]) return;
+      const Vec3d r = wall[b] - wall[a];
+      for (int u = 0; u < 3; ++u)
+        for (int v = 0; v < 3; ++v) c[u][v] += r[u] * r[v];
+    });
+    const double trace = c[0][0] + c[1][1] + c[2][2];
+    const double det = c[0][0] * (c[1][1] * c[2][2] - c[1][2] * c[2][1]) -
+                       c[0][1] * (c[1][0] * c[2][2] - c[1][2] * c[2][0]) +
+                       c[0][2] * (c[1][0] * c[2][1] - c[1][1] * c[2][0]);
+    const std::size_t body = static_cast<std::size_t>(s.material[i]);
+    // A full 3-D neighbourhood has det ~ (trace / 3)^3; a sheet's is zero.
+    if (body < bodies && !(det > 1e-3 * std::pow(trace / 3, 3))) ++count[body];
+  }
+  return count;
+}
+
 std::vector<double> pore_shepard_sums(const ParticleState& s, const Scene& scene,
                                       std::size_t solid_body) {
   std::vector<double> out(s.size(), NAN);
