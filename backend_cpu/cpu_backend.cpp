@@ -65,6 +65,7 @@ std::string CpuBackend<Real>::device() const {
 template <typename Real>
 void CpuBackend<Real>::upload(const ParticleState& s, const SimParams& p, double time) {
   s.check_displacement();
+  s.check_bodies(p.fluids.size(), p.boundaries.size(), p.solids.size());
   use_particle_loop_schedule();
   params_ = p;
   h_ = static_cast<Real>(p.support_radius);

@@ -273,6 +273,7 @@ template <typename Real>
 void CudaBackend<Real>::upload(const ParticleState& s, const SimParams& p, double time) {
   pass_ = "upload";
   s.check_displacement();
+  s.check_bodies(p.fluids.size(), p.boundaries.size(), p.solids.size());
   params_ = p;
   phases_ = p.phases.empty() ? 1 : static_cast<int>(p.phases.size());
   if (s.n_phases != phases_)

@@ -23,31 +23,12 @@ namespace {
 // removed, phases changed) would leave particles pointing past the scene's tables, which the
 // passes index unchecked.
 void check_checkpoint_fits(const ParticleState& s, const Scene& scene) {
-  const std::size_t fluids = scene.fluids.size() + scene.emitters.size();
-  for (std::size_t i = 0; i < s.size(); ++i) {
-    const auto kind = static_cast<Kind>(s.kind[i]);
-    std::size_t count = 0;
-    const char* what = "";
-    switch (kind) {
-      case Kind::Fluid:
-      case Kind::Removed:
-        count = fluids, what = "fluid bodies and emitters";
-        break;
-      case Kind::Boundary:
-        count = scene.boundaries.size(), what = "boundaries";
-        break;
-      case Kind::Solid:
-        count = scene.solids.size(), what = "solids";
-        break;
-      default:
-        throw std::invalid_argument("the checkpoint's particle id " + std::to_string(s.id[i]) +
-                                    " has kind " + std::to_string(int(s.kind[i])) + ", not 0 to 3");
-    }
-    if (s.material[i] < 0 || static_cast<std::size_t>(s.material[i]) >= count)
-      throw std::invalid_argument(
-          "the checkpoint's particle id " + std::to_string(s.id[i]) + " belongs to body " +
-          std::to_string(s.material[i]) + " of the scene's " + what + ", which has " +
-          std::to_string(count) + " (was the scene edited since the checkpoint?)");
+  try {
+    s.check_bodies(scene.fluids.size() + scene.emitters.size(), scene.boundaries.size(),
+                   scene.solids.size());
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(std::string("the checkpoint's ") + (e.what() + 7) +
+                                " (was the scene edited since the checkpoint?)");
   }
 }
 }  // namespace

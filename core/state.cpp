@@ -66,6 +66,34 @@ void ParticleState::push_back(const Vec3d& pos, const Vec3d& vel, double m, doub
   id[i] = static_cast<std::int64_t>(i);
 }
 
+void ParticleState::check_bodies(std::size_t fluids, std::size_t boundaries,
+                                 std::size_t solids) const {
+  for (std::size_t i = 0; i < size(); ++i) {
+    std::size_t count = 0;
+    const char* what = "";
+    switch (static_cast<Kind>(kind[i])) {
+      case Kind::Fluid:
+      case Kind::Removed:
+        count = fluids, what = "fluid bodies and emitters";
+        break;
+      case Kind::Boundary:
+        count = boundaries, what = "boundaries";
+        break;
+      case Kind::Solid:
+        count = solids, what = "solids";
+        break;
+      default:
+        throw std::invalid_argument("state: particle id " + std::to_string(id[i]) + " has kind " +
+                                    std::to_string(int(kind[i])) + ", not 0 to 3");
+    }
+    if (material[i] < 0 || static_cast<std::size_t>(material[i]) >= count)
+      throw std::invalid_argument("state: particle id " + std::to_string(id[i]) +
+                                  " belongs to body " + std::to_string(material[i]) +
+                                  " of the scene's " + what + ", which has " +
+                                  std::to_string(count));
+  }
+}
+
 void ParticleState::check_displacement() const {
   if (displacement.size() != size())
     throw std::invalid_argument("state: displacement has " + std::to_string(displacement.size()) +

@@ -116,6 +116,11 @@ struct ParticleState {
   // Throws std::invalid_argument naming the first solid particle whose x is not
   // x_rest + displacement (to float rounding): a caller that moved x alone.
   void check_displacement() const;
+  // Throws std::invalid_argument naming the first particle whose kind is not 0 to 3 or whose
+  // body index (material) is outside the scene's tables: fluid and removed particles index
+  // `fluids` bodies (fluid bodies, then emitters), walls `boundaries`, solids `solids`.
+  // Backends call it in upload, before any table is read with it.
+  void check_bodies(std::size_t fluids, std::size_t boundaries, std::size_t solids) const;
 
   // Every per-particle array, in a fixed order (the VTU writer and the comparator use it).
   std::vector<FieldView> fields() const;

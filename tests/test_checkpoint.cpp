@@ -136,6 +136,31 @@ TEST(Checkpoint, ResumeWithAnEditedSceneIsAClearError) {
   EXPECT_NE(message(scene, c).find("has kind 7"), std::string::npos);
 }
 
+// Any state a backend is handed, not only a resumed one: a body index outside the scene's
+// tables is refused at upload, before a pass reads a table with it. On every backend built.
+TEST(Checkpoint, UploadRefusesABodyIndexOutsideTheScene) {
+  const pec::Scene scene = builtin("dam_break");
+  const pec::SimParams params = pec::SimParams::from_scene(scene);
+  pec::ParticleState s = pec::build_particles(scene);
+  std::size_t wall = 0;
+  while (s.kind[wall] != static_cast<std::uint8_t>(pec::Kind::Boundary)) ++wall;
+  s.material[wall] = static_cast<std::int32_t>(scene.boundaries.size());
+  std::vector<std::string> backends = {"cpu"};
+  if (pec::cuda::built_with_cuda() && pec::cuda::device_count() > 0) backends.push_back("cuda");
+  for (const std::string& name : backends) {
+    auto b = pec::make_backend(name, pec::Precision::Double);
+    try {
+      b->upload(s, params, 0.0);
+      ADD_FAILURE() << name << " took a wall of body " << s.material[wall];
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("belongs to body " + std::to_string(s.material[wall]) +
+                                           " of the scene's boundaries"),
+                std::string::npos)
+          << e.what();
+    }
+  }
+}
+
 TEST(Checkpoint, ResumeContinuesBitIdenticallyWithPorousSolid) {
   const pec::Scene scene = builtin("sponge_soak");  // bonds, handles, saturation, swelling
   expect_identical(run(scene, 24, 0), run(scene, 24, 11), "sponge_soak");
