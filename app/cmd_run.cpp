@@ -149,6 +149,18 @@ int cmd_run(const RunArgs& a) {
     std::fprintf(stderr, "pec run: %s, %zu particles (%zu fluid), backend %s/%s, output %s\n",
                  scene.name.c_str(), initial.size(), initial.count(Kind::Fluid),
                  backend->name().c_str(), a.precision.c_str(), out.string().c_str());
+  {
+    // Even with --quiet: a solid would fall through such a wall without another word.
+    const std::vector<std::size_t> sheets =
+        wall_sheet_particles(initial, scene.support_radius(), scene.boundaries.size());
+    for (std::size_t i = 0; i < sheets.size(); ++i)
+      if (sheets[i] > 0)
+        std::fprintf(stderr,
+                     "pec run: warning: boundaries[%zu] (%s) is one particle thick at %zu of its "
+                     "particles: a solid there has no face to rest on and falls through; make it "
+                     "two or more spacings thick (pec check)\n",
+                     i, scene.boundaries[i].name.c_str(), sheets[i]);
+  }
   std::string status = "completed";
   int code = kExitOk;
   try {

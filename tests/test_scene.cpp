@@ -292,6 +292,25 @@ TEST_F(BadInput, SolidMaterialRanges) {
   expect_rejected(run_json(j), "boundaries[0].layers", "[2, 8] in a scene with solids");
 }
 
+// A wall one particle thick holds no solid (it has no face): `pec run` and `pec check` say so,
+// naming the body, and the run goes on (the wall still holds fluid).
+TEST_F(BadInput, AWallOneParticleThickIsNamedWhenSolidsCouldFallThrough) {
+  json j = valid_scene();
+  j["boundaries"].push_back(
+      {{"name", "plate"},
+       {"shape", {{"type", "box"}, {"min", {0.05, 0.3, 0.05}}, {"max", {0.35, 0.32, 0.35}}}}});
+  j["solids"] = json::array(
+      {{{"young", 1e5},
+        {"shape", {{"type", "box"}, {"min", {0.15, 0.34, 0.15}}, {"max", {0.25, 0.38, 0.25}}}}}});
+  const Outcome run = run_json(j);
+  EXPECT_EQ(run.code, 0) << run.err;
+  EXPECT_NE(run.err.find("boundaries[1] (plate) is one particle thick"), std::string::npos)
+      << run.err;
+  EXPECT_EQ(run.err.find("boundaries[0]"), std::string::npos) << run.err;
+  const Outcome check = run_json(j, "check");
+  EXPECT_EQ(check.code, 0) << check.err;
+}
+
 TEST_F(BadInput, MaxRemovedFractionOutsideItsRange) {
   json j = valid_scene();
   j["max_removed_fraction"] = 0.0;
