@@ -27,7 +27,9 @@ void check_checkpoint_fits(const ParticleState& s, const Scene& scene) {
     s.check_bodies(scene.fluids.size() + scene.emitters.size(), scene.boundaries.size(),
                    scene.solids.size());
   } catch (const std::invalid_argument& e) {
-    throw std::invalid_argument(std::string("the checkpoint's ") + (e.what() + 7) +
+    std::string m = e.what();
+    if (m.rfind("state: ", 0) == 0) m.erase(0, 7);
+    throw std::invalid_argument("the checkpoint's " + m +
                                 " (was the scene edited since the checkpoint?)");
   }
 }

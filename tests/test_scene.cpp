@@ -40,6 +40,7 @@ struct Outcome {
   int code;
   std::string err;
   bool out_exists;
+  std::string out;  // stdout
 };
 
 class BadInput : public ::testing::Test {
@@ -55,17 +56,21 @@ class BadInput : public ::testing::Test {
 
   Outcome run_file(const std::string& scene_path, const std::string& sub = "run") {
     const fs::path out = dir_ / "out";
-    const fs::path err = dir_ / "stderr.txt";
+    const fs::path err = dir_ / "stderr.txt", std_out = dir_ / "stdout.txt";
     // PEC_BINARY in the environment overrides the build-time path (a bundle run elsewhere).
     const char* env = std::getenv("PEC_BINARY");
     std::string cmd = std::string(env ? env : PEC_BINARY) + " " + sub + " '" + scene_path + "'";
     if (sub == "run") cmd += " --quiet --out '" + out.string() + "'";
-    cmd += " > /dev/null 2> '" + err.string() + "'";
+    cmd += " > '" + std_out.string() + "' 2> '" + err.string() + "'";
     const int status = std::system(cmd.c_str());
-    std::ifstream in(err);
-    std::stringstream text;
-    text << in.rdbuf();
-    return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, text.str(), fs::exists(out)};
+    const auto read = [](const fs::path& f) {
+      std::ifstream in(f);
+      std::stringstream text;
+      text << in.rdbuf();
+      return text.str();
+    };
+    return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, read(err), fs::exists(out),
+            read(std_out)};
   }
   Outcome run_json(const json& j, const std::string& sub = "run") {
     const fs::path p = dir_ / "scene.json";
@@ -292,8 +297,9 @@ TEST_F(BadInput, SolidMaterialRanges) {
   expect_rejected(run_json(j), "boundaries[0].layers", "[2, 8] in a scene with solids");
 }
 
-// A wall one particle thick holds no solid (it has no face): `pec run` and `pec check` say so,
-// naming the body, and the run goes on (the wall still holds fluid).
+// A wall one particle thick holds no solid (it has no face): `pec run` (stderr) and
+// `pec check` (stdout) say so, naming the body, and the run goes on (the wall still holds
+// fluid); without solids neither says anything.
 TEST_F(BadInput, AWallOneParticleThickIsNamedWhenSolidsCouldFallThrough) {
   json j = valid_scene();
   j["boundaries"].push_back(
@@ -309,6 +315,13 @@ TEST_F(BadInput, AWallOneParticleThickIsNamedWhenSolidsCouldFallThrough) {
   EXPECT_EQ(run.err.find("boundaries[0]"), std::string::npos) << run.err;
   const Outcome check = run_json(j, "check");
   EXPECT_EQ(check.code, 0) << check.err;
+  // The whole plate, 15 x 15 x 1 at spacing 0.02.
+  EXPECT_NE(check.out.find("warning: 225 of its particles lie in a sheet one particle thick"),
+            std::string::npos)
+      << check.out;
+  j.erase("solids");  // nothing can fall through it: nothing to say
+  EXPECT_EQ(run_json(j).err.find("one particle thick"), std::string::npos);
+  EXPECT_EQ(run_json(j, "check").out.find("one particle thick"), std::string::npos);
 }
 
 TEST_F(BadInput, MaxRemovedFractionOutsideItsRange) {

@@ -262,27 +262,39 @@ TEST(SolidWallContact, FaceNormalsPointOutOfEachSideOfTheWall) {
   EXPECT_NEAR(four.at(3).second.y / four.at(3).first, -1.0, 1e-12);
 }
 
-// A plate sampled one particle thick has faces only at its rim: wall_sheet_particles finds
-// the rest (what `pec check` warns of); a container's two-layer walls have none.
+// A plate sampled one particle thick has faces only at its rim, in its plane:
+// wall_sheet_particles finds all of it (what `pec check` and `pec run` warn of), and a
+// ledge two particles wide too; a container's two-layer walls have none.
 TEST(SolidWallContact, ASheetOneParticleThickIsFound) {
   const nlohmann::json j = {
       {"spacing", 0.01},
       {"domain", {{"min", {-0.1, -0.1, -0.1}}, {"max", {0.4, 0.3, 0.3}}}},
       {"boundaries",
        {{{"shape", {{"type", "box_container"}, {"min", {0, 0, 0}}, {"max", {0.3, 0.2, 0.2}}}}},
-        {{"shape", {{"type", "box"}, {"min", {0.05, 0.1, 0.05}}, {"max", {0.25, 0.11, 0.15}}}}}}},
+        {{"shape", {{"type", "box"}, {"min", {0.05, 0.1, 0.05}}, {"max", {0.25, 0.11, 0.15}}}}},
+        {{"shape", {{"type", "box"}, {"min", {0.05, 0.15, 0.17}}, {"max", {0.25, 0.16, 0.19}}}}}}},
       {"solids",
        {{{"young", 1e5},
          {"shape", {{"type", "box"}, {"min", {0.1, 0.13, 0.08}}, {"max", {0.14, 0.17, 0.12}}}}}}}};
   const pec::Scene scene = pec::load_scene(j, "test");
   const pec::ParticleState s = pec::build_particles(scene);
-  const auto sheets = pec::wall_sheet_particles(s, scene.support_radius(), 2);
-  EXPECT_EQ(sheets[0], 0u);
-  std::size_t plate = 0;
+  const auto sheets = pec::wall_sheet_particles(s, scene.support_radius(), 3);
+  std::size_t in_body[3] = {0, 0, 0};
   for (std::size_t i = 0; i < s.size(); ++i)
-    plate += s.kind[i] == static_cast<std::uint8_t>(pec::Kind::Boundary) && s.material[i] == 1;
-  EXPECT_EQ(plate, 200u);                       // 20 x 10 x 1
-  EXPECT_EQ(sheets[1], (20u - 2) * (10u - 2));  // all but the rim, which has in-plane faces
+    if (s.kind[i] == static_cast<std::uint8_t>(pec::Kind::Boundary)) ++in_body[s.material[i]];
+  EXPECT_EQ(sheets[0], 0u);
+  EXPECT_EQ(in_body[1], 200u);       // 20 x 10 x 1
+  EXPECT_EQ(sheets[1], in_body[1]);  // rim included: its faces lie in the sheet's plane
+  EXPECT_EQ(in_body[2], 40u);        // a ledge 20 x 2 x 1
+  EXPECT_EQ(sheets[2], in_body[2]);
+  nlohmann::json fluid_only = j;  // no solid to fall through: nothing to say
+  fluid_only.erase("solids");
+  fluid_only["fluids"] = {
+      {{"shape", {{"type", "box"}, {"min", {0.1, 0.13, 0.08}}, {"max", {0.14, 0.17, 0.12}}}}}};
+  const pec::Scene fs = pec::load_scene(fluid_only, "test");
+  for (const std::size_t c :
+       pec::wall_sheet_particles(pec::build_particles(fs), fs.support_radius(), 3))
+    EXPECT_EQ(c, 0u);
 }
 
 // The push of a box container's floor on a solid particle a little inside one spacing of it

@@ -166,19 +166,23 @@ std::vector<Vec3d> wall_face_normals_by_id(const ParticleState& s, double suppor
 std::vector<std::size_t> wall_sheet_particles(const ParticleState& s, double support_radius,
                                               std::size_t bodies) {
   std::vector<std::size_t> count(bodies, 0);
-  const std::vector<Vec3d> normal = wall_face_normals_by_id(s, support_radius);
-  if (normal.empty()) return count;
   std::vector<Vec3d> wall;
   std::vector<std::size_t> index;
-  for (std::size_t i = 0; i < s.size(); ++i)
+  bool solids = false;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    solids = solids || s.kind[i] == static_cast<std::uint8_t>(Kind::Solid);
     if (s.kind[i] == static_cast<std::uint8_t>(Kind::Boundary)) {
       wall.push_back(s.x_rest[i]);
       index.push_back(i);
     }
+  }
+  if (!solids || wall.empty()) return count;
   const SetupGrid grid(wall, support_radius);
-  for (std::size_t a = 0; a < wall.size(); ++a) {
+  std::vector<std::uint8_t> sheet(wall.size(), 0);
+  // Every particle, faced or not: a sheet's rim particles have faces, but in its plane.
+#pragma omp parallel for schedule(static)
+  for (std::int64_t a = 0; a < static_cast<std::int64_t>(wall.size()); ++a) {
     const std::size_t i = index[a];
-    if (norm2(normal[static_cast<std::size_t>(s.id[i])]) > 0) continue;
     // The second moment of the neighbours' offsets: singular for a plane or a line.
     double c[3][3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}};
     grid.for_each_near(wall[a], support_radius, [&](std::size_t b) {
@@ -191,9 +195,12 @@ std::vector<std::size_t> wall_sheet_particles(const ParticleState& s, double sup
     const double det = c[0][0] * (c[1][1] * c[2][2] - c[1][2] * c[2][1]) -
                        c[0][1] * (c[1][0] * c[2][2] - c[1][2] * c[2][0]) +
                        c[0][2] * (c[1][0] * c[2][1] - c[1][1] * c[2][0]);
-    const std::size_t body = static_cast<std::size_t>(s.material[i]);
-    // A full 3-D neighbourhood has det ~ (trace / 3)^3; a sheet's is zero.
-    if (body < bodies && !(det > 1e-3 * std::pow(trace / 3, 3))) ++count[body];
+    // A full 3-D neighbourhood has det ~ (trace / 3)^3; a sheet's or a rod's is zero.
+    sheet[a] = !(det > 1e-3 * std::pow(trace / 3, 3));
+  }
+  for (std::size_t a = 0; a < wall.size(); ++a) {
+    const std::size_t body = static_cast<std::size_t>(s.material[index[a]]);
+    if (sheet[a] && body < bodies) ++count[body];
   }
   return count;
 }

@@ -45,9 +45,10 @@ void compute_boundary_volumes(ParticleState& s, double support_radius, double sp
 // (inside a wall three or more layers thick, or in a one-layer sheet: no side is a face
 // there). Empty when the state has no solid particle (only solids touch the faces).
 std::vector<Vec3d> wall_face_normals_by_id(const ParticleState& s, double support_radius);
-// Per boundary body, its particles that have no face and whose own body's neighbours all
-// lie in one plane or line through them (a sheet or rod one particle thick): a solid there
-// has no face to rest on and passes through. `pec check` warns of them in a scene with solids.
+// Per boundary body, its particles whose own body's neighbours all lie in one plane or line
+// through them (a sheet or rod one particle thick, rim included): a solid there has no face
+// to rest on and passes through. `pec check` and `pec run` warn of them; all zero in a scene
+// without solids.
 std::vector<std::size_t> wall_sheet_particles(const ParticleState& s, double support_radius,
                                               std::size_t bodies);
 
