@@ -317,11 +317,8 @@ void CpuBackend<Real>::set_boundary_kinematics(Real t) {
     const RigidMotion<Real>& m = motions_[material_[i]];
     rigid_motion_pose(m, x_rest_[i], t, x_[i], v_[i]);
     if (wall_normal_.empty()) continue;
-    // The pose of the normal's tip minus the particle's: the rotation alone.
     const std::size_t id = static_cast<std::size_t>(id_[i]);
-    V3 tip, tip_v;
-    rigid_motion_pose(m, x_rest_[i] + wall_normal_rest_[id], t, tip, tip_v);
-    wall_normal_[id] = tip - x_[i];
+    wall_normal_[id] = rigid_motion_turn(m, wall_normal_rest_[id], t);
   }
 }
 

@@ -60,11 +60,8 @@ __global__ void boundary_kinematics_kernel(Particles<Real> p, const RigidMotion<
   const RigidMotion<Real>& m = motions[p.material[i]];
   rigid_motion_pose(m, p.x_rest[i], t, p.x[i], p.v[i]);
   if (!normal) return;
-  // The pose of the normal's tip minus the particle's: the rotation alone.
   const std::int64_t id = p.id[i];
-  Vec3<Real> tip, tip_v;
-  rigid_motion_pose(m, p.x_rest[i] + normal_rest[id], t, tip, tip_v);
-  normal[id] = tip - p.x[i];
+  normal[id] = rigid_motion_turn(m, normal_rest[id], t);
 }
 
 template <typename Real>

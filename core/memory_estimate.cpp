@@ -47,6 +47,9 @@ double backend_bytes(const ParticleState& s, const Scene& scene, double R, bool 
   // moment D (sized like the state)
   total += bonds * (17 + 4 * R + (cuda ? 4 : 0)) + ids * (12 + R) +
            (s.bonds.offset.empty() ? 0.0 : n * R);
+  // Wall face normals at rest and turned, by id (walls are sampled last: ids up to n), when
+  // solids can touch them (wall_face_normals_by_id).
+  if (s.count(Kind::Solid) > 0 && s.count(Kind::Boundary) > 0) total += 2 * 3 * R * n;
   // The grid: two 4-byte cell bounds per cell of the support radius.
   const double h = scene.support_radius();
   double cells = 1;

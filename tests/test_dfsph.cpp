@@ -215,6 +215,13 @@ TEST(KinematicMotion, TranslationAndRotationByHand) {
   EXPECT_NEAR(x.x, 2.0 - 1.0, 1e-12);
   EXPECT_NEAR(x.y, 0.0, 1e-12);
   EXPECT_EQ(v.x, 0.0);
+  // A direction turns with the rotation alone (a wall's face normal): a quarter turn at tau
+  // = 1, a half turn from the end on; unturned before the start.
+  const Vec3d quarter = pec::rigid_motion_turn(m, Vec3d(1, 0, 0), 2.0);
+  EXPECT_NEAR(quarter.x, 0.0, 1e-12);
+  EXPECT_NEAR(quarter.y, 1.0, 1e-12);
+  EXPECT_NEAR(pec::rigid_motion_turn(m, Vec3d(1, 0, 0), 10.0).x, -1.0, 1e-12);
+  EXPECT_EQ(pec::rigid_motion_turn(m, Vec3d(1, 0, 0), 0.5).x, 1.0);
 }
 
 // A ramped translation from t = 1 to t = 5 at 2 m/s with a 1 s ramp: the speed rises

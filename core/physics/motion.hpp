@@ -37,6 +37,17 @@ PEC_HD inline T ramped_progress(T tau, T length, T ramp, T& speed) {
   return tau - ramp / T(2);
 }
 
+// sigma at time t, tau = clamp(t - start, 0, end - start); `speed` the factor f, `moving`
+// whether start <= t < end.
+template <typename T>
+PEC_HD inline T rigid_motion_progress(const RigidMotion<T>& m, T t, T& speed, bool& moving) {
+  T tau = t - m.start;
+  moving = tau >= T(0) && t < m.end;
+  if (tau < T(0)) tau = T(0);
+  if (tau > m.end - m.start) tau = m.end - m.start;
+  return ramped_progress(tau, m.end - m.start, m.ramp, speed);
+}
+
 // Pose and velocity at time t of the point whose rest position is x0:
 // x = c + v sigma + R(axis, omega sigma)(x0 - c), sigma = ramped_progress(tau),
 // tau = clamp(t - start, 0, end - start); the velocity is f (v + omega axis x (x - c - v sigma))
@@ -45,15 +56,21 @@ PEC_HD inline T ramped_progress(T tau, T length, T ramp, T& speed) {
 template <typename T>
 PEC_HD inline void rigid_motion_pose(const RigidMotion<T>& m, const Vec3<T>& x0, T t, Vec3<T>& x,
                                      Vec3<T>& v) {
-  T tau = t - m.start;
-  const bool moving = tau >= T(0) && t < m.end;
-  if (tau < T(0)) tau = T(0);
-  if (tau > m.end - m.start) tau = m.end - m.start;
   T speed;
-  const T sigma = ramped_progress(tau, m.end - m.start, m.ramp, speed);
+  bool moving;
+  const T sigma = rigid_motion_progress(m, t, speed, moving);
   const Vec3<T> arm = rotate(x0 - m.center, m.axis, m.angular_velocity * sigma);
   x = m.center + sigma * m.velocity + arm;
   v = moving ? speed * (m.velocity + m.angular_velocity * cross(m.axis, arm)) : Vec3<T>();
+}
+
+// A direction d0 at rest (a wall's face normal) as the motion has turned it at time t: the
+// pose's rotation R(axis, omega sigma) alone.
+template <typename T>
+PEC_HD inline Vec3<T> rigid_motion_turn(const RigidMotion<T>& m, const Vec3<T>& d0, T t) {
+  T speed;
+  bool moving;
+  return rotate(d0, m.axis, m.angular_velocity * rigid_motion_progress(m, t, speed, moving));
 }
 
 }  // namespace pec

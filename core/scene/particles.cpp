@@ -130,20 +130,33 @@ void compute_boundary_volumes(ParticleState& s, double support_radius, double sp
   }
 }
 
-std::vector<Vec3d> wall_face_normals_by_id(const ParticleState& s, double support_radius) {
-  std::vector<Vec3d> wall;
+namespace {
+// The wall particles at rest (positions and their indices in s), gathered only where a
+// solid could touch them: empty in a scene without solids.
+struct RestWalls {
+  std::vector<Vec3d> x;
   std::vector<std::size_t> index;
-  bool solids = false;
   std::int64_t max_id = -1;
-  for (std::size_t i = 0; i < s.size(); ++i) {
-    solids = solids || s.kind[i] == static_cast<std::uint8_t>(Kind::Solid);
-    if (s.kind[i] != static_cast<std::uint8_t>(Kind::Boundary)) continue;
-    wall.push_back(s.x_rest[i]);
-    index.push_back(i);
-    max_id = std::max(max_id, s.id[i]);
-  }
-  if (!solids || wall.empty()) return {};
-  std::vector<Vec3d> normal(static_cast<std::size_t>(max_id + 1));
+};
+RestWalls rest_walls_near_solids(const ParticleState& s) {
+  RestWalls w;
+  if (s.count(Kind::Solid) == 0) return w;
+  for (std::size_t i = 0; i < s.size(); ++i)
+    if (s.kind[i] == static_cast<std::uint8_t>(Kind::Boundary)) {
+      w.x.push_back(s.x_rest[i]);
+      w.index.push_back(i);
+      w.max_id = std::max(w.max_id, s.id[i]);
+    }
+  return w;
+}
+}  // namespace
+
+std::vector<Vec3d> wall_face_normals_by_id(const ParticleState& s, double support_radius) {
+  const RestWalls walls = rest_walls_near_solids(s);
+  const std::vector<Vec3d>& wall = walls.x;
+  const std::vector<std::size_t>& index = walls.index;
+  if (wall.empty()) return {};
+  std::vector<Vec3d> normal(static_cast<std::size_t>(walls.max_id + 1));
   const CubicSpline<double> kernel(support_radius);
   const SetupGrid grid(wall, support_radius);
 #pragma omp parallel for schedule(static)
@@ -166,17 +179,10 @@ std::vector<Vec3d> wall_face_normals_by_id(const ParticleState& s, double suppor
 std::vector<std::size_t> wall_sheet_particles(const ParticleState& s, double support_radius,
                                               std::size_t bodies) {
   std::vector<std::size_t> count(bodies, 0);
-  std::vector<Vec3d> wall;
-  std::vector<std::size_t> index;
-  bool solids = false;
-  for (std::size_t i = 0; i < s.size(); ++i) {
-    solids = solids || s.kind[i] == static_cast<std::uint8_t>(Kind::Solid);
-    if (s.kind[i] == static_cast<std::uint8_t>(Kind::Boundary)) {
-      wall.push_back(s.x_rest[i]);
-      index.push_back(i);
-    }
-  }
-  if (!solids || wall.empty()) return count;
+  const RestWalls walls = rest_walls_near_solids(s);
+  const std::vector<Vec3d>& wall = walls.x;
+  const std::vector<std::size_t>& index = walls.index;
+  if (wall.empty()) return count;
   const SetupGrid grid(wall, support_radius);
   std::vector<std::uint8_t> sheet(wall.size(), 0);
   // Every particle, faced or not: a sheet's rim particles have faces, but in its plane.
