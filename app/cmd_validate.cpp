@@ -65,9 +65,27 @@ int cmd_validate(const ValidateArgs& a) {
         return kExitBadInput;
       }
 
+  // A spacing that a case would not read must not pass for one it ran at.
+  if (a.spacing > 0) {
+    for (const auto* c : selected)
+      if (!c->takes_spacing) {
+        std::cerr << "pec validate " << c->name
+                  << ": --spacing does not apply (its geometry fixes its own; cases that take "
+                     "one:";
+        for (const auto& t : validation::cases())
+          if (t.takes_spacing) std::cerr << " " << t.name;
+        std::cerr << ")\n";
+        return kExitBadInput;
+      }
+    opt.spacing = a.spacing;
+  }
+
   std::vector<validation::CaseResult> results;
   for (const auto* c : selected) {
-    std::fprintf(stderr, "pec validate: %s (%s)...\n", c->name.c_str(), a.quick ? "quick" : "full");
+    std::fprintf(stderr, "pec validate: %s (%s)...\n", c->name.c_str(),
+                 a.spacing > 0 ? ("spacing " + std::to_string(a.spacing)).c_str()
+                 : a.quick     ? "quick"
+                               : "full");
     validation::CaseResult r;
     try {
       r = c->run(opt);

@@ -34,6 +34,7 @@ struct ValidateArgs {
   int threads = 0;
   std::string solver;  // JSON object merged into every case's "solver"
   double dt = 0;       // a fixed time step for every case [s]; 0: each case's own
+  double spacing = 0;  // the particle spacing of every case [m]; 0: each case's own
 };
 
 struct RenderArgs {

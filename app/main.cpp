@@ -92,6 +92,11 @@ int main(int argc, char** argv) {
                    "a fixed time step [s] for every case, also those that fix their own "
                    "(default: each case's own); not for convergence or cross")
       ->check(CLI::Range(1e-7, 5e-3));
+  c_val
+      ->add_option("--spacing", val.spacing,
+                   "the particle spacing [m] of every case (default: each case's own), e.g. "
+                   "a scene case at Table 2's size; only for the cases that take one")
+      ->check(CLI::Range(2e-4, 0.05));
 
   RenderArgs ren;
   auto* c_ren =

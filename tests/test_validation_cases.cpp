@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "tests/cli_helpers.hpp"
 #include "validation/cases/cases.hpp"
 #include "validation/cases/saturation_front.hpp"
 #include "validation/convergence.hpp"
@@ -182,4 +183,29 @@ TEST(SaturationFront, OneLayerPerSlabAndTheFrontBetweenThem) {
   for (int k = 0; k < 80; ++k) EXPECT_NEAR(f.profile[k].first, (k + 0.5) * dx, 1e-12);
   EXPECT_EQ(f.plateau, 1.0);
   EXPECT_NEAR(f.front, 40 * dx, 1e-12);  // halfway between the last wet and first dry layer
+}
+
+// `pec validate --spacing`: a case that takes a spacing runs at it (the report and the case's
+// own metric say so); one whose geometry fixes its own is refused, naming the option.
+TEST(ValidateCommand, SpacingReachesTheCasesThatTakeOne) {
+  const auto dir = fresh_dir("pec_validate_spacing");
+  const int rc = sh(pec_binary() + " validate hydrostatic --spacing 0.02 --out '" +
+                    (dir / "h").string() + "'");
+  EXPECT_TRUE(rc == 0 || rc == 1) << rc;  // 1: a metric over its limit at this coarse size
+  nlohmann::json report;
+  std::ifstream(dir / "h" / "report.json") >> report;
+  EXPECT_DOUBLE_EQ(report.at("spacing").get<double>(), 0.02);
+  EXPECT_DOUBLE_EQ(report.at("cases").at(0).at("metrics").at("spacing").get<double>(), 0.02);
+  // 10 layers of 2 cm hold the case's 0.2 m of water: the geometry stays, the lattice changes.
+  EXPECT_NEAR(report.at("cases").at(0).at("metrics").at("fluid_height").get<double>(), 0.2, 1e-12);
+
+  EXPECT_EQ(sh_stderr(pec_binary() + " validate dam_break --spacing 0.02 --out '" +
+                          (dir / "d").string() + "'",
+                      dir / "err"),
+            2);
+  std::ifstream err(dir / "err");
+  const std::string text((std::istreambuf_iterator<char>(err)), {});
+  EXPECT_NE(text.find("--spacing does not apply"), std::string::npos) << text;
+  EXPECT_NE(text.find("plug_scene"), std::string::npos) << text;  // the cases that take one
+  EXPECT_FALSE(std::filesystem::exists(dir / "d" / "report.json"));
 }

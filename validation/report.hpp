@@ -52,8 +52,9 @@ struct CaseInfo {
   std::string name;
   std::string description;
   std::function<CaseResult(const CaseOptions&)> run;
-  bool in_all = true;   // run by `pec validate all`
-  std::string backend;  // the backend the case needs ("": the one of --backend)
+  bool in_all = true;          // run by `pec validate all`
+  std::string backend;         // the backend the case needs ("": the one of --backend)
+  bool takes_spacing = false;  // reads CaseOptions::spacing (pec validate --spacing)
 };
 
 const std::vector<CaseInfo>& cases();

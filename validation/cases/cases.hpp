@@ -29,7 +29,8 @@ inline double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-// The spacing a case runs at: the convergence study's override, else its quick or full one.
+// The spacing a case runs at: the override (the convergence study's, or pec validate --spacing
+// for the cases marked takes_spacing), else its quick or full one.
 inline double case_spacing(const CaseOptions& opt, double quick, double full) {
   return opt.spacing > 0 ? opt.spacing : opt.quick ? quick : full;
 }

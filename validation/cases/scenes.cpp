@@ -21,7 +21,7 @@ struct DuckTrack {
 };
 
 DuckTrack track_duck(const CaseOptions& opt, double permeability, double end) {
-  nlohmann::json j = builtin_case_scene("duck", opt.quick ? 0.01 : 0.0, end, end / 20);
+  nlohmann::json j = builtin_case_scene("duck", case_spacing(opt, 0.01, 0.0), end, end / 20);
   j["solids"][0]["porous"]["permeability"] = permeability;
   DuckTrack t;
   run_case_scene(j, permeability > 0 ? "duck_scene_wet" : "duck_scene_dry", opt,
@@ -383,8 +383,10 @@ CaseResult run_duck_scene(const CaseOptions& opt) {
   r.metrics["dry_end_height"] = dry.end;
   r.metrics["wet_end_height"] = wet.end;
   r.metrics["wet_lowest_height"] = wet.lowest;
-  r.note = "built-in duck, " + std::string(opt.quick ? "spacing 1 cm, 2 s" : "8 mm, 4 s") +
-           "; k = 0 and 1e-9 m^2";
+  const double dx = opt.spacing > 0 ? opt.spacing : opt.quick ? 0.01 : 0.008;
+  r.metrics["spacing"] = dx;
+  r.note = "built-in duck at spacing " + std::to_string(dx).substr(0, 6) + " m, " +
+           std::to_string(end).substr(0, 3) + " s; k = 0 and 1e-9 m^2";
   r.wall_s = seconds_since(t0);
   r.decide();
   return r;
