@@ -11,6 +11,16 @@
 
 namespace pec::app {
 
+namespace {
+// The size a run of cases had, as the progress line says it.
+std::string size_label(bool quick, double spacing) {
+  if (spacing <= 0) return quick ? "quick" : "full";
+  char buf[48];
+  std::snprintf(buf, sizeof buf, "spacing %.4g m%s", spacing, quick ? ", quick" : "");
+  return buf;
+}
+}  // namespace
+
 int cmd_validate(const ValidateArgs& a) {
   if (a.threads > 0) omp_set_num_threads(a.threads);
   validation::CaseOptions opt;
@@ -67,25 +77,24 @@ int cmd_validate(const ValidateArgs& a) {
 
   // A spacing that a case would not read must not pass for one it ran at.
   if (a.spacing > 0) {
+    std::string refused, taking;
     for (const auto* c : selected)
-      if (!c->takes_spacing) {
-        std::cerr << "pec validate " << c->name
-                  << ": --spacing does not apply (its geometry fixes its own; cases that take "
-                     "one:";
-        for (const auto& t : validation::cases())
-          if (t.takes_spacing) std::cerr << " " << t.name;
-        std::cerr << ")\n";
-        return kExitBadInput;
-      }
+      if (!c->takes_spacing) refused += (refused.empty() ? "" : ", ") + c->name;
+    for (const auto& t : validation::cases())
+      if (t.takes_spacing) taking += (taking.empty() ? "" : ", ") + t.name;
+    if (!refused.empty()) {
+      std::cerr << "pec validate " << a.name
+                << ": --spacing applies only to the cases that take one (" << taking << "), not to "
+                << refused << ", which choose their own\n";
+      return kExitBadInput;
+    }
     opt.spacing = a.spacing;
   }
 
   std::vector<validation::CaseResult> results;
   for (const auto* c : selected) {
     std::fprintf(stderr, "pec validate: %s (%s)...\n", c->name.c_str(),
-                 a.spacing > 0 ? ("spacing " + std::to_string(a.spacing)).c_str()
-                 : a.quick     ? "quick"
-                               : "full");
+                 size_label(a.quick, a.spacing).c_str());
     validation::CaseResult r;
     try {
       r = c->run(opt);

@@ -195,6 +195,7 @@ TEST(ValidateCommand, SpacingReachesTheCasesThatTakeOne) {
   nlohmann::json report;
   std::ifstream(dir / "h" / "report.json") >> report;
   EXPECT_DOUBLE_EQ(report.at("spacing").get<double>(), 0.02);
+  ASSERT_TRUE(report.at("cases").at(0).at("metrics").contains("spacing")) << report.dump();
   EXPECT_DOUBLE_EQ(report.at("cases").at(0).at("metrics").at("spacing").get<double>(), 0.02);
   // 10 layers of 2 cm hold the case's 0.2 m of water: the geometry stays, the lattice changes.
   EXPECT_NEAR(report.at("cases").at(0).at("metrics").at("fluid_height").get<double>(), 0.2, 1e-12);
@@ -205,7 +206,8 @@ TEST(ValidateCommand, SpacingReachesTheCasesThatTakeOne) {
             2);
   std::ifstream err(dir / "err");
   const std::string text((std::istreambuf_iterator<char>(err)), {});
-  EXPECT_NE(text.find("--spacing does not apply"), std::string::npos) << text;
+  EXPECT_NE(text.find("--spacing applies only to"), std::string::npos) << text;
+  EXPECT_NE(text.find("not to dam_break"), std::string::npos) << text;
   EXPECT_NE(text.find("plug_scene"), std::string::npos) << text;  // the cases that take one
   EXPECT_FALSE(std::filesystem::exists(dir / "d" / "report.json"));
 }

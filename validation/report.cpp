@@ -38,7 +38,7 @@ const std::vector<CaseInfo>& cases() {
     std::vector<CaseInfo> l = {
         {"hydrostatic",
          "tank at rest for 2 s: density error, bottom pressure against rho g H, residual speed",
-         run_hydrostatic, true, "", true},
+         run_hydrostatic, true, "", /*takes_spacing=*/true},
         {"dam_break",
          "collapse of a water column of width a, height 2a: front against Martin & Moyce (1952)",
          run_dam_break, true, ""},
@@ -47,7 +47,7 @@ const std::vector<CaseInfo>& cases() {
          run_elastic_bar, true, ""},
         {"wave_speed",
          "the same bar's fundamental period against 4 L / sqrt(E / rho) (thin-bar wave speed)",
-         run_wave_speed, true, "", true},
+         run_wave_speed, true, "", /*takes_spacing=*/true},
         {"solid_momentum",
          "a free spinning solid in zero gravity: linear and angular momentum drift",
          run_solid_momentum, true, ""},
@@ -73,73 +73,73 @@ const std::vector<CaseInfo>& cases() {
         {"impermeable", "permeability 0 absorbs nothing; with oil impermeable only water soaks in",
          run_impermeable, true, ""},
         {"darcy", "a porous column full of water drains by gravity: flux against (k / eta) rho g",
-         run_darcy, true, "", true},
+         run_darcy, true, "", /*takes_spacing=*/true},
         {"compression",
          "water soaking into a block: mean compression of the fluid inside and outside < 0.01",
          run_compression, true, ""},
         {"washburn",
          "water drawn into a horizontal porous column from a reservoir: front L ~ t^(1/2) and "
          "the Green-Ampt rate 2 k (P_c + rho g h) / (eta phi)",
-         run_washburn, true, "", true},
+         run_washburn, true, "", /*takes_spacing=*/true},
         {"jurin",
          "capillary rise in a vertical porous column against gravity: Jurin's height "
          "P_c / (rho g) and the Green-Ampt history",
-         run_jurin, true, "", true},
+         run_jurin, true, "", /*takes_spacing=*/true},
         {"capillary_rise",
          "the built-in capillary_rise (Fig. 17): microscale tubes in a block standing in water "
          "draw it above the outside level, as high as Leverett's law says",
-         run_capillary_rise, true, "", true},
+         run_capillary_rise, true, "", /*takes_spacing=*/true},
         {"injection_energy",
          "a jet injected into a permeable slab for 0.5 s, then stopped: the kinetic energy "
          "settles below 1 % of its peak, nothing leaves the tank (Fig. 14)",
-         run_injection_energy, true, "", true},
+         run_injection_energy, true, "", /*takes_spacing=*/true},
         {"duck",
          "a porous block of density 500 floats while impermeable, drinks and sinks when "
          "permeable; its carried mass grows by the absorbed mass",
          run_duck, true, ""},
         {"duck_scene",
          "the built-in duck (Fig. 12): floats while impermeable, drinks and sinks when permeable",
-         run_duck_scene, true, "", true},
+         run_duck_scene, true, "", /*takes_spacing=*/true},
         {"swell_scene",
          "the built-in swell (Fig. 5): a sponge in shallow water draws it up and swells, its "
          "wet base wider than its top",
-         run_swell_scene, true, "", true},
+         run_swell_scene, true, "", /*takes_spacing=*/true},
         {"cracker_scene",
          "the built-in cracker (Fig. 1): dipped into coffee and lifted, its wet part breaks "
          "off",
-         run_cracker_scene, true, "", true},
+         run_cracker_scene, true, "", /*takes_spacing=*/true},
         {"cookie_scene",
          "the built-in cookie (Fig. 10): a ring biscuit dipped and lifted by its top; the "
          "soaked arc breaks off, the dry ring stays whole",
-         run_cookie_scene, true, "", true},
+         run_cookie_scene, true, "", /*takes_spacing=*/true},
         {"imbibition_scene",
          "the built-in imbibition (Fig. 11): a sponge with its base in water draws it up; the "
          "front climbs above the surface",
-         run_imbibition_scene, true, "", true},
+         run_imbibition_scene, true, "", /*takes_spacing=*/true},
         {"wring_scene",
          "the built-in wring (Fig. 16): a faucet wets a sponge, its ends twist and close; the "
          "absorbed volume falls",
-         run_wring_scene, true, "", true},
+         run_wring_scene, true, "", /*takes_spacing=*/true},
         {"plug_scene",
          "the built-in plug (Fig. 8): under running water the softening plug squeezes through "
          "its funnel, the stiff one stays and lets the water drain",
-         run_plug_scene, true, "", true},
+         run_plug_scene, true, "", /*takes_spacing=*/true},
         {"bunny_scene",
          "the built-in bunny (Fig. 9): blue fluid, which it does not absorb, drains past it; red "
          "fluid soaks and softens it and it passes the funnel",
-         run_bunny_scene, true, "", true},
+         run_bunny_scene, true, "", /*takes_spacing=*/true},
         {"porous_block_scene",
          "the built-in porous_block (Fig. 6): a block drinks the water cube that falls on it "
          "and swells",
-         run_porous_block_scene, true, "", true},
+         run_porous_block_scene, true, "", /*takes_spacing=*/true},
         {"compression_scene",
          "the built-in compression (Fig. 13): the fluid stays incompressible inside and outside "
          "a slab that soaks up a collapsing column",
-         run_compression_scene, true, "", true},
+         run_compression_scene, true, "", /*takes_spacing=*/true},
         {"phase_absorb_scene",
          "the built-in phase_absorb (Fig. 15): four phases pour over three porous layers; each "
          "layer holds its own phase and only blue reaches the floor",
-         run_phase_absorb_scene, true, "", true},
+         run_phase_absorb_scene, true, "", /*takes_spacing=*/true},
         {"compare_models",
          "compression, injection, swelling, a sponge's outline and imbibition with the PEC "
          "model, Ren et al. 2021 and Yan et al. 2016 (Figs. 6, 7, 11, 13, 14), on the CPU",
@@ -209,13 +209,14 @@ std::string number(double v) {
 std::string report_markdown(const std::vector<CaseResult>& results, const CaseOptions& opt) {
   std::size_t passed = 0;
   for (const CaseResult& r : results) passed += r.passed ? 1 : 0;
-  std::string md = "# pec validate\n\nbackend " + opt.backend + ", precision " +
-                   precision_name(opt.precision) + ", " +
-                   (opt.spacing > 0 ? "spacing " + number(opt.spacing) + " m"
-                                    : std::string(opt.quick ? "quick" : "full") + " sizes") +
-                   ": " + std::to_string(passed) + " of " + std::to_string(results.size()) +
-                   " cases pass.\n\n| case | result | wall s | metrics against their limits |\n"
-                   "| --- | --- | --- | --- |\n";
+  std::string md =
+      "# pec validate\n\nbackend " + opt.backend + ", precision " + precision_name(opt.precision) +
+      ", " +
+      (opt.spacing > 0 ? "spacing " + number(opt.spacing) + " m" + (opt.quick ? ", quick" : "")
+                       : std::string(opt.quick ? "quick" : "full") + " sizes") +
+      ": " + std::to_string(passed) + " of " + std::to_string(results.size()) +
+      " cases pass.\n\n| case | result | wall s | metrics against their limits |\n"
+      "| --- | --- | --- | --- |\n";
   for (const CaseResult& r : results) {
     std::string cells;
     auto add = [&](const std::string& k, double v, const std::string& rel, double lim, bool ok) {

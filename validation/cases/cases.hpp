@@ -3,7 +3,9 @@
 // the chosen backend, hand every frame to the case.
 
 #include <chrono>
+#include <cstdio>
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "core/simulation.hpp"
 #include "validation/report.hpp"
@@ -33,6 +35,13 @@ inline double seconds_since(std::chrono::steady_clock::time_point t0) {
 // for the cases marked takes_spacing), else its quick or full one.
 inline double case_spacing(const CaseOptions& opt, double quick, double full) {
   return opt.spacing > 0 ? opt.spacing : opt.quick ? quick : full;
+}
+
+// A spacing as a case's note writes it (4 significant digits: 0.001416, not 0.001).
+inline std::string spacing_text(double dx) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.4g", dx);
+  return buf;
 }
 
 // The built-in scene `name` as JSON, for a case to run: at spacing dx and ending at `end`

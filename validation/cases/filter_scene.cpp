@@ -106,7 +106,7 @@ CaseResult run_phase_absorb_scene(const CaseOptions& opt) {
   r.bound("blue_absorbed", end.absorbed[blue], 1e-12);
   r.bound("escaped_fluid_particles", escaped, 0.5);
   r.metrics["spacing"] = dx;
-  r.note = "built-in phase_absorb at spacing " + std::to_string(dx).substr(0, 5) +
+  r.note = "built-in phase_absorb at spacing " + spacing_text(dx) +
            " m: red, yellow, green and blue pour together for 0.6 s over three layers tilted "
            "25 degrees, each permeable (1e-8 m^2) to one phase";
   r.wall_s = seconds_since(t0);

@@ -105,7 +105,7 @@ CaseResult run_plug_scene(const CaseOptions& opt) {
   r.metrics["soft_plug_center"] = soft.mean;
   r.metrics["stiff_plug_center"] = stiff.mean;
   r.metrics["spacing"] = dx;
-  r.note = "built-in plug at spacing " + std::to_string(dx).substr(0, 5) +
+  r.note = "built-in plug at spacing " + spacing_text(dx) +
            " m: two sponge plugs (softening 0 and 1) in funnel throats under 1 s of tap water";
   r.wall_s = seconds_since(t0);
   r.decide();
@@ -161,7 +161,7 @@ CaseResult run_bunny_scene(const CaseOptions& opt) {
   r.bound_below("unsoftened_center_above_throat", (stiff.end.mean - throat) / dx, 1.0);
   r.bound("escaped_fluid_particles", soft.escaped + stiff.escaped, 0.5);
   r.metrics["spacing"] = dx;
-  r.note = "built-in bunny at spacing " + std::to_string(dx).substr(0, 5) +
+  r.note = "built-in bunny at spacing " + spacing_text(dx) +
            " m: blue (k = 0) pours 0.6 s, then red (k = 1e-9 m^2, softening 1) from t = 1 s; "
            "the control's red does not soften it";
   r.wall_s = seconds_since(t0);

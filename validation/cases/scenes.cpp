@@ -18,12 +18,14 @@ namespace {
 
 struct DuckTrack {
   double start = NAN, end = NAN, lowest = INFINITY;
+  double spacing = NAN;  // the one the run had (the built-in's unless overridden)
 };
 
 DuckTrack track_duck(const CaseOptions& opt, double permeability, double end) {
   nlohmann::json j = builtin_case_scene("duck", case_spacing(opt, 0.01, 0.0), end, end / 20);
   j["solids"][0]["porous"]["permeability"] = permeability;
   DuckTrack t;
+  t.spacing = j["spacing"].get<double>();
   run_case_scene(j, permeability > 0 ? "duck_scene_wet" : "duck_scene_dry", opt,
                  [&](const ParticleState& s, const FrameInfo& f) {
                    const double y = solid_heights(s).mean;
@@ -68,7 +70,7 @@ CaseResult run_swell_scene(const CaseOptions& opt) {
   r.bound_below("base_to_top_width", base / top, 1.0 + 1e-3);
   r.metrics["absorbed_volume"] = absorbed;
   r.metrics["spacing"] = dx;
-  r.note = "built-in swell at spacing " + std::to_string(dx).substr(0, 5) + " m, " +
+  r.note = "built-in swell at spacing " + spacing_text(dx) + " m, " +
            std::to_string(end).substr(0, 3) + " s; swelling 0.3, porosity 0.8";
   r.wall_s = seconds_since(t0);
   r.decide();
@@ -145,8 +147,7 @@ CaseResult dip_and_break(const CaseOptions& opt, const std::string& scene_name,
   r.metrics["broken_bonds"] = broken;
   r.metrics["submerged_saturation"] = submerged_saturation;
   r.metrics["spacing"] = dx;
-  r.note =
-      "built-in " + scene_name + " at spacing " + std::to_string(dx).substr(0, 5) + " m: " + note;
+  r.note = "built-in " + scene_name + " at spacing " + spacing_text(dx) + " m: " + note;
   r.wall_s = seconds_since(t0);
   r.decide();
   return r;
@@ -217,7 +218,7 @@ CaseResult run_imbibition_scene(const CaseOptions& opt) {
         green_ampt_rise(end, green_ampt_rate(phi, k, eta, 1000, g, z_eq), z_eq);
   }
   r.metrics["spacing"] = dx;
-  r.note = "built-in imbibition at spacing " + std::to_string(dx).substr(0, 5) + " m, " +
+  r.note = "built-in imbibition at spacing " + spacing_text(dx) + " m, " +
            std::to_string(end).substr(0, 3) + " s; porosity 0.8, k 1e-9 m^2, psi_c 1";
   r.wall_s = seconds_since(t0);
   r.decide();
@@ -296,7 +297,7 @@ CaseResult run_wring_scene(const CaseOptions& opt) {
   r.metrics["absorbed_at_end"] = w.after;
   r.metrics["absorbed_at_end_still"] = c.after;
   r.metrics["spacing"] = dx;
-  r.note = "built-in wring at spacing " + std::to_string(dx).substr(0, 5) +
+  r.note = "built-in wring at spacing " + spacing_text(dx) +
            " m: 1 s of faucet, the ends twist +-1.5 rad/s and close 2 cm from t = 1.5 to 2.5 s; "
            "the control holds them still";
   r.wall_s = seconds_since(t0);
@@ -330,7 +331,7 @@ CaseResult run_porous_block_scene(const CaseOptions& opt) {
   r.bound_below("volumetric_strain", strain, 0.03);
   r.bound_below("absorbed_fraction", water > 0 ? absorbed / water : NAN, 0.25);
   r.metrics["spacing"] = dx;
-  r.note = "built-in porous_block at spacing " + std::to_string(dx).substr(0, 5) +
+  r.note = "built-in porous_block at spacing " + spacing_text(dx) +
            " m, 2 s: a 7 cm water cube falls on a 10 x 6 x 10 cm block, swelling 0.3";
   r.wall_s = seconds_since(t0);
   r.decide();
@@ -361,7 +362,7 @@ CaseResult run_compression_scene(const CaseOptions& opt) {
   r.bound("compression_outside", outside, 0.01);
   r.bound_below("absorbed_fraction", water > 0 ? absorbed / water : NAN, 0.1);
   r.metrics["spacing"] = dx;
-  r.note = "built-in compression at spacing " + std::to_string(dx).substr(0, 5) +
+  r.note = "built-in compression at spacing " + spacing_text(dx) +
            " m, 2 s: a 10 x 15 x 15 cm water column over a held slab, porosity 0.6";
   r.wall_s = seconds_since(t0);
   r.decide();
@@ -383,9 +384,9 @@ CaseResult run_duck_scene(const CaseOptions& opt) {
   r.metrics["dry_end_height"] = dry.end;
   r.metrics["wet_end_height"] = wet.end;
   r.metrics["wet_lowest_height"] = wet.lowest;
-  const double dx = opt.spacing > 0 ? opt.spacing : opt.quick ? 0.01 : 0.008;
+  const double dx = wet.spacing;
   r.metrics["spacing"] = dx;
-  r.note = "built-in duck at spacing " + std::to_string(dx).substr(0, 6) + " m, " +
+  r.note = "built-in duck at spacing " + spacing_text(dx) + " m, " +
            std::to_string(end).substr(0, 3) + " s; k = 0 and 1e-9 m^2";
   r.wall_s = seconds_since(t0);
   r.decide();
