@@ -11,16 +11,6 @@
 
 namespace pec::app {
 
-namespace {
-// The size a run of cases had, as the progress line says it.
-std::string size_label(bool quick, double spacing) {
-  if (spacing <= 0) return quick ? "quick" : "full";
-  char buf[48];
-  std::snprintf(buf, sizeof buf, "spacing %.4g m%s", spacing, quick ? ", quick" : "");
-  return buf;
-}
-}  // namespace
-
 int cmd_validate(const ValidateArgs& a) {
   if (a.threads > 0) omp_set_num_threads(a.threads);
   validation::CaseOptions opt;
@@ -94,7 +84,7 @@ int cmd_validate(const ValidateArgs& a) {
   std::vector<validation::CaseResult> results;
   for (const auto* c : selected) {
     std::fprintf(stderr, "pec validate: %s (%s)...\n", c->name.c_str(),
-                 size_label(a.quick, a.spacing).c_str());
+                 validation::size_text(opt).c_str());
     validation::CaseResult r;
     try {
       r = c->run(opt);

@@ -206,17 +206,20 @@ std::string number(double v) {
 }
 }  // namespace
 
+std::string size_text(const CaseOptions& opt) {
+  if (opt.spacing > 0)
+    return "spacing " + number(opt.spacing) + " m" + (opt.quick ? ", quick" : "");
+  return opt.quick ? "quick sizes" : "full sizes";
+}
+
 std::string report_markdown(const std::vector<CaseResult>& results, const CaseOptions& opt) {
   std::size_t passed = 0;
   for (const CaseResult& r : results) passed += r.passed ? 1 : 0;
-  std::string md =
-      "# pec validate\n\nbackend " + opt.backend + ", precision " + precision_name(opt.precision) +
-      ", " +
-      (opt.spacing > 0 ? "spacing " + number(opt.spacing) + " m" + (opt.quick ? ", quick" : "")
-                       : std::string(opt.quick ? "quick" : "full") + " sizes") +
-      ": " + std::to_string(passed) + " of " + std::to_string(results.size()) +
-      " cases pass.\n\n| case | result | wall s | metrics against their limits |\n"
-      "| --- | --- | --- | --- |\n";
+  std::string md = "# pec validate\n\nbackend " + opt.backend + ", precision " +
+                   precision_name(opt.precision) + ", " + size_text(opt) + ": " +
+                   std::to_string(passed) + " of " + std::to_string(results.size()) +
+                   " cases pass.\n\n| case | result | wall s | metrics against their limits |\n"
+                   "| --- | --- | --- | --- |\n";
   for (const CaseResult& r : results) {
     std::string cells;
     auto add = [&](const std::string& k, double v, const std::string& rel, double lim, bool ok) {

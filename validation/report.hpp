@@ -61,6 +61,10 @@ const std::vector<CaseInfo>& cases();
 
 nlohmann::json report_json(const std::vector<CaseResult>& results, const CaseOptions& opt);
 
+// The size the cases ran at: "quick sizes", "full sizes" or "spacing 0.001416 m" (with
+// ", quick" where --quick still shortens them); report.md's header and the progress line.
+std::string size_text(const CaseOptions& opt);
+
 // The same results as report.md: a header (backend, precision, size), one table row per
 // case (result, wall time, every bounded metric against its limit, the failing ones in
 // bold), then each case's note.
