@@ -9,6 +9,7 @@
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <string>
 
 #include "backend_cpu/blocked_reduce.hpp"
 #include "core/physics/advect.hpp"
@@ -458,11 +459,17 @@ NonFinite CpuBackend<Real>::find_non_finite() {
 
 template <typename Real>
 std::vector<std::uint8_t> CpuBackend<Real>::occupied(const std::vector<Vec3d>& points,
-                                                     double clearance) {
-  std::vector<V3> slots;
+                                                     const std::vector<Vec3d>& velocities,
+                                                     double horizon, double clearance) {
+  std::vector<V3> slots, slot_v;
   convert_vec(slots, points);
+  convert_vec(slot_v, velocities);
+  if (slot_v.size() != slots.size())
+    throw std::invalid_argument("occupied: " + std::to_string(slots.size()) + " slots, " +
+                                std::to_string(slot_v.size()) + " velocities");
   const auto count = static_cast<std::int64_t>(slots.size());
-  const SlotQuery<Real> q = make_slot_query(slots.data(), count, static_cast<Real>(clearance));
+  const SlotQuery<Real> q = make_slot_query(
+      slots.data(), slot_v.data(), count, static_cast<Real>(horizon), static_cast<Real>(clearance));
   std::vector<std::uint8_t> flag(slots.size(), 0);
   // GCC's array-section reduction faults on an empty section.
   if (slots.empty() || x_.empty()) return flag;
@@ -471,7 +478,7 @@ std::vector<std::uint8_t> CpuBackend<Real>::occupied(const std::vector<Vec3d>& p
 #pragma omp parallel for schedule(runtime) reduction(| : f[:count])
   for (std::int64_t i = 0; i < n; ++i)
     if (kind_[i] != static_cast<std::uint8_t>(Kind::Removed))
-      mark_occupied_slots(q, x_[i], [f](std::int64_t s) { f[s] = 1; });
+      mark_occupied_slots(q, x_[i], v_[i], [f](std::int64_t s) { f[s] = 1; });
   return flag;
 }
 

@@ -45,7 +45,9 @@ class CpuBackend final : public Backend {
   void split_pressure_to_phases() override;
   void phase_transport(double dt) override;
   void add_particles(const ParticleState& extra) override;
-  std::vector<std::uint8_t> occupied(const std::vector<Vec3d>& points, double clearance) override;
+  std::vector<std::uint8_t> occupied(const std::vector<Vec3d>& points,
+                                     const std::vector<Vec3d>& velocities, double horizon,
+                                     double clearance) override;
 
   std::int64_t neighbor_builds() const override { return builds_; }
   void set_neighbor_builds(std::int64_t n) override { builds_ = n; }

@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cub/device/device_scan.cuh>
+#include <stdexcept>
+#include <string>
 
 #include "backend_cuda/cuda_backend.cuh"
 #include "backend_cuda/cuda_backend.hpp"
@@ -566,25 +568,33 @@ template <typename Real>
 __global__ void occupied_kernel(Particles<Real> p, SlotQuery<Real> q, std::uint8_t* flag) {
   const std::int64_t i = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
   if (i >= p.n || p.kind[i] == static_cast<std::uint8_t>(Kind::Removed)) return;
-  mark_occupied_slots(q, p.x[i], [flag](std::int64_t s) { flag[s] = 1; });
+  mark_occupied_slots(q, p.x[i], p.v[i], [flag](std::int64_t s) { flag[s] = 1; });
 }
 
 // The layer's slots cross the bus, the particles stay: one thread per particle, and only
 // those inside the slots' box loop over them.
 template <typename Real>
 std::vector<std::uint8_t> CudaBackend<Real>::occupied(const std::vector<Vec3d>& points,
-                                                      double clearance) {
+                                                      const std::vector<Vec3d>& velocities,
+                                                      double horizon, double clearance) {
   const char* pass = pass_;
   pass_ = "occupied";
   const std::vector<V3> slots = converted_vec<Real>(points);
+  const std::vector<V3> slot_v = converted_vec<Real>(velocities);
+  if (slot_v.size() != slots.size())
+    throw std::invalid_argument("occupied: " + std::to_string(slots.size()) + " slots, " +
+                                std::to_string(slot_v.size()) + " velocities");
   std::vector<std::uint8_t> flag(slots.size(), 0);
   if (!slots.empty() && n_ > 0) {
     slot_x_.upload(slots, pass_, "emitter slots");
+    slot_v_.upload(slot_v, pass_, "emitter slot velocities");
     slot_flag_.resize(slots.size(), pass_, "emitter slot flags");
     slot_flag_.zero(pass_, "emitter slot flags");
-    SlotQuery<Real> q = make_slot_query(slots.data(), static_cast<std::int64_t>(slots.size()),
-                                        static_cast<Real>(clearance));
+    SlotQuery<Real> q =
+        make_slot_query(slots.data(), slot_v.data(), static_cast<std::int64_t>(slots.size()),
+                        static_cast<Real>(horizon), static_cast<Real>(clearance));
     q.slot = slot_x_.data();
+    q.slot_v = slot_v_.data();
     occupied_kernel<<<blocks_for(n_, 256), 256>>>(particles(), q, slot_flag_.data());
     check_launch(pass_, "occupied_kernel");
     slot_flag_.download(flag, pass_, "emitter slot flags");

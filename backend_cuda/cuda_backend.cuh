@@ -144,7 +144,9 @@ class CudaBackend final : public Backend {
   void split_pressure_to_phases() override;
   void phase_transport(double dt) override;
   void add_particles(const ParticleState& extra) override;
-  std::vector<std::uint8_t> occupied(const std::vector<Vec3d>& points, double clearance) override;
+  std::vector<std::uint8_t> occupied(const std::vector<Vec3d>& points,
+                                     const std::vector<Vec3d>& velocities, double horizon,
+                                     double clearance) override;
 
   Reductions reduce() override;
   NonFinite find_non_finite() override;
@@ -209,7 +211,8 @@ class CudaBackend final : public Backend {
   // Wall face normals by particle id (wall_face_normals_by_id): at rest, and as the walls'
   // motions turn them (set_boundary_kinematics); empty without solids.
   DeviceArray<V3> wall_normal_rest_, wall_normal_;
-  DeviceArray<V3> slot_x_;  // an emitter layer's slots and which are occupied
+  DeviceArray<V3> slot_x_, slot_v_;  // an emitter layer's slots, their velocities and which
+                                     // are occupied
   DeviceArray<std::uint8_t> slot_flag_;
 
   // particle fields

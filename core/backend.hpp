@@ -161,10 +161,12 @@ class Backend {
   // Appends fluid particles (an emitter's new layer) with every field of `extra`; their ids
   // must be new.
   virtual void add_particles(const ParticleState& extra);
-  // For each of `points`, 1 if a particle of any kind but Removed lies closer than
-  // `clearance` [m], else 0: an emitter leaves those slots of its next layer empty
+  // For each of `points` leaving at `velocities`, 1 if a particle of any kind but Removed
+  // comes closer than `clearance` [m] within `horizon` [s], both moving at their present
+  // velocities, else 0: an emitter leaves those slots of its next layer empty
   // (core/physics/emitter_slots.hpp).
   virtual std::vector<std::uint8_t> occupied(const std::vector<Vec3d>& points,
+                                             const std::vector<Vec3d>& velocities, double horizon,
                                              double clearance) = 0;
 
   // Neighbour builds since upload: the CPU backend reorders its particles every few builds,

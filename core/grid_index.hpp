@@ -32,6 +32,37 @@ PEC_HD inline bool within_support(const Vec3<T>& a, const Vec3<T>& b, T h2) {
 #endif
 }
 
+// a * b and a + b never contracted into an FMA on the device (see within_support), for
+// tests that must decide alike on both backends.
+template <typename T>
+PEC_HD inline T mul_rn(T a, T b) {
+#if defined(__CUDA_ARCH__)
+  if constexpr (sizeof(T) == sizeof(float))
+    return __fmul_rn(a, b);
+  else
+    return __dmul_rn(a, b);
+#else
+  return a * b;
+#endif
+}
+
+template <typename T>
+PEC_HD inline T add_rn(T a, T b) {
+#if defined(__CUDA_ARCH__)
+  if constexpr (sizeof(T) == sizeof(float))
+    return __fadd_rn(a, b);
+  else
+    return __dadd_rn(a, b);
+#else
+  return a + b;
+#endif
+}
+
+template <typename T>
+PEC_HD inline T dot_rn(const Vec3<T>& a, const Vec3<T>& b) {
+  return add_rn(add_rn(mul_rn(a.x, b.x), mul_rn(a.y, b.y)), mul_rn(a.z, b.z));
+}
+
 struct GridIndex {
   double lo[3] = {0, 0, 0};
   double inv_cell = 1;

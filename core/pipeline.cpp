@@ -11,14 +11,15 @@ Pipeline::Pipeline(Backend& backend, const Scene& scene, std::int64_t first_new_
   const bool fluid = !scene.fluids.empty() || !scene.emitters.empty();
   const bool mixture = scene.phase_count() > 1;
   if (!scene.emitters.empty())
-    passes_.push_back({"emit", [this](double t, double dt, StepInfo& s) {
-                         const ParticleState layer = emitters_.emit(
-                             t, dt, [this](const std::vector<Vec3d>& p, double clearance) {
-                               return backend_.occupied(p, clearance);
-                             });
-                         if (layer.size() > 0) backend_.add_particles(layer);
-                         s.emitted = layer.size();
-                       }});
+    passes_.push_back(
+        {"emit", [this](double t, double dt, StepInfo& s) {
+           const ParticleState layer = emitters_.emit(
+               t, dt,
+               [this](const std::vector<Vec3d>& p, const std::vector<Vec3d>& v, double horizon,
+                      double clearance) { return backend_.occupied(p, v, horizon, clearance); });
+           if (layer.size() > 0) backend_.add_particles(layer);
+           s.emitted = layer.size();
+         }});
   // A solid alone needs neither the neighbour search nor DFSPH (its bonds are built once);
   // a solid next to walls needs the search for its contacts.
   if (fluid || (!scene.solids.empty() && !scene.boundaries.empty()))

@@ -417,43 +417,55 @@ TEST(CudaBackend, EmittedLayersJoinTheStateAsOnTheCpu) {
 }
 
 // Backend::occupied (the emitters' slot test) gives the CPU's flags on the device in the same
-// precision: slots half a clearance from a particle (each must be filled), slots within a few
-// rounding steps of the clearance (where a contracted sum of squares would decide otherwise
-// on the device), random ones, and none for the particles marked removed.
+// precision: slots half a clearance from a particle and slots on a particle's path relative
+// to them (each must be filled), slots within a few rounding steps of the clearance (where a
+// contracted sum of squares would decide otherwise on the device), moving or not, random
+// ones, and none for the particles marked removed.
 TEST(CudaBackend, OccupiedSlotsMatchTheCpu) {
   if (!have_gpu()) GTEST_SKIP() << pec::cuda::device_summary();
   auto c = pec::validation::random_cross_state(3);
   for (std::size_t i = 3; i < c.state.size(); i += 5)
     c.state.kind[i] = static_cast<std::uint8_t>(pec::Kind::Removed);
   const auto params = pec::SimParams::from_scene(c.scene);
-  const double clearance = 0.9 * c.scene.spacing;
-  std::vector<Vec3d> points;
+  const double clearance = 0.9 * c.scene.spacing, horizon = 2e-3;
+  std::vector<Vec3d> points, slot_v;
   std::vector<std::size_t> planted;  // slots that a kept particle fills
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> u(0.0, 1.0);
+  const auto velocity = [&] { return Vec3d(u(rng) - 0.5, u(rng) - 1.5, u(rng) - 0.5); };
   for (std::size_t i = 0; i < c.state.size(); i += 7) {
-    if (c.state.kind[i] != static_cast<std::uint8_t>(pec::Kind::Removed))
-      planted.push_back(points.size());
+    const bool kept = c.state.kind[i] != static_cast<std::uint8_t>(pec::Kind::Removed);
+    if (kept) planted.push_back(points.size());
     points.push_back(c.state.x[i] + Vec3d(0.5 * clearance, 0, 0));
-    for (const double e : {-4e-7, -1e-7, 0.0, 1e-7, 4e-7})
+    slot_v.push_back(velocity());
+    for (const double e : {-4e-7, -1e-7, 0.0, 1e-7, 4e-7}) {
       points.push_back(c.state.x[i] + (clearance * (1 + e)) * Vec3d(0.6, 0.8, 0.0));
+      slot_v.push_back(i % 2 ? Vec3d() : velocity());
+    }
+    // On the particle's path relative to the slot, halfway through the horizon.
+    if (kept) planted.push_back(points.size());
+    slot_v.push_back(velocity());
+    points.push_back(c.state.x[i] + (0.5 * horizon) * (c.state.v[i] - slot_v.back()));
   }
   const Vec3d lo = c.scene.domain_min, hi = c.scene.domain_max;
-  for (int k = 0; k < 500; ++k)
+  for (int k = 0; k < 500; ++k) {
     points.push_back(lo +
                      Vec3d(u(rng) * (hi.x - lo.x), u(rng) * (hi.y - lo.y), u(rng) * (hi.z - lo.z)));
+    slot_v.push_back(velocity());
+  }
   points.push_back(hi + Vec3d(1, 1, 1));  // nothing there
+  slot_v.push_back(Vec3d());
   for (const Precision p : {Precision::Double, Precision::Float}) {
     auto ref = pec::make_backend("cpu", p);
     ref->upload(c.state, params, 0.0);
-    const std::vector<std::uint8_t> want = ref->occupied(points, clearance);
+    const std::vector<std::uint8_t> want = ref->occupied(points, slot_v, horizon, clearance);
     for (const std::size_t s : planted) EXPECT_EQ(want[s], 1) << pec::precision_name(p) << " " << s;
     EXPECT_EQ(want.back(), 0);
     auto test = pec::make_backend("cuda", p);
     test->upload(c.state, params, 0.0);
     test->build_neighbors();  // reorders the particles: the flags must not depend on it
-    EXPECT_EQ(test->occupied(points, clearance), want) << pec::precision_name(p);
-    EXPECT_TRUE(test->occupied({}, clearance).empty());
+    EXPECT_EQ(test->occupied(points, slot_v, horizon, clearance), want) << pec::precision_name(p);
+    EXPECT_TRUE(test->occupied({}, {}, horizon, clearance).empty());
   }
 }
 

@@ -373,17 +373,63 @@ TEST(Emitter, LeavesTheSlotsThatAParticleFillsEmpty) {
     b.upload(s, pec::SimParams::from_scene(scene));
     pec::EmitterState e(scene, 1);
     const pec::ParticleState layer =
-        e.emit(0.0, 0.015, [&](const std::vector<Vec3d>& p, double clearance) {
-          EXPECT_DOUBLE_EQ(clearance, 0.9 * dx);
-          return b.occupied(p, clearance);
-        });
-    EXPECT_TRUE(b.occupied({}, 0.9 * dx).empty());
+        e.emit(0.0, 0.015,
+               [&](const std::vector<Vec3d>& p, const std::vector<Vec3d>& v, double horizon,
+                   double clearance) {
+                 EXPECT_DOUBLE_EQ(clearance, 0.9 * dx);
+                 EXPECT_DOUBLE_EQ(horizon, 0.015);
+                 EXPECT_EQ(v.size(), p.size());
+                 for (const Vec3d& u : v) EXPECT_DOUBLE_EQ(norm(u - Vec3d(0, -1, 0)), 0.0);
+                 return b.occupied(p, v, horizon, clearance);
+               });
+    EXPECT_TRUE(b.occupied({}, {}, 0.015, 0.9 * dx).empty());
     const std::size_t blocked = kind == pec::Kind::Removed ? 0 : 2;
     ASSERT_EQ(layer.size(), 13u - blocked);
     EXPECT_EQ(e.blocked_slots(), static_cast<std::int64_t>(blocked));
     EXPECT_EQ(layer.id.back(), static_cast<std::int64_t>(layer.size()));
     for (std::size_t i = 0; i < layer.size() && blocked > 0; ++i)
       EXPECT_GE(norm(layer.x[i] - s.x[0]), 0.9 * dx - 1e-12) << i;
+  }
+}
+
+// A slot counts as filled when a particle comes closer than the clearance within the step,
+// both moving at their present velocities: fluid 1.5 spacings below the layer rising at
+// 1 m/s meets the layer (leaving downward at 1 m/s) within the 15 ms step and blocks the
+// slot it crosses, not those a spacing beside its path; the same particle falling faster
+// than the layer, or rising 1.5 spacings beside the disc's edge, blocks nothing; one falling
+// slower is caught up within the step and blocks its slot.
+TEST(Emitter, LeavesTheSlotsThatAParticleWillFillWithinTheStepEmpty) {
+  const pec::Scene scene = pec::load_scene(emitter_scene(), "test");
+  const double dx = scene.spacing, dt = 0.015;
+  const Vec3d centre = scene.emitters[0].center + 0.5 * dx * scene.emitters[0].direction;
+  struct Case {
+    Vec3d x, v;
+    std::size_t blocked;
+  };
+  for (const Case& c : {Case{centre - Vec3d(0, 1.5 * dx, 0), Vec3d(0, 1, 0), 1},
+                        Case{centre - Vec3d(0, 1.5 * dx, 0), Vec3d(0, -2, 0), 0},
+                        Case{centre - Vec3d(0, 1.5 * dx, 0), Vec3d(0, -0.5, 0), 1},
+                        Case{centre + Vec3d(3.5 * dx, -1.5 * dx, 0), Vec3d(0, 1, 0), 0}}) {
+    pec::ParticleState s;
+    s.n_phases = scene.phase_count();
+    s.push_back(c.x, c.v, 1e-3, 1e-6, pec::Kind::Fluid, 0);
+    s.id[0] = 0;
+    s.fraction = {0.25, 0.75};
+    s.phase_velocity.assign(2, c.v);
+    for (const pec::Precision p : {pec::Precision::Double, pec::Precision::Float}) {
+      auto b = pec::make_backend("cpu", p);
+      b->upload(s, pec::SimParams::from_scene(scene));
+      pec::EmitterState e(scene, 1);
+      const pec::ParticleState layer =
+          e.emit(0.0, dt,
+                 [&](const std::vector<Vec3d>& q, const std::vector<Vec3d>& v, double horizon,
+                     double clearance) { return b->occupied(q, v, horizon, clearance); });
+      EXPECT_EQ(e.blocked_slots(), static_cast<std::int64_t>(c.blocked))
+          << c.v.y << " " << pec::precision_name(p);
+      EXPECT_EQ(layer.size(), 13u - c.blocked);
+      for (std::size_t i = 0; i < layer.size() && c.blocked > 0; ++i)
+        EXPECT_GT(norm(layer.x[i] - centre), 0.5 * dx) << i;  // the centre slot is the one
+    }
   }
 }
 

@@ -8,7 +8,6 @@
 
 #include "core/grid_index.hpp"
 #include "core/math.hpp"
-#include "core/physics/advect.hpp"
 
 namespace pec {
 
@@ -21,33 +20,65 @@ constexpr double kEmitterClearance = 0.9;
 
 template <typename T>
 struct SlotQuery {
-  const Vec3<T>* slot;  // the layer's positions
+  const Vec3<T>* slot;    // the layer's positions
+  const Vec3<T>* slot_v;  // the velocities its particles leave with
   std::int64_t count;
-  Vec3<T> lo, hi;  // their bounding box grown by the clearance
+  Vec3<T> lo, hi;  // the box the slots sweep over the horizon, grown by the clearance
   T clearance2;
+  T horizon;  // [s]
 };
 
-// Calls mark(s) for every slot s closer than the clearance to the particle at x.
-template <typename T, typename Mark>
-PEC_HD inline void mark_occupied_slots(const SlotQuery<T>& q, const Vec3<T>& x, Mark&& mark) {
-  if (outside_box(x, q.lo, q.hi)) return;
-  // within_support rounds alike on both backends, so they block the same slots.
-  for (std::int64_t s = 0; s < q.count; ++s)
-    if (within_support(x, q.slot[s], q.clearance2)) mark(s);
+// Whether a particle at x moving at v comes closer than the clearance to the slot at s
+// moving at vs within the horizon, both at their present velocities. A slot tested at its
+// position alone was filled on top of fluid that a splash sent up the jet: the pair then
+// met within the step at the sum of their speeds (a plug tap's new layer at 24-41 kPa,
+// thrown sideways at 1.3-2.4 m/s and out of the sink; docs/physics.md, "Emitters").
+// Rounded alike on both backends (the _rn helpers), so they block the same slots.
+template <typename T>
+PEC_HD inline bool comes_within(const Vec3<T>& x, const Vec3<T>& v, const Vec3<T>& s,
+                                const Vec3<T>& vs, T horizon, T clearance2) {
+  const Vec3<T> r = x - s, w = (v - vs) * horizon;
+  const T rw = dot_rn(r, w), ww = dot_rn(w, w);
+  // The relative path's closest point to the slot: t = -r.w / w.w, clamped to [0, 1].
+  T t = 0;
+  if (rw < 0 && ww > 0) t = -rw >= ww ? T(1) : -rw / ww;
+  const Vec3<T> d(add_rn(r.x, mul_rn(t, w.x)), add_rn(r.y, mul_rn(t, w.y)),
+                  add_rn(r.z, mul_rn(t, w.z)));
+  return dot_rn(d, d) < clearance2;
 }
 
-// The query for `slots` (already in the backend's precision) at `clearance` [m].
+// Calls mark(s) for every slot s that the particle at x moving at v comes closer to than the
+// clearance within the horizon.
+template <typename T, typename Mark>
+PEC_HD inline void mark_occupied_slots(const SlotQuery<T>& q, const Vec3<T>& x, const Vec3<T>& v,
+                                       Mark&& mark) {
+  const Vec3<T> end = x + v * q.horizon;
+  const Vec3<T> lo(end.x < x.x ? end.x : x.x, end.y < x.y ? end.y : x.y, end.z < x.z ? end.z : x.z);
+  const Vec3<T> hi(end.x > x.x ? end.x : x.x, end.y > x.y ? end.y : x.y, end.z > x.z ? end.z : x.z);
+  if (hi.x < q.lo.x || hi.y < q.lo.y || hi.z < q.lo.z || lo.x > q.hi.x || lo.y > q.hi.y ||
+      lo.z > q.hi.z)
+    return;
+  for (std::int64_t s = 0; s < q.count; ++s)
+    if (comes_within(x, v, q.slot[s], q.slot_v[s], q.horizon, q.clearance2)) mark(s);
+}
+
+// The query for `slots` leaving at `slot_v` (already in the backend's precision) over
+// `horizon` [s] at `clearance` [m].
 template <typename T>
-inline SlotQuery<T> make_slot_query(const Vec3<T>* slots, std::int64_t count, T clearance) {
-  SlotQuery<T> q{slots, count, Vec3<T>(), Vec3<T>(), clearance * clearance};
+inline SlotQuery<T> make_slot_query(const Vec3<T>* slots, const Vec3<T>* slot_v, std::int64_t count,
+                                    T horizon, T clearance) {
+  SlotQuery<T> q{slots, slot_v, count, Vec3<T>(), Vec3<T>(), clearance * clearance, horizon};
   if (count == 0) return q;
   q.lo = q.hi = slots[0];
-  for (std::int64_t s = 1; s < count; ++s)
-    for (int a = 0; a < 3; ++a) {
-      q.lo[a] = slots[s][a] < q.lo[a] ? slots[s][a] : q.lo[a];
-      q.hi[a] = slots[s][a] > q.hi[a] ? slots[s][a] : q.hi[a];
-    }
-  const Vec3<T> c(clearance, clearance, clearance);
+  for (std::int64_t s = 0; s < count; ++s)
+    for (const Vec3<T>& p : {slots[s], slots[s] + slot_v[s] * horizon})
+      for (int a = 0; a < 3; ++a) {
+        q.lo[a] = p[a] < q.lo[a] ? p[a] : q.lo[a];
+        q.hi[a] = p[a] > q.hi[a] ? p[a] : q.hi[a];
+      }
+  // A margin of a few roundings: the box only saves work, it must never drop a slot.
+  const T m = clearance * T(1.001);
+  const Vec3<T> c(m, m, m);
   q.lo -= c;
   q.hi += c;
   return q;

@@ -40,7 +40,7 @@ ParticleState EmitterState::emit(double t, double dt, const Occupancy& occupied)
   out.n_phases = scene_.phase_count();
   const double dx = scene_.spacing, volume = dx * dx * dx;
   // Every slot of every layer that leaves a nozzle in this step, then one query for all.
-  std::vector<Vec3d> slot;
+  std::vector<Vec3d> slot, slot_v;
   std::vector<std::size_t> owner;
   for (std::size_t e = 0; e < scene_.emitters.size(); ++e) {
     const Emitter& em = scene_.emitters[e];
@@ -52,6 +52,7 @@ ParticleState EmitterState::emit(double t, double dt, const Occupancy& occupied)
       const Vec3d base = em.center + travel_[e] * em.direction;
       for (const Vec3d& off : disc_[e]) {
         slot.push_back(base + off);
+        slot_v.push_back(em.speed * em.direction);
         owner.push_back(e);
       }
     }
@@ -59,7 +60,7 @@ ParticleState EmitterState::emit(double t, double dt, const Occupancy& occupied)
   if (slot.empty()) return out;
   const double clearance = kEmitterClearance * dx;
   std::vector<std::uint8_t> taken =
-      occupied ? occupied(slot, clearance) : std::vector<std::uint8_t>(slot.size(), 0);
+      occupied ? occupied(slot, slot_v, dt, clearance) : std::vector<std::uint8_t>(slot.size(), 0);
   if (taken.size() != slot.size())
     throw std::logic_error("emit: the occupancy query answered for " +
                            std::to_string(taken.size()) + " of " + std::to_string(slot.size()) +

@@ -21,10 +21,12 @@ class EmitterState {
   // The layers that leave the nozzles during [t, t + dt]: fluid particles with their
   // emitter's material, fractions and velocity. A layer sits on the nozzle's plane moved
   // along its direction by how far it has travelled since it left.
-  // `occupied(points, clearance)` says which points have a particle closer than clearance
-  // (Backend::occupied); without it every slot is free.
-  using Occupancy =
-      std::function<std::vector<std::uint8_t>(const std::vector<Vec3d>&, double clearance)>;
+  // `occupied(points, velocities, horizon, clearance)` says which points a particle comes
+  // closer to than clearance within the horizon (Backend::occupied; the step's dt); without
+  // it every slot is free.
+  using Occupancy = std::function<std::vector<std::uint8_t>(const std::vector<Vec3d>& points,
+                                                            const std::vector<Vec3d>& velocities,
+                                                            double horizon, double clearance)>;
   ParticleState emit(double t, double dt, const Occupancy& occupied = {});
 
   // Slots left empty since construction because a particle filled them.
