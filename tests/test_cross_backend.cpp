@@ -442,10 +442,23 @@ TEST(CudaBackend, OccupiedSlotsMatchTheCpu) {
       points.push_back(c.state.x[i] + (clearance * (1 + e)) * Vec3d(0.6, 0.8, 0.0));
       slot_v.push_back(i % 2 ? Vec3d() : velocity());
     }
-    // On the particle's path relative to the slot, halfway through the horizon.
+    // On the particle's path relative to the slot, halfway through the horizon, and within a
+    // few roundings of the clearance from that path's midpoint, normal to it (where the
+    // closest point is inside the step and contracted products would decide otherwise).
     if (kept) planted.push_back(points.size());
-    slot_v.push_back(velocity());
-    points.push_back(c.state.x[i] + (0.5 * horizon) * (c.state.v[i] - slot_v.back()));
+    const Vec3d vs = velocity(), w = c.state.v[i] - vs;
+    const Vec3d mid = c.state.x[i] + (0.5 * horizon) * w;
+    points.push_back(mid);
+    slot_v.push_back(vs);
+    const Vec3d a = std::abs(w.x) < 0.9 * norm(w) ? Vec3d(1, 0, 0) : Vec3d(0, 1, 0);
+    const Vec3d normal = cross(w, a) / norm(cross(w, a));
+    for (const double e : {-4e-7, -1e-7, 0.0, 1e-7, 4e-7}) {
+      points.push_back(mid + (clearance * (1 + e)) * normal);
+      slot_v.push_back(vs);
+    }
+    points.push_back(c.state.x[i] + Vec3d(0, 0.5 * clearance, 0));  // moving with the particle
+    slot_v.push_back(c.state.v[i]);
+    if (kept) planted.push_back(points.size() - 1);
   }
   const Vec3d lo = c.scene.domain_min, hi = c.scene.domain_max;
   for (int k = 0; k < 500; ++k) {

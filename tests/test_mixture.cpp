@@ -396,8 +396,9 @@ TEST(Emitter, LeavesTheSlotsThatAParticleFillsEmpty) {
 // both moving at their present velocities: fluid 1.5 spacings below the layer rising at
 // 1 m/s meets the layer (leaving downward at 1 m/s) within the 15 ms step and blocks the
 // slot it crosses, not those a spacing beside its path; the same particle falling faster
-// than the layer, or rising 1.5 spacings beside the disc's edge, blocks nothing; one falling
-// slower is caught up within the step and blocks its slot.
+// than the layer, or rising 1.5 spacings beside the disc's edge, blocks nothing; falling at
+// 0.5 m/s the layer closes 0.75 spacings on it within the step (0.75 left: blocked), at
+// 0.8 m/s only 0.3 (1.2 left: free; the path's closest point is its end, not beyond).
 TEST(Emitter, LeavesTheSlotsThatAParticleWillFillWithinTheStepEmpty) {
   const pec::Scene scene = pec::load_scene(emitter_scene(), "test");
   const double dx = scene.spacing, dt = 0.015;
@@ -409,6 +410,7 @@ TEST(Emitter, LeavesTheSlotsThatAParticleWillFillWithinTheStepEmpty) {
   for (const Case& c : {Case{centre - Vec3d(0, 1.5 * dx, 0), Vec3d(0, 1, 0), 1},
                         Case{centre - Vec3d(0, 1.5 * dx, 0), Vec3d(0, -2, 0), 0},
                         Case{centre - Vec3d(0, 1.5 * dx, 0), Vec3d(0, -0.5, 0), 1},
+                        Case{centre - Vec3d(0, 1.5 * dx, 0), Vec3d(0, -0.8, 0), 0},
                         Case{centre + Vec3d(3.5 * dx, -1.5 * dx, 0), Vec3d(0, 1, 0), 0}}) {
     pec::ParticleState s;
     s.n_phases = scene.phase_count();

@@ -52,7 +52,8 @@ PEC_HD inline bool comes_within(const Vec3<T>& x, const Vec3<T>& v, const Vec3<T
 template <typename T, typename Mark>
 PEC_HD inline void mark_occupied_slots(const SlotQuery<T>& q, const Vec3<T>& x, const Vec3<T>& v,
                                        Mark&& mark) {
-  const Vec3<T> end = x + v * q.horizon;
+  const Vec3<T> end(add_rn(x.x, mul_rn(v.x, q.horizon)), add_rn(x.y, mul_rn(v.y, q.horizon)),
+                    add_rn(x.z, mul_rn(v.z, q.horizon)));
   const Vec3<T> lo(end.x < x.x ? end.x : x.x, end.y < x.y ? end.y : x.y, end.z < x.z ? end.z : x.z);
   const Vec3<T> hi(end.x > x.x ? end.x : x.x, end.y > x.y ? end.y : x.y, end.z > x.z ? end.z : x.z);
   if (hi.x < q.lo.x || hi.y < q.lo.y || hi.z < q.lo.z || lo.x > q.hi.x || lo.y > q.hi.y ||
