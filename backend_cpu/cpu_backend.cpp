@@ -9,7 +9,6 @@
 #include <cmath>
 #include <limits>
 #include <stdexcept>
-#include <string>
 
 #include "backend_cpu/blocked_reduce.hpp"
 #include "core/physics/advect.hpp"
@@ -464,9 +463,7 @@ std::vector<std::uint8_t> CpuBackend<Real>::occupied(const std::vector<Vec3d>& p
   std::vector<V3> slots, slot_v;
   convert_vec(slots, points);
   convert_vec(slot_v, velocities);
-  if (slot_v.size() != slots.size())
-    throw std::invalid_argument("occupied: " + std::to_string(slots.size()) + " slots, " +
-                                std::to_string(slot_v.size()) + " velocities");
+  require_slot_velocities(slots.size(), slot_v.size());
   const auto count = static_cast<std::int64_t>(slots.size());
   const SlotQuery<Real> q = make_slot_query(
       slots.data(), slot_v.data(), count, static_cast<Real>(horizon), static_cast<Real>(clearance));

@@ -581,9 +581,7 @@ std::vector<std::uint8_t> CudaBackend<Real>::occupied(const std::vector<Vec3d>& 
   pass_ = "occupied";
   const std::vector<V3> slots = converted_vec<Real>(points);
   const std::vector<V3> slot_v = converted_vec<Real>(velocities);
-  if (slot_v.size() != slots.size())
-    throw std::invalid_argument("occupied: " + std::to_string(slots.size()) + " slots, " +
-                                std::to_string(slot_v.size()) + " velocities");
+  require_slot_velocities(slots.size(), slot_v.size());
   std::vector<std::uint8_t> flag(slots.size(), 0);
   if (!slots.empty() && n_ > 0) {
     slot_x_.upload(slots, pass_, "emitter slots");

@@ -15,25 +15,9 @@
 
 namespace pec {
 
-// |a - b|^2 < h2, rounded alike on the host and the device: nvcc would contract the sum of
-// squares into FMAs, which moves a pair at distance ~h in or out of the neighbour list on
-// one backend only. The _rn intrinsics are never contracted; the host compiles ISO C++
-// (-ffp-contract=off), so both evaluate dx*dx + dy*dy + dz*dz with the same roundings.
-template <typename T>
-PEC_HD inline bool within_support(const Vec3<T>& a, const Vec3<T>& b, T h2) {
-  const T dx = a.x - b.x, dy = a.y - b.y, dz = a.z - b.z;
-#if defined(__CUDA_ARCH__)
-  if constexpr (sizeof(T) == sizeof(float))
-    return __fadd_rn(__fadd_rn(__fmul_rn(dx, dx), __fmul_rn(dy, dy)), __fmul_rn(dz, dz)) < h2;
-  else
-    return __dadd_rn(__dadd_rn(__dmul_rn(dx, dx), __dmul_rn(dy, dy)), __dmul_rn(dz, dz)) < h2;
-#else
-  return dx * dx + dy * dy + dz * dz < h2;
-#endif
-}
-
-// a * b and a + b never contracted into an FMA on the device (see within_support), for
-// tests that must decide alike on both backends.
+// a * b and a + b never contracted into an FMA on the device, for tests that must decide
+// alike on both backends: nvcc contracts a * b + c, the _rn intrinsics are never
+// contracted, and the host compiles ISO C++ (-ffp-contract=off), so both round alike.
 template <typename T>
 PEC_HD inline T mul_rn(T a, T b) {
 #if defined(__CUDA_ARCH__)
@@ -61,6 +45,21 @@ PEC_HD inline T add_rn(T a, T b) {
 template <typename T>
 PEC_HD inline T dot_rn(const Vec3<T>& a, const Vec3<T>& b) {
   return add_rn(add_rn(mul_rn(a.x, b.x), mul_rn(a.y, b.y)), mul_rn(a.z, b.z));
+}
+
+// a + t b, rounded alike on both backends.
+template <typename T>
+PEC_HD inline Vec3<T> madd_rn(const Vec3<T>& a, T t, const Vec3<T>& b) {
+  return Vec3<T>(add_rn(a.x, mul_rn(t, b.x)), add_rn(a.y, mul_rn(t, b.y)),
+                 add_rn(a.z, mul_rn(t, b.z)));
+}
+
+// |a - b|^2 < h2, rounded alike on the host and the device: a contracted sum of squares
+// would move a pair at distance ~h in or out of the neighbour list on one backend only.
+template <typename T>
+PEC_HD inline bool within_support(const Vec3<T>& a, const Vec3<T>& b, T h2) {
+  const Vec3<T> d = a - b;
+  return dot_rn(d, d) < h2;
 }
 
 struct GridIndex {

@@ -4,7 +4,10 @@
 // bunny's tap a particle at 1.67 times its rest density and stopped the run at 109 m/s
 // (docs/physics.md, "Emitters"); a blocked slot stays empty instead.
 
+#include <cstddef>
 #include <cstdint>
+#include <stdexcept>
+#include <string>
 
 #include "core/grid_index.hpp"
 #include "core/math.hpp"
@@ -42,8 +45,7 @@ PEC_HD inline bool comes_within(const Vec3<T>& x, const Vec3<T>& v, const Vec3<T
   // The relative path's closest point to the slot: t = -r.w / w.w, clamped to [0, 1].
   T t = 0;
   if (rw < 0 && ww > 0) t = -rw >= ww ? T(1) : -rw / ww;
-  const Vec3<T> d(add_rn(r.x, mul_rn(t, w.x)), add_rn(r.y, mul_rn(t, w.y)),
-                  add_rn(r.z, mul_rn(t, w.z)));
+  const Vec3<T> d = madd_rn(r, t, w);
   return dot_rn(d, d) < clearance2;
 }
 
@@ -52,15 +54,21 @@ PEC_HD inline bool comes_within(const Vec3<T>& x, const Vec3<T>& v, const Vec3<T
 template <typename T, typename Mark>
 PEC_HD inline void mark_occupied_slots(const SlotQuery<T>& q, const Vec3<T>& x, const Vec3<T>& v,
                                        Mark&& mark) {
-  const Vec3<T> end(add_rn(x.x, mul_rn(v.x, q.horizon)), add_rn(x.y, mul_rn(v.y, q.horizon)),
-                    add_rn(x.z, mul_rn(v.z, q.horizon)));
-  const Vec3<T> lo(end.x < x.x ? end.x : x.x, end.y < x.y ? end.y : x.y, end.z < x.z ? end.z : x.z);
-  const Vec3<T> hi(end.x > x.x ? end.x : x.x, end.y > x.y ? end.y : x.y, end.z > x.z ? end.z : x.z);
-  if (hi.x < q.lo.x || hi.y < q.lo.y || hi.z < q.lo.z || lo.x > q.hi.x || lo.y > q.hi.y ||
-      lo.z > q.hi.z)
-    return;
+  // The particle's path over the horizon must reach the slots' box on every axis.
+  const Vec3<T> end = madd_rn(x, q.horizon, v);
+  for (int a = 0; a < 3; ++a) {
+    const bool rising = end[a] > x[a];
+    if ((rising ? end[a] : x[a]) < q.lo[a] || (rising ? x[a] : end[a]) > q.hi[a]) return;
+  }
   for (std::int64_t s = 0; s < q.count; ++s)
     if (comes_within(x, v, q.slot[s], q.slot_v[s], q.horizon, q.clearance2)) mark(s);
+}
+
+// Backend::occupied's contract: one velocity per slot.
+inline void require_slot_velocities(std::size_t slots, std::size_t velocities) {
+  if (velocities != slots)
+    throw std::invalid_argument("occupied: " + std::to_string(slots) + " slots, " +
+                                std::to_string(velocities) + " velocities");
 }
 
 // The query for `slots` leaving at `slot_v` (already in the backend's precision) over
