@@ -66,6 +66,7 @@ template <typename Real>
 void CpuBackend<Real>::upload(const ParticleState& s, const SimParams& p, double time) {
   s.check_displacement();
   s.check_bodies(p.fluids.size(), p.boundaries.size(), p.solids.size());
+  s.check_porous_fields();
   use_particle_loop_schedule();
   params_ = p;
   h_ = static_cast<Real>(p.support_radius);
@@ -122,7 +123,7 @@ void CpuBackend<Real>::upload(const ParticleState& s, const SimParams& p, double
   convert(sat_, s.saturation);
   convert(porosity_, s.porosity);
   convert(pore_p_, s.pore_pressure);
-  soft_.assign(porous() ? x_.size() : 0, Real(1));
+  convert(soft_, s.stiffness);
   swell_.assign(porous() ? x_.size() : 0, Real(0));
   residual_.assign(porous() ? x_.size() : 0, Real(1));
   support_count_.assign(porous() ? x_.size() : 0, Real(0));
@@ -204,6 +205,7 @@ void CpuBackend<Real>::download(ParticleState& s) {
   convert(s.saturation, sat_);
   convert(s.porosity, porosity_);
   convert(s.pore_pressure, pore_p_);
+  convert(s.stiffness, soft_);
   s.bonds = bonds_;
   convert(s.bonds.plastic, bond_plastic_);
 }

@@ -67,7 +67,8 @@ void CpuBackend<Real>::set_pec_material(std::size_t p, bool with_porosity) {
   if (model_ != PorousModel::Pec) return set_baseline_material(p);
   const PorousTable<Real>& m = porous_table_[material_[p]];
   const Real* sp = &sat_[p * phases_];
-  soft_[p] = softening_factor(m.softening, sp, phases_, m.min_stiffness);               // Eq. (13)
+  soft_[p] = wetted_stiffness(soft_[p], softening_factor(m.softening, sp, phases_, m.min_stiffness),
+                              m.softening_recovers);                                    // Eq. (13)
   swell_[p] = swelling_dilation(m.swelling, sp, phases_);                               // Eq. (14)
   if (with_porosity) porosity_[p] = porosity(m.porosity0, m.change, pore_p_[p], m.p0);  // Eq. (16)
 }

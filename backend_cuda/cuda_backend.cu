@@ -273,6 +273,7 @@ void CudaBackend<Real>::upload(const ParticleState& s, const SimParams& p, doubl
   pass_ = "upload";
   s.check_displacement();
   s.check_bodies(p.fluids.size(), p.boundaries.size(), p.solids.size());
+  s.check_porous_fields();
   params_ = p;
   phases_ = p.phases.empty() ? 1 : static_cast<int>(p.phases.size());
   if (s.n_phases != phases_)
@@ -436,13 +437,14 @@ void CudaBackend<Real>::upload_particles(const ParticleState& s) {
   put_particle_fields(s, d,
                       [&](auto& a, const auto& h, const char* what) { a.upload(h, pass_, what); });
   upload_bonds(s.bonds);
-  // Porous: softening and swelling follow below from the pores' content.
+  // Porous: swelling follows below from the pores' content, and softening where it is lower
+  // than the stiffness the particle carries.
   const std::size_t n = static_cast<std::size_t>(n_);
   sat_.upload(converted<Real>(s.saturation), pass_, "saturation");
   porosity_.upload(converted<Real>(s.porosity), pass_, "porosity");
   pore_p_.upload(converted<Real>(s.pore_pressure), pass_, "pore pressure");
   residual_.upload(d.residual, pass_, "residual volume");
-  soft_.upload(std::vector<Real>(porous_ ? n : 0, Real(1)), pass_, "softening");
+  soft_.upload(converted<Real>(s.stiffness), pass_, "stiffness");
   swell_.upload(std::vector<Real>(porous_ ? n : 0, Real(0)), pass_, "swelling");
   support_count_.upload(std::vector<Real>(porous_ ? n : 0, Real(0)), pass_, "support count");
   n_solid_ = static_cast<std::int64_t>(s.count(Kind::Solid));
@@ -634,6 +636,7 @@ void CudaBackend<Real>::download(ParticleState& s) {
   download_as(sat_, s.saturation, "saturation");
   download_as(porosity_, s.porosity, "porosity");
   download_as(pore_p_, s.pore_pressure, "pore pressure");
+  download_as(soft_, s.stiffness, "stiffness");
 }
 
 // index_of_id and each bond's partner position for the bonds, and the solid positions in

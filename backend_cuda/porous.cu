@@ -67,7 +67,9 @@ __global__ void pec_material_kernel(Particles<Real> p, Materials<Real> m,
   if (!p.is_porous(i)) return;
   const PorousTable<Real>& mat = m.porous[p.material[i]];
   const Real* sp = p.sat + std::int64_t(i) * p.phases;
-  p.soft[i] = softening_factor(mat.softening, sp, p.phases, mat.min_stiffness);
+  p.soft[i] =
+      wetted_stiffness(p.soft[i], softening_factor(mat.softening, sp, p.phases, mat.min_stiffness),
+                       mat.softening_recovers);  // Eq. (13)
   p.swell[i] = swelling_dilation(mat.swelling, sp, p.phases);
   if (with_porosity) p.porosity[i] = porosity(mat.porosity0, mat.change, p.pore_p[i], mat.p0);
 }

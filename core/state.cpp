@@ -45,6 +45,7 @@ void ParticleState::resize(std::size_t n) {
   saturation.resize(n * kp, 0.0);
   porosity.resize(porous ? n : 0, 0.0);
   pore_pressure.resize(porous ? n : 0, 0.0);
+  stiffness.resize(porous ? n : 0, 1.0);
 }
 
 std::size_t ParticleState::count(Kind k) const {
@@ -64,6 +65,20 @@ void ParticleState::push_back(const Vec3d& pos, const Vec3d& vel, double m, doub
   kind[i] = static_cast<std::uint8_t>(k);
   material[i] = mat;
   id[i] = static_cast<std::int64_t>(i);
+}
+
+void ParticleState::check_porous_fields() const {
+  const std::size_t n = size(), k = static_cast<std::size_t>(n_phases);
+  auto need = [&](std::size_t got, std::size_t want, const char* name) {
+    if (got != want)
+      throw std::invalid_argument(std::string("porous state: ") + name + " has " +
+                                  std::to_string(got) + " entries, expected " +
+                                  std::to_string(want));
+  };
+  need(saturation.size(), porous ? n * k : 0, "saturation");
+  need(porosity.size(), porous ? n : 0, "porosity");
+  need(pore_pressure.size(), porous ? n : 0, "pore_pressure");
+  need(stiffness.size(), porous ? n : 0, "stiffness");
 }
 
 void ParticleState::check_bodies(std::size_t fluids, std::size_t boundaries,
@@ -140,6 +155,7 @@ std::vector<FieldView> ParticleState::fields() const {
     f.push_back({"saturation", T::Float64, n_phases, saturation.data()});
     f.push_back({"porosity", T::Float64, 1, porosity.data()});
     f.push_back({"pore_pressure", T::Float64, 1, pore_pressure.data()});
+    f.push_back({"stiffness", T::Float64, 1, stiffness.data()});
   }
   return f;
 }

@@ -91,6 +91,10 @@ struct ParticleState {
   std::vector<double> saturation;     // [-]
   std::vector<double> porosity;       // phi, Eq. (16) [-]
   std::vector<double> pore_pressure;  // p^D, Eq. (12) [Pa]
+  // s of Eq. (13), the fraction of its dry stiffness a porous particle keeps (1 for others):
+  // the lowest that wetting has taken it to, unless its material's softening recovers
+  // (docs/physics.md, "Softening").
+  std::vector<double> stiffness;  // [-]
   // sum_k of particle i's saturations (0 without porous media)
   double saturation_sum(std::size_t i) const {
     double sum = 0;
@@ -121,6 +125,9 @@ struct ParticleState {
   // `fluids` bodies (fluid bodies, then emitters), walls `boundaries`, solids `solids`.
   // Backends call it in upload, before any table is read with it.
   void check_bodies(std::size_t fluids, std::size_t boundaries, std::size_t solids) const;
+  // Throws std::invalid_argument naming the first porous array (saturation, porosity,
+  // pore_pressure, stiffness) not sized for the particles: a state assembled by hand.
+  void check_porous_fields() const;
 
   // Every per-particle array, in a fixed order (the VTU writer and the comparator use it).
   std::vector<FieldView> fields() const;

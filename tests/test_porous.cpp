@@ -40,6 +40,10 @@ TEST(PorousLaws, HandComputedValues) {
   const double full[2] = {0.0, 1.0};
   EXPECT_DOUBLE_EQ(pec::softening_factor(eps_s, full, 2, 0.01), 0.01);
   EXPECT_DOUBLE_EQ(pec::swelling_dilation(eps_e, S, 2), 0.04 + 0.06);
+  // Eq. (13) carried over steps: the lower of the two unless softening recovers
+  EXPECT_DOUBLE_EQ(pec::wetted_stiffness(0.3, 0.6, false), 0.3);
+  EXPECT_DOUBLE_EQ(pec::wetted_stiffness(0.6, 0.3, false), 0.3);
+  EXPECT_DOUBLE_EQ(pec::wetted_stiffness(0.3, 0.6, true), 0.6);
 }
 
 // The capillary source of Eq. (8) on a fluid particle f is minus the gradient in x_f of the
@@ -226,6 +230,9 @@ TEST(PorousScene, BadKeysNameThePathAndTheRange) {
   j = porous_scene();
   j["solids"][0]["porous"]["permeability"] = "high";
   expect_scene_error(j, "solids[0].porous.permeability", "got a string");
+  j = porous_scene();
+  j["solids"][0]["porous"]["softening_recovers"] = 1;
+  expect_scene_error(j, "solids[0].porous.softening_recovers", "expected true or false");
 }
 
 // pore_pressure gathers the absorbed fluid around a porous particle (Eq. 23 as read in
@@ -260,6 +267,45 @@ TEST(PorousPasses, SaturationGatherAndPorePressureByHand) {
     checked += water > 0;
   }
   EXPECT_GT(checked, 0);  // some porous particles see the pool
+}
+
+// Eq. (13) carried from step to step: wetting lowers the stiffness a porous particle keeps;
+// drained, it stays soft, unless its material's softening recovers (then Eq. 13 reads the
+// present saturation again).
+TEST(PorousPasses, DrainedPoresKeepTheirSofteningUnlessItRecovers) {
+  for (const bool recovers : {false, true}) {
+    SCOPED_TRACE(recovers ? "softening_recovers" : "softening kept");
+    json j = porous_scene();  // softening 0.5 for both phases, the pores 25 % oil
+    j["solids"][0]["porous"]["softening_recovers"] = recovers;
+    const pec::Scene scene = pec::load_scene(j, "test");
+    // The pool's water absorbed to S_f, then pore_pressure (Eq. 23) and pec_material.
+    auto soak = [&](pec::ParticleState st, double sf) {
+      for (std::size_t i = 0; i < st.size(); ++i)
+        if (st.kind[i] == static_cast<std::uint8_t>(pec::Kind::Fluid)) st.saturation[2 * i] = sf;
+      pec::cpu::CpuBackend<double> b;
+      b.upload(st, pec::SimParams::from_scene(scene));
+      b.build_neighbors();
+      b.pore_pressure();
+      b.pec_material();
+      pec::ParticleState out;
+      b.download(out);
+      return out;
+    };
+    const pec::ParticleState wet = soak(pec::build_particles(scene), 1.0);
+    const pec::ParticleState drained = soak(wet, 0.0);
+    std::vector<std::size_t> at(drained.size());
+    for (std::size_t i = 0; i < drained.size(); ++i) at[drained.id[i]] = i;
+    int softened = 0;
+    for (std::size_t p = 0; p < wet.size(); ++p) {
+      if (wet.kind[p] != static_cast<std::uint8_t>(pec::Kind::Solid)) continue;
+      const std::size_t d = at[wet.id[p]];
+      EXPECT_NEAR(wet.stiffness[p], 1 - 0.5 * (wet.saturation[2 * p] + 0.25), 1e-12);
+      EXPECT_DOUBLE_EQ(drained.saturation[2 * d], 0.0);
+      EXPECT_NEAR(drained.stiffness[d], recovers ? 1 - 0.5 * 0.25 : wet.stiffness[p], 1e-12);
+      softened += wet.stiffness[p] < 0.875 - 1e-3;
+    }
+    EXPECT_GT(softened, 0);  // the particles beside the pool took up its water
+  }
 }
 
 TEST(PorousLaws, AbsorptionRateByHand) {

@@ -203,6 +203,8 @@ CrossState random_porous_state(unsigned seed, bool mixture) {
         for (int k = 0; k < K; ++k) left -= (s.saturation[i * K + k] = a(rng) * left);
         s.porosity[i] = 0.4 + 0.2 * a(rng);
         s.pore_pressure[i] = 1500.0 * a(rng);
+        // Above and below Eq. (13)'s 1 - 0.5 S: pec_material keeps it or lowers it.
+        s.stiffness[i] = 0.4 + 0.6 * a(rng);
       }
       continue;
     }

@@ -105,6 +105,7 @@ void for_each_array(State& s, F&& f) {
   f(s.saturation, "saturation");
   f(s.porosity, "porosity");
   f(s.pore_pressure, "pore_pressure");
+  f(s.stiffness, "stiffness");
   f(s.bonds.offset, "bonds.offset");
   f(s.bonds.partner, "bonds.partner");
   f(s.bonds.reverse, "bonds.reverse");
@@ -148,6 +149,7 @@ void check_consistent(const ParticleState& s, const Reader& r) {
   per(s.saturation.size(), s.porous ? n * k : 0, "saturation");
   per(s.porosity.size(), s.porous ? n : 0, "porosity");
   per(s.pore_pressure.size(), s.porous ? n : 0, "pore_pressure");
+  per(s.stiffness.size(), s.porous ? n : 0, "stiffness");
   for (std::size_t i = 0; i < n; ++i) {
     if (s.kind[i] > static_cast<std::uint8_t>(Kind::Removed)) r.fail("a particle of unknown kind");
     if (s.id[i] < 0) r.fail("a negative particle id");

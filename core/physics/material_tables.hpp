@@ -49,6 +49,7 @@ PorousTable<T> porous_table(const PorousMaterial& m) {
   t.capillary = static_cast<T>(m.capillary);
   t.pore_drag = static_cast<T>(m.pore_drag);
   t.microscale = m.microscale.active;
+  t.softening_recovers = m.softening_recovers;
   if (m.microscale.active) {
     // Eq. (20)'s k: the medium's largest permeability over the phases (its pore size; the
     // per-phase values say which phases it lets through).

@@ -19,6 +19,7 @@ struct PorousTable {
   // porosity of Eq. 19, Leverett's pressure of Eq. 20): micro_phi = c phi_0, leverett =
   // 2 zeta / sqrt(k).
   bool microscale;
+  bool softening_recovers;  // PorousMaterial::softening_recovers
   T porosity0, change, compressibility, p0, min_stiffness, capillary, pore_drag;
   T micro_phi, leverett;
   T permeability[kMaxPhases], softening[kMaxPhases], swelling[kMaxPhases],
@@ -124,6 +125,13 @@ PEC_HD inline T softening_factor(const T* eps_s, const T* saturation, int phases
   T s = T(1);
   for (int k = 0; k < phases; ++k) s -= eps_s[k] * saturation[k];
   return s > min_stiffness ? s : min_stiffness;
+}
+
+// The stiffness s a porous particle carries from step to step: Eq. (13)'s present value
+// where softening recovers, else the lowest it has reached (wetting softens for good).
+template <typename T>
+PEC_HD inline T wetted_stiffness(T previous, T present, bool recovers) {
+  return recovers || present < previous ? present : previous;
 }
 
 // Eq. (14), second term: theta^PEC = sum_k eps^e_k S_p,k, the swelling strain: the stress-free

@@ -151,6 +151,10 @@ struct PorousMaterial {
   // Softening never takes the stiffness below this fraction of the dry one (Eq. 13 would
   // reach 0 at eps^s S = 1, leaving no elastic wave to bound the step by).
   double min_stiffness = 0.01;
+  // false: a particle keeps the lowest stiffness wetting has given it (the matrix stays soft
+  // when its pores drain; the model has no drying). true: Eq. (13) follows the present
+  // saturation, so a drained particle stiffens again.
+  bool softening_recovers = false;
   // Sec. 5.2: a fluid particle's saturation changes by at most this per step (its rate is
   // scaled down to it); the scene uses the smallest over its porous materials.
   double max_saturation_change = 0.1;

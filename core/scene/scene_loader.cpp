@@ -324,7 +324,7 @@ PorousMaterial parse_porous(const json& o, const std::string& p, const Scene& s)
       o, p,
       {"porosity", "permeability", "softening", "swelling", "initial_saturation", "porosity_change",
        "pore_compressibility", "pore_pressure", "capillary", "pore_drag", "min_stiffness",
-       "max_saturation_change", "ren2021", "yan2016", "microscale"});
+       "softening_recovers", "max_saturation_change", "ren2021", "yan2016", "microscale"});
   PorousMaterial m;
   m.active = true;
   m.porosity = required_number(o, p, "porosity", open_closed(0, 1));
@@ -344,6 +344,7 @@ PorousMaterial parse_porous(const json& o, const std::string& p, const Scene& s)
   m.capillary = number(o, p, "capillary", m.capillary, non_negative());
   m.pore_drag = number(o, p, "pore_drag", m.pore_drag, non_negative());
   m.min_stiffness = number(o, p, "min_stiffness", m.min_stiffness, open_closed(0, 1));
+  m.softening_recovers = boolean(o, p, "softening_recovers", m.softening_recovers);
   m.max_saturation_change =
       number(o, p, "max_saturation_change", m.max_saturation_change, open_closed(0, 1));
   if (o.contains("ren2021")) {

@@ -158,7 +158,7 @@ CaseResult dip_and_break(const CaseOptions& opt, const std::string& scene_name,
 // `cracker_scene` (seed Fig. 1): the built-in cracker, dipped and lifted, breaks.
 CaseResult run_cracker_scene(const CaseOptions& opt) {
   return dip_and_break(opt, "cracker", "cracker_scene", 0.008, 0.004, 0.8,
-                       "1.5 s in the coffee, lifted 15 cm in 1 s, 0.5 s hanging");
+                       "1.5 s in the coffee, lifted 15 cm in 1 s (0.2 s ramps), 0.5 s hanging");
 }
 
 // `cookie_scene` (seed Fig. 10): the built-in ring biscuit, its lower arm soaked, lifted
