@@ -189,7 +189,7 @@ void CpuBackend<Real>::add_particles(const ParticleState& e) {
         sat_.push_back(e.porous ? static_cast<Real>(e.saturation[a * phases_ + k]) : Real(0));
       porosity_.push_back(e.porous ? static_cast<Real>(e.porosity[a]) : Real(0));
       pore_p_.push_back(e.porous ? static_cast<Real>(e.pore_pressure[a]) : Real(0));
-      soft_.push_back(1);
+      soft_.push_back(1);  // emitted layers are fluid (core/scene/emitter.cpp)
       swell_.push_back(0);
       residual_.push_back(1);
       support_count_.push_back(0);

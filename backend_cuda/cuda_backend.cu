@@ -554,7 +554,7 @@ void CudaBackend<Real>::add_particles(const ParticleState& e) {
       pore_p_.grow(n, pass_, "pore pressure");
     }
     residual_.append(d.residual, pass_, "residual volume");
-    soft_.append(std::vector<Real>(m, Real(1)), pass_, "softening");
+    soft_.append(std::vector<Real>(m, Real(1)), pass_, "stiffness");  // emitted layers are fluid
     swell_.grow(n, pass_, "swelling");
     support_count_.grow(n, pass_, "support count");
   }

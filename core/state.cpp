@@ -79,6 +79,12 @@ void ParticleState::check_porous_fields() const {
   need(porosity.size(), porous ? n : 0, "porosity");
   need(pore_pressure.size(), porous ? n : 0, "pore_pressure");
   need(stiffness.size(), porous ? n : 0, "stiffness");
+  for (std::size_t i = 0; i < stiffness.size(); ++i)
+    if (!(stiffness[i] > 0 && stiffness[i] <= 1) || (porosity[i] == 0 && stiffness[i] != 1))
+      throw std::invalid_argument(
+          "porous state: particle " + std::to_string(i) + " (id " + std::to_string(id[i]) +
+          ") has stiffness " + std::to_string(stiffness[i]) +
+          (porosity[i] == 0 ? ", expected 1 without pores" : ", expected a value in (0, 1]"));
 }
 
 void ParticleState::check_bodies(std::size_t fluids, std::size_t boundaries,

@@ -308,6 +308,47 @@ TEST(PorousPasses, DrainedPoresKeepTheirSofteningUnlessItRecovers) {
   }
 }
 
+// A hand-edited state: a stiffness outside (0, 1], or other than 1 where there are no pores
+// (the solid's forces read it on every solid particle), or missing, is refused at upload.
+TEST(PorousPasses, UploadRefusesAStiffnessThatCannotBe) {
+  const pec::Scene scene = pec::load_scene(porous_scene(), "test");
+  const pec::ParticleState good = pec::build_particles(scene);
+  std::size_t fluid = 0, porous = 0;
+  for (std::size_t i = 0; i < good.size(); ++i) {
+    if (good.kind[i] == static_cast<std::uint8_t>(pec::Kind::Fluid)) fluid = i;
+    if (good.porosity[i] > 0) porous = i;
+  }
+  ASSERT_GT(good.porosity[porous], 0.0);
+  auto refused = [&](const pec::ParticleState& s, const std::string& what) {
+    pec::cpu::CpuBackend<double> b;
+    try {
+      b.upload(s, pec::SimParams::from_scene(scene));
+      ADD_FAILURE() << "accepted: " << what;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+    }
+  };
+  pec::ParticleState s = good;
+  s.stiffness[fluid] = 0.5;
+  refused(s, "expected 1 without pores");
+  s = good;
+  s.stiffness[porous] = 1.5;
+  refused(s, "expected a value in (0, 1]");
+  s.stiffness[porous] = 0;
+  refused(s, "expected a value in (0, 1]");
+  s = good;
+  s.stiffness.pop_back();
+  refused(s, "stiffness has");
+  s = good;
+  s.stiffness[porous] = 0.3;  // softened earlier: kept
+  pec::cpu::CpuBackend<double> b;
+  b.upload(s, pec::SimParams::from_scene(scene));
+  pec::ParticleState out;
+  b.download(out);
+  for (std::size_t i = 0; i < out.size(); ++i)
+    if (out.id[i] == s.id[porous]) EXPECT_DOUBLE_EQ(out.stiffness[i], 0.3);
+}
+
 TEST(PorousLaws, AbsorptionRateByHand) {
   // (k / eta) kappa V_p F (p0 - p^D) w: drawing in, w = R_f + S_p; pressing out, w = S_f.
   // The fluid's pressure p_f does not change drawing in (even under pressure)...
