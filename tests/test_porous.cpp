@@ -235,6 +235,18 @@ TEST(PorousScene, BadKeysNameThePathAndTheRange) {
   expect_scene_error(j, "solids[0].porous.softening_recovers", "expected true or false");
 }
 
+// The state after one pore_pressure (Eq. 23, 12) and pec_material (Eq. 13, 14, 16) on the CPU.
+pec::ParticleState after_pore_passes(const pec::ParticleState& s, const pec::Scene& scene) {
+  pec::cpu::CpuBackend<double> b;
+  b.upload(s, pec::SimParams::from_scene(scene));
+  b.build_neighbors();
+  b.pore_pressure();
+  b.pec_material();
+  pec::ParticleState out;
+  b.download(out);
+  return out;
+}
+
 // pore_pressure gathers the absorbed fluid around a porous particle (Eq. 23 as read in
 // docs/physics.md) and sets p^D (Eq. 12); pec_material then softens and swells.
 TEST(PorousPasses, SaturationGatherAndPorePressureByHand) {
@@ -243,13 +255,7 @@ TEST(PorousPasses, SaturationGatherAndPorePressureByHand) {
   // Absorbed water in every fluid particle: S_f = 0.5.
   for (std::size_t i = 0; i < s.size(); ++i)
     if (s.kind[i] == static_cast<std::uint8_t>(pec::Kind::Fluid)) s.saturation[2 * i] = 0.5;
-  pec::cpu::CpuBackend<double> b;
-  b.upload(s, pec::SimParams::from_scene(scene));
-  b.build_neighbors();
-  b.pore_pressure();
-  b.pec_material();
-  pec::ParticleState out;
-  b.download(out);
+  const pec::ParticleState out = after_pore_passes(s, scene);
   const pec::CubicSpline<double> k(0.02);
   int checked = 0;
   for (std::size_t p = 0; p < out.size(); ++p) {
@@ -282,14 +288,7 @@ TEST(PorousPasses, DrainedPoresKeepTheirSofteningUnlessItRecovers) {
     auto soak = [&](pec::ParticleState st, double sf) {
       for (std::size_t i = 0; i < st.size(); ++i)
         if (st.kind[i] == static_cast<std::uint8_t>(pec::Kind::Fluid)) st.saturation[2 * i] = sf;
-      pec::cpu::CpuBackend<double> b;
-      b.upload(st, pec::SimParams::from_scene(scene));
-      b.build_neighbors();
-      b.pore_pressure();
-      b.pec_material();
-      pec::ParticleState out;
-      b.download(out);
-      return out;
+      return after_pore_passes(st, scene);
     };
     const pec::ParticleState wet = soak(pec::build_particles(scene), 1.0);
     const pec::ParticleState drained = soak(wet, 0.0);

@@ -146,16 +146,13 @@ void check_consistent(const ParticleState& s, const Reader& r) {
   const std::size_t k = static_cast<std::size_t>(s.n_phases);
   per(s.fraction.size(), s.multiphase() ? n * k : 0, "fraction");
   per(s.phase_velocity.size(), s.multiphase() ? n * k : 0, "phase_velocity");
-  per(s.saturation.size(), s.porous ? n * k : 0, "saturation");
-  per(s.porosity.size(), s.porous ? n : 0, "porosity");
-  per(s.pore_pressure.size(), s.porous ? n : 0, "pore_pressure");
-  per(s.stiffness.size(), s.porous ? n : 0, "stiffness");
   for (std::size_t i = 0; i < n; ++i) {
     if (s.kind[i] > static_cast<std::uint8_t>(Kind::Removed)) r.fail("a particle of unknown kind");
     if (s.id[i] < 0) r.fail("a negative particle id");
   }
   try {
     s.check_displacement();
+    s.check_porous_fields();
   } catch (const std::invalid_argument& e) {
     r.fail(e.what());
   }
