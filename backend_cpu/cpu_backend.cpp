@@ -112,6 +112,7 @@ void CpuBackend<Real>::upload(const ParticleState& s, const SimParams& p, double
   convert(gamma_, s.density);
   convert(alpha_, s.factor);
   convert(kappa_, s.kappa);
+  convert(kappa_prior_, s.kappa_prior);
   convert(kappa_v_, s.kappa_v);
   convert(pressure_, s.pressure);
   neighbor_count_ = s.neighbor_count;
@@ -192,6 +193,7 @@ void CpuBackend<Real>::download(ParticleState& s) {
   convert(s.density, gamma_);
   convert(s.factor, alpha_);
   convert(s.kappa, kappa_);
+  convert(s.kappa_prior, kappa_prior_);
   convert(s.kappa_v, kappa_v_);
   convert(s.pressure, pressure_);
   s.neighbor_count = neighbor_count_;
@@ -238,6 +240,7 @@ void CpuBackend<Real>::reorder_by_cell() {
   permute(gamma_, order);
   permute(alpha_, order);
   permute(kappa_, order);
+  permute(kappa_prior_, order);
   permute(kappa_v_, order);
   permute(pressure_, order);
   permute(neighbor_count_, order);

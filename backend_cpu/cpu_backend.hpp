@@ -114,8 +114,11 @@ class CpuBackend final : public Backend {
   // returns the residual's mean over fluid particles.
   double residual(Real dt, bool density, Real cheb);
   // The DFSPH Jacobi iteration shared by the divergence (density = false) and the density
-  // solve; kappa holds the warm start on entry and this step's increments on exit.
+  // solve; kappa holds what the warm start starts from on entry, and on exit this step's
+  // total (bounded warm start, projected scheme) or its increments.
   SolveInfo jacobi_solve(std::vector<Real>& kappa, Real dt, bool density);
+  // The density solve's first stiffness from kappa (and kappa_prior_) into total.
+  void warm_start(const std::vector<Real>& kappa, std::vector<Real>& total);
   template <typename F>
   void for_each_neighbor(std::size_t i, F&& f) const {
     for (std::uint64_t a = nb_offset_[i]; a < nb_offset_[i + 1]; ++a) f(nb_index_[a]);
@@ -141,7 +144,7 @@ class CpuBackend final : public Backend {
   std::vector<std::uint8_t> kind_;
   std::vector<std::int32_t> material_;
   std::vector<std::int64_t> id_;
-  std::vector<Real> gamma_, alpha_, kappa_, kappa_v_, pressure_;
+  std::vector<Real> gamma_, alpha_, kappa_, kappa_prior_, kappa_v_, pressure_;
   std::vector<std::int32_t> neighbor_count_;
   std::vector<Real> dilation_, damage_;
   std::vector<std::int32_t> handle_;

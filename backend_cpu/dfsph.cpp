@@ -164,28 +164,23 @@ double CpuBackend<Real>::residual(Real dt, bool density, Real cheb) {
 
 // Both solves are the Jacobi iterations of Bender & Koschier (2017): the stiffness of each
 // particle only grows within a step (the residual is clamped at zero: a free surface may
-// expand), and the density solve of the next step is warm-started with this step's
-// increments, applied before the first iteration (their Sec. 4.4; SPlisHSPlasH instead keeps
-// half the total where compressed, measured worse here). The pressure that acted during the
-// step is the warm start plus the increments.
+// expand). The density solve is warm-started before its first iteration (their Sec. 4.4),
+// by default with the bounded warm start (warm_start below); the pressure that acted during
+// the step is the warm start plus the increments.
 template <typename Real>
 SolveInfo CpuBackend<Real>::jacobi_solve(std::vector<Real>& kap, Real dt, bool density) {
   const SolverSettings& s = params_.solver;
   const std::int64_t n = static_cast<std::int64_t>(x_.size());
   const double tolerance = density ? s.density_tolerance : s.divergence_tolerance;
   const bool projected = density && s.density_scheme == DensityScheme::Projected;
+  const bool bounded = s.warm_start_mode == WarmStart::Bounded;
   const double rho = density ? s.chebyshev : 0.0;
   std::vector<Real>& total = dkappa_total_;
   total.assign(n, Real(0));
   // The divergence solve starts cold: warm-starting it as well feeds energy into a fluid at
   // rest (measured: rms velocity 0.08 m/s in a 0.2 m tank after 2 s, against 0.005 m/s).
-  const bool warm = s.warm_start && density;
-  const Real beta = static_cast<Real>(s.warm_start_factor);
-  if (warm) {
-    // Every particle gets last step's increments back. Restricting that to particles
-    // compressed now (as SPlisHSPlasH does) was measured noisier here (docs/validation.md).
-#pragma omp parallel for schedule(runtime)
-    for (std::int64_t i = 0; i < n; ++i) total[i] = is_fluid(i) ? beta * kap[i] : Real(0);
+  if (s.warm_start && density) {
+    warm_start(kap, total);
     apply_pressure_velocity(total, dt);
   }
   std::fill(kap.begin(), kap.end(), Real(0));
@@ -212,10 +207,45 @@ SolveInfo CpuBackend<Real>::jacobi_solve(std::vector<Real>& kap, Real dt, bool d
     }
     apply_pressure_velocity(dkappa_, dt);
   }
-  // The clamped scheme warm-starts the next step with this step's increments (in kap), the
-  // projected one with the total.
-  if (projected) kap = total;
+  // The next step starts from this step's total (bounded warm start, or the projected
+  // scheme's last total) or from its increments (kap: the clamped scheme's last increments).
+  if (projected || (density && bounded)) kap = total;
   return info;
+}
+
+// The density solve's first stiffness, written to `total`. Bounded (the default): beta
+// min(m_i, <m>_i) (core/physics/dfsph.hpp, bounded_warm_start; docs/physics.md, "Warm
+// start"), with m the smaller of the last two totals (kap and kappa_prior_), and the last
+// total kept as the next step's prior. Last: beta kap, the clamped scheme's last increments,
+// which each step applies again and rebuilds half of (docs/validation.md).
+template <typename Real>
+void CpuBackend<Real>::warm_start(const std::vector<Real>& kap, std::vector<Real>& total) {
+  const std::int64_t n = static_cast<std::int64_t>(x_.size());
+  const Real beta = static_cast<Real>(params_.solver.warm_start_factor);
+  if (params_.solver.warm_start_mode == WarmStart::Last) {
+#pragma omp parallel for schedule(runtime)
+    for (std::int64_t i = 0; i < n; ++i) total[i] = is_fluid(i) ? beta * kap[i] : Real(0);
+    return;
+  }
+  std::vector<Real>& m = dkappa_;  // free until the first residual
+#pragma omp parallel for schedule(runtime)
+  for (std::int64_t i = 0; i < n; ++i)
+    m[i] = is_fluid(i) ? warm_start_minimum(kap[i], kappa_prior_[i]) : Real(0);
+  const CubicSpline<Real> k(h_);
+  const Real w0 = k.W(Real(0));
+#pragma omp parallel for schedule(runtime)
+  for (std::int64_t i = 0; i < n; ++i) {
+    if (!is_fluid(i)) continue;
+    Real sum = volume_[i] * w0, weighted = sum * m[i];
+    for_each_neighbor(i, [&](std::uint32_t j) {
+      if (!is_fluid(j)) return;
+      const Real w = volume_[j] * k.W(norm(x_[i] - x_[j]));
+      sum += w;
+      weighted += w * m[j];
+    });
+    total[i] = bounded_warm_start(beta, m[i], weighted, sum);
+  }
+  kappa_prior_ = kap;
 }
 
 template <typename Real>
@@ -241,6 +271,7 @@ template void CpuBackend<float>::compute_compression_rate();
 template void CpuBackend<float>::apply_pressure_velocity(const std::vector<float>&, float);
 template double CpuBackend<float>::residual(float, bool, float);
 template SolveInfo CpuBackend<float>::jacobi_solve(std::vector<float>&, float, bool);
+template void CpuBackend<float>::warm_start(const std::vector<float>&, std::vector<float>&);
 template SolveInfo CpuBackend<float>::divergence_solve(double);
 template SolveInfo CpuBackend<float>::density_solve(double);
 template void CpuBackend<double>::compute_density();
@@ -248,6 +279,7 @@ template void CpuBackend<double>::compute_compression_rate();
 template void CpuBackend<double>::apply_pressure_velocity(const std::vector<double>&, double);
 template double CpuBackend<double>::residual(double, bool, double);
 template SolveInfo CpuBackend<double>::jacobi_solve(std::vector<double>&, double, bool);
+template void CpuBackend<double>::warm_start(const std::vector<double>&, std::vector<double>&);
 template SolveInfo CpuBackend<double>::divergence_solve(double);
 template SolveInfo CpuBackend<double>::density_solve(double);
 

@@ -174,6 +174,7 @@ void CpuBackend<Real>::add_particles(const ParticleState& e) {
     gamma_.push_back(static_cast<Real>(e.density[a]));
     alpha_.push_back(static_cast<Real>(e.factor[a]));
     kappa_.push_back(static_cast<Real>(e.kappa[a]));
+    kappa_prior_.push_back(static_cast<Real>(e.kappa_prior[a]));
     kappa_v_.push_back(static_cast<Real>(e.kappa_v[a]));
     pressure_.push_back(static_cast<Real>(e.pressure[a]));
     neighbor_count_.push_back(e.neighbor_count[a]);

@@ -416,6 +416,7 @@ void CudaBackend<Real>::put_particle_fields(const ParticleState& s, const HostFi
   put(gamma_, converted<Real>(s.density), "density");
   put(alpha_, converted<Real>(s.factor), "factor");
   put(kappa_, converted<Real>(s.kappa), "kappa");
+  put(kappa_prior_, converted<Real>(s.kappa_prior), "kappa_prior");
   put(kappa_v_, converted<Real>(s.kappa_v), "kappa_v");
   put(pressure_, converted<Real>(s.pressure), "pressure");
   put(neighbor_count_, s.neighbor_count, "neighbor_count");
@@ -526,9 +527,9 @@ void CudaBackend<Real>::add_particles(const ParticleState& e) {
   if (e.v.size() != m || e.x_rest.size() != m || e.displacement.size() != m || e.mass.size() != m ||
       e.rest_volume.size() != m || e.kind.size() != m || e.material.size() != m ||
       e.density.size() != m || e.factor.size() != m || e.kappa.size() != m ||
-      e.kappa_v.size() != m || e.pressure.size() != m || e.neighbor_count.size() != m ||
-      e.dilation.size() != m || e.damage.size() != m || e.handle.size() != m ||
-      e.fraction.size() != mk || e.phase_velocity.size() != mk ||
+      e.kappa_prior.size() != m || e.kappa_v.size() != m || e.pressure.size() != m ||
+      e.neighbor_count.size() != m || e.dilation.size() != m || e.damage.size() != m ||
+      e.handle.size() != m || e.fraction.size() != mk || e.phase_velocity.size() != mk ||
       (e.porous &&
        (e.saturation.size() != m * k || e.porosity.size() != m || e.pore_pressure.size() != m)))
     throw std::invalid_argument("add_particles: the layer's fields are not all sized for its " +
@@ -620,6 +621,7 @@ void CudaBackend<Real>::download(ParticleState& s) {
   download_as(gamma_, s.density, "density");
   download_as(alpha_, s.factor, "factor");
   download_as(kappa_, s.kappa, "kappa");
+  download_as(kappa_prior_, s.kappa_prior, "kappa_prior");
   download_as(kappa_v_, s.kappa_v, "kappa_v");
   download_as(pressure_, s.pressure, "pressure");
   neighbor_count_.download(s.neighbor_count, "download", "neighbor_count");

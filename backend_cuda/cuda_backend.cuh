@@ -217,7 +217,7 @@ class CudaBackend final : public Backend {
 
   // particle fields
   DeviceArray<V3> x_, v_, x_rest_, u_;
-  DeviceArray<Real> mass_, volume_, gamma_, alpha_, kappa_, kappa_v_, pressure_;
+  DeviceArray<Real> mass_, volume_, gamma_, alpha_, kappa_, kappa_prior_, kappa_v_, pressure_;
   DeviceArray<std::uint8_t> kind_;
   DeviceArray<std::int32_t> material_, neighbor_count_;
   DeviceArray<std::int64_t> id_;

@@ -130,6 +130,8 @@ __global__ void solid_reaction_kernel(Particles<Real> p, Neighbors<Real> nb,
   p.v[s] += (dt * p.volume[s] / p.mass[s]) * impulse;
 }
 
+// The warm start "last": beta times what kap holds (the clamped scheme's last increments,
+// the projected one's last total).
 template <typename Real>
 __global__ void warm_start_kernel(Particles<Real> p, Real beta, Real* kap, Real* total,
                                   Real* previous) {
@@ -137,6 +139,42 @@ __global__ void warm_start_kernel(Particles<Real> p, Real beta, Real* kap, Real*
   if (i >= p.n) return;
   total[i] = previous[i] = p.fluid(i) ? beta * kap[i] : Real(0);
   kap[i] = 0;
+}
+
+// The bounded warm start (core/physics/dfsph.hpp), first half: m = min(T^(n-1), T^(n-2)),
+// and the last total becomes the prior.
+template <typename Real>
+__global__ void warm_start_minimum_kernel(Particles<Real> p, const Real* kap, Real* prior,
+                                          Real* m) {
+  const std::int64_t i = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
+  if (i >= p.n) return;
+  m[i] = p.fluid(i) ? warm_start_minimum(kap[i], prior[i]) : Real(0);
+  prior[i] = kap[i];
+}
+
+// Second half: beta min(m_i, <m>_i) over i and its fluid neighbours.
+template <typename Real>
+__global__ void bounded_warm_start_kernel(Particles<Real> p, Neighbors<Real> nb, Real h, Real beta,
+                                          const Real* m, Real* kap, Real* total, Real* previous) {
+  const std::int64_t i = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
+  if (i >= p.n) return;
+  kap[i] = 0;
+  if (!p.fluid(i)) {
+    total[i] = previous[i] = 0;
+    return;
+  }
+  const CubicSpline<Real> k(h);
+  const Vec3<Real> xi = p.x[i];
+  Real sum = p.volume[i] * k.W(Real(0));
+  Real weighted = sum * m[i];
+  for (std::uint64_t a = nb.offset[i]; a < nb.offset[i + 1]; ++a) {
+    const std::uint32_t j = nb.index[a];
+    if (!p.fluid(j)) continue;
+    const Real w = p.volume[j] * k.W(norm(xi - p.x[j]));
+    sum += w;
+    weighted += w * m[j];
+  }
+  total[i] = previous[i] = bounded_warm_start(beta, m[i], weighted, sum);
 }
 
 template <typename Real>
@@ -208,18 +246,29 @@ double CudaBackend<Real>::residual(Real dt, bool density, Real cheb) {
 }
 
 // The Jacobi iterations of backend_cpu/dfsph.cpp (the reference and its reasons are there):
-// cold divergence solve, density solve warm-started with the last step's increments.
+// cold divergence solve, warm-started density solve (CpuBackend::warm_start).
 template <typename Real>
 SolveInfo CudaBackend<Real>::jacobi_solve(DeviceArray<Real>& kap, Real dt, bool density) {
   const SolverSettings& s = params_.solver;
   const double tolerance = density ? s.density_tolerance : s.divergence_tolerance;
   const bool projected = density && s.density_scheme == DensityScheme::Projected;
   const double rho = density ? s.chebyshev : 0.0;
+  const bool bounded = s.warm_start_mode == WarmStart::Bounded;
   const bool warm = s.warm_start && density;
-  if (warm) {
-    warm_start_kernel<<<blocks_for(n_, 256), 256>>>(
-        particles(), static_cast<Real>(s.warm_start_factor), kap.data(), dkappa_total_.data(),
+  const Real beta = static_cast<Real>(s.warm_start_factor);
+  if (warm && bounded) {
+    Real* m = dkappa_.data();  // free until the first residual
+    warm_start_minimum_kernel<<<blocks_for(n_, 256), 256>>>(particles(), kap.data(),
+                                                            kappa_prior_.data(), m);
+    check_launch(pass_, "warm_start_minimum_kernel");
+    bounded_warm_start_kernel<<<blocks_for(n_, kThreads), kThreads>>>(
+        particles(), neighbors(), h_, beta, m, kap.data(), dkappa_total_.data(),
         kappa_prev_.data());
+    check_launch(pass_, "bounded_warm_start_kernel");
+    apply_pressure_velocity(dkappa_total_.data(), nullptr, nullptr, dt);
+  } else if (warm) {
+    warm_start_kernel<<<blocks_for(n_, 256), 256>>>(particles(), beta, kap.data(),
+                                                    dkappa_total_.data(), kappa_prev_.data());
     check_launch(pass_, "warm_start_kernel");
     apply_pressure_velocity(dkappa_total_.data(), nullptr, nullptr, dt);
   } else {
@@ -236,9 +285,9 @@ SolveInfo CudaBackend<Real>::jacobi_solve(DeviceArray<Real>& kap, Real dt, bool 
     if ((it >= s.min_iterations && info.error <= tolerance) || it >= s.max_iterations) break;
     apply_pressure_velocity(dkappa_.data(), kap.data(), dkappa_total_.data(), dt);
   }
-  // The clamped scheme warm-starts the next step with this step's increments (in kap), the
-  // projected one with the total.
-  if (projected)
+  // The next step starts from this step's total (bounded warm start, or the projected
+  // scheme's last total) or from its increments (kap: the clamped scheme's last increments).
+  if (projected || (density && bounded))
     check(cudaMemcpy(kap.data(), dkappa_total_.data(), n_ * sizeof(Real), cudaMemcpyDeviceToDevice),
           pass_, "stiffness total");
   return info;

@@ -134,6 +134,7 @@ void CudaBackend<Real>::reorder_by_cell() {
   permute(gamma_, spare_real_, order_, n_, pass_);
   permute(alpha_, spare_real_, order_, n_, pass_);
   permute(kappa_, spare_real_, order_, n_, pass_);
+  permute(kappa_prior_, spare_real_, order_, n_, pass_);
   permute(kappa_v_, spare_real_, order_, n_, pass_);
   permute(pressure_, spare_real_, order_, n_, pass_);
   permute(kind_, spare_u8_, order_, n_, pass_);

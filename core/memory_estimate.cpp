@@ -33,7 +33,7 @@ double backend_bytes(const ParticleState& s, const Scene& scene, double R, bool 
   const double n = static_cast<double>(s.size());
   const double moving = static_cast<double>(s.count(Kind::Fluid) + s.count(Kind::Solid));
   const double np = s.n_phases, mp = s.multiphase() ? np : 0.0, pp = s.porous ? np : 0.0;
-  double per = 24 * R + 21;  // x, v, x_rest, u, 12 scalars, kind, material, count, id, handle
+  double per = 25 * R + 21;  // x, v, x_rest, u, 13 scalars, kind, material, count, id, handle
   per += 7 * R;              // solver residual, increments, totals, previous; accelerations
   if (cuda) per += 4 * R + 13 + 16 + 8;  // reorder spares, cell keys (2), sort order (2)
   per += mp * (4 * R) * (cuda ? 2 : 1) + (mp > 0 ? 5 * R + 1 : 0);   // fractions, phase v

@@ -32,6 +32,7 @@ void ParticleState::resize(std::size_t n) {
   density.resize(n, 1.0);
   factor.resize(n, 0.0);
   kappa.resize(n, 0.0);
+  kappa_prior.resize(n, 0.0);
   kappa_v.resize(n, 0.0);
   pressure.resize(n, 0.0);
   neighbor_count.resize(n, 0);
@@ -146,6 +147,7 @@ std::vector<FieldView> ParticleState::fields() const {
       {"density", T::Float64, 1, density.data()},
       {"factor", T::Float64, 1, factor.data()},
       {"kappa", T::Float64, 1, kappa.data()},
+      {"kappa_prior", T::Float64, 1, kappa_prior.data()},
       {"kappa_v", T::Float64, 1, kappa_v.data()},
       {"pressure", T::Float64, 1, pressure.data()},
       {"neighbor_count", T::Int32, 1, neighbor_count.data()},

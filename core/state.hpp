@@ -64,9 +64,11 @@ struct ParticleState {
   std::vector<std::int64_t> id;        // index at creation, stable under reordering
 
   // DFSPH
-  std::vector<double> density;   // compression ratio gamma = sum_j V_j^0 W_ij
-  std::vector<double> factor;    // DFSPH factor alpha_i
-  std::vector<double> kappa;     // density-solve stiffness [Pa], kept for warm start
+  std::vector<double> density;  // compression ratio gamma = sum_j V_j^0 W_ij
+  std::vector<double> factor;   // DFSPH factor alpha_i
+  std::vector<double> kappa;    // density-solve stiffness [Pa], kept for warm start
+  std::vector<double>
+      kappa_prior;               // the density-solve total of the step before (bounded warm start)
   std::vector<double> kappa_v;   // divergence-solve stiffness [Pa], kept for warm start
   std::vector<double> pressure;  // p = kappa * gamma^2 [Pa]
   std::vector<std::int32_t> neighbor_count;

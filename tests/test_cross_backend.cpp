@@ -82,7 +82,7 @@ CrossResult cpu_against_itself(const pec::validation::CrossState& c) {
 
 TEST(CrossCompare, CpuAgainstItselfWithAnotherParticleOrderAgreesToRounding) {
   const CrossResult r = cpu_against_itself(pec::validation::random_cross_state(3));
-  EXPECT_EQ(r.passes.size(), 2 * 6 * 17u);  // position and the 16 fields besides id
+  EXPECT_EQ(r.passes.size(), 2 * 6 * 18u);  // position and the 17 fields besides id
   expect_within(r.passes, 1e-12, "cpu/cpu");
   ASSERT_EQ(r.growth.size(), 3u);
   EXPECT_LE(r.growth.back().v_rel_l2, 1e-12);

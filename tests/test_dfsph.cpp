@@ -147,6 +147,86 @@ TEST(DensitySolve, StiffnessUpdatesByHand) {
   EXPECT_DOUBLE_EQ(pec::chebyshev_weight(5, 0.0, 3.0), 1.0);
 }
 
+TEST(WarmStart, BoundedFormulaByHand) {
+  using pec::bounded_warm_start;
+  EXPECT_DOUBLE_EQ(pec::warm_start_minimum(5000.0, 1000.0), 1000.0);
+  EXPECT_DOUBLE_EQ(pec::warm_start_minimum(200.0, 1000.0), 200.0);
+  // beta min(m_i, mean): the mean 600 / 2 = 300 lowers a peak of 500, not a 200
+  EXPECT_DOUBLE_EQ(bounded_warm_start(0.9, 500.0, 600.0, 2.0), 270.0);
+  EXPECT_DOUBLE_EQ(bounded_warm_start(0.9, 200.0, 600.0, 2.0), 180.0);
+  EXPECT_DOUBLE_EQ(bounded_warm_start(0.5, 80.0, 0.0, 0.0), 40.0);  // no weight: its own
+}
+
+// One density solve with no iteration applies the warm start alone: the stiffness it leaves
+// (kappa, the total in the bounded mode) is the warm start, checked here against the
+// formula of core/physics/dfsph.hpp summed by brute force over the lattice.
+TEST(WarmStart, BoundedForgetsAOneStepPushAndFollowsALowerNeighbourhood) {
+  const double dx = 0.01, h = 2 * dx;
+  auto s = lattice(7, dx);
+  const std::size_t a = centre_index(s, Vec3d(1, 3, 3) * dx);  // pushed once: 5000 after 1000
+  const std::size_t b = centre_index(s, Vec3d(5, 3, 3) * dx);  // 200 the step before
+  const std::size_t c = centre_index(s, Vec3d(4, 3, 3) * dx);  // b's neighbour
+  for (std::size_t i = 0; i < s.size(); ++i) s.kappa[i] = s.kappa_prior[i] = 1000.0;
+  s.kappa[a] = 5000.0;
+  s.kappa_prior[b] = 200.0;
+  auto p = params_for(dx, Vec3d(-0.05, -0.05, -0.05), Vec3d(0.12, 0.12, 0.12));
+  p.solver.min_iterations = 0;
+  p.solver.max_iterations = 0;
+  ASSERT_EQ(p.solver.warm_start_mode, pec::WarmStart::Bounded);  // the default
+  const double beta = p.solver.warm_start_factor;
+  pec::cpu::CpuBackend<double> cpu;
+  cpu.upload(s, p);
+  cpu.build_neighbors();
+  cpu.compute_density();
+  cpu.density_solve(1e-3);
+  pec::ParticleState out;
+  cpu.download(out);
+  const pec::CubicSpline<double> k(h);
+  auto expected = [&](const Vec3d& xi, double own) {
+    double sum = 0, weighted = 0;
+    for (std::size_t j = 0; j < s.size(); ++j) {
+      const double w = s.rest_volume[j] * k.W(norm(xi - s.x[j]));
+      sum += w;
+      weighted += w * std::min(s.kappa[j], s.kappa_prior[j]);
+    }
+    return beta * std::min(own, weighted / sum);
+  };
+  auto at = [&](std::size_t i) { return out.kappa[centre_index(out, s.x[i])]; };
+  auto prior_at = [&](std::size_t i) { return out.kappa_prior[centre_index(out, s.x[i])]; };
+  EXPECT_NEAR(at(a), beta * 1000.0, 1e-9);  // the push is not applied again
+  EXPECT_NEAR(at(b), beta * 200.0, 1e-9);   // nor is what b no longer had
+  const double ec = expected(s.x[c], 1000.0);
+  EXPECT_LT(ec, beta * 1000.0 - 1.0);  // c's neighbourhood holds b's 200
+  EXPECT_NEAR(at(c), ec, 1e-9);
+  EXPECT_NEAR(prior_at(a), 5000.0, 1e-9);  // the last total is the next step's prior
+  EXPECT_NEAR(prior_at(b), 1000.0, 1e-9);
+}
+
+TEST(WarmStart, LastModeAppliesTheStoredStiffnessAsItIs) {
+  const double dx = 0.01;
+  auto s = lattice(5, dx);
+  const std::size_t a = centre_index(s, Vec3d(2, 2, 2) * dx);
+  s.kappa[a] = 5000.0;
+  s.kappa_prior[a] = 1000.0;
+  auto p = params_for(dx, Vec3d(-0.05, -0.05, -0.05), Vec3d(0.1, 0.1, 0.1));
+  p.solver.min_iterations = 0;
+  p.solver.max_iterations = 0;
+  p.solver.warm_start_mode = pec::WarmStart::Last;
+  p.solver.warm_start_factor = 0.5;
+  pec::cpu::CpuBackend<double> cpu;
+  cpu.upload(s, p);
+  cpu.build_neighbors();
+  cpu.compute_density();
+  cpu.density_solve(1e-3);
+  pec::ParticleState out;
+  cpu.download(out);
+  const std::size_t i = centre_index(out, s.x[a]);
+  // p = kappa gamma^2 with kappa = 0.5 x 5000; the increments (none) are what it keeps
+  EXPECT_NEAR(out.pressure[i], 2500.0 * out.density[i] * out.density[i], 1e-9);
+  EXPECT_EQ(out.kappa[i], 0.0);
+  EXPECT_EQ(out.kappa_prior[i], 1000.0);  // untouched
+}
+
 TEST(FluidPasses, ConserveLinearMomentumExactly) {
   // A free blob with random velocities, no gravity, no walls: pressure and viscosity forces
   // are pairwise antisymmetric, so total momentum stays at its initial value.

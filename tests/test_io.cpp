@@ -337,8 +337,8 @@ TEST(MemoryEstimate, HostStateIsExactAndBondsCount) {
   scene.domain_min = pec::Vec3d(-1, -1, -1);
   scene.domain_max = pec::Vec3d(1, 1, 1);
   const pec::MemoryEstimate a = pec::estimate_memory(s, scene);
-  // 4 vectors (96), 9 doubles (72), kind 1, material, neighbour count, handle 4 each, id 8
-  EXPECT_EQ(a.host_state, 2 * (96 + 72 + 1 + 12 + 8));
+  // 4 vectors (96), 10 doubles (80), kind 1, material, neighbour count, handle 4 each, id 8
+  EXPECT_EQ(a.host_state, 2 * (96 + 80 + 1 + 12 + 8));
   EXPECT_LT(a.cuda_float, a.cuda_double);
   EXPECT_GT(a.cpu_double, a.host_state);
   s.bonds.offset = {0, 1, 2};

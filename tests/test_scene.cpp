@@ -98,7 +98,7 @@ TEST_F(BadInput, RunawaySpeedStopsTheRunAndKeepsGoodFrames) {
   // The fluid falls faster than max_speed within the second frame: the run stops naming the
   // pass and the particle, exits 3, and leaves frame 0 and 1 and a summary saying why.
   json j = valid_scene();
-  j["max_speed"] = 0.12;
+  j["max_speed"] = 0.15;  // free fall reaches it at 0.015 s
   j["time"] = {{"end", 0.2}, {"frame_dt", 0.01}};
   const Outcome o = run_json(j);
   EXPECT_EQ(o.code, 3) << o.err;
@@ -270,6 +270,8 @@ TEST_F(BadInput, SolverSchemeAndFactors) {
   expect_rejected(run_json(j), "solver.relaxation", "(0, 1]");
   j["solver"] = {{"warm_start_factor", 1.5}};
   expect_rejected(run_json(j), "solver.warm_start_factor", "[0, 1]");
+  j["solver"] = {{"warm_start_mode", "increments"}};
+  expect_rejected(run_json(j), "solver.warm_start_mode", "allowed: \"bounded\", \"last\"");
 }
 
 TEST_F(BadInput, SolidMaterialRanges) {
@@ -393,6 +395,11 @@ TEST(SceneLoader, SolverKeysLeaveTheOthersAtTheirDefaults) {
   s = pec::load_scene(j, "test");
   EXPECT_EQ(s.solver.density_scheme, pec::DensityScheme::Projected);
   EXPECT_DOUBLE_EQ(s.solver.relaxation, 0.5);
+  EXPECT_DOUBLE_EQ(s.solver.warm_start_factor, 0.9);
+  EXPECT_EQ(s.solver.warm_start_mode, pec::WarmStart::Bounded);
+  j["solver"] = {{"warm_start_mode", "last"}, {"warm_start_factor", 1.0}};
+  s = pec::load_scene(j, "test");
+  EXPECT_EQ(s.solver.warm_start_mode, pec::WarmStart::Last);
   EXPECT_DOUBLE_EQ(s.solver.warm_start_factor, 1.0);
 }
 

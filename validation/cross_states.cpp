@@ -61,6 +61,9 @@ CrossState random_cross_state(unsigned seed, bool projected) {
     if (s.kind[i] != static_cast<std::uint8_t>(Kind::Fluid)) continue;
     s.x[i] += Vec3d(u(rng), u(rng), u(rng)) * (0.25 * dx);
     s.v[i] = Vec3d(u(rng), u(rng), u(rng)) * 0.2;
+    // The last two totals the density solve's warm start reads (CpuBackend::warm_start).
+    s.kappa[i] = 1000.0 * (1.0 + u(rng));
+    s.kappa_prior[i] = 1000.0 * (1.0 + u(rng));
   }
   // Edge cases: three fluid particles exactly on cell borders (x = lo + k h), an isolated one,
   // one outside the domain, and a pair closer than a tenth of the spacing.

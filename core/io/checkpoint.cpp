@@ -94,6 +94,7 @@ void for_each_array(State& s, F&& f) {
   f(s.density, "density");
   f(s.factor, "factor");
   f(s.kappa, "kappa");
+  f(s.kappa_prior, "kappa_prior");
   f(s.kappa_v, "kappa_v");
   f(s.pressure, "pressure");
   f(s.neighbor_count, "neighbor_count");
@@ -136,6 +137,7 @@ void check_consistent(const ParticleState& s, const Reader& r) {
   per(s.density.size(), n, "density");
   per(s.factor.size(), n, "factor");
   per(s.kappa.size(), n, "kappa");
+  per(s.kappa_prior.size(), n, "kappa_prior");
   per(s.kappa_v.size(), n, "kappa_v");
   per(s.pressure.size(), n, "pressure");
   per(s.neighbor_count.size(), n, "neighbor_count");

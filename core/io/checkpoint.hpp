@@ -22,8 +22,8 @@ struct CheckpointError : std::runtime_error {
 };
 
 struct Checkpoint {
-  // 2: solid displacement; 3: fitted bond weights; 4: stiffness
-  static constexpr std::uint32_t kVersion = 4;
+  // 2: solid displacement; 3: fitted bond weights; 4: stiffness; 5: kappa_prior
+  static constexpr std::uint32_t kVersion = 5;
   std::string scene;  // the scene's name, checked on resume
   double time = 0;
   std::int64_t step = 0;

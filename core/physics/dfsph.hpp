@@ -60,6 +60,23 @@ PEC_HD inline T density_residual(T e, T total, bool projected) {
   return e < T(0) ? T(0) : e;
 }
 
+// The bounded warm start of the density solve (docs/physics.md, "Warm start"): particle i
+// starts from beta min(m_i, <m>_i), m_i = min(T_i^(n-1), T_i^(n-2)) the smaller of its last
+// two totals and <m>_i the kernel-weighted mean of m over i and its fluid neighbours. The
+// time minimum forgets a push that acted in one step only (an impact), the neighbourhood
+// mean lowers a peak of the layer-alternating mode the solve cannot see, and the bound by
+// m_i keeps a particle whose own total was low (a thinning front) from being pushed again.
+template <typename T>
+PEC_HD inline T warm_start_minimum(T last_total, T prior_total) {
+  return last_total < prior_total ? last_total : prior_total;
+}
+
+template <typename T>
+PEC_HD inline T bounded_warm_start(T beta, T own_minimum, T weighted_sum, T weight_sum) {
+  const T mean = weight_sum > T(0) ? weighted_sum / weight_sum : own_minimum;
+  return beta * (mean < own_minimum ? mean : own_minimum);
+}
+
 // Chebyshev weights (Wang 2015): w_0 = 1, w_1 = 2 / (2 - rho^2), w_k = 4 / (4 - rho^2 w_{k-1}).
 inline double chebyshev_weight(int k, double rho, double previous) {
   if (rho <= 0 || k == 0) return 1.0;

@@ -209,6 +209,12 @@ enum class DensityScheme {
   Projected,  // signed residual, stiffness projected on kappa >= 0, the total warm-starts
 };
 
+// What the density solve starts from (docs/physics.md, "Warm start").
+enum class WarmStart {
+  Bounded,  // beta min(m_i, <m>_i), m the smaller of the last two totals (bounded_warm_start)
+  Last,     // beta times the last step's increments (clamped) or total (projected)
+};
+
 struct SolverSettings {
   double density_tolerance = 1e-4;     // mean (gamma - 1) at which the density solve stops
   double divergence_tolerance = 1e-3;  // mean dgamma/dt * dt at which the divergence solve stops
@@ -218,8 +224,9 @@ struct SolverSettings {
   bool divergence_solve = true;
   double xsph = 0.05;  // XSPH smoothing coefficient in [0, 1] (0: off); docs/physics.md
   DensityScheme density_scheme = DensityScheme::Clamped;
-  double relaxation = 1.0;         // Jacobi relaxation omega of the density solve, (0, 1]
-  double warm_start_factor = 1.0;  // the warm start is this fraction of the stored stiffness
+  double relaxation = 1.0;  // Jacobi relaxation omega of the density solve, (0, 1]
+  WarmStart warm_start_mode = WarmStart::Bounded;
+  double warm_start_factor = 0.9;  // the warm start is this fraction of the stored stiffness
   double chebyshev = 0.0;  // spectral radius estimate for Chebyshev acceleration, [0, 1); 0: off
 };
 

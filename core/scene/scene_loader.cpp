@@ -459,7 +459,7 @@ Scene load_scene(const json& j, const std::string& source) {
     expect_object(o, "solver",
                   {"density_tolerance", "divergence_tolerance", "min_iterations", "max_iterations",
                    "warm_start", "divergence_solve", "xsph", "density_scheme", "relaxation",
-                   "chebyshev", "warm_start_factor"});
+                   "chebyshev", "warm_start_factor", "warm_start_mode"});
     SolverSettings& ss = s.solver;
     ss.density_tolerance =
         number(o, "solver", "density_tolerance", ss.density_tolerance, open_closed(0, 0.1));
@@ -487,6 +487,12 @@ Scene load_scene(const json& j, const std::string& source) {
     ss.relaxation = number(o, "solver", "relaxation", ss.relaxation, open_closed(0, 1));
     ss.warm_start_factor =
         number(o, "solver", "warm_start_factor", ss.warm_start_factor, closed(0, 1));
+    const std::string mode = string(o, "solver", "warm_start_mode",
+                                    ss.warm_start_mode == WarmStart::Last ? "last" : "bounded");
+    if (mode != "bounded" && mode != "last")
+      throw SceneError("solver.warm_start_mode",
+                       "is '" + mode + "' (allowed: \"bounded\", \"last\")");
+    ss.warm_start_mode = mode == "last" ? WarmStart::Last : WarmStart::Bounded;
     ss.chebyshev = number(o, "solver", "chebyshev", ss.chebyshev, closed_open(0, 1));
   }
 
