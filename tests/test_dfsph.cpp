@@ -172,7 +172,8 @@ TEST(WarmStart, BoundedForgetsAOneStepPushAndFollowsALowerNeighbourhood) {
   auto p = params_for(dx, Vec3d(-0.05, -0.05, -0.05), Vec3d(0.12, 0.12, 0.12));
   p.solver.min_iterations = 0;
   p.solver.max_iterations = 0;
-  ASSERT_EQ(p.solver.warm_start_mode, pec::WarmStart::Bounded);  // the default
+  p.solver.warm_start_mode = pec::WarmStart::Bounded;
+  p.solver.warm_start_factor = 0.9;
   const double beta = p.solver.warm_start_factor;
   pec::cpu::CpuBackend<double> cpu;
   cpu.upload(s, p);

@@ -395,12 +395,12 @@ TEST(SceneLoader, SolverKeysLeaveTheOthersAtTheirDefaults) {
   s = pec::load_scene(j, "test");
   EXPECT_EQ(s.solver.density_scheme, pec::DensityScheme::Projected);
   EXPECT_DOUBLE_EQ(s.solver.relaxation, 0.5);
-  EXPECT_DOUBLE_EQ(s.solver.warm_start_factor, 0.9);
-  EXPECT_EQ(s.solver.warm_start_mode, pec::WarmStart::Bounded);
-  j["solver"] = {{"warm_start_mode", "last"}, {"warm_start_factor", 1.0}};
-  s = pec::load_scene(j, "test");
-  EXPECT_EQ(s.solver.warm_start_mode, pec::WarmStart::Last);
   EXPECT_DOUBLE_EQ(s.solver.warm_start_factor, 1.0);
+  EXPECT_EQ(s.solver.warm_start_mode, pec::WarmStart::Last);
+  j["solver"] = {{"warm_start_mode", "bounded"}, {"warm_start_factor", 0.9}};
+  s = pec::load_scene(j, "test");
+  EXPECT_EQ(s.solver.warm_start_mode, pec::WarmStart::Bounded);
+  EXPECT_DOUBLE_EQ(s.solver.warm_start_factor, 0.9);
 }
 
 TEST(SceneLoader, BoundaryVolumesOfAFlatWall) {

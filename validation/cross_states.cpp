@@ -45,6 +45,10 @@ CrossState random_cross_state(unsigned seed, bool projected) {
   CrossState c;
   c.name = projected ? "random_projected" : "random";
   c.scene = load_scene(random_scene_json(), "validation:random");
+  if (!projected) {  // the bounded warm start, from the planted totals below
+    c.scene.solver.warm_start_mode = WarmStart::Bounded;
+    c.scene.solver.warm_start_factor = 0.9;
+  }
   if (projected) {
     SolverSettings& s = c.scene.solver;
     s.density_scheme = DensityScheme::Projected;

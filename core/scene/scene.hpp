@@ -211,8 +211,8 @@ enum class DensityScheme {
 
 // What the density solve starts from (docs/physics.md, "Warm start").
 enum class WarmStart {
-  Bounded,  // beta min(m_i, <m>_i), m the smaller of the last two totals (bounded_warm_start)
   Last,     // beta times the last step's increments (clamped) or total (projected)
+  Bounded,  // beta min(m_i, <m>_i), m the smaller of the last two totals (bounded_warm_start)
 };
 
 struct SolverSettings {
@@ -225,8 +225,8 @@ struct SolverSettings {
   double xsph = 0.05;  // XSPH smoothing coefficient in [0, 1] (0: off); docs/physics.md
   DensityScheme density_scheme = DensityScheme::Clamped;
   double relaxation = 1.0;  // Jacobi relaxation omega of the density solve, (0, 1]
-  WarmStart warm_start_mode = WarmStart::Bounded;
-  double warm_start_factor = 0.9;  // the warm start is this fraction of the stored stiffness
+  WarmStart warm_start_mode = WarmStart::Last;
+  double warm_start_factor = 1.0;  // the warm start is this fraction of the stored stiffness
   double chebyshev = 0.0;  // spectral radius estimate for Chebyshev acceleration, [0, 1); 0: off
 };
 

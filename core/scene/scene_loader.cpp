@@ -488,7 +488,7 @@ Scene load_scene(const json& j, const std::string& source) {
     ss.warm_start_factor =
         number(o, "solver", "warm_start_factor", ss.warm_start_factor, closed(0, 1));
     const std::string mode = string(o, "solver", "warm_start_mode",
-                                    ss.warm_start_mode == WarmStart::Last ? "last" : "bounded");
+                                    ss.warm_start_mode == WarmStart::Bounded ? "bounded" : "last");
     if (mode != "bounded" && mode != "last")
       throw SceneError("solver.warm_start_mode",
                        "is '" + mode + "' (allowed: \"bounded\", \"last\")");
