@@ -91,8 +91,10 @@ int cmd_run(const RunArgs& a) {
   const fs::path resume_file = a.resume.empty() || fs::is_regular_file(a.resume)
                                    ? fs::path(a.resume)
                                    : fs::path(a.resume) / "checkpoint.pec";
+  nlohmann::json solver;
+  if (!parse_solver_option(a.solver, "run", solver)) return kExitBadInput;
   try {
-    scene = resolve_scene(a.scene, a.resolution);
+    scene = resolve_scene(a.scene, a.resolution, solver);
     initial = build_particles(scene);
     backend =
         make_backend(a.backend, a.precision == "float" ? Precision::Float : Precision::Double);

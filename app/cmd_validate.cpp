@@ -11,6 +11,21 @@
 
 namespace pec::app {
 
+bool parse_solver_option(const std::string& text, const char* command, nlohmann::json& out) {
+  if (text.empty()) return true;
+  try {
+    out = nlohmann::json::parse(text);
+  } catch (const nlohmann::json::exception& e) {
+    std::cerr << "pec " << command << ": --solver is not JSON: " << e.what() << "\n";
+    return false;
+  }
+  if (!out.is_object()) {
+    std::cerr << "pec " << command << ": --solver must be a JSON object of solver keys\n";
+    return false;
+  }
+  return true;
+}
+
 int cmd_validate(const ValidateArgs& a) {
   if (a.threads > 0) omp_set_num_threads(a.threads);
   validation::CaseOptions opt;
@@ -20,18 +35,7 @@ int cmd_validate(const ValidateArgs& a) {
   opt.out_dir = a.out;
   opt.threads = a.threads;
   opt.dt = a.dt;
-  if (!a.solver.empty()) {
-    try {
-      opt.solver = nlohmann::json::parse(a.solver);
-    } catch (const nlohmann::json::exception& e) {
-      std::cerr << "pec validate: --solver is not JSON: " << e.what() << "\n";
-      return kExitBadInput;
-    }
-    if (!opt.solver.is_object()) {
-      std::cerr << "pec validate: --solver must be a JSON object of solver keys\n";
-      return kExitBadInput;
-    }
-  }
+  if (!parse_solver_option(a.solver, "validate", opt.solver)) return kExitBadInput;
 
   std::vector<const validation::CaseInfo*> selected;
   // "stability": the stability suite, every stability_* case.

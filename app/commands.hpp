@@ -4,6 +4,7 @@
 // or SIGTERM; a checkpoint was written).
 
 #include <cstdint>
+#include <nlohmann/json.hpp>
 #include <string>
 
 namespace pec::app {
@@ -23,6 +24,7 @@ struct RunArgs {
   std::int64_t checkpoint_every = 0;  // steps between checkpoints (OUT/checkpoint.pec)
   std::string resume;                 // a run's directory (or checkpoint file) to continue
   double resolution = 1.0;            // particles per length relative to the scene's
+  std::string solver;                 // JSON object merged into the scene's "solver"
 };
 
 struct ValidateArgs {
@@ -46,6 +48,10 @@ struct RenderArgs {
   bool walls = false, no_movie = false, quiet = false;
   int threads = 0;
 };
+
+// `--solver TEXT` of run and validate: a JSON object of solver keys; false (and a message
+// on stderr naming the command) when it is not one.
+bool parse_solver_option(const std::string& text, const char* command, nlohmann::json& out);
 
 int cmd_run(const RunArgs& a);
 int cmd_render(const RenderArgs& a);

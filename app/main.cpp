@@ -64,6 +64,9 @@ int main(int argc, char** argv) {
       ->add_option("--checkpoint-every", run.checkpoint_every,
                    "write OUT/checkpoint.pec every N steps (atomically; the last one stays)")
       ->check(CLI::PositiveNumber);
+  c_run->add_option("--solver", run.solver,
+                    "JSON object of solver keys merged into the scene's, e.g. "
+                    "'{\"warm_start_mode\": \"bounded\", \"warm_start_factor\": 0.9}'");
   c_run->add_option("--resume", run.resume,
                     "continue the run whose directory (or checkpoint file) this is; frames and "
                     "stats.csv continue in --out (default: that directory)");

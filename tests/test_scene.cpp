@@ -60,7 +60,7 @@ class BadInput : public ::testing::Test {
     // PEC_BINARY in the environment overrides the build-time path (a bundle run elsewhere).
     const char* env = std::getenv("PEC_BINARY");
     std::string cmd = std::string(env ? env : PEC_BINARY) + " " + sub + " '" + scene_path + "'";
-    if (sub == "run") cmd += " --quiet --out '" + out.string() + "'";
+    if (sub.rfind("run", 0) == 0) cmd += " --quiet --out '" + out.string() + "'";
     cmd += " > '" + std_out.string() + "' 2> '" + err.string() + "'";
     const int status = std::system(cmd.c_str());
     const auto read = [](const fs::path& f) {
@@ -271,7 +271,20 @@ TEST_F(BadInput, SolverSchemeAndFactors) {
   j["solver"] = {{"warm_start_factor", 1.5}};
   expect_rejected(run_json(j), "solver.warm_start_factor", "[0, 1]");
   j["solver"] = {{"warm_start_mode", "increments"}};
-  expect_rejected(run_json(j), "solver.warm_start_mode", "allowed: \"bounded\", \"last\"");
+  expect_rejected(run_json(j), "solver.warm_start_mode", "allowed: \"last\", \"bounded\"");
+}
+
+TEST_F(BadInput, RunSolverOptionIsCheckedLikeTheScenesOwnKeys) {
+  expect_rejected(run_json(valid_scene(), "run --solver '{\"warm_start_mode\": \"magic\"}'"),
+                  "solver.warm_start_mode", "allowed: \"last\", \"bounded\"");
+  expect_rejected(run_json(valid_scene(), "run --solver '{\"relaxation\": 2}'"),
+                  "solver.relaxation", "(0, 1]");
+  const Outcome o = run_json(valid_scene(), "run --solver '[1]'");
+  EXPECT_EQ(o.code, 2);
+  EXPECT_NE(o.err.find("--solver must be a JSON object"), std::string::npos) << o.err;
+  EXPECT_FALSE(o.out_exists);
+  const Outcome ok = run_json(valid_scene(), "run --solver '{\"warm_start_mode\": \"bounded\"}'");
+  EXPECT_EQ(ok.code, 0) << ok.err;
 }
 
 TEST_F(BadInput, SolidMaterialRanges) {
@@ -401,6 +414,17 @@ TEST(SceneLoader, SolverKeysLeaveTheOthersAtTheirDefaults) {
   s = pec::load_scene(j, "test");
   EXPECT_EQ(s.solver.warm_start_mode, pec::WarmStart::Bounded);
   EXPECT_DOUBLE_EQ(s.solver.warm_start_factor, 0.9);
+}
+
+TEST(SceneLoader, SolverOverridesMergeIntoABuiltinScenesOwn) {
+  const pec::Scene plain = pec::resolve_scene("bunny");
+  ASSERT_FALSE(plain.solver.warm_start);  // the built-in's own setting
+  const pec::Scene s =
+      pec::resolve_scene("bunny", 1.0, json{{"warm_start", true}, {"warm_start_mode", "bounded"}});
+  EXPECT_TRUE(s.solver.warm_start);
+  EXPECT_EQ(s.solver.warm_start_mode, pec::WarmStart::Bounded);
+  EXPECT_DOUBLE_EQ(s.solver.density_tolerance, plain.solver.density_tolerance);  // kept
+  EXPECT_NE(s.source.find("with solver"), std::string::npos) << s.source;
 }
 
 TEST(SceneLoader, BoundaryVolumesOfAFlatWall) {

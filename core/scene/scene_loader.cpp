@@ -491,7 +491,7 @@ Scene load_scene(const json& j, const std::string& source) {
                                     ss.warm_start_mode == WarmStart::Bounded ? "bounded" : "last");
     if (mode != "bounded" && mode != "last")
       throw SceneError("solver.warm_start_mode",
-                       "is '" + mode + "' (allowed: \"bounded\", \"last\")");
+                       "is '" + mode + "' (allowed: \"last\", \"bounded\")");
     ss.warm_start_mode = mode == "last" ? WarmStart::Last : WarmStart::Bounded;
     ss.chebyshev = number(o, "solver", "chebyshev", ss.chebyshev, closed_open(0, 1));
   }
@@ -682,10 +682,16 @@ void scale_resolution(json& j, double resolution, const std::string& source) {
   j["spacing"] = j["spacing"].get<double>() / resolution;
 }
 
-Scene resolve_scene(const std::string& arg, double resolution) {
+Scene resolve_scene(const std::string& arg, double resolution, const json& solver) {
   std::string source;
   json j = resolve_scene_json(arg, source);
   scale_resolution(j, resolution, source);
+  if (solver.is_object() && !solver.empty()) {
+    if (j.contains("solver") && !j["solver"].is_object())
+      throw SceneError("solver", "must be an object");
+    for (const auto& [k, v] : solver.items()) j["solver"][k] = v;
+    source += " with solver " + solver.dump();
+  }
   if (resolution == 1.0) return load_scene(j, source);
   // The name carries the resolution, so that a checkpoint of one resolution is not resumed
   // at another (Simulation::resume compares names).

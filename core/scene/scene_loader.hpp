@@ -18,7 +18,9 @@ Scene load_scene_file(const std::string& path);
 // SCENE of the command line: an existing file, else a built-in scene name.
 // resolution: particles per length relative to the scene's (the spacing is divided by it;
 // 0.5 samples 1/8 of the particles); 1 leaves the scene as written.
-Scene resolve_scene(const std::string& name_or_path, double resolution = 1.0);
+// solver: keys merged into the scene's "solver" object before it is validated (`--solver`).
+Scene resolve_scene(const std::string& name_or_path, double resolution = 1.0,
+                    const nlohmann::json& solver = nlohmann::json());
 // The scene JSON with its spacing divided by `resolution` (SceneError for resolution
 // outside (0, 16], or a scene without a numeric spacing to scale).
 void scale_resolution(nlohmann::json& scene, double resolution, const std::string& source);
