@@ -158,8 +158,27 @@ TEST(WarmStart, BoundedFormulaByHand) {
 }
 
 // One density solve with no iteration applies the warm start alone: the stiffness it leaves
-// (kappa, the total in the bounded mode) is the warm start, checked here against the
-// formula of core/physics/dfsph.hpp summed by brute force over the lattice.
+// (kappa, the total in the bounded mode) is the warm start.
+pec::ParticleState after_warm_start_alone(const pec::ParticleState& s, pec::WarmStart mode,
+                                          double beta) {
+  const double dx = std::cbrt(s.rest_volume[0]);
+  auto p = params_for(dx, Vec3d(-0.05, -0.05, -0.05), Vec3d(0.12, 0.12, 0.12));
+  p.solver.min_iterations = 0;
+  p.solver.max_iterations = 0;
+  p.solver.warm_start_mode = mode;
+  p.solver.warm_start_factor = beta;
+  pec::cpu::CpuBackend<double> cpu;
+  cpu.upload(s, p);
+  cpu.build_neighbors();
+  cpu.compute_density();
+  cpu.density_solve(1e-3);
+  pec::ParticleState out;
+  cpu.download(out);
+  return out;
+}
+
+// The bounded warm start against the formula of core/physics/dfsph.hpp summed by brute
+// force over the lattice.
 TEST(WarmStart, BoundedForgetsAOneStepPushAndFollowsALowerNeighbourhood) {
   const double dx = 0.01, h = 2 * dx;
   auto s = lattice(7, dx);
@@ -169,19 +188,8 @@ TEST(WarmStart, BoundedForgetsAOneStepPushAndFollowsALowerNeighbourhood) {
   for (std::size_t i = 0; i < s.size(); ++i) s.kappa[i] = s.kappa_prior[i] = 1000.0;
   s.kappa[a] = 5000.0;
   s.kappa_prior[b] = 200.0;
-  auto p = params_for(dx, Vec3d(-0.05, -0.05, -0.05), Vec3d(0.12, 0.12, 0.12));
-  p.solver.min_iterations = 0;
-  p.solver.max_iterations = 0;
-  p.solver.warm_start_mode = pec::WarmStart::Bounded;
-  p.solver.warm_start_factor = 0.9;
-  const double beta = p.solver.warm_start_factor;
-  pec::cpu::CpuBackend<double> cpu;
-  cpu.upload(s, p);
-  cpu.build_neighbors();
-  cpu.compute_density();
-  cpu.density_solve(1e-3);
-  pec::ParticleState out;
-  cpu.download(out);
+  const double beta = 0.9;
+  const pec::ParticleState out = after_warm_start_alone(s, pec::WarmStart::Bounded, beta);
   const pec::CubicSpline<double> k(h);
   auto expected = [&](const Vec3d& xi, double own) {
     double sum = 0, weighted = 0;
@@ -209,18 +217,7 @@ TEST(WarmStart, LastModeAppliesTheStoredStiffnessAsItIs) {
   const std::size_t a = centre_index(s, Vec3d(2, 2, 2) * dx);
   s.kappa[a] = 5000.0;
   s.kappa_prior[a] = 1000.0;
-  auto p = params_for(dx, Vec3d(-0.05, -0.05, -0.05), Vec3d(0.1, 0.1, 0.1));
-  p.solver.min_iterations = 0;
-  p.solver.max_iterations = 0;
-  p.solver.warm_start_mode = pec::WarmStart::Last;
-  p.solver.warm_start_factor = 0.5;
-  pec::cpu::CpuBackend<double> cpu;
-  cpu.upload(s, p);
-  cpu.build_neighbors();
-  cpu.compute_density();
-  cpu.density_solve(1e-3);
-  pec::ParticleState out;
-  cpu.download(out);
+  const pec::ParticleState out = after_warm_start_alone(s, pec::WarmStart::Last, 0.5);
   const std::size_t i = centre_index(out, s.x[a]);
   // p = kappa gamma^2 with kappa = 0.5 x 5000; the increments (none) are what it keeps
   EXPECT_NEAR(out.pressure[i], 2500.0 * out.density[i] * out.density[i], 1e-9);
