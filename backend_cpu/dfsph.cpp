@@ -164,9 +164,9 @@ double CpuBackend<Real>::residual(Real dt, bool density, Real cheb) {
 
 // Both solves are the Jacobi iterations of Bender & Koschier (2017): the stiffness of each
 // particle only grows within a step (the residual is clamped at zero: a free surface may
-// expand). The density solve is warm-started before its first iteration (their Sec. 4.4),
-// by default with the bounded warm start (warm_start below); the pressure that acted during
-// the step is the warm start plus the increments.
+// expand). The density solve is warm-started before its first iteration (their Sec. 4.4;
+// warm_start below); the pressure that acted during the step is the warm start plus the
+// increments.
 template <typename Real>
 SolveInfo CpuBackend<Real>::jacobi_solve(std::vector<Real>& kap, Real dt, bool density) {
   const SolverSettings& s = params_.solver;
@@ -213,7 +213,7 @@ SolveInfo CpuBackend<Real>::jacobi_solve(std::vector<Real>& kap, Real dt, bool d
   return info;
 }
 
-// The density solve's first stiffness, written to `total`. Bounded (the default): beta
+// The density solve's first stiffness, written to `total`. Bounded (opt-in): beta
 // min(m_i, <m>_i) (core/physics/dfsph.hpp, bounded_warm_start; docs/physics.md, "Warm
 // start"), with m the smaller of the last two totals (kap and kappa_prior_), and the last
 // total kept as the next step's prior. Last: beta kap, the clamped scheme's last increments,

@@ -166,6 +166,21 @@ TEST(Checkpoint, ResumeContinuesBitIdenticallyWithPorousSolid) {
   expect_identical(run(scene, 24, 0), run(scene, 24, 11), "sponge_soak");
 }
 
+// The bounded warm start keeps two totals (kappa, kappa_prior): both must travel.
+TEST(Checkpoint, ResumeContinuesBitIdenticallyWithTheBoundedWarmStart) {
+  for (const char* name : {"sponge_soak", "syrup_pour"}) {
+    pec::Scene scene = builtin(name);
+    scene.solver.warm_start_mode = pec::WarmStart::Bounded;
+    scene.solver.warm_start_factor = 0.9;
+    const pec::ParticleState straight = run(scene, 30, 0);
+    expect_identical(straight, run(scene, 30, 13), name);
+    double largest_prior = 0;
+    for (std::size_t i = 0; i < straight.size(); ++i)
+      largest_prior = std::max(largest_prior, straight.kappa_prior[i]);
+    EXPECT_GT(largest_prior, 0.0) << name << ": the prior was never written";
+  }
+}
+
 // The baseline porous models too: nothing they keep between passes (Ren's held mass, read by
 // the pressure coupling before pore_pressure) outlives the state.
 TEST(Checkpoint, ResumeContinuesBitIdenticallyWithBaselineModels) {

@@ -285,6 +285,15 @@ TEST_F(BadInput, RunSolverOptionIsCheckedLikeTheScenesOwnKeys) {
   EXPECT_FALSE(o.out_exists);
   const Outcome ok = run_json(valid_scene(), "run --solver '{\"warm_start_mode\": \"bounded\"}'");
   EXPECT_EQ(ok.code, 0) << ok.err;
+  std::ifstream in(dir_ / "out" / "summary.json");
+  const std::string source = json::parse(in).at("source").get<std::string>();
+  EXPECT_NE(source.find("with solver {\"warm_start_mode\":\"bounded\"}"), std::string::npos)
+      << source;
+  // A top level that is not an object is the scene's error, not a crash of the merge.
+  const fs::path array = dir_ / "array.json";
+  std::ofstream(array) << "[1, 2]";
+  const Outcome bad = run_file(array.string(), "run --solver '{\"xsph\": 0}'");
+  EXPECT_EQ(bad.code, 2) << bad.err;
 }
 
 TEST_F(BadInput, SolidMaterialRanges) {

@@ -686,19 +686,25 @@ Scene resolve_scene(const std::string& arg, double resolution, const json& solve
   std::string source;
   json j = resolve_scene_json(arg, source);
   scale_resolution(j, resolution, source);
-  if (solver.is_object() && !solver.empty()) {
+  const bool overrides = solver.is_object() && !solver.empty();
+  if (overrides && j.is_object()) {  // any other top level is load_scene's error to report
     if (j.contains("solver") && !j["solver"].is_object())
       throw SceneError("solver", "must be an object");
     for (const auto& [k, v] : solver.items()) j["solver"][k] = v;
-    source += " with solver " + solver.dump();
   }
-  if (resolution == 1.0) return load_scene(j, source);
-  // The name carries the resolution, so that a checkpoint of one resolution is not resumed
-  // at another (Simulation::resume compares names).
   // Loaded under the file's own path, so that relative mesh paths still start there.
   Scene s = load_scene(j, source);
-  s.source += " at resolution " + json(resolution).dump();
-  s.name += " (resolution " + json(resolution).dump() + ")";
+  // The name carries the resolution and the solver overrides, so that a checkpoint is not
+  // resumed at another resolution or with another solver (Simulation::resume compares
+  // names; the bounded warm start's kappa means another thing than the last one's).
+  if (resolution != 1.0) {
+    s.source += " at resolution " + json(resolution).dump();
+    s.name += " (resolution " + json(resolution).dump() + ")";
+  }
+  if (overrides) {
+    s.source += " with solver " + solver.dump();
+    s.name += " (solver " + solver.dump() + ")";
+  }
   return s;
 }
 
