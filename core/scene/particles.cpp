@@ -16,6 +16,9 @@ namespace pec {
 
 namespace {
 
+// The largest compression gamma - 1 that fluid placed beside a solid may start with.
+constexpr double kStartCompression = 0.02;
+
 // A hash grid for the one-time set-up queries here (the backends have their own grids).
 class SetupGrid {
  public:
@@ -407,11 +410,14 @@ ParticleState build_particles(const Scene& scene, SamplingReport* report) {
   ParticleState s;
   s.n_phases = scene.phase_count();
   s.porous = scene.has_porous();
+  const SetupGrid solid_grid(solid, scene.support_radius());  // cells as wide as the queries
+  const CubicSpline<double> kernel(scene.support_radius());
   for (std::size_t f = 0; f < scene.fluids.size(); ++f) {
     const FluidBody& body = scene.fluids[f];
     const auto pts = sample_volume(body.shape, dx);
     expect_samples(pts, "fluids", f, dx);
-    std::size_t kept = 0, overlapped = 0;
+    std::size_t overlapped = 0;
+    std::vector<Vec3d> fits;
     for (const Vec3d& p : pts) {
       if (!in_domain(scene, p)) {
         ++rep.removed_outside;
@@ -434,6 +440,34 @@ ParticleState build_particles(const Scene& scene, SamplingReport* report) {
         ++overlapped;
         continue;
       }
+      fits.push_back(p);
+    }
+    // Outside a curved solid the two lattices can still crowd: the duck's and the cookie's
+    // water started at gamma up to 1.16 and 1.20 (a 16-20 % compression the first step
+    // throws out). Fluid beside a solid whose compression with its fluid and solid
+    // neighbours exceeds kStartCompression is not placed (one pass over the body).
+    std::vector<bool> crowded(fits.size(), false);
+    if (!solid.empty() && !body.absorbed) {
+      const double h = scene.support_radius();
+      const SetupGrid fluid_grid(fits, h);
+      for (std::size_t a = 0; a < fits.size(); ++a) {
+        double g = 0;
+        solid_grid.for_each_near(
+            fits[a], h, [&](std::size_t j) { g += volume * kernel.W(norm(fits[a] - solid[j])); });
+        if (g == 0) continue;
+        fluid_grid.for_each_near(
+            fits[a], h, [&](std::size_t j) { g += volume * kernel.W(norm(fits[a] - fits[j])); });
+        crowded[a] = g > 1.0 + kStartCompression;
+      }
+    }
+    std::size_t kept = 0;
+    for (std::size_t a = 0; a < fits.size(); ++a) {
+      if (crowded[a]) {
+        ++rep.removed_overlap;
+        ++overlapped;
+        continue;
+      }
+      const Vec3d& p = fits[a];
       s.push_back(p, body.velocity, body.density * volume, volume, Kind::Fluid,
                   static_cast<std::int32_t>(f));
       const std::size_t i = s.size() - 1;
