@@ -11,6 +11,7 @@
 #include <sstream>
 #include <utility>
 
+#include "backend_cpu/cpu_backend.hpp"
 #include "core/kernels.hpp"
 #include "core/scene/particles.hpp"
 #include "core/scene/scene_loader.hpp"
@@ -530,6 +531,30 @@ TEST(SceneShapes, EllipsoidAndUnionKeysAreValidated) {
 }
 
 namespace {
+
+// Outside a curved solid the fluid's and the solid's lattices crowd: the duck's water
+// started at gamma 1.156 and the cookie's at 1.198 before build_particles left out the fluid
+// that would start compressed above 1.02 beside a solid.
+TEST(Sampling, FluidBesideACurvedSolidStartsUncompressed) {
+  for (const char* name : {"duck", "cookie"}) {
+    const pec::Scene scene = pec::resolve_scene(name);
+    pec::SamplingReport rep;
+    const pec::ParticleState s = pec::build_particles(scene, &rep);
+    pec::cpu::CpuBackend<double> cpu;
+    cpu.upload(s, pec::SimParams::from_scene(scene));
+    cpu.build_neighbors();
+    cpu.compute_density();
+    pec::ParticleState out;
+    cpu.download(out);
+    double largest = 0;
+    for (std::size_t i = 0; i < out.size(); ++i)
+      if (out.kind[i] == static_cast<std::uint8_t>(pec::Kind::Fluid))
+        largest = std::max(largest, out.density[i]);
+    EXPECT_LE(largest, 1.02 + 1e-12) << name;
+    EXPECT_GT(largest, 0.99) << name;
+    EXPECT_GT(rep.removed_overlap, 0u) << name;
+  }
+}
 
 // A solid body placed into a fluid body on a lattice offset from the fluid's keeps no fluid
 // inside it (the particle-distance test alone let fluid 0.5-0.87 spacings from every solid
