@@ -5,6 +5,7 @@
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <utility>
 
 #include "core/math.hpp"
 #include "core/scene/scene.hpp"
@@ -47,6 +48,20 @@ bool boolean(const json& obj, const std::string& path, const char* key, bool fal
 std::string string(const json& obj, const std::string& path, const char* key,
                    const std::string& fallback);
 std::string required_string(const json& obj, const std::string& path, const char* key);
+// One of the named options (an enum's spellings): `fallback` when absent, a SceneError
+// listing the allowed names otherwise.
+template <typename E>
+E choice(const json& obj, const std::string& path, const char* key, E fallback,
+         std::initializer_list<std::pair<const char*, E>> options) {
+  if (!obj.contains(key)) return fallback;
+  const std::string got = string(obj, path, key, "");
+  std::string allowed;
+  for (const auto& [name, value] : options) {
+    if (got == name) return value;
+    allowed += (allowed.empty() ? "\"" : ", \"") + std::string(name) + "\"";
+  }
+  throw SceneError(key_path(path, key), "is '" + got + "' (allowed: " + allowed + ")");
+}
 Vec3d vec3(const json& obj, const std::string& path, const char* key, const Vec3d& fallback);
 Vec3d required_vec3(const json& obj, const std::string& path, const char* key);
 

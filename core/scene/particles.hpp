@@ -16,9 +16,9 @@ struct SamplingReport {
   std::vector<std::size_t> boundary_counts;  // per boundary body, after cropping
   std::vector<std::size_t> solid_counts;     // per solid body, after cropping
   std::size_t removed_outside = 0;           // particles outside the domain
-  std::size_t removed_overlap = 0;           // fluid within spacing/2 of a wall or solid particle,
-                                             // inside a solid body (or within spacing/4 of its
-                                    // surface), or compressed beside one (kStartCompression)
+  // fluid within spacing/2 of a wall or solid particle, inside a solid body (or within
+  // spacing/4 of its surface), or compressed beside one (kStartCompression)
+  std::size_t removed_overlap = 0;
 };
 
 // Throws SceneError for a body whose shape samples no particle at the scene's spacing, and

@@ -477,22 +477,14 @@ Scene load_scene(const json& j, const std::string& source) {
     ss.warm_start = boolean(o, "solver", "warm_start", ss.warm_start);
     ss.divergence_solve = boolean(o, "solver", "divergence_solve", ss.divergence_solve);
     ss.xsph = number(o, "solver", "xsph", ss.xsph, closed(0, 1));
-    const std::string scheme =
-        string(o, "solver", "density_scheme",
-               ss.density_scheme == DensityScheme::Projected ? "projected" : "clamped");
-    if (scheme != "clamped" && scheme != "projected")
-      throw SceneError("solver.density_scheme",
-                       "is '" + scheme + "' (allowed: \"clamped\", \"projected\")");
-    ss.density_scheme = scheme == "projected" ? DensityScheme::Projected : DensityScheme::Clamped;
+    ss.density_scheme =
+        choice(o, "solver", "density_scheme", ss.density_scheme,
+               {{"clamped", DensityScheme::Clamped}, {"projected", DensityScheme::Projected}});
     ss.relaxation = number(o, "solver", "relaxation", ss.relaxation, open_closed(0, 1));
     ss.warm_start_factor =
         number(o, "solver", "warm_start_factor", ss.warm_start_factor, closed(0, 1));
-    const std::string mode = string(o, "solver", "warm_start_mode",
-                                    ss.warm_start_mode == WarmStart::Bounded ? "bounded" : "last");
-    if (mode != "bounded" && mode != "last")
-      throw SceneError("solver.warm_start_mode",
-                       "is '" + mode + "' (allowed: \"last\", \"bounded\")");
-    ss.warm_start_mode = mode == "last" ? WarmStart::Last : WarmStart::Bounded;
+    ss.warm_start_mode = choice(o, "solver", "warm_start_mode", ss.warm_start_mode,
+                                {{"last", WarmStart::Last}, {"bounded", WarmStart::Bounded}});
     ss.chebyshev = number(o, "solver", "chebyshev", ss.chebyshev, closed_open(0, 1));
   }
 
@@ -606,16 +598,11 @@ Scene load_scene(const json& j, const std::string& source) {
   if (j.contains("solid_cfl"))
     s.solid_cfl = number(j, "", "solid_cfl", s.solid_cfl, open_closed(0, 1));
   {
-    const std::string model = string(j, "", "porous_model", "pec");
-    if (model == "pec")
-      s.porous_model = PorousModel::Pec;
-    else if (model == "ren2021")
-      s.porous_model = PorousModel::Ren2021;
-    else if (model == "yan2016")
-      s.porous_model = PorousModel::Yan2016;
-    else
-      throw SceneError("porous_model",
-                       "is '" + model + "' (allowed: \"pec\", \"ren2021\", \"yan2016\")");
+    s.porous_model = choice(j, "", "porous_model", PorousModel::Pec,
+                            {{"pec", PorousModel::Pec},
+                             {"ren2021", PorousModel::Ren2021},
+                             {"yan2016", PorousModel::Yan2016}});
+    const std::string model = porous_model_name(s.porous_model);
     for (std::size_t i = 0; i < s.solids.size(); ++i)
       if (s.solids[i].porous.microscale.active && s.porous_model != PorousModel::Pec)
         throw SceneError(index_path("solids", i) + ".porous.microscale",
