@@ -16,6 +16,7 @@
 #include "core/scene/particles.hpp"
 #include "core/scene/scene_loader.hpp"
 #include "core/simulation.hpp"
+#include "tests/cpu_passes.hpp"
 
 namespace {
 
@@ -167,14 +168,10 @@ pec::ParticleState after_warm_start_alone(const pec::ParticleState& s, pec::Warm
   p.solver.max_iterations = 0;
   p.solver.warm_start_mode = mode;
   p.solver.warm_start_factor = beta;
-  pec::cpu::CpuBackend<double> cpu;
-  cpu.upload(s, p);
-  cpu.build_neighbors();
-  cpu.compute_density();
-  cpu.density_solve(1e-3);
-  pec::ParticleState out;
-  cpu.download(out);
-  return out;
+  return cpu_after(s, p, [](auto& b) {
+    b.compute_density();
+    b.density_solve(1e-3);
+  });
 }
 
 // The bounded warm start against the formula of core/physics/dfsph.hpp summed by brute

@@ -11,6 +11,7 @@
 #include "core/physics/porous.hpp"
 #include "core/scene/particles.hpp"
 #include "core/scene/scene_loader.hpp"
+#include "tests/cpu_passes.hpp"
 #include "tests/scene_errors.hpp"
 #include "validation/cases/cases.hpp"
 
@@ -145,14 +146,11 @@ TEST(MicroscaleScene, KeysAndRanges) {
 
 TEST(MicroscalePasses, PorePressureFromEquations19And20ByHand) {
   const pec::Scene scene = pec::load_scene(micro_scene(), "test");
-  const pec::ParticleState s = pec::build_particles(scene);
-  pec::cpu::CpuBackend<double> b;
-  b.upload(s, pec::SimParams::from_scene(scene));
-  b.build_neighbors();
-  b.pore_pressure();
-  b.pec_material();
-  pec::ParticleState out;
-  b.download(out);
+  const pec::ParticleState out =
+      cpu_after(pec::build_particles(scene), pec::SimParams::from_scene(scene), [](auto& b) {
+        b.pore_pressure();
+        b.pec_material();
+      });
   // Cubic spline, support 2 dx: V W(0) = 1 / pi, V W(dx) = 1 / (4 pi), V W(sqrt 2 dx) =
   // (2 - sqrt 2)^3 / (4 pi), V W(sqrt 3 dx) = (2 - sqrt 3)^3 / (4 pi).
   const double w0 = 1 / kPi, w1 = 0.25 / kPi, w2 = std::pow(2 - std::sqrt(2.0), 3) * 0.25 / kPi,

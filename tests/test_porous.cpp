@@ -13,6 +13,7 @@
 #include "core/scene/particles.hpp"
 #include "core/scene/scene_loader.hpp"
 #include "core/simulation.hpp"
+#include "tests/cpu_passes.hpp"
 #include "tests/scene_errors.hpp"
 #include "validation/cases/cases.hpp"
 
@@ -237,14 +238,10 @@ TEST(PorousScene, BadKeysNameThePathAndTheRange) {
 
 // The state after one pore_pressure (Eq. 23, 12) and pec_material (Eq. 13, 14, 16) on the CPU.
 pec::ParticleState after_pore_passes(const pec::ParticleState& s, const pec::Scene& scene) {
-  pec::cpu::CpuBackend<double> b;
-  b.upload(s, pec::SimParams::from_scene(scene));
-  b.build_neighbors();
-  b.pore_pressure();
-  b.pec_material();
-  pec::ParticleState out;
-  b.download(out);
-  return out;
+  return cpu_after(s, pec::SimParams::from_scene(scene), [](auto& b) {
+    b.pore_pressure();
+    b.pec_material();
+  });
 }
 
 // pore_pressure gathers the absorbed fluid around a porous particle (Eq. 23 as read in

@@ -12,6 +12,7 @@
 #include "core/physics/porous_baselines.hpp"
 #include "core/scene/particles.hpp"
 #include "core/scene/scene_loader.hpp"
+#include "tests/cpu_passes.hpp"
 #include "tests/scene_errors.hpp"
 
 namespace {
@@ -123,13 +124,8 @@ TEST(BaselineLaws, HandComputedValues) {
 // one over its porous neighbours), and its pore pressure is Biot's at rest (theta = 0).
 TEST(BaselinePasses, RenContentIsTheAbsorbedVolumeAndBiotPressure) {
   const pec::Scene scene = pec::load_scene(baseline_scene("ren2021"), "test");
-  const pec::ParticleState s = wet_state(scene, 0.5);
-  pec::cpu::CpuBackend<double> b;
-  b.upload(s, pec::SimParams::from_scene(scene));
-  b.build_neighbors();
-  b.pore_pressure();
-  pec::ParticleState out;
-  b.download(out);
+  const pec::ParticleState out = cpu_after(wet_state(scene, 0.5), pec::SimParams::from_scene(scene),
+                                           [](auto& b) { b.pore_pressure(); });
   const pec::CubicSpline<double> k(0.02);
   double held = 0, absorbed = 0;
   std::size_t touching = 0;

@@ -11,11 +11,11 @@
 #include <sstream>
 #include <utility>
 
-#include "backend_cpu/cpu_backend.hpp"
 #include "core/kernels.hpp"
 #include "core/scene/particles.hpp"
 #include "core/scene/scene_loader.hpp"
 #include "scene_errors.hpp"
+#include "tests/cpu_passes.hpp"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -539,13 +539,9 @@ TEST(Sampling, FluidBesideACurvedSolidStartsUncompressed) {
   for (const char* name : {"duck", "cookie"}) {
     const pec::Scene scene = pec::resolve_scene(name);
     pec::SamplingReport rep;
-    const pec::ParticleState s = pec::build_particles(scene, &rep);
-    pec::cpu::CpuBackend<double> cpu;
-    cpu.upload(s, pec::SimParams::from_scene(scene));
-    cpu.build_neighbors();
-    cpu.compute_density();
-    pec::ParticleState out;
-    cpu.download(out);
+    const pec::ParticleState out =
+        cpu_after(pec::build_particles(scene, &rep), pec::SimParams::from_scene(scene),
+                  [](auto& b) { b.compute_density(); });
     double largest = 0;
     for (std::size_t i = 0; i < out.size(); ++i)
       if (out.kind[i] == static_cast<std::uint8_t>(pec::Kind::Fluid))
