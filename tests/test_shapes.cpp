@@ -400,9 +400,12 @@ TEST(ShapesBoundary, BoxContainerClosed) { check_box_container(false); }
 // --resolution rarely fit one): every face, the max faces too, gets exactly `layers` planes at
 // (k + 1/2) h outside it; each plane is a full grid of the other two axes' rows; no point lies
 // in the cavity or the lid of an open top; the rows across an axis are never further apart
-// than h (a wider seam let fluid through the floor) nor closer than h / 2; the fluid box
-// that fills the cavity (whole cells) is one spacing from the min face's first plane and
-// 1 + f spacings from the max face's, for a width of m + f spacings.
+// than h (a wider seam let fluid through the floor; 5 % more where the rows stretch to fill
+// the width) nor closer than h / 2. The fluid box that fills the cavity (sample_box_flush)
+// stretches where it can (round(W / h) rows within 5 % of h): there it is (step + h) / 2 from
+// both faces' first planes and every one of its rows is one of the walls' (the floor runs
+// under the water's columns); where it cannot it is one spacing from the min face's plane
+// and 1 + f spacings from the max face's, for a width of m + f spacings.
 void check_box_container_off_lattice(const Vec3d& cells, int layers, bool open_top) {
   SCOPED_TRACE(::testing::Message() << "cells " << cells.x << " " << cells.y << " " << cells.z
                                     << " layers " << layers << " open_top " << open_top);
@@ -443,7 +446,7 @@ void check_box_container_off_lattice(const Vec3d& cells, int layers, bool open_t
     for (std::size_t k = 0; k < planes_above; ++k)
       EXPECT_NEAR(above[k], (k + 0.5) * kH, 1e-12) << "axis " << a;
     for (std::size_t k = 1; k < r.size(); ++k) {
-      EXPECT_LE(r[k] - r[k - 1], kH * (1 + 1e-6)) << "axis " << a << " row " << k;
+      EXPECT_LE(r[k] - r[k - 1], kH * 1.05 * (1 + 1e-6)) << "axis " << a << " row " << k;
       EXPECT_GE(r[k] - r[k - 1], 0.5 * kH - 1e-12) << "axis " << a << " row " << k;
     }
   }
@@ -451,21 +454,35 @@ void check_box_container_off_lattice(const Vec3d& cells, int layers, bool open_t
   const std::size_t all = rows[0].size() * rows[1].size() * rows[2].size();
   EXPECT_EQ(pts.size(), all - inside[0] * inside[1] * inside[2]);
   // The fluid box filling the cavity against the planes actually sampled.
-  const std::vector<Vec3d> fluid = sample_volume(make_box(s.min, s.max), kH);
+  const BoxFill fluid = sample_box_flush(make_box(s.min, s.max), kH);
+  double cell = 1;
   for (int a = 0; a < 3; ++a) {
-    double lo = 1e9, hi = -1e9;
-    for (const Vec3d& p : fluid) {
-      lo = std::min(lo, p[a]);
-      hi = std::max(hi, p[a]);
-    }
+    std::vector<double> own;
+    for (const Vec3d& p : fluid.points) own.push_back(p[a]);
+    std::sort(own.begin(), own.end());
+    own.erase(std::unique(own.begin(), own.end()), own.end());
+    ASSERT_GE(own.size(), 2u);
+    const double lo = own.front(), hi = own.back(), step = own[1] - own[0];
+    const double whole = std::round(cells[a]);
+    const bool stretched =
+        std::abs(cells[a] - whole) > 1e-9 && std::abs(cells[a] / whole - 1) <= 0.05;
+    SCOPED_TRACE(::testing::Message() << "axis " << a << (stretched ? " stretched" : " kept"));
+    EXPECT_NEAR(step, stretched ? kH * cells[a] / whole : kH, 1e-12);
+    EXPECT_EQ(own.size(), stretched ? static_cast<std::size_t>(whole)
+                                    : static_cast<std::size_t>(std::floor(cells[a])));
+    cell *= step;
     const std::vector<double>& r = rows[static_cast<std::size_t>(a)];
     const double first_below = *std::prev(std::lower_bound(r.begin(), r.end(), s.min[a]));
-    EXPECT_NEAR(lo - first_below, kH, 1e-12) << "axis " << a;
+    EXPECT_NEAR(lo - first_below, stretched ? 0.5 * (step + kH) : kH, 1e-12);
+    if (stretched)
+      for (double x : own)
+        EXPECT_TRUE(std::binary_search(r.begin(), r.end(), x)) << "fluid row " << x;
     if (a == 1 && open_top) continue;
     const double first_above = *std::upper_bound(r.begin(), r.end(), s.max[a]);
     const double f = cells[a] - std::floor(cells[a]);
-    EXPECT_NEAR(first_above - hi, (1 + f) * kH, 1e-9) << "axis " << a;
+    EXPECT_NEAR(first_above - hi, stretched ? 0.5 * (step + kH) : (1 + f) * kH, 1e-9);
   }
+  EXPECT_NEAR(fluid.cell, cell, 1e-12 * cell);
 }
 
 TEST(ShapesBoundary, BoxContainerKeepsItsLayersWhenTheWidthIsNoWholeNumberOfSpacings) {
@@ -473,6 +490,8 @@ TEST(ShapesBoundary, BoxContainerKeepsItsLayersWhenTheWidthIsNoWholeNumberOfSpac
     for (const bool open_top : {false, true}) {
       check_box_container_off_lattice({6.4, 4.7, 5.5}, layers, open_top);
       check_box_container_off_lattice({5.1, 3.25, 7.9}, layers, open_top);
+      check_box_container_off_lattice({37.5, 12.25, 25.0}, layers, open_top);     // the duck's
+      check_box_container_off_lattice({127.875, 10.4, 85.25}, layers, open_top);  // at 3.41
     }
 }
 

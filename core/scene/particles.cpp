@@ -414,7 +414,15 @@ ParticleState build_particles(const Scene& scene, SamplingReport* report) {
   const CubicSpline<double> kernel(scene.support_radius());
   for (std::size_t f = 0; f < scene.fluids.size(); ++f) {
     const FluidBody& body = scene.fluids[f];
-    const auto pts = sample_volume(body.shape, dx);
+    // A box of water fills its box (a container's cavity) flush; absorbed fluid stays on its
+    // porous solid's lattice.
+    BoxFill fill;
+    if (body.shape.type == ShapeType::Box && !body.absorbed)
+      fill = sample_box_flush(body.shape, dx);
+    else
+      fill = {sample_volume(body.shape, dx), volume};
+    const std::vector<Vec3d>& pts = fill.points;
+    const double cell = fill.cell;
     expect_samples(pts, "fluids", f, dx);
     std::size_t overlapped = 0;
     std::vector<Vec3d> fits;
@@ -456,7 +464,7 @@ ParticleState build_particles(const Scene& scene, SamplingReport* report) {
             fits[a], h, [&](std::size_t j) { g += volume * kernel.W(norm(fits[a] - solid[j])); });
         if (g == 0) continue;
         fluid_grid.for_each_near(
-            fits[a], h, [&](std::size_t j) { g += volume * kernel.W(norm(fits[a] - fits[j])); });
+            fits[a], h, [&](std::size_t j) { g += cell * kernel.W(norm(fits[a] - fits[j])); });
         crowded[a] = g > 1.0 + kStartCompression;
       }
     }
@@ -468,7 +476,7 @@ ParticleState build_particles(const Scene& scene, SamplingReport* report) {
         continue;
       }
       const Vec3d& p = fits[a];
-      s.push_back(p, body.velocity, body.density * volume, volume, Kind::Fluid,
+      s.push_back(p, body.velocity, body.density * cell, cell, Kind::Fluid,
                   static_cast<std::int32_t>(f));
       const std::size_t i = s.size() - 1;
       for (int k = 0; k < (s.multiphase() ? s.n_phases : 0); ++k) {

@@ -14,6 +14,7 @@ namespace {
 // exactly on a face or at exactly `layers` spacings from it (radius = 10 spacing, say), and
 // without it round-off would decide whether such a point is kept, differently on each platform.
 constexpr double kRelTol = 1e-9;
+constexpr double kFlushStretch = 0.05;  // sample_box_flush: most a step may differ from the spacing
 
 // Largest lattice a sampler walks; beyond it the spacing is surely a unit mistake, and the loop
 // would run for hours or exhaust memory instead of failing with a message.
@@ -280,13 +281,42 @@ std::vector<Vec3d> sample_box_volume(const Shape& s, double spacing) {
   return pts;
 }
 
+// A fluid box's step along one axis: W / round(W / spacing) where that is within
+// kFlushStretch of the spacing, the spacing itself on a whole number of spacings (so such a
+// box keeps the lattice it always had, bit for bit) or where the box is too thin to stretch.
+double flush_step(double width, double spacing) {
+  const double cells = width / spacing, whole = std::round(cells);
+  if (!std::isfinite(cells))
+    throw std::invalid_argument("shape sampling: the box has non-finite coordinates");
+  if (whole < 1 || std::abs(cells - whole) < kRelTol) return spacing;
+  const double step = width / whole;
+  return std::abs(step / spacing - 1.0) <= kFlushStretch ? step : spacing;
+}
+
+// A fluid box's rows along one axis (sample_box_flush): on the lattice min + (i + 1/2)
+// spacing where the step is the spacing, as sample_box_volume places them, else n rows
+// min + (i + 1/2) W / n. A box container's cavity rows are these where they stretch.
+std::vector<double> box_fill_rows(double mn, double mx, double spacing) {
+  const double step = flush_step(mx - mn, spacing);
+  std::vector<double> r;
+  if (step == spacing) {
+    const double origin = mn + 0.5 * spacing, n = std::floor((mx - mn) / spacing + kRelTol);
+    for (long long i = 0; i < static_cast<long long>(n); ++i)
+      r.push_back(origin + static_cast<double>(i) * spacing);
+  } else {
+    const double n = std::round((mx - mn) / spacing);
+    for (long long i = 0; i < static_cast<long long>(n); ++i)
+      r.push_back(mn + (static_cast<double>(i) + 0.5) * step);
+  }
+  return r;
+}
+
 // One axis of a box container's wall lattice: `layers` planes at (k + 1/2) spacing outside
-// each face and, between them, the cavity's own lattice min + (i + 1/2) spacing (the one a fluid
-// box filling the cavity gets). A single lattice through min + spacing / 2, as before, put the
-// max face's planes on that lattice instead: (1/2 - f) spacing outside the face for a width of
-// m + f spacings with f < 1/2, (3/2 - f) for f > 1/2, and at f = 1/2 a plane fell on the face and
-// was dropped (the duck's tank, 37.5 spacings wide, had one plane, two spacings from its fluid,
-// and fluid leaked into it).
+// each face and, between them, the rows of a fluid box filling the cavity (sample_box_flush:
+// W / n apart, n = round(W / spacing)), so that water filling the container is one spacing
+// from its first wall layer on every side and the walls across this axis (the floor, for x)
+// run under the water's own columns. A cavity too narrow to stretch (under 10 spacings)
+// keeps the spacing and its seam (below).
 struct WallCoordinate {
   double x;
   bool outside;  // a wall plane, not the cavity's lattice
@@ -309,6 +339,11 @@ std::vector<WallCoordinate> box_wall_axis(double mn, double mx, double spacing, 
   const double cells = (mx - mn) / spacing, whole = std::round(cells);
   std::vector<WallCoordinate> c;
   for (int k = layers; k >= 1; --k) c.push_back({origin - k * spacing, true});
+  if (flush_step(mx - mn, spacing) != spacing) {
+    for (double x : box_fill_rows(mn, mx, spacing)) c.push_back({x, false});
+    for (int k = 0; k < layers; ++k) c.push_back({mx + (k + 0.5) * spacing, true});
+    return c;
+  }
   for (long long i = 0;; ++i) {
     const double x = origin + static_cast<double>(i) * spacing;
     if (!(x < mx - tol)) break;
@@ -318,8 +353,8 @@ std::vector<WallCoordinate> box_wall_axis(double mn, double mx, double spacing, 
   const auto plane = [&](int k) {
     return on_lattice ? origin + (whole + k) * spacing : mx + (k + 0.5) * spacing;
   };
-  // The last cavity row is 1 + f spacings from the max face's first plane (f < 1/2) or f
-  // (f > 1/2). The planes across this axis (the floor, for x) leak fluid through a seam wider
+  // On the unstretched lattice the last cavity row is 1 + f spacings from the max face's first
+  // plane (f < 1/2) or f (f > 1/2). The planes across this axis leak fluid through a seam wider
   // than the lattice (1.5 spacings let water through the duck's floor, 1.25 still did: its
   // step fell from 1.2 to 0.34 ms), so one row is added halfway wherever the seam is wider than
   // a spacing: a wall denser there (gaps of 0.5-0.75 spacings), never sparser.
@@ -443,6 +478,42 @@ void shape_bounds(const Shape& s, double spacing, int layers, Vec3d& lo, Vec3d& 
   const Vec3d margin{m, m, m};
   lo -= margin;
   hi += margin;
+}
+
+BoxFill sample_box_flush(const Shape& s, double spacing) {
+  if (s.type != ShapeType::Box)
+    throw std::invalid_argument(std::string("sample_box_flush: ") + shape_type_name(s.type) +
+                                " is not a box");
+  check_spacing(spacing);
+  BoxFill fill;
+  fill.cell = 1;
+  bool kept = true;
+  for (int i = 0; i < 3; ++i) {
+    const double step = flush_step(s.max[i] - s.min[i], spacing);
+    fill.cell *= step;
+    kept = kept && step == spacing;
+  }
+  if (kept) {
+    fill.points = sample_box_volume(s, spacing);
+    return fill;
+  }
+  const std::vector<double> rx = box_fill_rows(s.min.x, s.max.x, spacing),
+                            ry = box_fill_rows(s.min.y, s.max.y, spacing),
+                            rz = box_fill_rows(s.min.z, s.max.z, spacing);
+  if (static_cast<double>(rx.size()) * static_cast<double>(ry.size()) *
+          static_cast<double>(rz.size()) >
+      kMaxLatticeCells)
+    throw std::invalid_argument("shape sampling: spacing " + std::to_string(spacing) +
+                                " is too small for the shape (more than 2^31 lattice cells)");
+  fill.points.reserve(rx.size() * ry.size() * rz.size());
+  const Vec3d c = box_center(s), a = unit_or_up(s.turn_axis);
+  for (double z : rz)
+    for (double y : ry)
+      for (double x : rx) {
+        const Vec3d p{x, y, z};
+        fill.points.push_back(s.angle != 0 ? c + rotate(p - c, a, s.angle) : p);
+      }
+  return fill;
 }
 
 std::vector<Vec3d> sample_volume(const Shape& s, double spacing) {

@@ -4,8 +4,9 @@
 // are filled for fluid bodies, or sampled as a shell `layers` spacings thick for boundary
 // bodies. Containers (box_container, cylinder_tank, funnel, bowl) are walls around a cavity:
 // their particles sit at (k + 1/2) spacing outside the cavity, k = 0 .. layers-1, so a fluid
-// lattice that starts half a spacing in from a face is one spacing from its first wall layer
-// (from a box container's max face, 1 + f spacings when its width is m + f spacings).
+// lattice that starts half a spacing in from a face is one spacing from its first wall layer.
+// A fluid box and a box container's rows across the cavity stretch to fill a width that is
+// not a whole number of spacings (sample_box_flush), so that holds at the max faces too.
 
 #include <memory>
 #include <string>
@@ -67,6 +68,19 @@ void shape_bounds(const Shape& s, double spacing, int layers, Vec3d& lo, Vec3d& 
 // Lattice points (spacing apart) strictly inside a solid shape. The lattice is aligned so a
 // box [min,max] gets points at min + (i + 1/2) spacing; other shapes centre it on the shape.
 std::vector<Vec3d> sample_volume(const Shape& s, double spacing);
+
+// A fluid's box filled flush with its faces: n = round(W / spacing) particles along each
+// axis, W / n apart, so that the water fills a container of any width and meets each wall at
+// about one spacing (the lattice of sample_volume leaves the last row 1 + f spacings from a
+// wall when the width is m + f spacings: at f = 0.875 a missing layer the water slumps into at
+// the first step). An axis whose step would differ from the spacing by more than 5 % (a box
+// under 10 spacings) keeps the spacing. `cell` is each particle's volume, the product of the
+// three steps.
+struct BoxFill {
+  std::vector<Vec3d> points;
+  double cell = 0;
+};
+BoxFill sample_box_flush(const Shape& box, double spacing);
 
 // Boundary particles: for a container, the wall layers around the cavity (open sides left
 // open); for a solid shape, the lattice points inside it within `layers` spacings of its
