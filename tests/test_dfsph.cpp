@@ -516,9 +516,11 @@ TEST(TimeStep, FluidThatLeavesTheDomainIsRemoved) {
 // The built-in duck's tank is 37.5 spacings wide: its +x and +y walls once had a single plane
 // two spacings from the water, which fell into the seam and ran up inside the wall at
 // 1.2-1.4 m/s within 80 ms (docs/physics.md, "Boundaries"). With both planes at (k + 1/2)
-// spacing outside every face the water stays in the cavity (it reaches 0.1 spacing past the
-// +x face as it spreads into the 1.5-spacing gap there) and the fastest water is the
-// duck's splash, 0.68 m/s at 40 ms and 0.33 at 80 ms.
+// spacing outside every face the water stayed in the cavity, but it still spread into the
+// 1.5-spacing gap at the +x face, its bottom edge accelerated into the corner at ~3 g (0.68
+// m/s at 40 ms: what was read as the duck's splash). Filled flush (sample_box_flush), the
+// water starts one spacing from every wall and the fastest water is 0.33 m/s at 40 ms (the
+// duck settling and drinking).
 TEST(Boundaries, TheDucksTankHoldsItsWaterAtEveryFace) {
   const pec::Scene scene =
       pec::load_scene(nlohmann::json::parse(*pec::builtin_scene_text("duck")), "builtin:duck");
@@ -544,7 +546,7 @@ TEST(Boundaries, TheDucksTankHoldsItsWaterAtEveryFace) {
                x.y < tank.min.y - margin || x.z < tank.min.z - margin || x.z > tank.max.z + margin;
   }
   EXPECT_EQ(outside, 0u);
-  EXPECT_LT(fastest, 1.0);
+  EXPECT_LT(fastest, 0.45);
 }
 
 }  // namespace
