@@ -280,20 +280,26 @@ void CpuBackend<Real>::build_neighbors() {
   // Two passes, count then fill, so the lists are one contiguous array (CSR).
   nb_offset_.assign(n + 1, 0);
   // Fluid particles need their neighbours for every fluid pass; solid particles for the
-  // pressure the fluid exerts on them (two-way coupling, solid_forces).
-  auto needs_list = [&](std::int64_t i) {
-    return is_fluid(i) || kind_[i] == static_cast<std::uint8_t>(Kind::Solid);
+  // pressure the fluid exerts on them (two-way coupling, solid_forces); wall particles, with
+  // the extrapolated wall pressure, their fluid neighbours (extrapolate_wall_stiffness).
+  const bool walls = params_.solver.wall_pressure == WallPressure::Extrapolated;
+  auto is_wall = [&](std::int64_t i) {
+    return kind_[i] == static_cast<std::uint8_t>(Kind::Boundary);
   };
-  // Removed fluid (it left the domain) is nobody's neighbour.
-  auto listed = [&](std::uint32_t j) {
-    return kind_[j] != static_cast<std::uint8_t>(Kind::Removed);
+  auto needs_list = [&](std::int64_t i) {
+    return is_fluid(i) || kind_[i] == static_cast<std::uint8_t>(Kind::Solid) ||
+           (walls && is_wall(i));
+  };
+  // Removed fluid (it left the domain) is nobody's neighbour; a wall lists fluid only.
+  auto listed = [&](std::int64_t i, std::uint32_t j) {
+    return is_wall(i) ? is_fluid(j) : kind_[j] != static_cast<std::uint8_t>(Kind::Removed);
   };
 #pragma omp parallel for schedule(runtime)
   for (std::int64_t i = 0; i < n; ++i) {
     if (!needs_list(i)) continue;
     std::uint32_t c = 0;
     grid_.for_each_candidate(x_[i], [&](std::uint32_t j) {
-      if (j != i && listed(j) && within_support(x_[i], x_[j], h2)) ++c;
+      if (j != i && listed(i, j) && within_support(x_[i], x_[j], h2)) ++c;
     });
     nb_offset_[i + 1] = c;
   }
@@ -307,7 +313,7 @@ void CpuBackend<Real>::build_neighbors() {
     }
     std::uint64_t a = nb_offset_[i];
     grid_.for_each_candidate(x_[i], [&](std::uint32_t j) {
-      if (j != i && listed(j) && within_support(x_[i], x_[j], h2)) nb_index_[a++] = j;
+      if (j != i && listed(i, j) && within_support(x_[i], x_[j], h2)) nb_index_[a++] = j;
     });
     neighbor_count_[i] = static_cast<std::int32_t>(nb_offset_[i + 1] - nb_offset_[i]);
   }

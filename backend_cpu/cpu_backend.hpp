@@ -104,6 +104,8 @@ class CpuBackend final : public Backend {
   // v_i += -dt sum_j (V_j / rho0_i)(kappa_i + kappa_j) gradW_ij (walls: kappa_i alone), for
   // the stiffness field k.
   void apply_pressure_velocity(const std::vector<Real>& k, Real dt);
+  // wall_kappa_ from k (solver.wall_pressure "extrapolated"; core/physics/dfsph.hpp).
+  void extrapolate_wall_stiffness(const std::vector<Real>& k);
   // The free solid particles' reaction to the fluid's push with stiffness k (Eq. 17b).
   void solid_pressure_reaction(const std::vector<Real>& k, Real dt);
   bool is_free_solid(std::size_t i) const {
@@ -258,6 +260,7 @@ class CpuBackend final : public Backend {
 
   // scratch
   std::vector<Real> dgamma_, dkappa_, dkappa_total_, kappa_prev_;
+  std::vector<Real> wall_kappa_;  // extrapolate_wall_stiffness
   std::vector<V3> acc_;
 
   UniformGrid<Real> grid_;

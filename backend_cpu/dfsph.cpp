@@ -75,19 +75,41 @@ void CpuBackend<Real>::compute_compression_rate() {
 }
 
 template <typename Real>
+void CpuBackend<Real>::extrapolate_wall_stiffness(const std::vector<Real>& kap) {
+  const CubicSpline<Real> k(h_);
+  const std::int64_t n = static_cast<std::int64_t>(x_.size());
+  wall_kappa_.resize(x_.size());
+#pragma omp parallel for schedule(runtime)
+  for (std::int64_t b = 0; b < n; ++b) {
+    if (kind_[b] != static_cast<std::uint8_t>(Kind::Boundary)) continue;
+    Real weighted = 0, weight = 0;
+    for_each_neighbor(b, [&](std::uint32_t f) {  // a wall lists its fluid neighbours only
+      const Real w = volume_[f] * k.W(norm(x_[b] - x_[f]));
+      weighted += w * kap[f];
+      weight += w;
+    });
+    wall_kappa_[b] = extrapolated_wall_stiffness(weighted, weight);
+  }
+}
+
+template <typename Real>
 void CpuBackend<Real>::apply_pressure_velocity(const std::vector<Real>& kap, Real dt) {
   const CubicSpline<Real> k(h_);
   const std::int64_t n = static_cast<std::int64_t>(x_.size());
+  const bool walls = params_.solver.wall_pressure == WallPressure::Extrapolated;
+  if (walls) extrapolate_wall_stiffness(kap);
 #pragma omp parallel for schedule(runtime)
   for (std::int64_t i = 0; i < n; ++i) {
     if (!is_fluid(i)) continue;
     V3 acc;
     const Real ri = porous() ? residual_[i] : Real(1);
     for_each_neighbor(i, [&](std::uint32_t j) {
-      const Real kj = is_fluid(j) ? kap[i] + kap[j]
-                      : is_porous(j)
-                          ? (ren() ? pair_share(i, j) : matrix_weight(ri, porosity_[j])) * kap[i]
-                          : kap[i];
+      const Real kj =
+          is_fluid(j) ? kap[i] + kap[j]
+          : is_porous(j)
+              ? (ren() ? pair_share(i, j) : matrix_weight(ri, porosity_[j])) * kap[i]
+          : walls && kind_[j] == static_cast<std::uint8_t>(Kind::Boundary) ? kap[i] + wall_kappa_[j]
+                                                                            : kap[i];
       const Real sj = is_fluid(j) ? solve_share(j) : Real(1);
       acc -= (sj * volume_[j] * kj) * k.gradW(x_[i] - x_[j]);
     });

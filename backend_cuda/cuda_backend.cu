@@ -489,6 +489,8 @@ void CudaBackend<Real>::resize_scratch(std::size_t kept) {
   keep(dkappa_, n, "solver increments");
   keep(dkappa_total_, n, "solver totals");
   keep(kappa_prev_, n, "solver totals");
+  keep(wall_kappa_, params_.solver.wall_pressure == WallPressure::Extrapolated ? n : 0,
+       "wall stiffness");
   keep(acc_, n, "accelerations");
   keep(dev_moment_, n_solid_ > 0 ? n : 0, "deviatoric moments");  // solids only
   // Offsets: entry 0 is 0 after any build; the new particles' empty lists all start where

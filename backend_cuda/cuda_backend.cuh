@@ -256,6 +256,7 @@ class CudaBackend final : public Backend {
 
   // solver scratch
   DeviceArray<Real> dgamma_, dkappa_, dkappa_total_, kappa_prev_;
+  DeviceArray<Real> wall_kappa_;  // solver.wall_pressure "extrapolated"
   DeviceArray<V3> acc_;
 
   // neighbour search

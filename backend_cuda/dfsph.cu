@@ -83,10 +83,28 @@ __global__ void residual_kernel(Particles<Real> p, Neighbors<Real> nb, Real h, R
 // v_i += -dt sum_j (V_j / rho0_i)(kappa_i + kappa_j) gradW_ij (walls: kappa_i alone); the
 // increments are added to the stiffness accumulators (when given) in the same pass, the
 // total before them kept in previous.
+// A wall particle's extrapolated stiffness (CpuBackend::extrapolate_wall_stiffness).
+template <typename Real>
+__global__ void wall_stiffness_kernel(Particles<Real> p, Neighbors<Real> nb, Real h,
+                                      const Real* kap, Real* wall_kap) {
+  const std::int64_t b = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
+  if (b >= p.n || p.kind[b] != static_cast<std::uint8_t>(Kind::Boundary)) return;
+  const CubicSpline<Real> k(h);
+  const Vec3<Real> xb = p.x[b];
+  Real weighted = 0, weight = 0;
+  for (std::uint64_t a = nb.offset[b]; a < nb.offset[b + 1]; ++a) {  // fluid neighbours only
+    const std::uint32_t f = nb.index[a];
+    const Real w = p.volume[f] * k.W(norm(xb - p.x[f]));
+    weighted += w * kap[f];
+    weight += w;
+  }
+  wall_kap[b] = extrapolated_wall_stiffness(weighted, weight);
+}
+
 template <typename Real>
 __global__ void pressure_velocity_kernel(Particles<Real> p, Neighbors<Real> nb, Materials<Real> m,
-                                         Real h, Real dt, const Real* kap, Real* kap_acc,
-                                         Real* total_acc, Real* previous) {
+                                         Real h, Real dt, const Real* kap, const Real* wall_kap,
+                                         Real* kap_acc, Real* total_acc, Real* previous) {
   const std::int64_t i = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
   if (i >= p.n || !p.fluid(i)) return;
   const CubicSpline<Real> k(h);
@@ -98,7 +116,9 @@ __global__ void pressure_velocity_kernel(Particles<Real> p, Neighbors<Real> nb, 
     const std::uint32_t j = nb.index[a];
     const Real kj = p.fluid(j)       ? ki + kap[j]
                     : p.is_porous(j) ? matrix_weight(ri, p.porosity[j]) * ki
-                                     : ki;
+                    : wall_kap && p.kind[j] == static_cast<std::uint8_t>(Kind::Boundary)
+                        ? ki + wall_kap[j]
+                        : ki;
     acc -= (p.volume[j] * kj) * k.gradW(xi - p.x[j]);
   }
   p.v[i] += (dt / p.rho_solve[i]) * acc;
@@ -221,8 +241,17 @@ void CudaBackend<Real>::compute_density() {
 template <typename Real>
 void CudaBackend<Real>::apply_pressure_velocity(const Real* kap, Real* kap_acc, Real* total_acc,
                                                 Real dt) {
-  pressure_velocity_kernel<<<blocks_for(n_, kThreads), kThreads>>>(
-      particles(), neighbors(), materials(), h_, dt, kap, kap_acc, total_acc, kappa_prev_.data());
+  const Real* wall_kap = nullptr;
+  if (params_.solver.wall_pressure == WallPressure::Extrapolated) {
+    wall_stiffness_kernel<<<blocks_for(n_, kThreads), kThreads>>>(particles(), neighbors(), h_,
+                                                                   kap, wall_kappa_.data());
+    check_launch(pass_, "wall_stiffness_kernel");
+    wall_kap = wall_kappa_.data();
+  }
+  pressure_velocity_kernel<<<blocks_for(n_, kThreads), kThreads>>>(particles(), neighbors(),
+                                                                   materials(), h_, dt, kap,
+                                                                   wall_kap, kap_acc, total_acc,
+                                                                   kappa_prev_.data());
   check_launch(pass_, "pressure_velocity_kernel");
   if (n_solid_ > 0) {
     solid_reaction_kernel<<<blocks_for(n_solid_, kThreads), kThreads>>>(

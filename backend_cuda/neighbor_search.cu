@@ -15,6 +15,18 @@ namespace {
 
 // Removed fluid (it left the domain) is nobody's neighbour.
 constexpr std::uint8_t kRemoved = static_cast<std::uint8_t>(Kind::Removed);
+constexpr std::uint8_t kBoundary = static_cast<std::uint8_t>(Kind::Boundary);
+
+// Who has a list (CpuBackend::build_neighbors): fluid, solids and, with the extrapolated
+// wall pressure, walls; a wall lists its fluid neighbours only, the others all but Removed.
+template <typename Real>
+__device__ bool listed(const Particles<Real>& p, std::int64_t i, bool walls) {
+  return p.fluid(i) || p.solid(i) || (walls && p.kind[i] == kBoundary);
+}
+template <typename Real>
+__device__ bool lists(const Particles<Real>& p, bool wall, std::uint32_t j) {
+  return wall ? p.fluid(j) : p.kind[j] != kRemoved;
+}
 
 template <typename Real>
 __global__ void cell_key_kernel(GridIndex g, const Vec3<Real>* x, const std::int64_t* id,
@@ -44,35 +56,38 @@ __global__ void cell_range_kernel(const std::uint64_t* key, int id_bits, std::in
 
 template <typename Real>
 __global__ void neighbor_count_kernel(Particles<Real> p, GridIndex g, const std::uint32_t* start,
-                                      const std::uint32_t* end, Real h2, std::uint64_t* count) {
+                                      const std::uint32_t* end, Real h2, bool walls,
+                                      std::uint64_t* count) {
   const std::int64_t i = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
   if (i > p.n) return;
-  if (i == p.n || !(p.fluid(i) || p.solid(i))) {
+  if (i == p.n || !listed(p, i, walls)) {
     count[i] = 0;  // count[n] = 0 makes the exclusive scan's last entry the total
     return;
   }
   const Vec3<Real> xi = p.x[i];
+  const bool wall = p.kind[i] == kBoundary;
   std::uint64_t c = 0;
   for_each_candidate(g, start, end, xi, [&](std::uint32_t j) {
-    if (j != i && p.kind[j] != kRemoved && within_support(xi, p.x[j], h2)) ++c;
+    if (j != i && lists(p, wall, j) && within_support(xi, p.x[j], h2)) ++c;
   });
   count[i] = c;
 }
 
 template <typename Real>
 __global__ void neighbor_fill_kernel(Particles<Real> p, GridIndex g, const std::uint32_t* start,
-                                     const std::uint32_t* end, Real h2, const std::uint64_t* offset,
-                                     std::uint32_t* index) {
+                                     const std::uint32_t* end, Real h2, bool walls,
+                                     const std::uint64_t* offset, std::uint32_t* index) {
   const std::int64_t i = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
   if (i >= p.n) return;
-  if (!(p.fluid(i) || p.solid(i))) {
+  if (!listed(p, i, walls)) {
     p.neighbor_count[i] = 0;
     return;
   }
   const Vec3<Real> xi = p.x[i];
+  const bool wall = p.kind[i] == kBoundary;
   std::uint64_t a = offset[i];
   for_each_candidate(g, start, end, xi, [&](std::uint32_t j) {
-    if (j != i && p.kind[j] != kRemoved && within_support(xi, p.x[j], h2)) index[a++] = j;
+    if (j != i && lists(p, wall, j) && within_support(xi, p.x[j], h2)) index[a++] = j;
   });
   p.neighbor_count[i] = static_cast<std::int32_t>(offset[i + 1] - offset[i]);
 }
@@ -172,8 +187,9 @@ void CudaBackend<Real>::build_neighbors() {
   const Real h2 = h_ * h_;
   nb_count_.resize(n + 1, pass_, "neighbour counts");
   nb_offset_.resize(n + 1, pass_, "neighbour offsets");
-  neighbor_count_kernel<<<blocks_for(n_ + 1, 128), 128>>>(particles(), grid_, cell_start_.data(),
-                                                          cell_end_.data(), h2, nb_count_.data());
+  const bool walls = params_.solver.wall_pressure == WallPressure::Extrapolated;
+  neighbor_count_kernel<<<blocks_for(n_ + 1, 128), 128>>>(
+      particles(), grid_, cell_start_.data(), cell_end_.data(), h2, walls, nb_count_.data());
   check_launch(pass_, "neighbor_count_kernel");
   std::size_t bytes = 0;
   check(cub::DeviceScan::ExclusiveSum(nullptr, bytes, nb_count_.data(), nb_offset_.data(), n_ + 1),
@@ -189,8 +205,8 @@ void CudaBackend<Real>::build_neighbors() {
   // every step; the counts are exact, so the fill can never overflow them.
   if (total > nb_index_.size()) nb_index_.resize(total + total / 4, pass_, "neighbour lists");
   neighbor_fill_kernel<<<blocks_for(n_, 128), 128>>>(particles(), grid_, cell_start_.data(),
-                                                     cell_end_.data(), h2, nb_offset_.data(),
-                                                     nb_index_.data());
+                                                     cell_end_.data(), h2, walls,
+                                                     nb_offset_.data(), nb_index_.data());
   check_launch(pass_, "neighbor_fill_kernel");
 }
 

@@ -521,6 +521,63 @@ TEST(TimeStep, FluidThatLeavesTheDomainIsRemoved) {
 // m/s at 40 ms: what was read as the duck's splash). Filled flush (sample_box_flush), the
 // water starts one spacing from every wall and the fastest water is 0.33 m/s at 40 ms (the
 // duck settling and drinking).
+// A uniform stiffness K in water filling a closed box container, applied once (the warm
+// start alone, gravity off). Beside a wall Akinci's kappa_i answers K where a fluid
+// neighbour answers 2K, so the first layer is pushed into the wall:
+// dv = -(dt / rho0) K (2 S_f + S_w), S_f and S_w the fluid's and the wall's sum_j V_j gradW_ij.
+// Extrapolated, the wall particle's stiffness is its fluid neighbours' K, and
+// dv = -(dt / rho0) 2K (S_f + S_w) = -(dt / rho0) 2K grad gamma: no push at a flat wall.
+TEST(Boundaries, ExtrapolatedWallPressureBalancesAUniformStiffness) {
+  const double dx = 0.01, dt = 1e-3, K = 1000.0, rho0 = 1000.0;
+  const nlohmann::json j = {
+      {"name", "box"},
+      {"spacing", dx},
+      {"gravity", {0, 0, 0}},
+      {"domain", {{"min", {-0.05, -0.05, -0.05}}, {"max", {0.15, 0.15, 0.15}}}},
+      {"fluids", {{{"shape", {{"type", "box"}, {"min", {0, 0, 0}}, {"max", {0.1, 0.1, 0.1}}}}}}},
+      {"boundaries",
+       {{{"layers", 2},
+         {"shape",
+          {{"type", "box_container"},
+           {"open_top", false},
+           {"min", {0, 0, 0}},
+           {"max", {0.1, 0.1, 0.1}}}}}}}};
+  const pec::Scene scene = pec::load_scene(j, "test:box");
+  pec::ParticleState s = pec::build_particles(scene);
+  for (std::size_t i = 0; i < s.size(); ++i)
+    if (s.kind[i] == static_cast<std::uint8_t>(pec::Kind::Fluid)) s.kappa[i] = K;
+  const Vec3d beside(0.005, 0.055, 0.055);  // the first layer at the -x wall, mid-face
+  const std::size_t a = centre_index(s, beside);
+  ASSERT_LT(norm(s.x[a] - beside), 1e-9);
+  // S_f and S_w by brute force over the lattice.
+  const pec::CubicSpline<double> k(scene.support_radius());
+  Vec3d sf, sw;
+  for (std::size_t q = 0; q < s.size(); ++q) {
+    if (q == a || norm(s.x[q] - s.x[a]) >= scene.support_radius()) continue;
+    const Vec3d g = s.rest_volume[q] * k.gradW(s.x[a] - s.x[q]);
+    (s.kind[q] == static_cast<std::uint8_t>(pec::Kind::Fluid) ? sf : sw) += g;
+  }
+  auto dv_with = [&](pec::WallPressure mode) {
+    pec::SimParams p = pec::SimParams::from_scene(scene);
+    p.solver.min_iterations = p.solver.max_iterations = 0;
+    p.solver.warm_start_factor = 1.0;
+    p.solver.wall_pressure = mode;
+    const pec::ParticleState out = cpu_after(s, p, [&](auto& b) {
+      b.compute_density();
+      b.density_solve(dt);
+    });
+    return out.v[centre_index(out, beside)];
+  };
+  const Vec3d akinci = dv_with(pec::WallPressure::Akinci);
+  const Vec3d extrapolated = dv_with(pec::WallPressure::Extrapolated);
+  const Vec3d want_akinci = -(dt / rho0) * K * (2.0 * sf + sw);
+  const Vec3d want_extrapolated = -(dt / rho0) * 2.0 * K * (sf + sw);
+  EXPECT_NEAR(akinci.x, want_akinci.x, 1e-12);
+  EXPECT_NEAR(extrapolated.x, want_extrapolated.x, 1e-12);
+  EXPECT_LT(akinci.x, -1e-4);  // into the wall
+  EXPECT_LT(std::abs(extrapolated.x), 0.02 * std::abs(akinci.x));
+}
+
 TEST(Boundaries, TheDucksTankHoldsItsWaterAtEveryFace) {
   const pec::Scene scene =
       pec::load_scene(nlohmann::json::parse(*pec::builtin_scene_text("duck")), "builtin:duck");

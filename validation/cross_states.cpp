@@ -48,6 +48,7 @@ CrossState random_cross_state(unsigned seed, bool projected) {
   if (!projected) {  // the bounded warm start, from the planted totals below
     c.scene.solver.warm_start_mode = WarmStart::Bounded;
     c.scene.solver.warm_start_factor = 0.9;
+    c.scene.solver.wall_pressure = WallPressure::Extrapolated;  // the moving paddle's too
   }
   if (projected) {
     SolverSettings& s = c.scene.solver;

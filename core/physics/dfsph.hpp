@@ -18,6 +18,17 @@ PEC_HD inline T dfsph_factor(const Vec3<T>& sum_grad, T sum_grad2_over_rho, T rh
   return denom > T(1e-12) * sum_grad2_over_rho && denom > T(0) ? T(1) / denom : T(0);
 }
 
+// A wall particle's stiffness under solver.wall_pressure "extrapolated": the Shepard mean
+// sum_f V_f W_bf kappa_f / sum_f V_f W_bf over its fluid neighbours (Adami et al. 2012,
+// without the body-force term), 0 with none. A fluid particle i then feels the wall
+// particle b with kappa_i + kappa_b, as a fluid neighbour with kappa_i + kappa_j
+// (docs/physics.md, "Boundaries"); Akinci et al.'s kappa_i alone leaves a fluid particle
+// beside a wall pushed into it by its neighbours' kappa_j.
+template <typename T>
+PEC_HD inline T extrapolated_wall_stiffness(T weighted, T weight) {
+  return weight > T(0) ? weighted / weight : T(0);
+}
+
 // Stiffness that removes a compression error `err` (gamma* - 1) over one step dt.
 template <typename T>
 PEC_HD inline T density_kappa(T err, T alpha, T dt) {

@@ -215,6 +215,15 @@ enum class WarmStart {
   Bounded,  // beta min(m_i, <m>_i), m the smaller of the last two totals (bounded_warm_start)
 };
 
+// The stiffness a wall particle answers a fluid neighbour's with (docs/physics.md,
+// "Boundaries"): Akinci et al. 2012's kappa_i of the fluid particle alone, or kappa_i plus
+// the wall particle's own, the Shepard mean of its fluid neighbours' (Adami et al. 2012's
+// extrapolation without the body-force term).
+enum class WallPressure {
+  Akinci,
+  Extrapolated,
+};
+
 struct SolverSettings {
   double density_tolerance = 1e-4;     // mean (gamma - 1) at which the density solve stops
   double divergence_tolerance = 1e-3;  // mean dgamma/dt * dt at which the divergence solve stops
@@ -227,6 +236,7 @@ struct SolverSettings {
   double relaxation = 1.0;  // Jacobi relaxation omega of the density solve, (0, 1]
   WarmStart warm_start_mode = WarmStart::Last;
   double warm_start_factor = 1.0;  // the warm start is this fraction of the stored stiffness
+  WallPressure wall_pressure = WallPressure::Akinci;
   double chebyshev = 0.0;  // spectral radius estimate for Chebyshev acceleration, [0, 1); 0: off
 };
 

@@ -459,7 +459,7 @@ Scene load_scene(const json& j, const std::string& source) {
     expect_object(o, "solver",
                   {"density_tolerance", "divergence_tolerance", "min_iterations", "max_iterations",
                    "warm_start", "divergence_solve", "xsph", "density_scheme", "relaxation",
-                   "chebyshev", "warm_start_factor", "warm_start_mode"});
+                   "chebyshev", "warm_start_factor", "warm_start_mode", "wall_pressure"});
     SolverSettings& ss = s.solver;
     ss.density_tolerance =
         number(o, "solver", "density_tolerance", ss.density_tolerance, open_closed(0, 0.1));
@@ -485,6 +485,9 @@ Scene load_scene(const json& j, const std::string& source) {
         number(o, "solver", "warm_start_factor", ss.warm_start_factor, closed(0, 1));
     ss.warm_start_mode = choice(o, "solver", "warm_start_mode", ss.warm_start_mode,
                                 {{"last", WarmStart::Last}, {"bounded", WarmStart::Bounded}});
+    ss.wall_pressure =
+        choice(o, "solver", "wall_pressure", ss.wall_pressure,
+               {{"akinci", WallPressure::Akinci}, {"extrapolated", WallPressure::Extrapolated}});
     ss.chebyshev = number(o, "solver", "chebyshev", ss.chebyshev, closed_open(0, 1));
   }
 
