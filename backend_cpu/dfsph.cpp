@@ -105,11 +105,10 @@ void CpuBackend<Real>::apply_pressure_velocity(const std::vector<Real>& kap, Rea
     const Real ri = porous() ? residual_[i] : Real(1);
     for_each_neighbor(i, [&](std::uint32_t j) {
       const Real kj =
-          is_fluid(j) ? kap[i] + kap[j]
-          : is_porous(j)
-              ? (ren() ? pair_share(i, j) : matrix_weight(ri, porosity_[j])) * kap[i]
+          is_fluid(j)    ? kap[i] + kap[j]
+          : is_porous(j) ? (ren() ? pair_share(i, j) : matrix_weight(ri, porosity_[j])) * kap[i]
           : walls && kind_[j] == static_cast<std::uint8_t>(Kind::Boundary) ? kap[i] + wall_kappa_[j]
-                                                                            : kap[i];
+                                                                           : kap[i];
       const Real sj = is_fluid(j) ? solve_share(j) : Real(1);
       acc -= (sj * volume_[j] * kj) * k.gradW(x_[i] - x_[j]);
     });

@@ -243,15 +243,14 @@ void CudaBackend<Real>::apply_pressure_velocity(const Real* kap, Real* kap_acc, 
                                                 Real dt) {
   const Real* wall_kap = nullptr;
   if (params_.solver.wall_pressure == WallPressure::Extrapolated) {
-    wall_stiffness_kernel<<<blocks_for(n_, kThreads), kThreads>>>(particles(), neighbors(), h_,
-                                                                   kap, wall_kappa_.data());
+    wall_stiffness_kernel<<<blocks_for(n_, kThreads), kThreads>>>(particles(), neighbors(), h_, kap,
+                                                                  wall_kappa_.data());
     check_launch(pass_, "wall_stiffness_kernel");
     wall_kap = wall_kappa_.data();
   }
-  pressure_velocity_kernel<<<blocks_for(n_, kThreads), kThreads>>>(particles(), neighbors(),
-                                                                   materials(), h_, dt, kap,
-                                                                   wall_kap, kap_acc, total_acc,
-                                                                   kappa_prev_.data());
+  pressure_velocity_kernel<<<blocks_for(n_, kThreads), kThreads>>>(
+      particles(), neighbors(), materials(), h_, dt, kap, wall_kap, kap_acc, total_acc,
+      kappa_prev_.data());
   check_launch(pass_, "pressure_velocity_kernel");
   if (n_solid_ > 0) {
     solid_reaction_kernel<<<blocks_for(n_solid_, kThreads), kThreads>>>(

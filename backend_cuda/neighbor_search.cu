@@ -205,8 +205,8 @@ void CudaBackend<Real>::build_neighbors() {
   // every step; the counts are exact, so the fill can never overflow them.
   if (total > nb_index_.size()) nb_index_.resize(total + total / 4, pass_, "neighbour lists");
   neighbor_fill_kernel<<<blocks_for(n_, 128), 128>>>(particles(), grid_, cell_start_.data(),
-                                                     cell_end_.data(), h2, walls,
-                                                     nb_offset_.data(), nb_index_.data());
+                                                     cell_end_.data(), h2, walls, nb_offset_.data(),
+                                                     nb_index_.data());
   check_launch(pass_, "neighbor_fill_kernel");
 }
 
