@@ -40,6 +40,10 @@ double backend_bytes(const ParticleState& s, const Scene& scene, double R, bool 
   per += pp * R * (cuda ? 3 : 2) + (s.porous ? 6 * R + 12 * R : 0);  // saturation, pore coupling
   const double nbrs = lattice_neighbors(scene.support_factor);
   double total = per * n + moving * (4 * nbrs) + 16 * n;  // neighbour lists, offsets, counts
+  // Extrapolated wall pressure: a wall lists its fluid neighbours (at most half a
+  // neighbourhood) and keeps its stiffness.
+  if (scene.solver.wall_pressure == WallPressure::Extrapolated)
+    total += static_cast<double>(s.count(Kind::Boundary)) * (2 * nbrs + R);
   const double bonds = static_cast<double>(s.bonds.size());
   const double ids = s.bonds.offset.empty() ? 0 : static_cast<double>(s.bonds.offset.size());
   // per bond: partner, reverse, broken, rest length, plastic extension and the two weights

@@ -521,6 +521,47 @@ TEST(TimeStep, FluidThatLeavesTheDomainIsRemoved) {
 // m/s at 40 ms: what was read as the duck's splash). Filled flush (sample_box_flush), the
 // water starts one spacing from every wall and the fastest water is 0.33 m/s at 40 ms (the
 // duck settling and drinking).
+// A tank 20.45 x 30 x 19.55 spacings filled with water: the water and the walls' rows across
+// the cavity stretch to 20 rows x and z (steps 1.0225 and 0.9775 spacings). Each wall particle
+// is capped at its own lattice cell, not spacing^3, so the sparser walls are not light: the
+// water reads gamma within 0.3 % of 1 at rest beside every wall (0.994-1.006 with the
+// spacing^3 cap).
+TEST(Boundaries, AStretchedTanksWallsWeighTheirOwnCells) {
+  const double dx = 0.01;
+  const nlohmann::json j = {
+      {"name", "stretched"},
+      {"spacing", dx},
+      {"domain", {{"min", {-0.1, -0.1, -0.1}}, {"max", {0.4, 0.4, 0.4}}}},
+      {"fluids",
+       {{{"shape", {{"type", "box"}, {"min", {0, 0, 0}}, {"max", {0.2045, 0.1, 0.1955}}}}}}},
+      {"boundaries",
+       {{{"layers", 2},
+         {"shape",
+          {{"type", "box_container"}, {"min", {0, 0, 0}}, {"max", {0.2045, 0.3, 0.1955}}}}}}}};
+  const pec::Scene scene = pec::load_scene(j, "test:stretched");
+  const pec::ParticleState s = pec::build_particles(scene);
+  const double cell_x = 0.2045 / 20, cell_z = 0.1955 / 20;
+  std::size_t face = 0;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    const Vec3d& x = s.x[i];
+    if (s.kind[i] != static_cast<std::uint8_t>(pec::Kind::Boundary)) continue;
+    if (std::abs(x.z + 0.5 * dx) < 1e-12 && x.x > 0.05 && x.x < 0.15 && x.y > 0.05 && x.y < 0.25) {
+      EXPECT_NEAR(s.rest_volume[i], cell_x * dx * dx, 1e-18);  // the face layer: its cell
+      ++face;
+    }
+    if (std::abs(x.x + 0.5 * dx) < 1e-12 && x.z > 0.05 && x.z < 0.15 && x.y > 0.05 && x.y < 0.25)
+      EXPECT_LE(s.rest_volume[i], cell_z * dx * dx * (1 + 1e-12));
+  }
+  EXPECT_GT(face, 0u);
+  const pec::ParticleState out =
+      cpu_after(s, pec::SimParams::from_scene(scene), [](auto& b) { b.compute_density(); });
+  double worst = 0;
+  for (std::size_t i = 0; i < out.size(); ++i)
+    if (out.kind[i] == static_cast<std::uint8_t>(pec::Kind::Fluid) && out.x[i].y < 0.06)
+      worst = std::max(worst, std::abs(out.density[i] - 1.0));
+  EXPECT_LT(worst, 0.003);
+}
+
 // A uniform stiffness K in water filling a closed box container, applied once (the warm
 // start alone, gravity off). Beside a wall Akinci's kappa_i answers K where a fluid
 // neighbour answers 2K, so the first layer is pushed into the wall:

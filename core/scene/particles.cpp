@@ -129,7 +129,10 @@ void compute_boundary_volumes(ParticleState& s, double support_radius, double sp
     grid.for_each_near(wall[a], support_radius, [&](std::size_t b) {
       if (s.material[index[b]] == s.material[i]) sum += kernel.W(norm(wall[a] - wall[b]));
     });
-    s.rest_volume[i] = sum > 0 ? std::min(cell, 1.0 / sum) : cell;
+    // The cap is the particle's own lattice cell where the sampler gave one (a box
+    // container's stretched rows), else spacing^3.
+    const double own = s.rest_volume[i] > 0 ? s.rest_volume[i] : cell;
+    s.rest_volume[i] = sum > 0 ? std::min(own, 1.0 / sum) : own;
   }
 }
 
@@ -381,10 +384,14 @@ ParticleState build_particles(const Scene& scene, SamplingReport* report) {
 
   std::vector<Vec3d> wall;
   std::vector<std::int32_t> wall_body;
+  std::vector<double> wall_cell;  // each wall particle's lattice cell (boundary_cells)
   for (std::size_t b = 0; b < scene.boundaries.size(); ++b) {
     const BoundaryBody& body = scene.boundaries[b];
     const auto pts = sample_boundary(body.shape, dx, body.layers);
     expect_samples(pts, "boundaries", b, dx);
+    const std::vector<double> cells = boundary_cells(body.shape, dx, body.layers);
+    for (std::size_t a = 0; a < pts.size(); ++a)
+      if (in_domain(scene, pts[a])) wall_cell.push_back(cells[a]);
     rep.boundary_counts.push_back(keep_in_domain(pts, b, wall, wall_body));
   }
 
@@ -525,7 +532,7 @@ ParticleState build_particles(const Scene& scene, SamplingReport* report) {
                      "bodies)");
 
   for (std::size_t i = 0; i < wall.size(); ++i)
-    s.push_back(wall[i], Vec3d(), 0.0, 0.0, Kind::Boundary, wall_body[i]);
+    s.push_back(wall[i], Vec3d(), 0.0, wall_cell[i], Kind::Boundary, wall_body[i]);
   compute_boundary_volumes(s, scene.support_radius(), dx);
   if (!solid.empty()) {
     std::vector<double> horizons;

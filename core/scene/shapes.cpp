@@ -319,7 +319,8 @@ std::vector<double> box_fill_rows(double mn, double mx, double spacing) {
 // keeps the spacing and its seam (below).
 struct WallCoordinate {
   double x;
-  bool outside;  // a wall plane, not the cavity's lattice
+  bool outside;         // a wall plane, not the cavity's lattice
+  double width = 0;     // the row's share of the axis (the step; 0: the spacing)
 };
 
 // Rows of a box container along one axis (cavity lattice plus planes), an upper bound, from
@@ -340,7 +341,8 @@ std::vector<WallCoordinate> box_wall_axis(double mn, double mx, double spacing, 
   std::vector<WallCoordinate> c;
   for (int k = layers; k >= 1; --k) c.push_back({origin - k * spacing, true});
   if (flush_step(mx - mn, spacing) != spacing) {
-    for (double x : box_fill_rows(mn, mx, spacing)) c.push_back({x, false});
+    const double step = (mx - mn) / std::round((mx - mn) / spacing);
+    for (double x : box_fill_rows(mn, mx, spacing)) c.push_back({x, false, step});
     for (int k = 0; k < layers; ++k) c.push_back({mx + (k + 0.5) * spacing, true});
     return c;
   }
@@ -364,7 +366,9 @@ std::vector<WallCoordinate> box_wall_axis(double mn, double mx, double spacing, 
   return c;
 }
 
-std::vector<Vec3d> sample_box_container(const Shape& s, double spacing, int layers) {
+// The points of sample_box_container and, when `cells` is given, each one's lattice cell.
+std::vector<Vec3d> box_container_points(const Shape& s, double spacing, int layers,
+                                        std::vector<double>* cells) {
   double rows = 1;
   for (int i = 0; i < 3; ++i) rows *= box_wall_axis_rows(s.min[i], s.max[i], spacing, layers);
   if (rows > kMaxLatticeCells)
@@ -378,9 +382,17 @@ std::vector<Vec3d> sample_box_container(const Shape& s, double spacing, int laye
     for (const WallCoordinate& y : ay) {
       if (s.open_top && y.outside && y.x > s.max.y) continue;
       for (const WallCoordinate& x : ax)
-        if (x.outside || y.outside || z.outside) out.push_back({x.x, y.x, z.x});
+        if (x.outside || y.outside || z.outside) {
+          out.push_back({x.x, y.x, z.x});
+          const auto w = [&](const WallCoordinate& c) { return c.width > 0 ? c.width : spacing; };
+          if (cells) cells->push_back(w(x) * w(y) * w(z));
+        }
     }
   return out;
+}
+
+std::vector<Vec3d> sample_box_container(const Shape& s, double spacing, int layers) {
+  return box_container_points(s, spacing, layers, nullptr);
 }
 
 // Curved containers centre their lattice on `center` offset by half a spacing on every world
@@ -478,6 +490,18 @@ void shape_bounds(const Shape& s, double spacing, int layers, Vec3d& lo, Vec3d& 
   const Vec3d margin{m, m, m};
   lo -= margin;
   hi += margin;
+}
+
+std::vector<double> boundary_cells(const Shape& s, double spacing, int layers) {
+  check_spacing(spacing);
+  if (layers <= 0) return {};
+  if (s.type == ShapeType::BoxContainer) {
+    std::vector<double> cells;
+    box_container_points(s, spacing, layers, &cells);
+    return cells;
+  }
+  return std::vector<double>(sample_boundary(s, spacing, layers).size(),
+                             spacing * spacing * spacing);
 }
 
 BoxFill sample_box_flush(const Shape& s, double spacing) {
