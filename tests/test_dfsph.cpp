@@ -519,7 +519,7 @@ TEST(TimeStep, FluidThatLeavesTheDomainIsRemoved) {
 // spacing outside every face the water stayed in the cavity, but it still spread into the
 // 1.5-spacing gap at the +x face, its bottom edge accelerated into the corner at ~3 g (0.68
 // m/s at 40 ms: what was read as the duck's splash). Filled flush (sample_box_flush), the
-// water starts one spacing from every wall and the fastest water is 0.33 m/s at 40 ms (the
+// water starts one spacing from every wall and the fastest water is 0.39 m/s at 40 ms (the
 // duck settling and drinking).
 // A tank 20.45 x 30 x 19.55 spacings filled with water: the water and the walls' rows across
 // the cavity stretch to 20 rows x and z (steps 1.0225 and 0.9775 spacings). Each wall particle
