@@ -273,6 +273,8 @@ TEST_F(BadInput, SolverSchemeAndFactors) {
   expect_rejected(run_json(j), "solver.warm_start_factor", "[0, 1]");
   j["solver"] = {{"warm_start_mode", "increments"}};
   expect_rejected(run_json(j), "solver.warm_start_mode", "allowed: \"last\", \"bounded\"");
+  j["solver"] = {{"wall_pressure", "mirrored"}};
+  expect_rejected(run_json(j), "solver.wall_pressure", "allowed: \"akinci\", \"extrapolated\"");
 }
 
 TEST_F(BadInput, RunSolverOptionIsCheckedLikeTheScenesOwnKeys) {
@@ -424,6 +426,10 @@ TEST(SceneLoader, SolverKeysLeaveTheOthersAtTheirDefaults) {
   s = pec::load_scene(j, "test");
   EXPECT_EQ(s.solver.warm_start_mode, pec::WarmStart::Bounded);
   EXPECT_DOUBLE_EQ(s.solver.warm_start_factor, 0.9);
+  EXPECT_EQ(s.solver.wall_pressure, pec::WallPressure::Akinci);
+  j["solver"] = {{"wall_pressure", "extrapolated"}};
+  s = pec::load_scene(j, "test");
+  EXPECT_EQ(s.solver.wall_pressure, pec::WallPressure::Extrapolated);
 }
 
 TEST(SceneLoader, SolverOverridesMergeIntoABuiltinScenesOwn) {
