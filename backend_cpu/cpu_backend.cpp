@@ -279,21 +279,10 @@ void CpuBackend<Real>::build_neighbors() {
   const Real h2 = h_ * h_;
   // Two passes, count then fill, so the lists are one contiguous array (CSR).
   nb_offset_.assign(n + 1, 0);
-  // Fluid particles need their neighbours for every fluid pass; solid particles for the
-  // pressure the fluid exerts on them (two-way coupling, solid_forces); wall particles, with
-  // the extrapolated wall pressure, their fluid neighbours (extrapolate_wall_stiffness).
+  // Who keeps a list and whom it lists: keeps_neighbor_list, lists_neighbor (core/state.hpp).
   const bool walls = params_.solver.wall_pressure == WallPressure::Extrapolated;
-  auto is_wall = [&](std::int64_t i) {
-    return kind_[i] == static_cast<std::uint8_t>(Kind::Boundary);
-  };
-  auto needs_list = [&](std::int64_t i) {
-    return is_fluid(i) || kind_[i] == static_cast<std::uint8_t>(Kind::Solid) ||
-           (walls && is_wall(i));
-  };
-  // Removed fluid (it left the domain) is nobody's neighbour; a wall lists fluid only.
-  auto listed = [&](std::int64_t i, std::uint32_t j) {
-    return is_wall(i) ? is_fluid(j) : kind_[j] != static_cast<std::uint8_t>(Kind::Removed);
-  };
+  auto needs_list = [&](std::int64_t i) { return keeps_neighbor_list(kind_[i], walls); };
+  auto listed = [&](std::int64_t i, std::uint32_t j) { return lists_neighbor(kind_[i], kind_[j]); };
 #pragma omp parallel for schedule(runtime)
   for (std::int64_t i = 0; i < n; ++i) {
     if (!needs_list(i)) continue;

@@ -101,8 +101,8 @@ class CpuBackend final : public Backend {
   }
   // dgamma_i/dt = sum_j V_j (v_i - v_j) . gradW_ij for every fluid particle, into dgamma_.
   void compute_compression_rate();
-  // v_i += -dt sum_j (V_j / rho0_i)(kappa_i + kappa_j) gradW_ij (walls: kappa_i alone), for
-  // the stiffness field k.
+  // v_i += -dt sum_j (V_j / rho0_i)(kappa_i + kappa_j) gradW_ij (walls: kappa_i, plus their
+  // extrapolated kappa_b with solver.wall_pressure "extrapolated"), for the stiffness field k.
   void apply_pressure_velocity(const std::vector<Real>& k, Real dt);
   // wall_kappa_ from k (solver.wall_pressure "extrapolated"; core/physics/dfsph.hpp).
   void extrapolate_wall_stiffness(const std::vector<Real>& k);

@@ -80,9 +80,6 @@ __global__ void residual_kernel(Particles<Real> p, Neighbors<Real> nb, Real h, R
   }
 }
 
-// v_i += -dt sum_j (V_j / rho0_i)(kappa_i + kappa_j) gradW_ij (walls: kappa_i alone); the
-// increments are added to the stiffness accumulators (when given) in the same pass, the
-// total before them kept in previous.
 // A wall particle's extrapolated stiffness (CpuBackend::extrapolate_wall_stiffness).
 template <typename Real>
 __global__ void wall_stiffness_kernel(Particles<Real> p, Neighbors<Real> nb, Real h,
@@ -101,6 +98,9 @@ __global__ void wall_stiffness_kernel(Particles<Real> p, Neighbors<Real> nb, Rea
   wall_kap[b] = extrapolated_wall_stiffness(weighted, weight);
 }
 
+// v_i += -dt sum_j (V_j / rho0_i)(kappa_i + kappa_j) gradW_ij (walls: kappa_i, plus
+// wall_kap_j when given); the increments are added to the stiffness accumulators (when
+// given) in the same pass, the total before them kept in previous.
 template <typename Real>
 __global__ void pressure_velocity_kernel(Particles<Real> p, Neighbors<Real> nb, Materials<Real> m,
                                          Real h, Real dt, const Real* kap, const Real* wall_kap,

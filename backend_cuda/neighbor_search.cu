@@ -17,8 +17,8 @@ namespace {
 constexpr std::uint8_t kRemoved = static_cast<std::uint8_t>(Kind::Removed);
 constexpr std::uint8_t kBoundary = static_cast<std::uint8_t>(Kind::Boundary);
 
-// Who has a list (CpuBackend::build_neighbors): fluid, solids and, with the extrapolated
-// wall pressure, walls; a wall lists its fluid neighbours only, the others all but Removed.
+// Who has a list and whom it lists: keeps_neighbor_list and lists_neighbor of core/state.hpp,
+// which the CPU reads (written out here until these kernels next run on a device).
 template <typename Real>
 __device__ bool listed(const Particles<Real>& p, std::int64_t i, bool walls) {
   return p.fluid(i) || p.solid(i) || (walls && p.kind[i] == kBoundary);

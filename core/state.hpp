@@ -16,6 +16,21 @@ namespace pec {
 // for the frames, but is in no neighbour list and no pass (docs/output.md).
 enum class Kind : std::uint8_t { Fluid = 0, Boundary = 1, Solid = 2, Removed = 3 };
 
+// Who keeps a neighbour list (both backends' build_neighbors): fluid for every fluid pass,
+// solids for the fluid's push on them, walls only for the extrapolated wall pressure
+// (solver.wall_pressure); and whom it lists: a wall its fluid neighbours, the others every
+// particle but Removed.
+PEC_HD inline bool keeps_neighbor_list(std::uint8_t kind, bool wall_lists) {
+  return kind == static_cast<std::uint8_t>(Kind::Fluid) ||
+         kind == static_cast<std::uint8_t>(Kind::Solid) ||
+         (wall_lists && kind == static_cast<std::uint8_t>(Kind::Boundary));
+}
+PEC_HD inline bool lists_neighbor(std::uint8_t kind, std::uint8_t neighbor) {
+  return kind == static_cast<std::uint8_t>(Kind::Boundary)
+             ? neighbor == static_cast<std::uint8_t>(Kind::Fluid)
+             : neighbor != static_cast<std::uint8_t>(Kind::Removed);
+}
+
 // Peridynamic bonds of solid particles, built once in the rest configuration (CSR). Indexed
 // by particle *id* (not position), so reordering particles never moves them: the bonds of
 // the particle with id k are [offset[k], offset[k+1]), each naming its partner's id.

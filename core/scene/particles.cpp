@@ -384,15 +384,14 @@ ParticleState build_particles(const Scene& scene, SamplingReport* report) {
 
   std::vector<Vec3d> wall;
   std::vector<std::int32_t> wall_body;
-  std::vector<double> wall_cell;  // each wall particle's lattice cell (boundary_cells)
+  std::vector<double> wall_cell;  // each wall particle's lattice cell (sample_boundary_cells)
   for (std::size_t b = 0; b < scene.boundaries.size(); ++b) {
     const BoundaryBody& body = scene.boundaries[b];
-    const auto pts = sample_boundary(body.shape, dx, body.layers);
-    expect_samples(pts, "boundaries", b, dx);
-    const std::vector<double> cells = boundary_cells(body.shape, dx, body.layers);
-    for (std::size_t a = 0; a < pts.size(); ++a)
-      if (in_domain(scene, pts[a])) wall_cell.push_back(cells[a]);
-    rep.boundary_counts.push_back(keep_in_domain(pts, b, wall, wall_body));
+    const BoundaryFill fill = sample_boundary_cells(body.shape, dx, body.layers);
+    expect_samples(fill.points, "boundaries", b, dx);
+    for (std::size_t a = 0; a < fill.points.size(); ++a)
+      if (in_domain(scene, fill.points[a])) wall_cell.push_back(fill.cells[a]);
+    rep.boundary_counts.push_back(keep_in_domain(fill.points, b, wall, wall_body));
   }
 
   // Solid bodies, sampled like fluid; fluid that overlaps a wall or a solid is removed.

@@ -37,7 +37,7 @@ void build_bonds(ParticleState& s, const std::vector<double>& horizon);
 // it was made for, 18 % too heavy for our lattice walls, several layers deep, where each
 // particle is one lattice cell. The cap keeps the cell volume there and Akinci's
 // correction where walls are sampled more densely (overlaps, curved staircases). A wall
-// particle that comes with a rest volume (its lattice cell, boundary_cells) is capped at it.
+// particle that comes with a rest volume (its lattice cell, sample_boundary_cells) is capped at it.
 // See docs/physics.md, "Boundaries".
 void compute_boundary_volumes(ParticleState& s, double support_radius, double spacing);
 

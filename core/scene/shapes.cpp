@@ -319,8 +319,8 @@ std::vector<double> box_fill_rows(double mn, double mx, double spacing) {
 // keeps the spacing and its seam (below).
 struct WallCoordinate {
   double x;
-  bool outside;         // a wall plane, not the cavity's lattice
-  double width = 0;     // the row's share of the axis (the step; 0: the spacing)
+  bool outside;      // a wall plane, not the cavity's lattice
+  double width = 0;  // the row's share of the axis (the step; 0: the spacing)
 };
 
 // Rows of a box container along one axis (cavity lattice plus planes), an upper bound, from
@@ -340,8 +340,7 @@ std::vector<WallCoordinate> box_wall_axis(double mn, double mx, double spacing, 
   const double cells = (mx - mn) / spacing, whole = std::round(cells);
   std::vector<WallCoordinate> c;
   for (int k = layers; k >= 1; --k) c.push_back({origin - k * spacing, true});
-  if (flush_step(mx - mn, spacing) != spacing) {
-    const double step = (mx - mn) / std::round((mx - mn) / spacing);
+  if (const double step = flush_step(mx - mn, spacing); step != spacing) {
     for (double x : box_fill_rows(mn, mx, spacing)) c.push_back({x, false, step});
     for (int k = 0; k < layers; ++k) c.push_back({mx + (k + 0.5) * spacing, true});
     return c;
@@ -492,16 +491,16 @@ void shape_bounds(const Shape& s, double spacing, int layers, Vec3d& lo, Vec3d& 
   hi += margin;
 }
 
-std::vector<double> boundary_cells(const Shape& s, double spacing, int layers) {
-  check_spacing(spacing);
-  if (layers <= 0) return {};
-  if (s.type == ShapeType::BoxContainer) {
-    std::vector<double> cells;
-    box_container_points(s, spacing, layers, &cells);
-    return cells;
+BoundaryFill sample_boundary_cells(const Shape& s, double spacing, int layers) {
+  BoundaryFill fill;
+  if (s.type == ShapeType::BoxContainer && layers > 0) {
+    check_spacing(spacing);
+    fill.points = box_container_points(s, spacing, layers, &fill.cells);
+  } else {
+    fill.points = sample_boundary(s, spacing, layers);
+    fill.cells.assign(fill.points.size(), spacing * spacing * spacing);
   }
-  return std::vector<double>(sample_boundary(s, spacing, layers).size(),
-                             spacing * spacing * spacing);
+  return fill;
 }
 
 BoxFill sample_box_flush(const Shape& s, double spacing) {

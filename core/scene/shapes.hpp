@@ -87,9 +87,13 @@ BoxFill sample_box_flush(const Shape& box, double spacing);
 // surface.
 std::vector<Vec3d> sample_boundary(const Shape& s, double spacing, int layers);
 
-// The lattice cell of each point sample_boundary returns, in its order: the product of the
-// rows' steps (a box container's rows across its cavity stretch, sample_box_flush),
-// spacing^3 elsewhere. compute_boundary_volumes caps each wall particle's volume at it.
-std::vector<double> boundary_cells(const Shape& s, double spacing, int layers);
+// sample_boundary's points with each one's lattice cell: the product of its rows' steps (a
+// box container's rows across its cavity stretch, sample_box_flush), spacing^3 elsewhere.
+// compute_boundary_volumes caps each wall particle's volume at it.
+struct BoundaryFill {
+  std::vector<Vec3d> points;
+  std::vector<double> cells;
+};
+BoundaryFill sample_boundary_cells(const Shape& s, double spacing, int layers);
 
 }  // namespace pec
