@@ -42,6 +42,7 @@ void Simulation::resume(const Checkpoint& c) {
   check_checkpoint_fits(c.state, scene_);
   backend_.upload(c.state, SimParams::from_scene(scene_), c.time);
   backend_.set_neighbor_builds(c.neighbor_builds);
+  solver_scale_ = c.solver_scale;
   pipeline_.emitters().restore(c.next_id, c.travel);
   particles_ = c.state.size();
   start_ = c;
@@ -76,7 +77,7 @@ PoreDrag fastest_pore_drag(const Scene& scene) {
   return out;
 }
 
-double choose_time_step(const Scene& scene, double max_speed) {
+double choose_time_step(const Scene& scene, double max_speed, double solver_scale) {
   const TimeSettings& t = scene.time;
   if (t.dt > 0) return t.dt;
   double dt = max_speed > 0 ? t.cfl * scene.spacing / max_speed : t.dt_max;
@@ -99,7 +100,16 @@ double choose_time_step(const Scene& scene, double max_speed) {
   };
   for (const FluidBody& f : scene.fluids) viscous(f.viscosity, f.density);
   for (const Phase& ph : scene.phases) viscous(ph.viscosity, ph.density);
-  return std::clamp(dt, t.dt_min, t.dt_max);
+  return std::clamp(dt * solver_scale, t.dt_min, t.dt_max);
+}
+
+double next_solver_scale(double scale, const SolveInfo& density, const Scene& scene) {
+  if (!scene.time.solver_limited || scene.time.dt > 0) return 1.0;
+  const double cap = scene.solver.max_iterations;
+  if (density.iterations > kSolverShrinkAbove * cap)
+    return std::max(kMinSolverScale, kSolverScaleShrink * scale);
+  if (density.iterations < kSolverGrowBelow * cap) return std::min(1.0, kSolverScaleGrowth * scale);
+  return scale;
 }
 
 namespace {
@@ -168,6 +178,7 @@ RunTotals Simulation::run(const RunOptions& opt, const FrameCallback& on_frame,
     c.next_id = pipeline_.emitters().next_id();
     c.travel = pipeline_.emitters().travel();
     c.neighbor_builds = backend_.neighbor_builds();
+    c.solver_scale = solver_scale_;
     backend_.download(c.state);
     on_checkpoint(c);
   };
@@ -193,6 +204,7 @@ RunTotals Simulation::run(const RunOptions& opt, const FrameCallback& on_frame,
       ++steps_in_frame;
       iters_p += info.density.iterations;
       iters_v += info.divergence.iterations;
+      solver_scale_ = next_solver_scale(solver_scale_, info.density, scene_);
       f.dt = dt;
       f.step = tot.steps;
       const bool interrupted = opt.interrupt && *opt.interrupt;

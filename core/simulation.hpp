@@ -49,9 +49,21 @@ struct RunTotals {
   double particle_steps = 0;
 };
 
-// CFL step dt = cfl * spacing / v_max, at most 0.1 sqrt(spacing / |g|), within
-// [dt_min, dt_max]; or the scene's fixed dt.
-double choose_time_step(const Scene& scene, double max_speed);
+// CFL step dt = cfl * spacing / v_max, at most 0.1 sqrt(spacing / |g|), times the solver's
+// scale (next_solver_scale), within [dt_min, dt_max]; or the scene's fixed dt.
+double choose_time_step(const Scene& scene, double max_speed, double solver_scale = 1.0);
+
+// The factor on the adaptive step after a step whose density solve ended as `density`
+// (time.solver_limited; docs/physics.md, "Time step"): times kSolverScaleShrink, down to
+// kMinSolverScale, after a solve that took more than kSolverShrinkAbove of
+// solver.max_iterations; times kSolverScaleGrowth, up to 1, after one that took less than
+// kSolverGrowBelow of them. The Jacobi iterations a step needs grow faster than its length
+// (an 80-layer column at 1 cm: 55-83 a step at 1.5 ms, 22-46 at 1 ms), and at the CFL step
+// the same column went through its floor while each solve still met its mean tolerance at
+// 40-56 iterations (docs/validation.md, "Deep columns").
+constexpr double kSolverShrinkAbove = 0.5, kSolverGrowBelow = 0.25;
+constexpr double kSolverScaleShrink = 0.8, kSolverScaleGrowth = 1.05, kMinSolverScale = 1.0 / 64;
+double next_solver_scale(double scale, const SolveInfo& density, const Scene& scene);
 
 // Eq. (8)'s pore drag rate at rest porosity, lambda = psi_st + eta phi_0 / (rho k)
 // (pore_drag_rate at kappa = 1), the fastest over the scene's porous bodies and the fluids
@@ -87,7 +99,10 @@ class Simulation {
   // Totals so far: kept up to date during run(), so a run stopped by an exception can
   // still report how far it got.
   const RunTotals& totals() const { return totals_; }
-  double choose_dt(double max_speed) const { return choose_time_step(scene_, max_speed); }
+  double choose_dt(double max_speed) const {
+    return choose_time_step(scene_, max_speed, solver_scale_);
+  }
+  double solver_scale() const { return solver_scale_; }
 
  private:
   const Scene& scene_;
@@ -96,6 +111,7 @@ class Simulation {
   RunTotals totals_;
   bool resumed_ = false;
   std::size_t particles_ = 0;  // in the backend now
+  double solver_scale_ = 1.0;  // next_solver_scale
   Checkpoint start_;           // where a resumed run starts (its state is uploaded, then dropped)
 };
 

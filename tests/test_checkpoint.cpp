@@ -181,6 +181,21 @@ TEST(Checkpoint, ResumeContinuesBitIdenticallyWithTheBoundedWarmStart) {
   }
 }
 
+// The solver-limited step's factor is run state: a resume that dropped it would take the
+// full CFL step where the straight run still took a shortened one.
+TEST(Checkpoint, ResumeContinuesBitIdenticallyWithAShortenedStep) {
+  pec::Scene scene = builtin("dam_break");
+  scene.solver.max_iterations = 4;  // every solve takes more than half of them: it shrinks
+  scene.solver.density_tolerance = 1e-9;
+  const pec::ParticleState straight = run(scene, 12, 0);
+  expect_identical(straight, run(scene, 12, 5), "dam_break, 4 iterations");
+  scene.time.solver_limited = false;
+  const pec::ParticleState unlimited = run(scene, 12, 0);
+  EXPECT_NE(
+      std::memcmp(straight.x.data(), unlimited.x.data(), straight.size() * sizeof(pec::Vec3d)), 0)
+      << "the step was never shortened";
+}
+
 // The baseline porous models too: nothing they keep between passes (Ren's held mass, read by
 // the pressure coupling before pore_pressure) outlives the state.
 TEST(Checkpoint, ResumeContinuesBitIdenticallyWithBaselineModels) {
@@ -231,6 +246,7 @@ TEST(Checkpoint, RoundTripKeepsEveryField) {
   c.travel = {0.001, 0.002};
   c.next_id = 99;
   c.neighbor_builds = 5;
+  c.solver_scale = 0.25;
   c.state = pec::build_particles(builtin("sponge_soak"));
   const pec::Checkpoint d = pec::parse_checkpoint(pec::serialize_checkpoint(c), "test");
   EXPECT_EQ(d.scene, "s");
@@ -240,6 +256,7 @@ TEST(Checkpoint, RoundTripKeepsEveryField) {
   EXPECT_EQ(d.travel, c.travel);
   EXPECT_EQ(d.next_id, 99);
   EXPECT_EQ(d.neighbor_builds, 5);
+  EXPECT_EQ(d.solver_scale, 0.25);
   expect_identical(c.state, d.state, "round trip");
   EXPECT_EQ(d.state.bonds.partner, c.state.bonds.partner);
   EXPECT_EQ(d.state.bonds.reverse, c.state.bonds.reverse);

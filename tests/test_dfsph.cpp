@@ -461,6 +461,70 @@ TEST(TimeStep, MovingWallsLimitTheStep) {
   EXPECT_EQ(frames, 3);
 }
 
+TEST(TimeStep, TheSolverLimitedStepShrinksAfterLongSolvesAndGrowsBack) {
+  pec::Scene scene;
+  scene.spacing = 0.01;
+  scene.solver.max_iterations = 100;
+  auto after = [&](double scale, int iterations) {
+    pec::SolveInfo d;
+    d.iterations = iterations;
+    return pec::next_solver_scale(scale, d, scene);
+  };
+  EXPECT_DOUBLE_EQ(after(1.0, 51), 0.8);  // more than half of the cap
+  EXPECT_DOUBLE_EQ(after(0.5, 50), 0.5);  // between a quarter and a half: kept
+  EXPECT_DOUBLE_EQ(after(0.5, 25), 0.5);
+  EXPECT_DOUBLE_EQ(after(0.5, 24), 0.525);           // less than a quarter: grows back
+  EXPECT_DOUBLE_EQ(after(0.99, 2), 1.0);             // to at most 1
+  EXPECT_DOUBLE_EQ(after(1.0 / 64, 100), 1.0 / 64);  // and down to at least 1/64
+  scene.solver.max_iterations = 10;                  // the thresholds follow the cap
+  EXPECT_DOUBLE_EQ(after(1.0, 6), 0.8);
+  EXPECT_DOUBLE_EQ(after(0.5, 5), 0.5);
+  scene.time.solver_limited = false;
+  EXPECT_DOUBLE_EQ(after(0.5, 10), 1.0);
+  scene.time.solver_limited = true;
+  scene.time.dt = 1e-3;  // a fixed step is not scaled
+  EXPECT_DOUBLE_EQ(after(0.5, 10), 1.0);
+  EXPECT_DOUBLE_EQ(pec::choose_time_step(scene, 0.0, 0.25), 1e-3);
+  scene.time.dt = 0;
+  scene.gravity = {0, 0, 0};
+  scene.time.dt_max = 0.004;
+  // The CFL step 0.4 * 0.01 / 2 = 2 ms, a quarter of it; dt_min still bounds it.
+  EXPECT_DOUBLE_EQ(pec::choose_time_step(scene, 2.0, 0.25), 0.0005);
+  scene.time.dt_min = 1e-3;
+  EXPECT_DOUBLE_EQ(pec::choose_time_step(scene, 2.0, 0.25), 1e-3);
+}
+
+// Water 80 layers deep at rest (1 cm, 8 x 8 across). At the CFL step (3.1 ms, the gravity
+// cap) its density solves met their mean tolerance in 40-56 iterations while the largest
+// compression grew to 13 % by 0.05 s, and 190 particles had left through the floor by
+// 0.1 s (docs/validation.md, "Deep columns"); the solver-limited step takes it to ~1 ms.
+TEST(TimeStep, ADeepColumnHoldsWithTheSolverLimitedStep) {
+  auto j = nlohmann::json::parse(R"({
+    "spacing": 0.01,
+    "domain": {"min": [-0.05, -0.05, -0.05], "max": [0.13, 1.0, 0.13]},
+    "time": {"end": 0.12, "frame_dt": 0.02, "dt_max": 0.004},
+    "fluids": [{"shape": {"type": "box", "min": [0, 0, 0], "max": [0.08, 0.8, 0.08]}}],
+    "boundaries": [{"layers": 2, "shape": {"type": "box_container", "min": [0, 0, 0],
+                                           "max": [0.08, 0.9, 0.08]}}]
+  })");
+  const pec::Scene scene = pec::load_scene(j, "test");
+  pec::cpu::CpuBackend<double> b;
+  pec::Simulation sim(scene, b, pec::build_particles(scene));
+  double worst_compression = 0, fastest = 0, shortest = 1;
+  std::size_t fluid = 0;
+  sim.run({}, [&](const pec::ParticleState&, const pec::FrameInfo& f) {
+    if (f.frame == 0) return;
+    worst_compression = std::max(worst_compression, f.red.max_density_error);
+    fastest = std::max(fastest, f.red.max_speed);
+    shortest = std::min(shortest, f.dt);
+    fluid = f.red.n_fluid;
+  });
+  EXPECT_EQ(fluid, 5120u);
+  EXPECT_LT(worst_compression, 0.01);
+  EXPECT_LT(fastest, 1.0);
+  EXPECT_LT(shortest, 0.002);  // the step was shortened
+}
+
 // A block falling out of a domain with no walls: each particle that leaves it is removed
 // (Kind::Removed, at rest where it left, its mass kept in the state but no longer in the
 // fluid's totals), so the step returns to its bound for resting fluid (the gravity cap

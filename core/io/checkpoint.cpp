@@ -204,6 +204,7 @@ std::string serialize_checkpoint(const Checkpoint& c) {
   w.put(c.next_id);
   w.put_vector(c.travel);
   w.put(c.neighbor_builds);
+  w.put(c.solver_scale);
   const ParticleState& s = c.state;
   w.put(static_cast<std::int32_t>(s.n_phases));
   w.put(static_cast<std::uint8_t>(s.porous ? 1 : 0));
@@ -247,12 +248,14 @@ Checkpoint parse_checkpoint(const std::string& bytes, const std::string& what) {
   c.next_id = r.get<std::int64_t>("next_id");
   r.get_vector(c.travel, "travel");
   c.neighbor_builds = r.get<std::int64_t>("neighbor_builds");
+  c.solver_scale = r.get<double>("solver_scale");
   ParticleState& st = c.state;
   st.n_phases = r.get<std::int32_t>("n_phases");
   st.porous = r.get<std::uint8_t>("porous") != 0;
   for_each_array(st, [&](auto& v, const char* name) { r.get_vector(v, name); });
   if (!r.done()) r.fail("bytes after the last field");
   if (!(c.time >= 0) || c.step < 0 || c.next_frame < 1) r.fail("a negative time, step or frame");
+  if (!(c.solver_scale > 0 && c.solver_scale <= 1)) r.fail("a solver_scale outside (0, 1]");
   check_consistent(st, r);
   return c;
 }

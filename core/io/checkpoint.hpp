@@ -22,8 +22,9 @@ struct CheckpointError : std::runtime_error {
 };
 
 struct Checkpoint {
-  // 2: solid displacement; 3: fitted bond weights; 4: stiffness; 5: kappa_prior
-  static constexpr std::uint32_t kVersion = 5;
+  // 2: solid displacement; 3: fitted bond weights; 4: stiffness; 5: kappa_prior;
+  // 6: solver_scale
+  static constexpr std::uint32_t kVersion = 6;
   std::string scene;  // the scene's name, checked on resume
   double time = 0;
   std::int64_t step = 0;
@@ -32,6 +33,7 @@ struct Checkpoint {
   std::int64_t next_id = 0;          // the emitters' next particle id
   std::vector<double> travel;        // per emitter [m]
   std::int64_t neighbor_builds = 0;  // Backend::neighbor_builds()
+  double solver_scale = 1.0;         // the adaptive step's factor (next_solver_scale)
   ParticleState state;
 };
 

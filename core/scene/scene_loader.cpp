@@ -435,7 +435,8 @@ Scene load_scene(const json& j, const std::string& source) {
 
   if (j.contains("time")) {
     const json& t = j.at("time");
-    expect_object(t, "time", {"end", "frame_dt", "dt", "cfl", "dt_min", "dt_max"});
+    expect_object(t, "time",
+                  {"end", "frame_dt", "dt", "cfl", "dt_min", "dt_max", "solver_limited"});
     TimeSettings& ts = s.time;
     ts.end = number(t, "time", "end", ts.end, positive());
     ts.frame_dt = number(t, "time", "frame_dt", ts.frame_dt, positive());
@@ -443,6 +444,7 @@ Scene load_scene(const json& j, const std::string& source) {
     ts.cfl = number(t, "time", "cfl", ts.cfl, open_closed(0, 1));
     ts.dt_min = number(t, "time", "dt_min", ts.dt_min, positive());
     ts.dt_max = number(t, "time", "dt_max", ts.dt_max, positive());
+    ts.solver_limited = boolean(t, "time", "solver_limited", ts.solver_limited);
     if (ts.dt_max < ts.dt_min)
       throw SceneError(t.contains("dt_max") ? "time.dt_max" : "time.dt_min",
                        "time.dt_min (" + std::to_string(ts.dt_min) +
