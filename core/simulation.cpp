@@ -43,6 +43,7 @@ void Simulation::resume(const Checkpoint& c) {
   backend_.upload(c.state, SimParams::from_scene(scene_), c.time);
   backend_.set_neighbor_builds(c.neighbor_builds);
   solver_scale_ = c.solver_scale;
+  last_density_iterations_ = static_cast<int>(c.last_density_iterations);
   pipeline_.emitters().restore(c.next_id, c.travel);
   particles_ = c.state.size();
   start_ = c;
@@ -103,12 +104,13 @@ double choose_time_step(const Scene& scene, double max_speed, double solver_scal
   return std::clamp(dt * solver_scale, t.dt_min, t.dt_max);
 }
 
-double next_solver_scale(double scale, const SolveInfo& density, const Scene& scene) {
+double next_solver_scale(double scale, int iterations, int previous_iterations,
+                         const Scene& scene) {
   if (!scene.time.solver_limited || scene.time.dt > 0) return 1.0;
+  const double load = 0.5 * (iterations + previous_iterations);
   const double cap = scene.solver.max_iterations;
-  if (density.iterations > kSolverShrinkAbove * cap)
-    return std::max(kMinSolverScale, kSolverScaleShrink * scale);
-  if (density.iterations < kSolverGrowBelow * cap) return std::min(1.0, kSolverScaleGrowth * scale);
+  if (load > kSolverShrinkAbove * cap) return std::max(kMinSolverScale, kSolverScaleShrink * scale);
+  if (load < kSolverGrowBelow * cap) return std::min(1.0, kSolverScaleGrowth * scale);
   return scale;
 }
 
@@ -179,6 +181,7 @@ RunTotals Simulation::run(const RunOptions& opt, const FrameCallback& on_frame,
     c.travel = pipeline_.emitters().travel();
     c.neighbor_builds = backend_.neighbor_builds();
     c.solver_scale = solver_scale_;
+    c.last_density_iterations = last_density_iterations_;
     backend_.download(c.state);
     on_checkpoint(c);
   };
@@ -204,7 +207,9 @@ RunTotals Simulation::run(const RunOptions& opt, const FrameCallback& on_frame,
       ++steps_in_frame;
       iters_p += info.density.iterations;
       iters_v += info.divergence.iterations;
-      solver_scale_ = next_solver_scale(solver_scale_, info.density, scene_);
+      solver_scale_ = next_solver_scale(solver_scale_, info.density.iterations,
+                                        last_density_iterations_, scene_);
+      last_density_iterations_ = info.density.iterations;
       f.dt = dt;
       f.step = tot.steps;
       const bool interrupted = opt.interrupt && *opt.interrupt;

@@ -53,17 +53,18 @@ struct RunTotals {
 // scale (next_solver_scale), within [dt_min, dt_max]; or the scene's fixed dt.
 double choose_time_step(const Scene& scene, double max_speed, double solver_scale = 1.0);
 
-// The factor on the adaptive step after a step whose density solve ended as `density`
-// (time.solver_limited; docs/physics.md, "Time step"): times kSolverScaleShrink, down to
-// kMinSolverScale, after a solve that took more than kSolverShrinkAbove of
-// solver.max_iterations; times kSolverScaleGrowth, up to 1, after one that took less than
-// kSolverGrowBelow of them. The Jacobi iterations a step needs grow faster than its length
-// (an 80-layer column at 1 cm: 55-83 a step at 1.5 ms, 22-46 at 1 ms), and at the CFL step
-// the same column went through its floor while each solve still met its mean tolerance at
-// 40-56 iterations (docs/validation.md, "Deep columns").
+// The factor on the adaptive step after a step whose density solve took `iterations`, the
+// one before it `previous_iterations` (time.solver_limited; docs/physics.md, "Time step"):
+// times kSolverScaleShrink, down to kMinSolverScale, when the two took more than
+// kSolverShrinkAbove of solver.max_iterations on average; times kSolverScaleGrowth, up to 1,
+// when they took less than kSolverGrowBelow. The mean of two, because the clamped warm start
+// makes the iterations alternate from step to step (docs/validation.md). Why at all: the
+// Jacobi iterations a step needs grow faster than its length (an 80-layer column at 1 cm:
+// 55-83 a step at 1.5 ms, 22-46 at 1 ms), and at the CFL step that column went through its
+// floor while each solve still met its mean tolerance at 40-56 iterations.
 constexpr double kSolverShrinkAbove = 0.5, kSolverGrowBelow = 0.25;
 constexpr double kSolverScaleShrink = 0.8, kSolverScaleGrowth = 1.05, kMinSolverScale = 1.0 / 64;
-double next_solver_scale(double scale, const SolveInfo& density, const Scene& scene);
+double next_solver_scale(double scale, int iterations, int previous_iterations, const Scene& scene);
 
 // Eq. (8)'s pore drag rate at rest porosity, lambda = psi_st + eta phi_0 / (rho k)
 // (pore_drag_rate at kappa = 1), the fastest over the scene's porous bodies and the fluids
@@ -102,7 +103,6 @@ class Simulation {
   double choose_dt(double max_speed) const {
     return choose_time_step(scene_, max_speed, solver_scale_);
   }
-  double solver_scale() const { return solver_scale_; }
 
  private:
   const Scene& scene_;
@@ -110,9 +110,10 @@ class Simulation {
   Pipeline pipeline_;
   RunTotals totals_;
   bool resumed_ = false;
-  std::size_t particles_ = 0;  // in the backend now
-  double solver_scale_ = 1.0;  // next_solver_scale
-  Checkpoint start_;           // where a resumed run starts (its state is uploaded, then dropped)
+  std::size_t particles_ = 0;        // in the backend now
+  double solver_scale_ = 1.0;        // next_solver_scale
+  int last_density_iterations_ = 0;  // the last step's, for the next next_solver_scale
+  Checkpoint start_;  // where a resumed run starts (its state is uploaded, then dropped)
 };
 
 }  // namespace pec

@@ -247,6 +247,7 @@ TEST(Checkpoint, RoundTripKeepsEveryField) {
   c.next_id = 99;
   c.neighbor_builds = 5;
   c.solver_scale = 0.25;
+  c.last_density_iterations = 37;
   c.state = pec::build_particles(builtin("sponge_soak"));
   const pec::Checkpoint d = pec::parse_checkpoint(pec::serialize_checkpoint(c), "test");
   EXPECT_EQ(d.scene, "s");
@@ -257,6 +258,7 @@ TEST(Checkpoint, RoundTripKeepsEveryField) {
   EXPECT_EQ(d.next_id, 99);
   EXPECT_EQ(d.neighbor_builds, 5);
   EXPECT_EQ(d.solver_scale, 0.25);
+  EXPECT_EQ(d.last_density_iterations, 37);
   expect_identical(c.state, d.state, "round trip");
   EXPECT_EQ(d.state.bonds.partner, c.state.bonds.partner);
   EXPECT_EQ(d.state.bonds.reverse, c.state.bonds.reverse);

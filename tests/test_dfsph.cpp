@@ -465,25 +465,26 @@ TEST(TimeStep, TheSolverLimitedStepShrinksAfterLongSolvesAndGrowsBack) {
   pec::Scene scene;
   scene.spacing = 0.01;
   scene.solver.max_iterations = 100;
-  auto after = [&](double scale, int iterations) {
-    pec::SolveInfo d;
-    d.iterations = iterations;
-    return pec::next_solver_scale(scale, d, scene);
+  // The factor after a step of `iterations` that followed one of `previous`.
+  auto after = [&](double scale, int iterations, int previous) {
+    return pec::next_solver_scale(scale, iterations, previous, scene);
   };
-  EXPECT_DOUBLE_EQ(after(1.0, 51), 0.8);  // more than half of the cap
-  EXPECT_DOUBLE_EQ(after(0.5, 50), 0.5);  // between a quarter and a half: kept
-  EXPECT_DOUBLE_EQ(after(0.5, 25), 0.5);
-  EXPECT_DOUBLE_EQ(after(0.5, 24), 0.525);           // less than a quarter: grows back
-  EXPECT_DOUBLE_EQ(after(0.99, 2), 1.0);             // to at most 1
-  EXPECT_DOUBLE_EQ(after(1.0 / 64, 100), 1.0 / 64);  // and down to at least 1/64
-  scene.solver.max_iterations = 10;                  // the thresholds follow the cap
-  EXPECT_DOUBLE_EQ(after(1.0, 6), 0.8);
-  EXPECT_DOUBLE_EQ(after(0.5, 5), 0.5);
+  EXPECT_DOUBLE_EQ(after(1.0, 51, 51), 0.8);  // more than half of the cap
+  EXPECT_DOUBLE_EQ(after(1.0, 70, 40), 0.8);  // on the mean of the last two
+  EXPECT_DOUBLE_EQ(after(0.5, 70, 20), 0.5);  // the warm start's alternation: kept
+  EXPECT_DOUBLE_EQ(after(0.5, 50, 50), 0.5);  // between a quarter and a half: kept
+  EXPECT_DOUBLE_EQ(after(0.5, 25, 25), 0.5);
+  EXPECT_DOUBLE_EQ(after(0.5, 24, 24), 0.525);            // less than a quarter: grows back
+  EXPECT_DOUBLE_EQ(after(0.99, 2, 2), 1.0);               // to at most 1
+  EXPECT_DOUBLE_EQ(after(1.0 / 64, 100, 100), 1.0 / 64);  // and down to at least 1/64
+  scene.solver.max_iterations = 10;                       // the thresholds follow the cap
+  EXPECT_DOUBLE_EQ(after(1.0, 6, 6), 0.8);
+  EXPECT_DOUBLE_EQ(after(0.5, 5, 5), 0.5);
   scene.time.solver_limited = false;
-  EXPECT_DOUBLE_EQ(after(0.5, 10), 1.0);
+  EXPECT_DOUBLE_EQ(after(0.5, 10, 10), 1.0);
   scene.time.solver_limited = true;
   scene.time.dt = 1e-3;  // a fixed step is not scaled
-  EXPECT_DOUBLE_EQ(after(0.5, 10), 1.0);
+  EXPECT_DOUBLE_EQ(after(0.5, 10, 10), 1.0);
   EXPECT_DOUBLE_EQ(pec::choose_time_step(scene, 0.0, 0.25), 1e-3);
   scene.time.dt = 0;
   scene.gravity = {0, 0, 0};
@@ -497,7 +498,9 @@ TEST(TimeStep, TheSolverLimitedStepShrinksAfterLongSolvesAndGrowsBack) {
 // Water 80 layers deep at rest (1 cm, 8 x 8 across). At the CFL step (3.1 ms, the gravity
 // cap) its density solves met their mean tolerance in 40-56 iterations while the largest
 // compression grew to 13 % by 0.05 s, and 190 particles had left through the floor by
-// 0.1 s (docs/validation.md, "Deep columns"); the solver-limited step takes it to ~1 ms.
+// 0.1 s, the fastest at 6.6 m/s (docs/validation.md, "Deep columns"); the solver-limited
+// step takes it to ~1 ms, where the start-up transient (the column falls until the solve
+// carries it) peaks near 1.1 m/s at 0.04 s.
 TEST(TimeStep, ADeepColumnHoldsWithTheSolverLimitedStep) {
   auto j = nlohmann::json::parse(R"({
     "spacing": 0.01,
@@ -521,7 +524,7 @@ TEST(TimeStep, ADeepColumnHoldsWithTheSolverLimitedStep) {
   });
   EXPECT_EQ(fluid, 5120u);
   EXPECT_LT(worst_compression, 0.01);
-  EXPECT_LT(fastest, 1.0);
+  EXPECT_LT(fastest, 2.0);
   EXPECT_LT(shortest, 0.002);  // the step was shortened
 }
 

@@ -205,6 +205,7 @@ std::string serialize_checkpoint(const Checkpoint& c) {
   w.put_vector(c.travel);
   w.put(c.neighbor_builds);
   w.put(c.solver_scale);
+  w.put(c.last_density_iterations);
   const ParticleState& s = c.state;
   w.put(static_cast<std::int32_t>(s.n_phases));
   w.put(static_cast<std::uint8_t>(s.porous ? 1 : 0));
@@ -249,6 +250,7 @@ Checkpoint parse_checkpoint(const std::string& bytes, const std::string& what) {
   r.get_vector(c.travel, "travel");
   c.neighbor_builds = r.get<std::int64_t>("neighbor_builds");
   c.solver_scale = r.get<double>("solver_scale");
+  c.last_density_iterations = r.get<std::int64_t>("last_density_iterations");
   ParticleState& st = c.state;
   st.n_phases = r.get<std::int32_t>("n_phases");
   st.porous = r.get<std::uint8_t>("porous") != 0;
@@ -256,6 +258,8 @@ Checkpoint parse_checkpoint(const std::string& bytes, const std::string& what) {
   if (!r.done()) r.fail("bytes after the last field");
   if (!(c.time >= 0) || c.step < 0 || c.next_frame < 1) r.fail("a negative time, step or frame");
   if (!(c.solver_scale > 0 && c.solver_scale <= 1)) r.fail("a solver_scale outside (0, 1]");
+  if (c.last_density_iterations < 0 || c.last_density_iterations > (std::int64_t(1) << 31))
+    r.fail("a last_density_iterations outside [0, 2^31]");
   check_consistent(st, r);
   return c;
 }

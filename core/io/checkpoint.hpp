@@ -23,17 +23,18 @@ struct CheckpointError : std::runtime_error {
 
 struct Checkpoint {
   // 2: solid displacement; 3: fitted bond weights; 4: stiffness; 5: kappa_prior;
-  // 6: solver_scale
+  // 6: solver_scale, last_density_iterations
   static constexpr std::uint32_t kVersion = 6;
   std::string scene;  // the scene's name, checked on resume
   double time = 0;
   std::int64_t step = 0;
   int next_frame = 1;  // the next frame the run will write
   std::int64_t frame_steps = 0, frame_density_iterations = 0, frame_divergence_iterations = 0;
-  std::int64_t next_id = 0;          // the emitters' next particle id
-  std::vector<double> travel;        // per emitter [m]
-  std::int64_t neighbor_builds = 0;  // Backend::neighbor_builds()
-  double solver_scale = 1.0;         // the adaptive step's factor (next_solver_scale)
+  std::int64_t next_id = 0;                  // the emitters' next particle id
+  std::vector<double> travel;                // per emitter [m]
+  std::int64_t neighbor_builds = 0;          // Backend::neighbor_builds()
+  double solver_scale = 1.0;                 // the adaptive step's factor (next_solver_scale)
+  std::int64_t last_density_iterations = 0;  // the last step's, which that factor reads
   ParticleState state;
 };
 
