@@ -107,7 +107,7 @@ double choose_time_step(const Scene& scene, double max_speed, double solver_scal
 double next_solver_scale(double scale, int iterations, int previous_iterations,
                          const Scene& scene) {
   if (!scene.time.solver_limited || scene.time.dt > 0) return 1.0;
-  const double load = 0.5 * (iterations + previous_iterations);
+  const double load = std::max(iterations, previous_iterations);
   const double cap = scene.solver.max_iterations;
   if (load > kSolverShrinkAbove * cap) return std::max(kMinSolverScale, kSolverScaleShrink * scale);
   if (load < kSolverGrowBelow * cap) return std::min(1.0, kSolverScaleGrowth * scale);

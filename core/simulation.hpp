@@ -55,10 +55,10 @@ double choose_time_step(const Scene& scene, double max_speed, double solver_scal
 
 // The factor on the adaptive step after a step whose density solve took `iterations`, the
 // one before it `previous_iterations` (time.solver_limited; docs/physics.md, "Time step"):
-// times kSolverScaleShrink, down to kMinSolverScale, when the two took more than
-// kSolverShrinkAbove of solver.max_iterations on average; times kSolverScaleGrowth, up to 1,
-// when they took less than kSolverGrowBelow. The mean of two, because the clamped warm start
-// makes the iterations alternate from step to step (docs/validation.md). Why at all: the
+// times kSolverScaleShrink, down to kMinSolverScale, when either took more than
+// kSolverShrinkAbove of solver.max_iterations; times kSolverScaleGrowth, up to 1, when both
+// took less than kSolverGrowBelow. Two, because the clamped warm start makes the iterations
+// alternate from step to step (docs/validation.md): judged by one, the step jittered. Why: the
 // Jacobi iterations a step needs grow faster than its length (an 80-layer column at 1 cm:
 // 55-83 a step at 1.5 ms, 22-46 at 1 ms), and at the CFL step that column went through its
 // floor while each solve still met its mean tolerance at 40-56 iterations.

@@ -470,8 +470,8 @@ TEST(TimeStep, TheSolverLimitedStepShrinksAfterLongSolvesAndGrowsBack) {
     return pec::next_solver_scale(scale, iterations, previous, scene);
   };
   EXPECT_DOUBLE_EQ(after(1.0, 51, 51), 0.8);  // more than half of the cap
-  EXPECT_DOUBLE_EQ(after(1.0, 70, 40), 0.8);  // on the mean of the last two
-  EXPECT_DOUBLE_EQ(after(0.5, 70, 20), 0.5);  // the warm start's alternation: kept
+  EXPECT_DOUBLE_EQ(after(1.0, 20, 70), 0.8);  // either of the last two
+  EXPECT_DOUBLE_EQ(after(0.5, 20, 40), 0.5);  // grows only when both were short
   EXPECT_DOUBLE_EQ(after(0.5, 50, 50), 0.5);  // between a quarter and a half: kept
   EXPECT_DOUBLE_EQ(after(0.5, 25, 25), 0.5);
   EXPECT_DOUBLE_EQ(after(0.5, 24, 24), 0.525);            // less than a quarter: grows back
