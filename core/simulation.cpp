@@ -101,16 +101,25 @@ double choose_time_step(const Scene& scene, double max_speed, double solver_scal
   };
   for (const FluidBody& f : scene.fluids) viscous(f.viscosity, f.density);
   for (const Phase& ph : scene.phases) viscous(ph.viscosity, ph.density);
-  return std::clamp(dt * solver_scale, t.dt_min, t.dt_max);
+  // The factor scales the step the run would take, dt_max included: applied before that
+  // clamp, the first shrinks of a step held at dt_max would change nothing.
+  const double scale = t.solver_limited ? solver_scale : 1.0;
+  return std::max(std::min(dt, t.dt_max) * scale, t.dt_min);
 }
 
 double next_solver_scale(double scale, int iterations, int previous_iterations,
                          const Scene& scene) {
   if (!scene.time.solver_limited || scene.time.dt > 0) return 1.0;
+  const SolverSettings& s = scene.solver;
+  const double cap = s.max_iterations;
+  // A solve made to iterate past half its cap says nothing about how hard it works.
+  if (s.min_iterations >= kSolverShrinkAbove * cap) return 1.0;
   const double load = std::max(iterations, previous_iterations);
-  const double cap = scene.solver.max_iterations;
   if (load > kSolverShrinkAbove * cap) return std::max(kMinSolverScale, kSolverScaleShrink * scale);
-  if (load < kSolverGrowBelow * cap) return std::min(1.0, kSolverScaleGrowth * scale);
+  // Growing needs a load below a quarter of the cap, or at the solve's minimum where that
+  // is above a quarter.
+  if (load < std::max(kSolverGrowBelow * cap, s.min_iterations + 1.0))
+    return std::min(1.0, kSolverScaleGrowth * scale);
   return scale;
 }
 

@@ -49,17 +49,19 @@ struct RunTotals {
   double particle_steps = 0;
 };
 
-// CFL step dt = cfl * spacing / v_max, at most 0.1 sqrt(spacing / |g|), times the solver's
-// scale (next_solver_scale), within [dt_min, dt_max]; or the scene's fixed dt.
+// CFL step dt = cfl * spacing / v_max, at most 0.1 sqrt(spacing / |g|) and dt_max, times the
+// solver's scale (next_solver_scale; 1 unless time.solver_limited), at least dt_min; or the
+// scene's fixed dt.
 double choose_time_step(const Scene& scene, double max_speed, double solver_scale = 1.0);
 
 // The factor on the adaptive step after a step whose density solve took `iterations`, the
 // one before it `previous_iterations` (time.solver_limited; docs/physics.md, "Time step"):
 // times kSolverScaleShrink, down to kMinSolverScale, when either took more than
 // kSolverShrinkAbove of solver.max_iterations; times kSolverScaleGrowth, up to 1, when both
-// took less than kSolverGrowBelow. Two, because the clamped warm start makes the iterations
-// alternate from step to step (docs/validation.md): judged by one, the step jittered. Why: the
-// Jacobi iterations a step needs grow faster than its length (an 80-layer column at 1 cm:
+// took less than kSolverGrowBelow (or stopped at solver.min_iterations, where that is more);
+// 1 where min_iterations is half the cap or more. Two, because the clamped warm start makes the
+// iterations alternate from step to step (docs/validation.md): judged by one, the step jittered.
+// Why: the Jacobi iterations a step needs grow faster than its length (an 80-layer column at 1 cm:
 // 55-83 a step at 1.5 ms, 22-46 at 1 ms), and at the CFL step that column went through its
 // floor while each solve still met its mean tolerance at 40-56 iterations.
 constexpr double kSolverShrinkAbove = 0.5, kSolverGrowBelow = 0.25;

@@ -185,15 +185,53 @@ TEST(Checkpoint, ResumeContinuesBitIdenticallyWithTheBoundedWarmStart) {
 // full CFL step where the straight run still took a shortened one.
 TEST(Checkpoint, ResumeContinuesBitIdenticallyWithAShortenedStep) {
   pec::Scene scene = builtin("dam_break");
-  scene.solver.max_iterations = 4;  // every solve takes more than half of them: it shrinks
+  scene.solver.max_iterations = 8;  // every solve takes all 8, more than half: it shrinks
   scene.solver.density_tolerance = 1e-9;
   const pec::ParticleState straight = run(scene, 12, 0);
-  expect_identical(straight, run(scene, 12, 5), "dam_break, 4 iterations");
+  expect_identical(straight, run(scene, 12, 5), "dam_break, 8 iterations");
   scene.time.solver_limited = false;
   const pec::ParticleState unlimited = run(scene, 12, 0);
   EXPECT_NE(
       std::memcmp(straight.x.data(), unlimited.x.data(), straight.size() * sizeof(pec::Vec3d)), 0)
       << "the step was never shortened";
+}
+
+// The last step's iteration count travels too: resumed after a step that took the whole cap,
+// the factor shrinks after the first step; after a short one, it does not.
+TEST(Checkpoint, AResumedRunJudgesItsFirstStepWithTheStoredIterations) {
+  pec::Scene scene = builtin("hydrostatic_tank");
+  scene.time.frame_dt = 1.0;  // no step shortened to meet a frame time
+  scene.time.end = 2.0;
+  scene.solver.max_iterations = 1000;  // its own solves take far less than a quarter
+  const pec::ParticleState initial = pec::build_particles(scene);
+  pec::Checkpoint c;
+  {
+    pec::cpu::CpuBackend<double> b;
+    pec::Simulation sim(scene, b, initial);
+    pec::RunOptions o;
+    o.steps = 3;
+    o.checkpoint_every = 3;
+    sim.run(
+        o, [](const pec::ParticleState&, const pec::FrameInfo&) {},
+        [&](const pec::Checkpoint& k) {
+          c = pec::parse_checkpoint(pec::serialize_checkpoint(k), "t");
+        });
+  }
+  auto second_step = [&](std::int64_t stored) {
+    pec::Checkpoint k = c;
+    k.solver_scale = 0.5;
+    k.last_density_iterations = stored;
+    pec::cpu::CpuBackend<double> b;
+    pec::Simulation sim(scene, b, initial);
+    sim.resume(k);
+    pec::RunOptions o;
+    o.steps = 5;
+    double dt = 0;  // the last step's: the second after the resume
+    sim.run(o, [&](const pec::ParticleState&, const pec::FrameInfo& f) { dt = f.dt; });
+    return dt;
+  };
+  const double after_long = second_step(scene.solver.max_iterations), after_short = second_step(0);
+  EXPECT_LT(after_long, 0.9 * after_short) << after_long << " vs " << after_short;
 }
 
 // The baseline porous models too: nothing they keep between passes (Ren's held mass, read by
@@ -301,6 +339,16 @@ TEST(Checkpoint, DamagedFilesAreClearErrors) {
   bad = c;
   bad.state.bonds.partner[0] = 1 << 30;
   expect_rejected(pec::serialize_checkpoint(bad), "does not exist");
+  for (double scale : {0.0, 1.0 / 128, 2.0, std::nan("")}) {
+    bad = c;
+    bad.solver_scale = scale;
+    expect_rejected(pec::serialize_checkpoint(bad), "solver_scale outside [1/64, 1]");
+  }
+  for (std::int64_t it : {std::int64_t(-1), std::int64_t(1) << 31}) {
+    bad = c;
+    bad.last_density_iterations = it;
+    expect_rejected(pec::serialize_checkpoint(bad), "last_density_iterations outside");
+  }
 }
 
 TEST(Checkpoint, FilesAreWrittenAtomicallyAndReadBack) {

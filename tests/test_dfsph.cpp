@@ -491,6 +491,11 @@ TEST(TimeStep, TheSolverLimitedStepShrinksAfterLongSolvesAndGrowsBack) {
   scene.time.dt_max = 0.004;
   // The CFL step 0.4 * 0.01 / 2 = 2 ms, a quarter of it; dt_min still bounds it.
   EXPECT_DOUBLE_EQ(pec::choose_time_step(scene, 2.0, 0.25), 0.0005);
+  // Held at dt_max (4 ms of an 8 ms CFL step), the factor scales dt_max.
+  EXPECT_DOUBLE_EQ(pec::choose_time_step(scene, 0.5, 0.8), 0.0032);
+  scene.time.solver_limited = false;  // a factor left from a resume does not act
+  EXPECT_DOUBLE_EQ(pec::choose_time_step(scene, 2.0, 0.25), 0.002);
+  scene.time.solver_limited = true;
   scene.time.dt_min = 1e-3;
   EXPECT_DOUBLE_EQ(pec::choose_time_step(scene, 2.0, 0.25), 1e-3);
 }

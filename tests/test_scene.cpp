@@ -132,6 +132,9 @@ TEST_F(BadInput, WrongType) {
   j["fluids"][1]["shape"]["radius"] = "big";
   expect_rejected(run_json(j), "fluids[1].shape.radius",
                   "expected a number in (0, inf), got a string");
+  j = valid_scene();
+  j["time"]["solver_limited"] = 1;
+  expect_rejected(run_json(j), "time.solver_limited", "expected true or false, got a number");
 }
 
 TEST_F(BadInput, DensityNotPositive) {
@@ -399,6 +402,10 @@ TEST(SceneLoader, DefaultsAndBuiltins) {
   EXPECT_EQ(s.fluids.size(), 2u);
   EXPECT_DOUBLE_EQ(s.fluids[0].viscosity, 1e-3);
   EXPECT_TRUE(s.boundaries[0].shape.open_top);
+  EXPECT_TRUE(s.time.solver_limited);
+  json off = valid_scene();
+  off["time"]["solver_limited"] = false;
+  EXPECT_FALSE(pec::load_scene(off, "test").time.solver_limited);
   for (const auto& name : {"dam_break", "hydrostatic_tank"}) {
     const pec::Scene b = pec::resolve_scene(name);
     pec::SamplingReport rep;

@@ -2,10 +2,12 @@
 
 #include <cstring>
 #include <fstream>
+#include <limits>
 #include <sstream>
 #include <type_traits>
 
 #include "core/io/atomic_file.hpp"
+#include "core/simulation.hpp"
 
 namespace pec {
 
@@ -257,9 +259,11 @@ Checkpoint parse_checkpoint(const std::string& bytes, const std::string& what) {
   for_each_array(st, [&](auto& v, const char* name) { r.get_vector(v, name); });
   if (!r.done()) r.fail("bytes after the last field");
   if (!(c.time >= 0) || c.step < 0 || c.next_frame < 1) r.fail("a negative time, step or frame");
-  if (!(c.solver_scale > 0 && c.solver_scale <= 1)) r.fail("a solver_scale outside (0, 1]");
-  if (c.last_density_iterations < 0 || c.last_density_iterations > (std::int64_t(1) << 31))
-    r.fail("a last_density_iterations outside [0, 2^31]");
+  if (!(c.solver_scale >= kMinSolverScale && c.solver_scale <= 1))
+    r.fail("a solver_scale outside [1/64, 1]");
+  if (c.last_density_iterations < 0 ||
+      c.last_density_iterations > std::numeric_limits<std::int32_t>::max())
+    r.fail("a last_density_iterations outside [0, 2^31 - 1]");
   check_consistent(st, r);
   return c;
 }

@@ -201,8 +201,9 @@ struct TimeSettings {
   double cfl = 0.4;
   double dt_min = 1e-6;
   double dt_max = 5e-3;
-  // The adaptive step shrinks after a density solve that took more than half of
-  // solver.max_iterations and grows back below a quarter (next_solver_scale).
+  // The adaptive step shrinks when either of the last two density solves took more than
+  // half of solver.max_iterations and grows back when both took less than a quarter
+  // (next_solver_scale).
   bool solver_limited = true;
 };
 
