@@ -200,7 +200,11 @@ RunTotals Simulation::run(const RunOptions& opt, const FrameCallback& on_frame,
     const double t_frame = frame * frame_dt;
     while (t < t_frame - 1e-12 * frame_dt) {
       const Reductions red = backend_.reduce();
-      double dt = choose_dt(std::max(red.max_speed, red.max_wall_speed));
+      const double speed = std::max(red.max_speed, red.max_wall_speed);
+      double dt = choose_dt(speed);
+      // A factor below dt_min / (the unscaled step) shortens nothing: it would only make the
+      // step wait longer to grow back once the solve calms.
+      const double held = scene_.time.dt_min / choose_time_step(scene_, speed, 1.0);
       // Equal steps that end exactly on the frame time.
       const double remaining = t_frame - t;
       const double n_sub = std::max(1.0, std::ceil(remaining / dt - 1e-9));
@@ -216,8 +220,9 @@ RunTotals Simulation::run(const RunOptions& opt, const FrameCallback& on_frame,
       ++steps_in_frame;
       iters_p += info.density.iterations;
       iters_v += info.divergence.iterations;
-      solver_scale_ = next_solver_scale(solver_scale_, info.density.iterations,
-                                        last_density_iterations_, scene_);
+      solver_scale_ = std::max(next_solver_scale(solver_scale_, info.density.iterations,
+                                                 last_density_iterations_, scene_),
+                               std::min(held, 1.0));
       last_density_iterations_ = info.density.iterations;
       f.dt = dt;
       f.step = tot.steps;

@@ -500,6 +500,26 @@ TEST(TimeStep, TheSolverLimitedStepShrinksAfterLongSolvesAndGrowsBack) {
   EXPECT_DOUBLE_EQ(pec::choose_time_step(scene, 2.0, 0.25), 1e-3);
 }
 
+// Where dt_min holds the step, the factor stops at dt_min / (the unscaled step) instead of
+// winding down to 1/64 (from where growing back to 1 takes 85 calm steps).
+TEST(TimeStep, TheFactorStopsWhereDtMinHoldsTheStep) {
+  pec::Scene scene = pec::resolve_scene("dam_break");
+  scene.solver.max_iterations = 8;  // every solve takes all 8: the factor shrinks each step
+  scene.solver.density_tolerance = 1e-9;
+  scene.time.dt_min = 0.5 * scene.time.dt_max;
+  pec::cpu::CpuBackend<double> b;
+  pec::Simulation sim(scene, b, pec::build_particles(scene));
+  pec::RunOptions o;
+  o.steps = 12;
+  o.checkpoint_every = 1;
+  double lowest = 1;
+  sim.run(
+      o, [](const pec::ParticleState&, const pec::FrameInfo&) {},
+      [&](const pec::Checkpoint& c) { lowest = std::min(lowest, c.solver_scale); });
+  EXPECT_GE(lowest, 0.5);  // 0.8^12 = 0.07 without the bound
+  EXPECT_LT(lowest, 0.8);  // it did shrink
+}
+
 // Water 80 layers deep at rest (1 cm, 8 x 8 across). At the CFL step (3.1 ms, the gravity
 // cap) its density solves met their mean tolerance in 40-56 iterations while the largest
 // compression grew to 13 % by 0.05 s, and 190 particles had left through the floor by
