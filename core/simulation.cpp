@@ -107,7 +107,7 @@ double choose_time_step(const Scene& scene, double max_speed, double solver_scal
   return std::max(std::min(dt, t.dt_max) * scale, t.dt_min);
 }
 
-double next_solver_scale(double scale, int iterations, int previous_iterations,
+double next_solver_scale(double scale, int iterations, int previous_iterations, double unscaled_dt,
                          const Scene& scene) {
   if (!scene.time.solver_limited || scene.time.dt > 0) return 1.0;
   const SolverSettings& s = scene.solver;
@@ -115,7 +115,10 @@ double next_solver_scale(double scale, int iterations, int previous_iterations,
   // A solve made to iterate past half its cap says nothing about how hard it works.
   if (s.min_iterations >= kSolverShrinkAbove * cap) return 1.0;
   const double load = std::max(iterations, previous_iterations);
-  if (load > kSolverShrinkAbove * cap) return std::max(kMinSolverScale, kSolverScaleShrink * scale);
+  // Below dt_min / unscaled_dt a factor shortens nothing: it would only make the step wait
+  // longer to grow back once the solve calms.
+  const double floor = std::max(kMinSolverScale, scene.time.dt_min / unscaled_dt);
+  if (load > kSolverShrinkAbove * cap) return std::max(floor, kSolverScaleShrink * scale);
   // Growing needs a load below a quarter of the cap, or at the solve's minimum where that
   // is above a quarter.
   if (load < std::max(kSolverGrowBelow * cap, s.min_iterations + 1.0))
@@ -202,9 +205,7 @@ RunTotals Simulation::run(const RunOptions& opt, const FrameCallback& on_frame,
       const Reductions red = backend_.reduce();
       const double speed = std::max(red.max_speed, red.max_wall_speed);
       double dt = choose_dt(speed);
-      // A factor below dt_min / (the unscaled step) shortens nothing: it would only make the
-      // step wait longer to grow back once the solve calms.
-      const double held = scene_.time.dt_min / choose_time_step(scene_, speed, 1.0);
+      const double unscaled = choose_time_step(scene_, speed, 1.0);
       // Equal steps that end exactly on the frame time.
       const double remaining = t_frame - t;
       const double n_sub = std::max(1.0, std::ceil(remaining / dt - 1e-9));
@@ -220,9 +221,8 @@ RunTotals Simulation::run(const RunOptions& opt, const FrameCallback& on_frame,
       ++steps_in_frame;
       iters_p += info.density.iterations;
       iters_v += info.divergence.iterations;
-      solver_scale_ = std::max(next_solver_scale(solver_scale_, info.density.iterations,
-                                                 last_density_iterations_, scene_),
-                               std::min(held, 1.0));
+      solver_scale_ = next_solver_scale(solver_scale_, info.density.iterations,
+                                        last_density_iterations_, unscaled, scene_);
       last_density_iterations_ = info.density.iterations;
       f.dt = dt;
       f.step = tot.steps;

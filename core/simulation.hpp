@@ -55,8 +55,9 @@ struct RunTotals {
 double choose_time_step(const Scene& scene, double max_speed, double solver_scale = 1.0);
 
 // The factor on the adaptive step after a step whose density solve took `iterations`, the
-// one before it `previous_iterations` (time.solver_limited; docs/physics.md, "Time step"):
-// times kSolverScaleShrink, down to kMinSolverScale, when either took more than
+// one before it `previous_iterations`, the step before the factor `unscaled_dt`
+// (time.solver_limited; docs/physics.md, "Time step"): times kSolverScaleShrink, down to
+// kMinSolverScale or dt_min / unscaled_dt, whichever is larger, when either took more than
 // kSolverShrinkAbove of solver.max_iterations; times kSolverScaleGrowth, up to 1, when both
 // took less than kSolverGrowBelow (or stopped at solver.min_iterations, where that is more);
 // 1 where min_iterations is half the cap or more. Two, because the clamped warm start makes the
@@ -66,7 +67,8 @@ double choose_time_step(const Scene& scene, double max_speed, double solver_scal
 // floor while each solve still met its mean tolerance at 40-56 iterations.
 constexpr double kSolverShrinkAbove = 0.5, kSolverGrowBelow = 0.25;
 constexpr double kSolverScaleShrink = 0.8, kSolverScaleGrowth = 1.05, kMinSolverScale = 1.0 / 64;
-double next_solver_scale(double scale, int iterations, int previous_iterations, const Scene& scene);
+double next_solver_scale(double scale, int iterations, int previous_iterations, double unscaled_dt,
+                         const Scene& scene);
 
 // Eq. (8)'s pore drag rate at rest porosity, lambda = psi_st + eta phi_0 / (rho k)
 // (pore_drag_rate at kappa = 1), the fastest over the scene's porous bodies and the fluids

@@ -467,7 +467,7 @@ TEST(TimeStep, TheSolverLimitedStepShrinksAfterLongSolvesAndGrowsBack) {
   scene.solver.max_iterations = 100;
   // The factor after a step of `iterations` that followed one of `previous`.
   auto after = [&](double scale, int iterations, int previous) {
-    return pec::next_solver_scale(scale, iterations, previous, scene);
+    return pec::next_solver_scale(scale, iterations, previous, 1.0, scene);  // dt_min: no floor
   };
   EXPECT_DOUBLE_EQ(after(1.0, 51, 51), 0.8);  // more than half of the cap
   EXPECT_DOUBLE_EQ(after(1.0, 20, 70), 0.8);  // either of the last two
