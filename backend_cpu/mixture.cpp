@@ -154,6 +154,7 @@ void CpuBackend<Real>::add_particles(const ParticleState& e) {
   if (e.n_phases != phases_)
     throw std::invalid_argument("added particles have " + std::to_string(e.n_phases) +
                                 " phases, the scene " + std::to_string(phases_));
+  e.check_layer_sizes();
   const std::size_t n0 = x_.size(), m = e.size();
   const std::int64_t max_id = static_cast<std::int64_t>(index_of_id_.size()) - 1;
   for (std::size_t a = 0; a < m; ++a)
@@ -161,6 +162,7 @@ void CpuBackend<Real>::add_particles(const ParticleState& e) {
       throw std::invalid_argument("add_particles: id " + std::to_string(e.id[a]) +
                                   " is not new (the state's ids reach " + std::to_string(max_id) +
                                   ")");
+  e.check_bodies(params_.fluids.size(), params_.boundaries.size(), params_.solids.size());
   for (std::size_t a = 0; a < m; ++a) {
     x_.push_back(V3(e.x[a]));
     v_.push_back(V3(e.v[a]));

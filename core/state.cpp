@@ -127,6 +127,20 @@ void ParticleState::check_bodies(std::size_t fluids, std::size_t boundaries,
   }
 }
 
+void ParticleState::check_layer_sizes() const {
+  const std::size_t m = size(), k = static_cast<std::size_t>(n_phases),
+                    mk = multiphase() ? m * k : 0;
+  if (v.size() != m || x_rest.size() != m || displacement.size() != m || mass.size() != m ||
+      rest_volume.size() != m || kind.size() != m || material.size() != m || id.size() != m ||
+      density.size() != m || factor.size() != m || kappa.size() != m || kappa_prior.size() != m ||
+      kappa_v.size() != m || pressure.size() != m || neighbor_count.size() != m ||
+      dilation.size() != m || damage.size() != m || handle.size() != m || fraction.size() != mk ||
+      phase_velocity.size() != mk ||
+      (porous && (saturation.size() != m * k || porosity.size() != m || pore_pressure.size() != m)))
+    throw std::invalid_argument("add_particles: the layer's fields are not all sized for its " +
+                                std::to_string(m) + " particles");
+}
+
 void ParticleState::check_displacement() const {
   if (displacement.size() != size())
     throw std::invalid_argument("state: displacement has " + std::to_string(displacement.size()) +

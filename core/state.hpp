@@ -142,6 +142,10 @@ struct ParticleState {
   // `fluids` bodies (fluid bodies, then emitters), walls `boundaries`, solids `solids`.
   // Backends call it in upload, before any table is read with it.
   void check_bodies(std::size_t fluids, std::size_t boundaries, std::size_t solids) const;
+  // Throws std::invalid_argument unless every per-particle field a backend appends in
+  // add_particles is sized for size() particles (its phases, its pores): a layer whose arrays
+  // fell out of step would be read past its end.
+  void check_layer_sizes() const;
   // Throws std::invalid_argument naming the first porous array (saturation, porosity,
   // pore_pressure, stiffness) not sized for the particles, the first porosity outside [0, 1]
   // or above 0 on a particle that is not solid, or the first stiffness outside (0, 1] or other

@@ -350,6 +350,38 @@ TEST(Emitter, BackendRefusesIdsThatAreNotNew) {
   EXPECT_THROW(b.add_particles(layer), std::invalid_argument);
 }
 
+// An added particle of a body the scene does not have, or a layer whose arrays are not all
+// its size, is refused as at upload (ParticleState::check_bodies, check_layer_sizes): the
+// material indexes the backend's tables, and a short array would be read past its end.
+TEST(Emitter, BackendRefusesALayerOfABodyTheSceneLacksOrOutOfStep) {
+  json j = emitter_scene();
+  j["fluids"] = mixing_scene(1.0, 0.0)["fluids"];
+  const pec::Scene scene = pec::load_scene(j, "test");
+  const pec::ParticleState s = pec::build_particles(scene);
+  pec::EmitterState e(scene, s.size());
+  const pec::ParticleState layer = e.emit(0.0, 0.02);
+  ASSERT_GT(layer.size(), 0u);
+  auto refused = [&](const pec::ParticleState& bad, const std::string& what) {
+    pec::cpu::CpuBackend<double> b;
+    b.upload(s, pec::SimParams::from_scene(scene));
+    try {
+      b.add_particles(bad);
+      ADD_FAILURE() << what << ": accepted";
+    } catch (const std::invalid_argument& err) {
+      EXPECT_NE(std::string(err.what()).find(what), std::string::npos) << err.what();
+    }
+  };
+  pec::ParticleState foreign = layer;
+  foreign.material[0] = 99;
+  refused(foreign, "belongs to body 99");
+  pec::ParticleState short_one = layer;
+  short_one.mass.pop_back();
+  refused(short_one, "not all sized for its");
+  pec::cpu::CpuBackend<double> b;  // the layer as emitted is taken
+  b.upload(s, pec::SimParams::from_scene(scene));
+  EXPECT_NO_THROW(b.add_particles(layer));
+}
+
 // A slot with a particle closer than 0.9 spacings stays empty (core/physics/emitter_slots.hpp):
 // one fluid particle 0.3 spacings from the layer's centre slot blocks that slot and its +x
 // neighbour (0.7 spacings), not the others (1.04 spacings and more); a removed particle
