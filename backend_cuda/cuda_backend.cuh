@@ -83,6 +83,14 @@ struct alignas(4 * sizeof(Real)) Real4 {
   __device__ Vec3<Real> xyz() const { return {x, y, z}; }
 };
 
+// A Jacobi solve's convergence, decided on the device after each residual (dfsph.cu,
+// converge_kernel) and read by the host once per batch of iterations.
+struct SolveFlag {
+  double error;
+  int iterations;
+  int done;  // the kernels of the iterations after it return at once
+};
+
 // Peridynamic bonds by particle id (core/state.hpp) and where each id sits now.
 template <typename Real>
 struct BondsView {
@@ -197,7 +205,7 @@ class CudaBackend final : public Backend {
   void resize_scratch(std::size_t kept);
   void set_boundary_kinematics(Real t);
   void apply_pressure_velocity(const Real* kappa, Real* kappa_acc, Real* total_acc, Real dt);
-  double residual(Real dt, bool density, Real cheb);
+  void residual(Real dt, bool density, Real cheb, int iteration, double scale, double tolerance);
   SolveInfo jacobi_solve(DeviceArray<Real>& kappa, Real dt, bool density);
 
   const char* pass_ = "upload";  // the pass running now, for error messages
@@ -267,6 +275,7 @@ class CudaBackend final : public Backend {
   DeviceArray<Real> wall_kappa_;  // solver.wall_pressure "extrapolated"
   // The solve's packed neighbour data, (x, A) and (v, B) (dfsph.cu, solve_pack_kernel)
   DeviceArray<Real4<Real>> solve_xa_, solve_vb_;
+  DeviceArray<SolveFlag> solve_flag_;
   DeviceArray<V3> acc_;
 
   // neighbour search

@@ -74,10 +74,10 @@ template <typename Real>
 __global__ void residual_kernel(Particles<Real> p, Neighbors<Real> nb, const Real4<Real>* xa,
                                 const Real4<Real>* vb, Real h, Real dt, bool density,
                                 int free_surface_threshold, bool projected, Real omega, Real cheb,
-                                const Real* total, const Real* previous, Real* dgamma,
-                                Real* dkappa) {
+                                const Real* total, const Real* previous, Real* dgamma, Real* dkappa,
+                                const SolveFlag* flag) {
   const std::int64_t i = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
-  if (i >= p.n) return;
+  if (i >= p.n || flag->done) return;
   if (!p.fluid(i)) {
     dgamma[i] = 0;
     dkappa[i] = 0;
@@ -112,9 +112,9 @@ __global__ void residual_kernel(Particles<Real> p, Neighbors<Real> nb, const Rea
 // other particle's kap passes through, so that wall_kap is the neighbour term of every pair.
 template <typename Real>
 __global__ void wall_stiffness_kernel(Particles<Real> p, Neighbors<Real> nb, Real h,
-                                      const Real* kap, Real* wall_kap) {
+                                      const Real* kap, Real* wall_kap, const SolveFlag* flag) {
   const std::int64_t b = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
-  if (b >= p.n) return;
+  if (b >= p.n || flag->done) return;
   if (p.kind[b] != static_cast<std::uint8_t>(Kind::Boundary)) {
     wall_kap[b] = kap[b];
     return;
@@ -141,9 +141,9 @@ template <typename Real>
 __global__ void pressure_velocity_kernel(Particles<Real> p, Neighbors<Real> nb,
                                          const Real4<Real>* xa, Real4<Real>* vb, Real h, Real dt,
                                          const Real* kap, const Real* c, Real* kap_acc,
-                                         Real* total_acc, Real* previous) {
+                                         Real* total_acc, Real* previous, const SolveFlag* flag) {
   const std::int64_t i = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
-  if (i >= p.n || !p.fluid(i)) return;
+  if (i >= p.n || flag->done || !p.fluid(i)) return;
   const CubicSpline<Real> k(h);
   const Vec3<Real> xi = xa[i].xyz();
   const Real ki = kap[i];
@@ -167,9 +167,9 @@ __global__ void pressure_velocity_kernel(Particles<Real> p, Neighbors<Real> nb,
 template <typename Real>
 __global__ void solid_reaction_kernel(Particles<Real> p, Neighbors<Real> nb, Real4<Real>* vb,
                                       const std::uint32_t* solids, std::int64_t ns, Real h, Real dt,
-                                      const Real* kap) {
+                                      const Real* kap, const SolveFlag* flag) {
   const std::int64_t a = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
-  if (a >= ns) return;
+  if (a >= ns || flag->done) return;
   const std::uint32_t s = solids[a];
   if (p.handle[s] >= 0) return;
   const CubicSpline<Real> k(h);
@@ -259,7 +259,23 @@ struct ResidualGen {
   }
 };
 
+// After each residual: the mean (the host's formula, in double, so both decide alike), the
+// iteration it belongs to, and whether the solve stops there (jacobi_solve's test).
+__global__ void converge_kernel(const MeanAcc* mean, int iteration, double scale, double tolerance,
+                                int min_iterations, int max_iterations, SolveFlag* f) {
+  if (f->done) return;
+  const double error = (mean->n > 0 ? mean->sum / mean->n : 0.0) * scale;
+  f->error = error;
+  f->iterations = iteration;
+  if ((iteration >= min_iterations && error <= tolerance) || iteration >= max_iterations)
+    f->done = 1;
+}
+
 constexpr unsigned kThreads = 128;
+// Iterations launched before the host reads the flag: each read is a round trip that leaves
+// the device idle (~0.1 ms a read on the device machine, docs/performance.md); the iterations
+// launched past convergence return at once.
+constexpr int kSolveBatch = 4;
 
 }  // namespace
 
@@ -276,35 +292,41 @@ void CudaBackend<Real>::apply_pressure_velocity(const Real* kap, Real* kap_acc, 
                                                 Real dt) {
   const Real* c = kap;
   if (params_.solver.wall_pressure == WallPressure::Extrapolated) {
-    wall_stiffness_kernel<<<blocks_for(n_, kThreads), kThreads>>>(particles(), neighbors(), h_, kap,
-                                                                  wall_kappa_.data());
+    wall_stiffness_kernel<<<blocks_for(n_, kThreads), kThreads>>>(
+        particles(), neighbors(), h_, kap, wall_kappa_.data(), solve_flag_.data());
     check_launch(pass_, "wall_stiffness_kernel");
     c = wall_kappa_.data();
   }
   pressure_velocity_kernel<<<blocks_for(n_, kThreads), kThreads>>>(
       particles(), neighbors(), solve_xa_.data(), solve_vb_.data(), h_, dt, kap, c, kap_acc,
-      total_acc, kappa_prev_.data());
+      total_acc, kappa_prev_.data(), solve_flag_.data());
   check_launch(pass_, "pressure_velocity_kernel");
   if (n_solid_ > 0) {
     solid_reaction_kernel<<<blocks_for(n_solid_, kThreads), kThreads>>>(
-        particles(), neighbors(), solve_vb_.data(), solids_.data(), n_solid_, h_, dt, kap);
+        particles(), neighbors(), solve_vb_.data(), solids_.data(), n_solid_, h_, dt, kap,
+        solve_flag_.data());
     check_launch(pass_, "solid_reaction_kernel");
   }
 }
 
 template <typename Real>
-double CudaBackend<Real>::residual(Real dt, bool density, Real cheb) {
+void CudaBackend<Real>::residual(Real dt, bool density, Real cheb, int iteration, double scale,
+                                 double tolerance) {
   const SolverSettings& s = params_.solver;
   const bool projected = density && s.density_scheme == DensityScheme::Projected;
   const Real omega = density ? static_cast<Real>(s.relaxation) : Real(1);
+  SolveFlag* flag = solve_flag_.data();
   residual_kernel<<<blocks_for(n_, kThreads), kThreads>>>(
       particles(), neighbors(), solve_xa_.data(), solve_vb_.data(), h_, dt, density,
       free_surface_threshold_, projected, omega, cheb, dkappa_total_.data(), kappa_prev_.data(),
-      dgamma_.data(), dkappa_.data());
+      dgamma_.data(), dkappa_.data(), flag);
   check_launch(pass_, "residual_kernel");
-  const MeanAcc mean = device_reduce(n_, ResidualGen<Real>{dgamma_.data(), kind_.data()}, MeanOp{},
-                                     MeanAcc{0.0, 0.0}, reduce_scratch_, pass_);
-  return mean.n > 0 ? mean.sum / mean.n : 0.0;
+  const MeanAcc* mean =
+      device_reduce_async(n_, ResidualGen<Real>{dgamma_.data(), kind_.data()}, MeanOp{},
+                          MeanAcc{0.0, 0.0}, reduce_scratch_, pass_, &flag->done);
+  converge_kernel<<<1, 1>>>(mean, iteration, scale, tolerance, s.min_iterations, s.max_iterations,
+                            flag);
+  check_launch(pass_, "converge_kernel");
 }
 
 // The Jacobi iterations of backend_cpu/dfsph.cpp (the reference and its reasons are there):
@@ -320,6 +342,7 @@ SolveInfo CudaBackend<Real>::jacobi_solve(DeviceArray<Real>& kap, Real dt, bool 
   const Real beta = static_cast<Real>(s.warm_start_factor);
   solve_pack_kernel<<<blocks_for(n_, 256), 256>>>(particles(), solve_xa_.data(), solve_vb_.data());
   check_launch(pass_, "solve_pack_kernel");
+  solve_flag_.zero(pass_, "solve convergence");
   if (warm && bounded) {
     Real* m = dkappa_.data();  // free until the first residual
     warm_start_minimum_kernel<<<blocks_for(n_, 256), 256>>>(particles(), kap.data(),
@@ -340,15 +363,23 @@ SolveInfo CudaBackend<Real>::jacobi_solve(DeviceArray<Real>& kap, Real dt, bool 
     kappa_prev_.zero(pass_, "solver totals");
     kap.zero(pass_, "stiffness");
   }
-  SolveInfo info;
+  // The reference's loop, decided on the device (converge_kernel) and read once a batch.
+  const double scale = density ? 1.0 : static_cast<double>(dt);
+  SolveFlag f{0.0, 0, 0};
   double w = 1.0;
-  for (int it = 0;; ++it) {
-    w = chebyshev_weight(it, rho, w);
-    info.error = residual(dt, density, static_cast<Real>(w)) * (density ? 1.0 : dt);
-    info.iterations = it;
-    if ((it >= s.min_iterations && info.error <= tolerance) || it >= s.max_iterations) break;
-    apply_pressure_velocity(dkappa_.data(), kap.data(), dkappa_total_.data(), dt);
+  for (int it = 0; !f.done;) {
+    for (int k = 0; k < kSolveBatch && it <= s.max_iterations; ++k, ++it) {
+      w = chebyshev_weight(it, rho, w);
+      residual(dt, density, static_cast<Real>(w), it, scale, tolerance);
+      if (it < s.max_iterations)
+        apply_pressure_velocity(dkappa_.data(), kap.data(), dkappa_total_.data(), dt);
+    }
+    check(cudaMemcpy(&f, solve_flag_.data(), sizeof f, cudaMemcpyDeviceToHost), pass_,
+          "solve convergence");
   }
+  SolveInfo info;
+  info.error = f.error;
+  info.iterations = f.iterations;
   // The next step starts from this step's total (bounded warm start, or the projected
   // scheme's last total) or from its increments (kap: the clamped scheme's last increments).
   if (projected || (density && bounded))
@@ -377,7 +408,7 @@ SolveInfo CudaBackend<Real>::density_solve(double dt) {
 #define PEC_INSTANTIATE(R)                                                    \
   template void CudaBackend<R>::compute_density();                            \
   template void CudaBackend<R>::apply_pressure_velocity(const R*, R*, R*, R); \
-  template double CudaBackend<R>::residual(R, bool, R);                       \
+  template void CudaBackend<R>::residual(R, bool, R, int, double, double);    \
   template SolveInfo CudaBackend<R>::jacobi_solve(DeviceArray<R>&, R, bool);  \
   template SolveInfo CudaBackend<R>::divergence_solve(double);                \
   template SolveInfo CudaBackend<R>::density_solve(double);

@@ -12,6 +12,7 @@
 
 #include <cuda_runtime.h>
 
+#include <algorithm>
 #include <cstdint>
 
 #include "backend_cuda/cuda_check.cuh"
@@ -22,8 +23,12 @@ namespace pec::cuda {
 constexpr unsigned kReduceThreads = 256;
 constexpr unsigned kReduceMaxBlocks = 1024;
 
+// `skip`, when given and set, makes the launch a no-op (the same for every thread of a block,
+// so none waits at a barrier the others left).
 template <typename T, typename Gen, typename Op>
-__global__ void reduce_blocks(std::int64_t n, Gen gen, Op op, T identity, T* partial) {
+__global__ void reduce_blocks(std::int64_t n, Gen gen, Op op, T identity, T* partial,
+                              const int* skip = nullptr) {
+  if (skip && *skip) return;
   __shared__ T s[kReduceThreads];
   T acc = identity;
   for (std::int64_t i = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x; i < n;
@@ -44,22 +49,32 @@ struct PartialsGen {
   __device__ T operator()(std::int64_t i) const { return p[i]; }
 };
 
-// `scratch` is resized to hold the partials.
+// The reduction left on the device at the returned pointer (valid until `scratch` is next
+// resized), without a wait; with `skip` set on the device by the time it runs, nothing is
+// written. `scratch` is resized to hold the partials.
+template <typename T, typename Gen, typename Op>
+T* device_reduce_async(std::int64_t n, Gen gen, Op op, T identity,
+                       DeviceArray<unsigned char>& scratch, const char* pass,
+                       const int* skip = nullptr) {
+  const unsigned blocks =
+      std::max(1u, std::min<unsigned>(kReduceMaxBlocks, blocks_for(n, kReduceThreads)));
+  scratch.resize((blocks + 1) * sizeof(T), pass, "reduction partials");
+  T* partial = reinterpret_cast<T*>(scratch.data());
+  reduce_blocks<<<blocks, kReduceThreads>>>(n, gen, op, identity, partial, skip);
+  check_launch(pass, "reduce_blocks");
+  reduce_blocks<<<1, kReduceThreads>>>(std::int64_t(blocks), PartialsGen<T>{partial}, op, identity,
+                                       partial + blocks, skip);
+  check_launch(pass, "reduce_blocks (final)");
+  return partial + blocks;
+}
+
 template <typename T, typename Gen, typename Op>
 T device_reduce(std::int64_t n, Gen gen, Op op, T identity, DeviceArray<unsigned char>& scratch,
                 const char* pass) {
   if (n <= 0) return identity;
-  const unsigned blocks = std::min<unsigned>(kReduceMaxBlocks, blocks_for(n, kReduceThreads));
-  scratch.resize((blocks + 1) * sizeof(T), pass, "reduction partials");
-  T* partial = reinterpret_cast<T*>(scratch.data());
-  reduce_blocks<<<blocks, kReduceThreads>>>(n, gen, op, identity, partial);
-  check_launch(pass, "reduce_blocks");
-  reduce_blocks<<<1, kReduceThreads>>>(std::int64_t(blocks), PartialsGen<T>{partial}, op, identity,
-                                       partial + blocks);
-  check_launch(pass, "reduce_blocks (final)");
+  const T* result = device_reduce_async(n, gen, op, identity, scratch, pass);
   T out;
-  check(cudaMemcpy(&out, partial + blocks, sizeof(T), cudaMemcpyDeviceToHost), pass,
-        "reduction result");
+  check(cudaMemcpy(&out, result, sizeof(T), cudaMemcpyDeviceToHost), pass, "reduction result");
   return out;
 }
 
