@@ -4,6 +4,8 @@
 // the residual, whose mean is the only number that returns to the host. The neighbour loops
 // read a neighbour through two packed loads (solve_pack_kernel).
 
+#include <algorithm>
+
 #include "backend_cuda/cuda_backend.cuh"
 #include "backend_cuda/reduce.cuh"
 #include "core/kernels.hpp"
@@ -65,7 +67,10 @@ __device__ inline void add_solve_velocity(Particles<Real> p, Real4<Real>* vb, st
                                           const Vec3<Real>& dv) {
   const Vec3<Real> v = p.v[i] + dv;
   p.v[i] = v;
-  vb[i] = {v.x, v.y, v.z, vb[i].w};
+  // Not .w: the pressure-velocity kernel reads the neighbours' B meanwhile.
+  vb[i].x = v.x;
+  vb[i].y = v.y;
+  vb[i].z = v.z;
 }
 
 // Residual of the density (density = true) or divergence solve into dgamma, and the Jacobi
@@ -365,13 +370,14 @@ SolveInfo CudaBackend<Real>::jacobi_solve(DeviceArray<Real>& kap, Real dt, bool 
   }
   // The reference's loop, decided on the device (converge_kernel) and read once a batch.
   const double scale = density ? 1.0 : static_cast<double>(dt);
+  const int max_iterations = std::max(0, s.max_iterations);  // at least one residual, as the CPU
   SolveFlag f{0.0, 0, 0};
   double w = 1.0;
   for (int it = 0; !f.done;) {
-    for (int k = 0; k < kSolveBatch && it <= s.max_iterations; ++k, ++it) {
+    for (int k = 0; k < kSolveBatch && it <= max_iterations; ++k, ++it) {
       w = chebyshev_weight(it, rho, w);
       residual(dt, density, static_cast<Real>(w), it, scale, tolerance);
-      if (it < s.max_iterations)
+      if (it < max_iterations)
         apply_pressure_velocity(dkappa_.data(), kap.data(), dkappa_total_.data(), dt);
     }
     check(cudaMemcpy(&f, solve_flag_.data(), sizeof f, cudaMemcpyDeviceToHost), pass_,

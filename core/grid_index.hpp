@@ -110,9 +110,9 @@ struct GridIndex {
     return linear(c[0], c[1], c[2]);
   }
 
-  // Bits of a cell coordinate along axis k (at least one).
+  // Bits of a cell coordinate along axis k (none for an axis one cell long).
   PEC_HD int axis_bits(int k) const {
-    int b = 1;
+    int b = 0;
     while ((std::int64_t(1) << b) < dims[k]) ++b;
     return b;
   }

@@ -115,4 +115,13 @@ TEST(NeighborSearch, CurveCodesNumberEveryCellOnceAndKeepBlocksTogether) {
   // Past an axis's bits the others interleave alone: z has 3 bits and y 4, so x's fifth bit
   // (x = 16) comes right after y's fourth, at bit 11.
   EXPECT_EQ(g.curve_code(16, 0, 0), std::uint64_t(1) << 11);
+  // An axis one cell long takes no bit.
+  const pec::GridIndex flat =
+      pec::GridIndex::make(pec::Vec3d(0, 0, 0), pec::Vec3d(1.0, 0.25, 0.5), 0.25);
+  ASSERT_EQ(flat.dims[1], 1);
+  EXPECT_EQ(flat.curve_bits(), 2 + 0 + 1);
+  for (int z = 0; z < flat.dims[2]; ++z)
+    for (int x = 0; x < flat.dims[0]; ++x)
+      EXPECT_EQ(flat.cell_of_curve_code(flat.curve_code(x, 0, z)), flat.linear(x, 0, z));
+  EXPECT_EQ(flat.curve_code(1, 0, 1), 3u);
 }
