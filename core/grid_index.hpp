@@ -66,6 +66,7 @@ struct GridIndex {
   double lo[3] = {0, 0, 0};
   double inv_cell = 1;
   int dims[3] = {1, 1, 1};
+  int bits[3] = {0, 0, 0};  // of a cell coordinate along each axis (axis_bits), set by make
 
   // Throws std::runtime_error if the grid would need more than `max_cells` cells.
   static GridIndex make(const Vec3d& lo, const Vec3d& hi, double cell,
@@ -77,6 +78,7 @@ struct GridIndex {
       g.lo[k] = lo[k];
       g.dims[k] = std::max(1, static_cast<int>(std::ceil((hi[k] - lo[k]) * g.inv_cell)));
       total *= g.dims[k];
+      g.bits[k] = g.axis_bits(k);
     }
     if (total > max_cells)
       throw std::runtime_error("the domain needs " + std::to_string(total) + " grid cells (limit " +
@@ -116,19 +118,19 @@ struct GridIndex {
     while ((std::int64_t(1) << b) < dims[k]) ++b;
     return b;
   }
-  PEC_HD int curve_bits() const { return axis_bits(0) + axis_bits(1) + axis_bits(2); }
+  PEC_HD int curve_bits() const { return bits[0] + bits[1] + bits[2]; }
 
   // The cell's place on a Z-order (Morton) curve: the coordinates' bits interleaved, x
   // lowest, each axis while it has bits left. Cells near in space get near codes, so
   // particles stored in this order find their neighbours' data in the same cache lines more
   // often than in row order (linear), which is the order of the cell table.
   PEC_HD std::uint64_t curve_code(int cx, int cy, int cz) const {
-    const int c[3] = {cx, cy, cz}, b[3] = {axis_bits(0), axis_bits(1), axis_bits(2)};
+    const int c[3] = {cx, cy, cz};
     std::uint64_t code = 0;
     int at = 0;
-    for (int level = 0; level < b[0] || level < b[1] || level < b[2]; ++level)
+    for (int level = 0; level < bits[0] || level < bits[1] || level < bits[2]; ++level)
       for (int k = 0; k < 3; ++k)
-        if (level < b[k]) code |= static_cast<std::uint64_t>((c[k] >> level) & 1) << at++;
+        if (level < bits[k]) code |= static_cast<std::uint64_t>((c[k] >> level) & 1) << at++;
     return code;
   }
   template <typename T>
@@ -139,11 +141,10 @@ struct GridIndex {
   }
   // The linear cell of a curve code.
   PEC_HD std::int64_t cell_of_curve_code(std::uint64_t code) const {
-    const int b[3] = {axis_bits(0), axis_bits(1), axis_bits(2)};
     int c[3] = {0, 0, 0}, at = 0;
-    for (int level = 0; level < b[0] || level < b[1] || level < b[2]; ++level)
+    for (int level = 0; level < bits[0] || level < bits[1] || level < bits[2]; ++level)
       for (int k = 0; k < 3; ++k)
-        if (level < b[k]) c[k] |= static_cast<int>((code >> at++) & 1) << level;
+        if (level < bits[k]) c[k] |= static_cast<int>((code >> at++) & 1) << level;
     return linear(c[0], c[1], c[2]);
   }
 };
