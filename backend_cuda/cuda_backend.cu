@@ -489,11 +489,10 @@ void CudaBackend<Real>::resize_scratch(std::size_t kept) {
   keep(dkappa_, n, "solver increments");
   keep(dkappa_total_, n, "solver totals");
   keep(kappa_prev_, n, "solver totals");
-  keep(wall_kappa_, params_.solver.wall_pressure == WallPressure::Extrapolated ? n : 0,
-       "wall stiffness");
   keep(acc_, n, "accelerations");
   solve_xa_.resize(n, pass_, "solve positions");  // rebuilt by every solve
   solve_vb_.resize(n, pass_, "solve velocities");
+  solve_bc_.resize(n, pass_, "solve stiffness");
   solve_flag_.resize(1, pass_, "solve convergence");
   keep(dev_moment_, n_solid_ > 0 ? n : 0, "deviatoric moments");  // solids only
   // Offsets: entry 0 is 0 after any build; the new particles' empty lists all start where

@@ -83,6 +83,13 @@ struct alignas(4 * sizeof(Real)) Real4 {
   __device__ Vec3<Real> xyz() const { return {x, y, z}; }
 };
 
+// Two reals in one aligned load: the pressure-velocity kernel's per-iteration view of a
+// neighbour (dfsph.cu, stiffness_pack_kernel).
+template <typename Real>
+struct alignas(2 * sizeof(Real)) Real2 {
+  Real x, y;
+};
+
 // A Jacobi solve's convergence, decided on the device after each residual (dfsph.cu,
 // converge_kernel) and read by the host once per batch of iterations.
 struct SolveFlag {
@@ -272,9 +279,10 @@ class CudaBackend final : public Backend {
 
   // solver scratch
   DeviceArray<Real> dgamma_, dkappa_, dkappa_total_, kappa_prev_;
-  DeviceArray<Real> wall_kappa_;  // solver.wall_pressure "extrapolated"
-  // The solve's packed neighbour data, (x, A) and (v, B) (dfsph.cu, solve_pack_kernel)
+  // The solve's packed neighbour data, (x, A) and (v, B) (dfsph.cu, solve_pack_kernel), and
+  // each iteration's (B, c) (stiffness_pack_kernel)
   DeviceArray<Real4<Real>> solve_xa_, solve_vb_;
+  DeviceArray<Real2<Real>> solve_bc_;
   DeviceArray<SolveFlag> solve_flag_;
   DeviceArray<V3> acc_;
 

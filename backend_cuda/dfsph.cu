@@ -49,9 +49,11 @@ __global__ void density_kernel(Particles<Real> p, Neighbors<Real> nb, Materials<
 // The solve's view of particle i, packed once per solve (positions, volumes, porosities and
 // residual volumes do not change within it) so that a neighbour costs two aligned loads:
 // xa = (x, A), vb = (v, B), with pair_share(f, j) V_j = A_j + B_j r_f for every pair: V
-// times matrix_terms(phi) for a porous j, A = V, B = 0 else (phi 0).
+// times matrix_terms(phi) for a porous j, A = V, B = 0 else (phi 0). B goes into bc.x too
+// (stiffness_pack_kernel fills bc.y each iteration).
 template <typename Real>
-__global__ void solve_pack_kernel(Particles<Real> p, Real4<Real>* xa, Real4<Real>* vb) {
+__global__ void solve_pack_kernel(Particles<Real> p, Real4<Real>* xa, Real4<Real>* vb,
+                                  Real2<Real>* bc) {
   const std::int64_t i = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
   if (i >= p.n) return;
   const Real vol = p.volume[i];
@@ -59,6 +61,7 @@ __global__ void solve_pack_kernel(Particles<Real> p, Real4<Real>* xa, Real4<Real
   const Vec3<Real> x = p.x[i], v = p.v[i];
   xa[i] = {x.x, x.y, x.z, vol * t.skeleton};
   vb[i] = {v.x, v.y, v.z, vol * t.pores};
+  bc[i] = {vol * t.pores, Real(0)};
 }
 
 // A velocity change of particle i inside the solve: the state and its packed copy.
@@ -113,15 +116,17 @@ __global__ void residual_kernel(Particles<Real> p, Neighbors<Real> nb, const Rea
   }
 }
 
-// A wall particle's extrapolated stiffness (CpuBackend::extrapolate_wall_stiffness); every
-// other particle's kap passes through, so that wall_kap is the neighbour term of every pair.
+// The neighbour term c of every pair into bc.y: kap, but a wall's extrapolated stiffness
+// when the walls extrapolate (CpuBackend::extrapolate_wall_stiffness), so that the
+// pressure-velocity kernel reads a neighbour as xa and bc, two aligned loads.
 template <typename Real>
-__global__ void wall_stiffness_kernel(Particles<Real> p, Neighbors<Real> nb, Real h,
-                                      const Real* kap, Real* wall_kap, const SolveFlag* flag) {
+__global__ void stiffness_pack_kernel(Particles<Real> p, Neighbors<Real> nb, Real h,
+                                      bool extrapolate, const Real* kap, Real2<Real>* bc,
+                                      const SolveFlag* flag) {
   const std::int64_t b = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
   if (b >= p.n || flag->done) return;
-  if (p.kind[b] != static_cast<std::uint8_t>(Kind::Boundary)) {
-    wall_kap[b] = kap[b];
+  if (!extrapolate || p.kind[b] != static_cast<std::uint8_t>(Kind::Boundary)) {
+    bc[b].y = kap[b];
     return;
   }
   const CubicSpline<Real> k(h);
@@ -133,20 +138,22 @@ __global__ void wall_stiffness_kernel(Particles<Real> p, Neighbors<Real> nb, Rea
     weighted += w * kap[f];
     weight += w;
   }
-  wall_kap[b] = extrapolated_wall_stiffness(weighted, weight);
+  bc[b].y = extrapolated_wall_stiffness(weighted, weight);
 }
 
 // v_i += -dt sum_j (V_j / rho0_i)(kappa_i + kappa_j) gradW_ij: walls kappa_i (plus their
 // extrapolated stiffness when given), a porous j matrix_weight(r_i, phi_j) kappa_i. With the
-// packed shares every pair reads (A_j + B_j r_i) kappa_i + A_j c_j, c_j the neighbour's
-// stiffness (zero but for fluid and extrapolated walls, where B_j = 0 and A_j = V_j). The
+// packed shares every pair reads (A_j + B_j r_i) kappa_i + A_j c_j, (B_j, c_j) = bc_j, c_j
+// the neighbour's stiffness (zero but for fluid and extrapolated walls, where B_j = 0 and
+// A_j = V_j). The
 // increments are added to the stiffness accumulators (when given) in the same pass, the
 // total before them kept in previous.
 template <typename Real>
 __global__ void pressure_velocity_kernel(Particles<Real> p, Neighbors<Real> nb,
-                                         const Real4<Real>* xa, Real4<Real>* vb, Real h, Real dt,
-                                         const Real* kap, const Real* c, Real* kap_acc,
-                                         Real* total_acc, Real* previous, const SolveFlag* flag) {
+                                         const Real4<Real>* xa, Real4<Real>* vb,
+                                         const Real2<Real>* bc, Real h, Real dt, const Real* kap,
+                                         Real* kap_acc, Real* total_acc, Real* previous,
+                                         const SolveFlag* flag) {
   const std::int64_t i = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
   if (i >= p.n || flag->done || !p.fluid(i)) return;
   const CubicSpline<Real> k(h);
@@ -157,7 +164,8 @@ __global__ void pressure_velocity_kernel(Particles<Real> p, Neighbors<Real> nb,
   for (std::uint64_t a = nb.offset[i]; a < nb.offset[i + 1]; ++a) {
     const std::uint32_t j = nb.index[a];
     const Real4<Real> xj = xa[j];
-    acc -= ((xj.w + vb[j].w * ri) * ki + xj.w * c[j]) * k.gradW(xi - xj.xyz());
+    const Real2<Real> bcj = bc[j];
+    acc -= ((xj.w + bcj.x * ri) * ki + xj.w * bcj.y) * k.gradW(xi - xj.xyz());
   }
   add_solve_velocity(p, vb, i, (dt / p.rho_solve[i]) * acc);
   if (kap_acc) kap_acc[i] += ki;
@@ -295,16 +303,13 @@ void CudaBackend<Real>::compute_density() {
 template <typename Real>
 void CudaBackend<Real>::apply_pressure_velocity(const Real* kap, Real* kap_acc, Real* total_acc,
                                                 Real dt) {
-  const Real* c = kap;
-  if (params_.solver.wall_pressure == WallPressure::Extrapolated) {
-    wall_stiffness_kernel<<<blocks_for(n_, kThreads), kThreads>>>(
-        particles(), neighbors(), h_, kap, wall_kappa_.data(), solve_flag_.data());
-    check_launch(pass_, "wall_stiffness_kernel");
-    c = wall_kappa_.data();
-  }
+  stiffness_pack_kernel<<<blocks_for(n_, kThreads), kThreads>>>(
+      particles(), neighbors(), h_, params_.solver.wall_pressure == WallPressure::Extrapolated, kap,
+      solve_bc_.data(), solve_flag_.data());
+  check_launch(pass_, "stiffness_pack_kernel");
   pressure_velocity_kernel<<<blocks_for(n_, kThreads), kThreads>>>(
-      particles(), neighbors(), solve_xa_.data(), solve_vb_.data(), h_, dt, kap, c, kap_acc,
-      total_acc, kappa_prev_.data(), solve_flag_.data());
+      particles(), neighbors(), solve_xa_.data(), solve_vb_.data(), solve_bc_.data(), h_, dt, kap,
+      kap_acc, total_acc, kappa_prev_.data(), solve_flag_.data());
   check_launch(pass_, "pressure_velocity_kernel");
   if (n_solid_ > 0) {
     solid_reaction_kernel<<<blocks_for(n_solid_, kThreads), kThreads>>>(
@@ -345,7 +350,8 @@ SolveInfo CudaBackend<Real>::jacobi_solve(DeviceArray<Real>& kap, Real dt, bool 
   const bool bounded = s.warm_start_mode == WarmStart::Bounded;
   const bool warm = s.warm_start && density;
   const Real beta = static_cast<Real>(s.warm_start_factor);
-  solve_pack_kernel<<<blocks_for(n_, 256), 256>>>(particles(), solve_xa_.data(), solve_vb_.data());
+  solve_pack_kernel<<<blocks_for(n_, 256), 256>>>(particles(), solve_xa_.data(), solve_vb_.data(),
+                                                  solve_bc_.data());
   check_launch(pass_, "solve_pack_kernel");
   solve_flag_.zero(pass_, "solve convergence");
   if (warm && bounded) {

@@ -36,15 +36,15 @@ double backend_bytes(const ParticleState& s, const Scene& scene, double R, bool 
   double per = 25 * R + 21;  // x, v, x_rest, u, 13 scalars, kind, material, count, id, handle
   per += 7 * R;              // solver residual, increments, totals, previous; accelerations
   if (cuda) per += 4 * R + 13 + 16 + 8;  // reorder spares, cell keys (2), sort order (2)
-  if (cuda) per += 8 * R;                // the solve's packed (x, A) and (v, B)
+  if (cuda) per += 10 * R;               // the solve's packed (x, A), (v, B) and (B, c)
   per += mp * (4 * R) * (cuda ? 2 : 1) + (mp > 0 ? 5 * R + 1 : 0);   // fractions, phase v
   per += pp * R * (cuda ? 3 : 2) + (s.porous ? 6 * R + 12 * R : 0);  // saturation, pore coupling
   const double nbrs = lattice_neighbors(scene.support_factor);
   double total = per * n + moving * (4 * nbrs) + 16 * n;  // neighbour lists, offsets, counts
   // Extrapolated wall pressure: a wall lists its fluid neighbours (at most half a
-  // neighbourhood) and keeps its stiffness.
+  // neighbourhood); the CPU keeps a stiffness per particle (CUDA's is in (B, c)).
   if (scene.solver.wall_pressure == WallPressure::Extrapolated)
-    total += static_cast<double>(s.count(Kind::Boundary)) * (2 * nbrs + R);
+    total += static_cast<double>(s.count(Kind::Boundary)) * (2 * nbrs) + (cuda ? 0.0 : R * n);
   const double bonds = static_cast<double>(s.bonds.size());
   const double ids = s.bonds.offset.empty() ? 0 : static_cast<double>(s.bonds.offset.size());
   // per bond: partner, reverse, broken, rest length, plastic extension and the two weights
