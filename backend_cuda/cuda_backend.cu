@@ -538,6 +538,7 @@ void CudaBackend<Real>::add_particles(const ParticleState& e) {
        (e.saturation.size() != m * k || e.porosity.size() != m || e.pore_pressure.size() != m)))
     throw std::invalid_argument("add_particles: the layer's fields are not all sized for its " +
                                 std::to_string(m) + " particles");
+  e.check_bodies(params_.fluids.size(), params_.boundaries.size(), params_.solids.size());
   if (n >= (std::size_t(1) << 32) - 1)
     throw std::runtime_error("the CUDA backend holds at most 2^32 - 2 particles, the scene has " +
                              std::to_string(n));

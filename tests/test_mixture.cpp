@@ -8,6 +8,7 @@
 #include <random>
 
 #include "backend_cpu/cpu_backend.hpp"
+#include "backend_cuda/device_query.hpp"
 #include "core/kernels.hpp"
 #include "core/physics/mixture.hpp"
 #include "core/pipeline.hpp"
@@ -380,6 +381,28 @@ TEST(Emitter, BackendRefusesALayerOfABodyTheSceneLacksOrOutOfStep) {
   pec::cpu::CpuBackend<double> b;  // the layer as emitted is taken
   b.upload(s, pec::SimParams::from_scene(scene));
   EXPECT_NO_THROW(b.add_particles(layer));
+}
+
+// The same refusal on the CUDA backend (skipped without a device).
+TEST(Emitter, CudaRefusesALayerOfABodyTheSceneLacks) {
+  if (!(pec::cuda::built_with_cuda() && pec::cuda::device_count() > 0))
+    GTEST_SKIP() << pec::cuda::device_summary();
+  json j = emitter_scene();
+  j["fluids"] = mixing_scene(1.0, 0.0)["fluids"];
+  const pec::Scene scene = pec::load_scene(j, "test");
+  const pec::ParticleState s = pec::build_particles(scene);
+  pec::EmitterState e(scene, s.size());
+  pec::ParticleState layer = e.emit(0.0, 0.02);
+  ASSERT_GT(layer.size(), 0u);
+  layer.material[0] = 99;
+  auto b = pec::make_backend("cuda", pec::Precision::Double);
+  b->upload(s, pec::SimParams::from_scene(scene));
+  try {
+    b->add_particles(layer);
+    ADD_FAILURE() << "accepted";
+  } catch (const std::invalid_argument& err) {
+    EXPECT_NE(std::string(err.what()).find("belongs to body 99"), std::string::npos) << err.what();
+  }
 }
 
 // A slot with a particle closer than 0.9 spacings stays empty (core/physics/emitter_slots.hpp):
