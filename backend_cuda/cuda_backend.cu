@@ -462,12 +462,13 @@ void CudaBackend<Real>::upload_bonds(const Bonds& b) {
   bond_offset_.upload(b.offset, pass_, "bond offsets");
   bond_partner_.upload(b.partner, pass_, "bond partners");
   bond_reverse_.upload(b.reverse, pass_, "reverse bonds");
-  bond_rest_.upload(converted<Real>(b.rest_length), pass_, "bond rest lengths");
+  std::vector<Real4<Real>> w(b.rest_length.size());
+  for (std::size_t e = 0; e < w.size(); ++e)
+    w[e] = {static_cast<Real>(b.rest_length[e]), static_cast<Real>(b.dilation_weight[e]),
+            static_cast<Real>(b.shear_weight[e]), static_cast<Real>(b.plastic[e])};
+  bond_w_.upload(w, pass_, "bond rest lengths, weights and plastic extensions");
   bond_broken_.upload(b.broken, pass_, "broken bonds");
-  bond_plastic_.upload(converted<Real>(b.plastic), pass_, "plastic extensions");
   weighted_volume_.upload(converted<Real>(b.weighted_volume), pass_, "weighted volumes");
-  bond_dilation_weight_.upload(converted<Real>(b.dilation_weight), pass_, "bond dilation weights");
-  bond_shear_weight_.upload(converted<Real>(b.shear_weight), pass_, "bond shear weights");
 }
 
 // Scratch arrays to n_ particles. The solver's per-particle arrays keep the first `kept`
@@ -638,7 +639,10 @@ void CudaBackend<Real>::download(ParticleState& s) {
   handle_.download(s.handle, "download", "handle");
   s.bonds = host_bonds_;
   bond_broken_.download(s.bonds.broken, "download", "broken bonds");
-  download_as(bond_plastic_, s.bonds.plastic, "plastic extensions");
+  std::vector<Real4<Real>> w;
+  bond_w_.download(w, "download", "plastic extensions");
+  s.bonds.plastic.resize(w.size());
+  for (std::size_t e = 0; e < w.size(); ++e) s.bonds.plastic[e] = w[e].w;
   s.porous = porous_;
   download_as(sat_, s.saturation, "saturation");
   download_as(porosity_, s.porosity, "porosity");

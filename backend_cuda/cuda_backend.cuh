@@ -103,12 +103,11 @@ template <typename Real>
 struct BondsView {
   const std::uint64_t* offset;
   const std::uint64_t* reverse;
-  const Real* rest;
+  // Per bond (rest length, a_q, c_q at its owner (peridynamics_fit.hpp), plastic extension):
+  // one aligned load for the bond and one for its reverse end
+  Real4<Real>* w;
   std::uint8_t* broken;
-  Real* plastic;
   const Real* weighted_volume;
-  const Real* dilation_weight;  // a_q, c_q of each bond at its owner (peridynamics_fit.hpp)
-  const Real* shear_weight;
   Real* dev_moment;                    // D_p of the last dilation kernel, by position
   const std::uint32_t* partner_index;  // each bond's partner position (index_bond_partners)
 };
@@ -183,9 +182,8 @@ class CudaBackend final : public Backend {
             solid_table_.data(),   porous_table_.data(), handle_motions_.data()};
   }
   BondsView<Real> bonds() {
-    return {bond_offset_.data(),          bond_reverse_.data(),      bond_rest_.data(),
-            bond_broken_.data(),          bond_plastic_.data(),      weighted_volume_.data(),
-            bond_dilation_weight_.data(), bond_shear_weight_.data(), dev_moment_.data(),
+    return {bond_offset_.data(),       bond_reverse_.data(),    bond_w_.data(),
+            bond_broken_.data(),       weighted_volume_.data(), dev_moment_.data(),
             bond_partner_index_.data()};
   }
   bool porous() const { return porous_; }
@@ -252,8 +250,8 @@ class CudaBackend final : public Backend {
   Bonds host_bonds_;  // the bonds' constant part, for download
   DeviceArray<std::uint64_t> bond_offset_, bond_reverse_;
   DeviceArray<std::int64_t> bond_partner_;
-  DeviceArray<Real> bond_rest_, bond_plastic_, weighted_volume_, bond_dilation_weight_,
-      bond_shear_weight_;
+  DeviceArray<Real4<Real>> bond_w_;  // BondsView::w
+  DeviceArray<Real> weighted_volume_;
   DeviceArray<Real> dev_moment_;
   DeviceArray<std::uint8_t> bond_broken_;
   DeviceArray<std::uint32_t> index_of_id_, solids_, solid_flag_, solid_slot_, bond_partner_index_;

@@ -3,7 +3,9 @@
 // list of solid positions, formulas from core/physics/peridynamics.hpp. A particle's bonds
 // are contiguous, so the warp's lanes take consecutive bonds and their loads coalesce (one
 // thread per particle read each bond array with a stride of the bond count); the lanes'
-// sums meet in a butterfly (warp_sum). Bonds are stored by id; each bond's partner position
+// sums meet in a butterfly (warp_sum). A bond's rest length, weights and plastic extension
+// are one 4-vector (BondsView::w), so that the reverse end costs one sector, not three.
+// Bonds are stored by id; each bond's partner position
 // (partner_index, refreshed by index_solids after every reorder) saves the kernels the id
 // lookup. Bond lengths come from rest positions and displacements (pd_bond_geometry), never
 // from x.
@@ -40,24 +42,24 @@ __device__ inline std::int64_t warp_item(unsigned& lane) {
   return (blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x) / kLanes;
 }
 
+// End i of a bond whose packed data (BondsView::w) is w.
 template <typename Real>
 __device__ PdBondEnd<Real> bond_end(const Particles<Real>& p, const BondsView<Real>& b,
-                                    std::uint32_t i, std::uint64_t e) {
-  const std::int64_t id = p.id[i];
-  return {b.weighted_volume[id],
-          b.dilation_weight[e],
-          b.shear_weight[e],
+                                    std::uint32_t i, const Real4<Real>& w) {
+  return {b.weighted_volume[p.id[i]],
+          w.y,
+          w.z,
           p.dilation[i],
           b.dev_moment[i],
-          b.plastic[e],
+          w.w,
           p.porous ? p.soft[i] : Real(1),
           p.porous ? p.swell[i] : Real(0)};
 }
 
 template <typename Real>
-__device__ PdBondGeometry<Real> bond_geometry(const Particles<Real>& p, const BondsView<Real>& b,
-                                              std::uint32_t i, std::uint32_t q, std::uint64_t e) {
-  return pd_bond_geometry(p.x_rest[q] - p.x_rest[i], p.u[q] - p.u[i], b.rest[e]);
+__device__ PdBondGeometry<Real> bond_geometry(const Particles<Real>& p, std::uint32_t i,
+                                              std::uint32_t q, Real rest) {
+  return pd_bond_geometry(p.x_rest[q] - p.x_rest[i], p.u[q] - p.u[i], rest);
 }
 
 // The dilation theta_i and deviatoric moment of i over its unbroken bonds; with `update`
@@ -80,8 +82,9 @@ __device__ void dilation_and_bonds(Particles<Real>& p, BondsView<Real>& b, const
       continue;
     }
     const std::uint32_t q = b.partner_index[e];
-    const Real x = b.rest[e], ext = bond_geometry(p, b, i, q, e).e;
-    sums.add(mat.horizon, x, ext, p.volume[q], b.shear_weight[e], b.dilation_weight[e]);
+    const Real4<Real> w = b.w[e];
+    const Real x = w.x, ext = bond_geometry(p, i, q, x).e;
+    sums.add(mat.horizon, x, ext, p.volume[q], w.z, w.y);
     if (update && ext / x > mat.critical_stretch) {
       b.broken[e] = 1;
       ++broken;
@@ -99,8 +102,9 @@ __device__ void dilation_and_bonds(Particles<Real>& p, BondsView<Real>& b, const
   if (isfinite(mat.yield_stretch))  // needs the whole theta_i
     for (std::uint64_t e = first + lane; e < end; e += kLanes)
       if (!b.broken[e]) {
-        const Real x = b.rest[e], ext = bond_geometry(p, b, i, b.partner_index[e], e).e;
-        b.plastic[e] = pd_plastic_update(sums.theta, x, ext, b.plastic[e], mat.yield_stretch);
+        const Real4<Real> w = b.w[e];
+        const Real ext = bond_geometry(p, i, b.partner_index[e], w.x).e;
+        b.w[e].w = pd_plastic_update(sums.theta, w.x, ext, w.w, mat.yield_stretch);
       }
   if (lane == 0)
     p.damage[i] =
@@ -139,11 +143,12 @@ __global__ void solid_velocity_kernel(Particles<Real> p, BondsView<Real> b, Mate
   for (std::uint64_t e = b.offset[id] + lane; e < b.offset[id + 1]; e += kLanes) {
     if (b.broken[e]) continue;
     const std::uint32_t q = b.partner_index[e];
-    const PdBondGeometry<Real> g = bond_geometry(p, b, i, q, e);
+    const Real4<Real> w = b.w[e];
+    const PdBondGeometry<Real> g = bond_geometry(p, i, q, w.x);
     if (!(g.y > 0)) continue;
     const Real t =
-        pd_bond_state(mi, bond_end(p, b, i, e), m.solid[p.material[q]],
-                      bond_end(p, b, q, b.reverse[e]), b.rest[e], g.e, dot(p.v[q] - vi, g.r) / g.y);
+        pd_bond_state(mi, bond_end(p, b, i, w), m.solid[p.material[q]],
+                      bond_end(p, b, q, b.w[b.reverse[e]]), w.x, g.e, dot(p.v[q] - vi, g.r) / g.y);
     f += (t * p.volume[q] / g.y) * g.r;
   }
   WallContactSums<Real> walls;
