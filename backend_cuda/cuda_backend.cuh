@@ -107,8 +107,8 @@ struct BondsView {
   // one aligned load for the bond and one for its reverse end
   Real4<Real>* w;
   std::uint8_t* broken;
-  const Real* weighted_volume;
-  Real* dev_moment;                    // D_p of the last dilation kernel, by position
+  const Real* weighted_volume;  // m of each solid particle, by position (index_bond_partners)
+  Real* dev_moment;             // D_p of the last dilation kernel, by position
   const std::uint32_t* partner_index;  // each bond's partner position (index_bond_partners)
 };
 
@@ -182,8 +182,8 @@ class CudaBackend final : public Backend {
             solid_table_.data(),   porous_table_.data(), handle_motions_.data()};
   }
   BondsView<Real> bonds() {
-    return {bond_offset_.data(),       bond_reverse_.data(),    bond_w_.data(),
-            bond_broken_.data(),       weighted_volume_.data(), dev_moment_.data(),
+    return {bond_offset_.data(),       bond_reverse_.data(),       bond_w_.data(),
+            bond_broken_.data(),       weighted_volume_at_.data(), dev_moment_.data(),
             bond_partner_index_.data()};
   }
   bool porous() const { return porous_; }
@@ -250,8 +250,9 @@ class CudaBackend final : public Backend {
   Bonds host_bonds_;  // the bonds' constant part, for download
   DeviceArray<std::uint64_t> bond_offset_, bond_reverse_;
   DeviceArray<std::int64_t> bond_partner_;
-  DeviceArray<Real4<Real>> bond_w_;  // BondsView::w
-  DeviceArray<Real> weighted_volume_;
+  DeviceArray<Real4<Real>> bond_w_;       // BondsView::w
+  DeviceArray<Real> weighted_volume_;     // by id, as uploaded
+  DeviceArray<Real> weighted_volume_at_;  // by position (BondsView::weighted_volume)
   DeviceArray<Real> dev_moment_;
   DeviceArray<std::uint8_t> bond_broken_;
   DeviceArray<std::uint32_t> index_of_id_, solids_, solid_flag_, solid_slot_, bond_partner_index_;

@@ -46,7 +46,7 @@ __device__ inline std::int64_t warp_item(unsigned& lane) {
 template <typename Real>
 __device__ PdBondEnd<Real> bond_end(const Particles<Real>& p, const BondsView<Real>& b,
                                     std::uint32_t i, const Real4<Real>& w) {
-  return {b.weighted_volume[p.id[i]],
+  return {b.weighted_volume[i],
           w.y,
           w.z,
           p.dilation[i],
@@ -124,6 +124,17 @@ __global__ void partner_index_kernel(const std::int64_t* partner, const std::uin
                                      std::uint64_t bonds, std::uint32_t* partner_index) {
   const std::uint64_t e = blockIdx.x * std::uint64_t(blockDim.x) + threadIdx.x;
   if (e < bonds) partner_index[e] = index_of_id[partner[e]];
+}
+
+// Each solid particle's weighted volume at its position, so that a bond reads its partner's
+// beside the partner's other fields instead of through its id.
+template <typename Real>
+__global__ void weighted_volume_at_kernel(Particles<Real> p, const std::uint32_t* solids,
+                                          std::int64_t ns, const Real* by_id, Real* at) {
+  const std::int64_t a = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
+  if (a >= ns) return;
+  const std::uint32_t i = solids[a];
+  at[i] = by_id[p.id[i]];
 }
 
 template <typename Real>
@@ -219,6 +230,10 @@ void CudaBackend<Real>::index_bond_partners() {
   partner_index_kernel<<<static_cast<unsigned>((bonds + 255) / 256), 256>>>(
       bond_partner_.data(), index_of_id_.data(), bonds, bond_partner_index_.data());
   check_launch(pass_, "partner_index_kernel");
+  weighted_volume_at_.resize(static_cast<std::size_t>(n_), pass_, "weighted volumes");
+  weighted_volume_at_kernel<<<blocks_for(n_solid_, 256), 256>>>(
+      particles(), solids_.data(), n_solid_, weighted_volume_.data(), weighted_volume_at_.data());
+  check_launch(pass_, "weighted_volume_at_kernel");
 }
 
 // The substeps of CpuBackend::solid_forces, each four kernels.
