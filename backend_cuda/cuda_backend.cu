@@ -462,7 +462,11 @@ void CudaBackend<Real>::upload_bonds(const Bonds& b) {
   bond_offset_.upload(b.offset, pass_, "bond offsets");
   bond_partner_.upload(b.partner, pass_, "bond partners");
   bond_reverse_.upload(b.reverse, pass_, "reverse bonds");
-  std::vector<Real4<Real>> w(b.rest_length.size());
+  const std::size_t nb = b.rest_length.size();
+  if (b.dilation_weight.size() != nb || b.shear_weight.size() != nb || b.plastic.size() != nb)
+    throw std::invalid_argument("bonds: rest lengths, weights and plastic extensions are not " +
+                                std::string("all sized for the ") + std::to_string(nb) + " bonds");
+  std::vector<Real4<Real>> w(nb);
   for (std::size_t e = 0; e < w.size(); ++e)
     w[e] = {static_cast<Real>(b.rest_length[e]), static_cast<Real>(b.dilation_weight[e]),
             static_cast<Real>(b.shear_weight[e]), static_cast<Real>(b.plastic[e])};
@@ -527,18 +531,7 @@ void CudaBackend<Real>::add_particles(const ParticleState& e) {
   }
   const std::size_t m = e.size(), n0 = static_cast<std::size_t>(n_), n = n0 + m;
   if (m == 0) return;
-  // Every appended field must match the layer's size, or the arrays would fall out of step.
-  const std::size_t k = static_cast<std::size_t>(phases_), mk = e.multiphase() ? m * k : 0;
-  if (e.v.size() != m || e.x_rest.size() != m || e.displacement.size() != m || e.mass.size() != m ||
-      e.rest_volume.size() != m || e.kind.size() != m || e.material.size() != m ||
-      e.density.size() != m || e.factor.size() != m || e.kappa.size() != m ||
-      e.kappa_prior.size() != m || e.kappa_v.size() != m || e.pressure.size() != m ||
-      e.neighbor_count.size() != m || e.dilation.size() != m || e.damage.size() != m ||
-      e.handle.size() != m || e.fraction.size() != mk || e.phase_velocity.size() != mk ||
-      (e.porous &&
-       (e.saturation.size() != m * k || e.porosity.size() != m || e.pore_pressure.size() != m)))
-    throw std::invalid_argument("add_particles: the layer's fields are not all sized for its " +
-                                std::to_string(m) + " particles");
+  e.check_layer_sizes();
   e.check_bodies(params_.fluids.size(), params_.boundaries.size(), params_.solids.size());
   if (n >= (std::size_t(1) << 32) - 1)
     throw std::runtime_error("the CUDA backend holds at most 2^32 - 2 particles, the scene has " +
@@ -556,7 +549,7 @@ void CudaBackend<Real>::add_particles(const ParticleState& e) {
       porosity_.append(converted<Real>(e.porosity), pass_, "porosity");
       pore_p_.append(converted<Real>(e.pore_pressure), pass_, "pore pressure");
     } else {
-      sat_.grow(n * k, pass_, "saturation");
+      sat_.grow(n * static_cast<std::size_t>(phases_), pass_, "saturation");
       porosity_.grow(n, pass_, "porosity");
       pore_p_.grow(n, pass_, "pore pressure");
     }

@@ -1,8 +1,9 @@
 // Volume-based DFSPH on the device: the same passes as backend_cpu/dfsph.cpp, with the
 // formulas of core/physics/dfsph.hpp. Each Jacobi iteration is two kernels (residual with
-// the stiffness increment, then the pressure velocity update) and one device reduction of
-// the residual, whose mean is the only number that returns to the host. The neighbour loops
-// read a neighbour through two packed loads (solve_pack_kernel).
+// the stiffness increment, then the pressure velocity update), one device reduction of the
+// residual and the convergence test on the device (converge_kernel); the host reads the
+// test's flag once per kSolveBatch iterations. The neighbour loops read a neighbour through
+// two packed loads (solve_pack_kernel, stiffness_pack_kernel).
 
 #include <algorithm>
 
@@ -70,7 +71,7 @@ __device__ inline void add_solve_velocity(Particles<Real> p, Real4<Real>* vb, st
                                           const Vec3<Real>& dv) {
   const Vec3<Real> v = p.v[i] + dv;
   p.v[i] = v;
-  // Not .w: the pressure-velocity kernel reads the neighbours' B meanwhile.
+  // Not .w: B stays as solve_pack_kernel wrote it.
   vb[i].x = v.x;
   vb[i].y = v.y;
   vb[i].z = v.z;
@@ -145,9 +146,8 @@ __global__ void stiffness_pack_kernel(Particles<Real> p, Neighbors<Real> nb, Rea
 // extrapolated stiffness when given), a porous j matrix_weight(r_i, phi_j) kappa_i. With the
 // packed shares every pair reads (A_j + B_j r_i) kappa_i + A_j c_j, (B_j, c_j) = bc_j, c_j
 // the neighbour's stiffness (zero but for fluid and extrapolated walls, where B_j = 0 and
-// A_j = V_j). The
-// increments are added to the stiffness accumulators (when given) in the same pass, the
-// total before them kept in previous.
+// A_j = V_j). The increments are added to the stiffness accumulators (when given) in the
+// same pass, the total before them kept in previous.
 template <typename Real>
 __global__ void pressure_velocity_kernel(Particles<Real> p, Neighbors<Real> nb,
                                          const Real4<Real>* xa, Real4<Real>* vb,
