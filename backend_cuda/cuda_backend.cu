@@ -75,11 +75,15 @@ __global__ void index_of_id_kernel(Particles<Real> p, std::uint32_t* index_of_id
   solid_flag[i] = p.solid(i) ? 1u : 0u;
 }
 
+// The solid positions in ascending order and, with bonds, each solid's weighted volume at
+// its position (by_id is by id), read by a bond beside its partner's other fields.
 template <typename Real>
 __global__ void solid_list_kernel(Particles<Real> p, const std::uint32_t* slot,
-                                  std::uint32_t* solids) {
+                                  std::uint32_t* solids, const Real* by_id, Real* at) {
   const std::int64_t i = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
-  if (i < p.n && p.solid(i)) solids[slot[i]] = static_cast<std::uint32_t>(i);
+  if (i >= p.n || !p.solid(i)) return;
+  solids[slot[i]] = static_cast<std::uint32_t>(i);
+  if (by_id) at[i] = by_id[p.id[i]];
 }
 
 template <typename Real>
@@ -667,7 +671,11 @@ void CudaBackend<Real>::index_solids() {
   check(cub::DeviceScan::ExclusiveSum(temp_.data(), bytes, solid_flag_.data(), solid_slot_.data(),
                                       n_),
         pass_, "solid scan");
-  solid_list_kernel<<<blocks_for(n_, 256), 256>>>(particles(), solid_slot_.data(), solids_.data());
+  const bool bonds = bond_partner_.size() > 0;
+  weighted_volume_at_.resize(bonds ? n : 0, pass_, "weighted volumes");
+  solid_list_kernel<<<blocks_for(n_, 256), 256>>>(particles(), solid_slot_.data(), solids_.data(),
+                                                  bonds ? weighted_volume_.data() : nullptr,
+                                                  weighted_volume_at_.data());
   check_launch(pass_, "solid_list_kernel");
   index_bond_partners();
 }

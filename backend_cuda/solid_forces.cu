@@ -126,17 +126,6 @@ __global__ void partner_index_kernel(const std::int64_t* partner, const std::uin
   if (e < bonds) partner_index[e] = index_of_id[partner[e]];
 }
 
-// Each solid particle's weighted volume at its position, so that a bond reads its partner's
-// beside the partner's other fields instead of through its id.
-template <typename Real>
-__global__ void weighted_volume_at_kernel(Particles<Real> p, const std::uint32_t* solids,
-                                          std::int64_t ns, const Real* by_id, Real* at) {
-  const std::int64_t a = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
-  if (a >= ns) return;
-  const std::uint32_t i = solids[a];
-  at[i] = by_id[p.id[i]];
-}
-
 template <typename Real>
 __global__ void solid_velocity_kernel(Particles<Real> p, BondsView<Real> b, Materials<Real> m,
                                       Neighbors<Real> nb, const std::uint32_t* solids,
@@ -157,9 +146,9 @@ __global__ void solid_velocity_kernel(Particles<Real> p, BondsView<Real> b, Mate
     const Real4<Real> w = b.w[e];
     const PdBondGeometry<Real> g = bond_geometry(p, i, q, w.x);
     if (!(g.y > 0)) continue;
-    const Real t =
-        pd_bond_state(mi, bond_end(p, b, i, w), m.solid[p.material[q]],
-                      bond_end(p, b, q, b.w[b.reverse[e]]), w.x, g.e, dot(p.v[q] - vi, g.r) / g.y);
+    const Real4<Real> wq = b.w[b.reverse[e]];  // one vector load of the reverse end
+    const Real t = pd_bond_state(mi, bond_end(p, b, i, w), m.solid[p.material[q]],
+                                 bond_end(p, b, q, wq), w.x, g.e, dot(p.v[q] - vi, g.r) / g.y);
     f += (t * p.volume[q] / g.y) * g.r;
   }
   WallContactSums<Real> walls;
@@ -230,10 +219,6 @@ void CudaBackend<Real>::index_bond_partners() {
   partner_index_kernel<<<static_cast<unsigned>((bonds + 255) / 256), 256>>>(
       bond_partner_.data(), index_of_id_.data(), bonds, bond_partner_index_.data());
   check_launch(pass_, "partner_index_kernel");
-  weighted_volume_at_.resize(static_cast<std::size_t>(n_), pass_, "weighted volumes");
-  weighted_volume_at_kernel<<<blocks_for(n_solid_, 256), 256>>>(
-      particles(), solids_.data(), n_solid_, weighted_volume_.data(), weighted_volume_at_.data());
-  check_launch(pass_, "weighted_volume_at_kernel");
 }
 
 // The substeps of CpuBackend::solid_forces, each four kernels.
