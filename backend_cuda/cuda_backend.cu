@@ -75,11 +75,15 @@ __global__ void index_of_id_kernel(Particles<Real> p, std::uint32_t* index_of_id
   solid_flag[i] = p.solid(i) ? 1u : 0u;
 }
 
+// The solid positions in ascending order and, with bonds, each solid's weighted volume at
+// its position (by_id is by id), read by a bond beside its partner's other fields.
 template <typename Real>
 __global__ void solid_list_kernel(Particles<Real> p, const std::uint32_t* slot,
-                                  std::uint32_t* solids) {
+                                  std::uint32_t* solids, const Real* by_id, Real* at) {
   const std::int64_t i = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
-  if (i < p.n && p.solid(i)) solids[slot[i]] = static_cast<std::uint32_t>(i);
+  if (i >= p.n || !p.solid(i)) return;
+  solids[slot[i]] = static_cast<std::uint32_t>(i);
+  if (by_id) at[i] = by_id[p.id[i]];
 }
 
 template <typename Real>
@@ -462,12 +466,17 @@ void CudaBackend<Real>::upload_bonds(const Bonds& b) {
   bond_offset_.upload(b.offset, pass_, "bond offsets");
   bond_partner_.upload(b.partner, pass_, "bond partners");
   bond_reverse_.upload(b.reverse, pass_, "reverse bonds");
-  bond_rest_.upload(converted<Real>(b.rest_length), pass_, "bond rest lengths");
+  const std::size_t nb = b.rest_length.size();
+  if (b.dilation_weight.size() != nb || b.shear_weight.size() != nb || b.plastic.size() != nb)
+    throw std::invalid_argument("bonds: rest lengths, weights and plastic extensions are not " +
+                                std::string("all sized for the ") + std::to_string(nb) + " bonds");
+  std::vector<Real4<Real>> w(nb);
+  for (std::size_t e = 0; e < w.size(); ++e)
+    w[e] = {static_cast<Real>(b.rest_length[e]), static_cast<Real>(b.dilation_weight[e]),
+            static_cast<Real>(b.shear_weight[e]), static_cast<Real>(b.plastic[e])};
+  bond_w_.upload(w, pass_, "bond rest lengths, weights and plastic extensions");
   bond_broken_.upload(b.broken, pass_, "broken bonds");
-  bond_plastic_.upload(converted<Real>(b.plastic), pass_, "plastic extensions");
   weighted_volume_.upload(converted<Real>(b.weighted_volume), pass_, "weighted volumes");
-  bond_dilation_weight_.upload(converted<Real>(b.dilation_weight), pass_, "bond dilation weights");
-  bond_shear_weight_.upload(converted<Real>(b.shear_weight), pass_, "bond shear weights");
 }
 
 // Scratch arrays to n_ particles. The solver's per-particle arrays keep the first `kept`
@@ -489,11 +498,11 @@ void CudaBackend<Real>::resize_scratch(std::size_t kept) {
   keep(dkappa_, n, "solver increments");
   keep(dkappa_total_, n, "solver totals");
   keep(kappa_prev_, n, "solver totals");
-  keep(wall_kappa_, params_.solver.wall_pressure == WallPressure::Extrapolated ? n : 0,
-       "wall stiffness");
   keep(acc_, n, "accelerations");
   solve_xa_.resize(n, pass_, "solve positions");  // rebuilt by every solve
   solve_vb_.resize(n, pass_, "solve velocities");
+  solve_bc_.resize(n, pass_, "solve stiffness");
+  solve_flag_.resize(1, pass_, "solve convergence");
   keep(dev_moment_, n_solid_ > 0 ? n : 0, "deviatoric moments");  // solids only
   // Offsets: entry 0 is 0 after any build; the new particles' empty lists all start where
   // the kept particles' end.
@@ -526,18 +535,8 @@ void CudaBackend<Real>::add_particles(const ParticleState& e) {
   }
   const std::size_t m = e.size(), n0 = static_cast<std::size_t>(n_), n = n0 + m;
   if (m == 0) return;
-  // Every appended field must match the layer's size, or the arrays would fall out of step.
-  const std::size_t k = static_cast<std::size_t>(phases_), mk = e.multiphase() ? m * k : 0;
-  if (e.v.size() != m || e.x_rest.size() != m || e.displacement.size() != m || e.mass.size() != m ||
-      e.rest_volume.size() != m || e.kind.size() != m || e.material.size() != m ||
-      e.density.size() != m || e.factor.size() != m || e.kappa.size() != m ||
-      e.kappa_prior.size() != m || e.kappa_v.size() != m || e.pressure.size() != m ||
-      e.neighbor_count.size() != m || e.dilation.size() != m || e.damage.size() != m ||
-      e.handle.size() != m || e.fraction.size() != mk || e.phase_velocity.size() != mk ||
-      (e.porous &&
-       (e.saturation.size() != m * k || e.porosity.size() != m || e.pore_pressure.size() != m)))
-    throw std::invalid_argument("add_particles: the layer's fields are not all sized for its " +
-                                std::to_string(m) + " particles");
+  e.check_layer_sizes();
+  e.check_bodies(params_.fluids.size(), params_.boundaries.size(), params_.solids.size());
   if (n >= (std::size_t(1) << 32) - 1)
     throw std::runtime_error("the CUDA backend holds at most 2^32 - 2 particles, the scene has " +
                              std::to_string(n));
@@ -554,7 +553,7 @@ void CudaBackend<Real>::add_particles(const ParticleState& e) {
       porosity_.append(converted<Real>(e.porosity), pass_, "porosity");
       pore_p_.append(converted<Real>(e.pore_pressure), pass_, "pore pressure");
     } else {
-      sat_.grow(n * k, pass_, "saturation");
+      sat_.grow(n * static_cast<std::size_t>(phases_), pass_, "saturation");
       porosity_.grow(n, pass_, "porosity");
       pore_p_.grow(n, pass_, "pore pressure");
     }
@@ -637,7 +636,10 @@ void CudaBackend<Real>::download(ParticleState& s) {
   handle_.download(s.handle, "download", "handle");
   s.bonds = host_bonds_;
   bond_broken_.download(s.bonds.broken, "download", "broken bonds");
-  download_as(bond_plastic_, s.bonds.plastic, "plastic extensions");
+  std::vector<Real4<Real>> w;
+  bond_w_.download(w, "download", "plastic extensions");
+  s.bonds.plastic.resize(w.size());
+  for (std::size_t e = 0; e < w.size(); ++e) s.bonds.plastic[e] = w[e].w;
   s.porous = porous_;
   download_as(sat_, s.saturation, "saturation");
   download_as(porosity_, s.porosity, "porosity");
@@ -669,7 +671,11 @@ void CudaBackend<Real>::index_solids() {
   check(cub::DeviceScan::ExclusiveSum(temp_.data(), bytes, solid_flag_.data(), solid_slot_.data(),
                                       n_),
         pass_, "solid scan");
-  solid_list_kernel<<<blocks_for(n_, 256), 256>>>(particles(), solid_slot_.data(), solids_.data());
+  const bool bonds = bond_partner_.size() > 0;
+  weighted_volume_at_.resize(bonds ? n : 0, pass_, "weighted volumes");
+  solid_list_kernel<<<blocks_for(n_, 256), 256>>>(particles(), solid_slot_.data(), solids_.data(),
+                                                  bonds ? weighted_volume_.data() : nullptr,
+                                                  weighted_volume_at_.data());
   check_launch(pass_, "solid_list_kernel");
   index_bond_partners();
 }

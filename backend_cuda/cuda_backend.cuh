@@ -83,18 +83,32 @@ struct alignas(4 * sizeof(Real)) Real4 {
   __device__ Vec3<Real> xyz() const { return {x, y, z}; }
 };
 
+// Two reals in one aligned load: the pressure-velocity kernel's per-iteration view of a
+// neighbour (dfsph.cu, stiffness_pack_kernel).
+template <typename Real>
+struct alignas(2 * sizeof(Real)) Real2 {
+  Real x, y;
+};
+
+// A Jacobi solve's convergence, decided on the device after each residual (dfsph.cu,
+// converge_kernel) and read by the host once per batch of iterations.
+struct SolveFlag {
+  double error;
+  int iterations;
+  int done;  // the kernels of the iterations after it return at once
+};
+
 // Peridynamic bonds by particle id (core/state.hpp) and where each id sits now.
 template <typename Real>
 struct BondsView {
   const std::uint64_t* offset;
   const std::uint64_t* reverse;
-  const Real* rest;
+  // Per bond (rest length, a_q, c_q at its owner (peridynamics_fit.hpp), plastic extension):
+  // one aligned load for the bond and one for its reverse end
+  Real4<Real>* w;
   std::uint8_t* broken;
-  Real* plastic;
-  const Real* weighted_volume;
-  const Real* dilation_weight;  // a_q, c_q of each bond at its owner (peridynamics_fit.hpp)
-  const Real* shear_weight;
-  Real* dev_moment;                    // D_p of the last dilation kernel, by position
+  const Real* weighted_volume;  // m of each solid particle, by position (index_bond_partners)
+  Real* dev_moment;             // D_p of the last dilation kernel, by position
   const std::uint32_t* partner_index;  // each bond's partner position (index_bond_partners)
 };
 
@@ -168,9 +182,8 @@ class CudaBackend final : public Backend {
             solid_table_.data(),   porous_table_.data(), handle_motions_.data()};
   }
   BondsView<Real> bonds() {
-    return {bond_offset_.data(),          bond_reverse_.data(),      bond_rest_.data(),
-            bond_broken_.data(),          bond_plastic_.data(),      weighted_volume_.data(),
-            bond_dilation_weight_.data(), bond_shear_weight_.data(), dev_moment_.data(),
+    return {bond_offset_.data(),       bond_reverse_.data(),       bond_w_.data(),
+            bond_broken_.data(),       weighted_volume_at_.data(), dev_moment_.data(),
             bond_partner_index_.data()};
   }
   bool porous() const { return porous_; }
@@ -197,7 +210,7 @@ class CudaBackend final : public Backend {
   void resize_scratch(std::size_t kept);
   void set_boundary_kinematics(Real t);
   void apply_pressure_velocity(const Real* kappa, Real* kappa_acc, Real* total_acc, Real dt);
-  double residual(Real dt, bool density, Real cheb);
+  void residual(Real dt, bool density, Real cheb, int iteration, double scale, double tolerance);
   SolveInfo jacobi_solve(DeviceArray<Real>& kappa, Real dt, bool density);
 
   const char* pass_ = "upload";  // the pass running now, for error messages
@@ -237,8 +250,9 @@ class CudaBackend final : public Backend {
   Bonds host_bonds_;  // the bonds' constant part, for download
   DeviceArray<std::uint64_t> bond_offset_, bond_reverse_;
   DeviceArray<std::int64_t> bond_partner_;
-  DeviceArray<Real> bond_rest_, bond_plastic_, weighted_volume_, bond_dilation_weight_,
-      bond_shear_weight_;
+  DeviceArray<Real4<Real>> bond_w_;       // BondsView::w
+  DeviceArray<Real> weighted_volume_;     // by id, as uploaded
+  DeviceArray<Real> weighted_volume_at_;  // by position (BondsView::weighted_volume)
   DeviceArray<Real> dev_moment_;
   DeviceArray<std::uint8_t> bond_broken_;
   DeviceArray<std::uint32_t> index_of_id_, solids_, solid_flag_, solid_slot_, bond_partner_index_;
@@ -264,9 +278,11 @@ class CudaBackend final : public Backend {
 
   // solver scratch
   DeviceArray<Real> dgamma_, dkappa_, dkappa_total_, kappa_prev_;
-  DeviceArray<Real> wall_kappa_;  // solver.wall_pressure "extrapolated"
-  // The solve's packed neighbour data, (x, A) and (v, B) (dfsph.cu, solve_pack_kernel)
+  // The solve's packed neighbour data, (x, A) and (v, B) (dfsph.cu, solve_pack_kernel), and
+  // each iteration's (B, c) (stiffness_pack_kernel)
   DeviceArray<Real4<Real>> solve_xa_, solve_vb_;
+  DeviceArray<Real2<Real>> solve_bc_;
+  DeviceArray<SolveFlag> solve_flag_;
   DeviceArray<V3> acc_;
 
   // neighbour search

@@ -1,8 +1,11 @@
 // Volume-based DFSPH on the device: the same passes as backend_cpu/dfsph.cpp, with the
 // formulas of core/physics/dfsph.hpp. Each Jacobi iteration is two kernels (residual with
-// the stiffness increment, then the pressure velocity update) and one device reduction of
-// the residual, whose mean is the only number that returns to the host. The neighbour loops
-// read a neighbour through two packed loads (solve_pack_kernel).
+// the stiffness increment, then the pressure velocity update), one device reduction of the
+// residual and the convergence test on the device (converge_kernel); the host reads the
+// test's flag once per kSolveBatch iterations. The neighbour loops read a neighbour through
+// two packed loads (solve_pack_kernel, stiffness_pack_kernel).
+
+#include <algorithm>
 
 #include "backend_cuda/cuda_backend.cuh"
 #include "backend_cuda/reduce.cuh"
@@ -47,9 +50,11 @@ __global__ void density_kernel(Particles<Real> p, Neighbors<Real> nb, Materials<
 // The solve's view of particle i, packed once per solve (positions, volumes, porosities and
 // residual volumes do not change within it) so that a neighbour costs two aligned loads:
 // xa = (x, A), vb = (v, B), with pair_share(f, j) V_j = A_j + B_j r_f for every pair: V
-// times matrix_terms(phi) for a porous j, A = V, B = 0 else (phi 0).
+// times matrix_terms(phi) for a porous j, A = V, B = 0 else (phi 0). B goes into bc.x too
+// (stiffness_pack_kernel fills bc.y each iteration).
 template <typename Real>
-__global__ void solve_pack_kernel(Particles<Real> p, Real4<Real>* xa, Real4<Real>* vb) {
+__global__ void solve_pack_kernel(Particles<Real> p, Real4<Real>* xa, Real4<Real>* vb,
+                                  Real2<Real>* bc) {
   const std::int64_t i = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
   if (i >= p.n) return;
   const Real vol = p.volume[i];
@@ -57,6 +62,7 @@ __global__ void solve_pack_kernel(Particles<Real> p, Real4<Real>* xa, Real4<Real
   const Vec3<Real> x = p.x[i], v = p.v[i];
   xa[i] = {x.x, x.y, x.z, vol * t.skeleton};
   vb[i] = {v.x, v.y, v.z, vol * t.pores};
+  bc[i] = {vol * t.pores, Real(0)};
 }
 
 // A velocity change of particle i inside the solve: the state and its packed copy.
@@ -65,7 +71,10 @@ __device__ inline void add_solve_velocity(Particles<Real> p, Real4<Real>* vb, st
                                           const Vec3<Real>& dv) {
   const Vec3<Real> v = p.v[i] + dv;
   p.v[i] = v;
-  vb[i] = {v.x, v.y, v.z, vb[i].w};
+  // Not .w: B stays as solve_pack_kernel wrote it.
+  vb[i].x = v.x;
+  vb[i].y = v.y;
+  vb[i].z = v.z;
 }
 
 // Residual of the density (density = true) or divergence solve into dgamma, and the Jacobi
@@ -74,10 +83,10 @@ template <typename Real>
 __global__ void residual_kernel(Particles<Real> p, Neighbors<Real> nb, const Real4<Real>* xa,
                                 const Real4<Real>* vb, Real h, Real dt, bool density,
                                 int free_surface_threshold, bool projected, Real omega, Real cheb,
-                                const Real* total, const Real* previous, Real* dgamma,
-                                Real* dkappa) {
+                                const Real* total, const Real* previous, Real* dgamma, Real* dkappa,
+                                const SolveFlag* flag) {
   const std::int64_t i = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
-  if (i >= p.n) return;
+  if (i >= p.n || flag->done) return;
   if (!p.fluid(i)) {
     dgamma[i] = 0;
     dkappa[i] = 0;
@@ -108,15 +117,17 @@ __global__ void residual_kernel(Particles<Real> p, Neighbors<Real> nb, const Rea
   }
 }
 
-// A wall particle's extrapolated stiffness (CpuBackend::extrapolate_wall_stiffness); every
-// other particle's kap passes through, so that wall_kap is the neighbour term of every pair.
+// The neighbour term c of every pair into bc.y: kap, but a wall's extrapolated stiffness
+// when the walls extrapolate (CpuBackend::extrapolate_wall_stiffness), so that the
+// pressure-velocity kernel reads a neighbour as xa and bc, two aligned loads.
 template <typename Real>
-__global__ void wall_stiffness_kernel(Particles<Real> p, Neighbors<Real> nb, Real h,
-                                      const Real* kap, Real* wall_kap) {
+__global__ void stiffness_pack_kernel(Particles<Real> p, Neighbors<Real> nb, Real h,
+                                      bool extrapolate, const Real* kap, Real2<Real>* bc,
+                                      const SolveFlag* flag) {
   const std::int64_t b = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
-  if (b >= p.n) return;
-  if (p.kind[b] != static_cast<std::uint8_t>(Kind::Boundary)) {
-    wall_kap[b] = kap[b];
+  if (b >= p.n || flag->done) return;
+  if (!extrapolate || p.kind[b] != static_cast<std::uint8_t>(Kind::Boundary)) {
+    bc[b].y = kap[b];
     return;
   }
   const CubicSpline<Real> k(h);
@@ -128,22 +139,23 @@ __global__ void wall_stiffness_kernel(Particles<Real> p, Neighbors<Real> nb, Rea
     weighted += w * kap[f];
     weight += w;
   }
-  wall_kap[b] = extrapolated_wall_stiffness(weighted, weight);
+  bc[b].y = extrapolated_wall_stiffness(weighted, weight);
 }
 
 // v_i += -dt sum_j (V_j / rho0_i)(kappa_i + kappa_j) gradW_ij: walls kappa_i (plus their
 // extrapolated stiffness when given), a porous j matrix_weight(r_i, phi_j) kappa_i. With the
-// packed shares every pair reads (A_j + B_j r_i) kappa_i + A_j c_j, c_j the neighbour's
-// stiffness (zero but for fluid and extrapolated walls, where B_j = 0 and A_j = V_j). The
-// increments are added to the stiffness accumulators (when given) in the same pass, the
-// total before them kept in previous.
+// packed shares every pair reads (A_j + B_j r_i) kappa_i + A_j c_j, (B_j, c_j) = bc_j, c_j
+// the neighbour's stiffness (zero but for fluid and extrapolated walls, where B_j = 0 and
+// A_j = V_j). The increments are added to the stiffness accumulators (when given) in the
+// same pass, the total before them kept in previous.
 template <typename Real>
 __global__ void pressure_velocity_kernel(Particles<Real> p, Neighbors<Real> nb,
-                                         const Real4<Real>* xa, Real4<Real>* vb, Real h, Real dt,
-                                         const Real* kap, const Real* c, Real* kap_acc,
-                                         Real* total_acc, Real* previous) {
+                                         const Real4<Real>* xa, Real4<Real>* vb,
+                                         const Real2<Real>* bc, Real h, Real dt, const Real* kap,
+                                         Real* kap_acc, Real* total_acc, Real* previous,
+                                         const SolveFlag* flag) {
   const std::int64_t i = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
-  if (i >= p.n || !p.fluid(i)) return;
+  if (i >= p.n || flag->done || !p.fluid(i)) return;
   const CubicSpline<Real> k(h);
   const Vec3<Real> xi = xa[i].xyz();
   const Real ki = kap[i];
@@ -152,7 +164,8 @@ __global__ void pressure_velocity_kernel(Particles<Real> p, Neighbors<Real> nb,
   for (std::uint64_t a = nb.offset[i]; a < nb.offset[i + 1]; ++a) {
     const std::uint32_t j = nb.index[a];
     const Real4<Real> xj = xa[j];
-    acc -= ((xj.w + vb[j].w * ri) * ki + xj.w * c[j]) * k.gradW(xi - xj.xyz());
+    const Real2<Real> bcj = bc[j];
+    acc -= ((xj.w + bcj.x * ri) * ki + xj.w * bcj.y) * k.gradW(xi - xj.xyz());
   }
   add_solve_velocity(p, vb, i, (dt / p.rho_solve[i]) * acc);
   if (kap_acc) kap_acc[i] += ki;
@@ -167,9 +180,9 @@ __global__ void pressure_velocity_kernel(Particles<Real> p, Neighbors<Real> nb,
 template <typename Real>
 __global__ void solid_reaction_kernel(Particles<Real> p, Neighbors<Real> nb, Real4<Real>* vb,
                                       const std::uint32_t* solids, std::int64_t ns, Real h, Real dt,
-                                      const Real* kap) {
+                                      const Real* kap, const SolveFlag* flag) {
   const std::int64_t a = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
-  if (a >= ns) return;
+  if (a >= ns || flag->done) return;
   const std::uint32_t s = solids[a];
   if (p.handle[s] >= 0) return;
   const CubicSpline<Real> k(h);
@@ -259,7 +272,23 @@ struct ResidualGen {
   }
 };
 
+// After each residual: the mean (the host's formula, in double, so both decide alike), the
+// iteration it belongs to, and whether the solve stops there (jacobi_solve's test).
+__global__ void converge_kernel(const MeanAcc* mean, int iteration, double scale, double tolerance,
+                                int min_iterations, int max_iterations, SolveFlag* f) {
+  if (f->done) return;
+  const double error = (mean->n > 0 ? mean->sum / mean->n : 0.0) * scale;
+  f->error = error;
+  f->iterations = iteration;
+  if ((iteration >= min_iterations && error <= tolerance) || iteration >= max_iterations)
+    f->done = 1;
+}
+
 constexpr unsigned kThreads = 128;
+// Iterations launched before the host reads the flag: each read is a round trip that leaves
+// the device idle (~0.1 ms a read on the device machine, docs/performance.md); the iterations
+// launched past convergence return at once.
+constexpr int kSolveBatch = 4;
 
 }  // namespace
 
@@ -274,37 +303,40 @@ void CudaBackend<Real>::compute_density() {
 template <typename Real>
 void CudaBackend<Real>::apply_pressure_velocity(const Real* kap, Real* kap_acc, Real* total_acc,
                                                 Real dt) {
-  const Real* c = kap;
-  if (params_.solver.wall_pressure == WallPressure::Extrapolated) {
-    wall_stiffness_kernel<<<blocks_for(n_, kThreads), kThreads>>>(particles(), neighbors(), h_, kap,
-                                                                  wall_kappa_.data());
-    check_launch(pass_, "wall_stiffness_kernel");
-    c = wall_kappa_.data();
-  }
+  stiffness_pack_kernel<<<blocks_for(n_, kThreads), kThreads>>>(
+      particles(), neighbors(), h_, params_.solver.wall_pressure == WallPressure::Extrapolated, kap,
+      solve_bc_.data(), solve_flag_.data());
+  check_launch(pass_, "stiffness_pack_kernel");
   pressure_velocity_kernel<<<blocks_for(n_, kThreads), kThreads>>>(
-      particles(), neighbors(), solve_xa_.data(), solve_vb_.data(), h_, dt, kap, c, kap_acc,
-      total_acc, kappa_prev_.data());
+      particles(), neighbors(), solve_xa_.data(), solve_vb_.data(), solve_bc_.data(), h_, dt, kap,
+      kap_acc, total_acc, kappa_prev_.data(), solve_flag_.data());
   check_launch(pass_, "pressure_velocity_kernel");
   if (n_solid_ > 0) {
     solid_reaction_kernel<<<blocks_for(n_solid_, kThreads), kThreads>>>(
-        particles(), neighbors(), solve_vb_.data(), solids_.data(), n_solid_, h_, dt, kap);
+        particles(), neighbors(), solve_vb_.data(), solids_.data(), n_solid_, h_, dt, kap,
+        solve_flag_.data());
     check_launch(pass_, "solid_reaction_kernel");
   }
 }
 
 template <typename Real>
-double CudaBackend<Real>::residual(Real dt, bool density, Real cheb) {
+void CudaBackend<Real>::residual(Real dt, bool density, Real cheb, int iteration, double scale,
+                                 double tolerance) {
   const SolverSettings& s = params_.solver;
   const bool projected = density && s.density_scheme == DensityScheme::Projected;
   const Real omega = density ? static_cast<Real>(s.relaxation) : Real(1);
+  SolveFlag* flag = solve_flag_.data();
   residual_kernel<<<blocks_for(n_, kThreads), kThreads>>>(
       particles(), neighbors(), solve_xa_.data(), solve_vb_.data(), h_, dt, density,
       free_surface_threshold_, projected, omega, cheb, dkappa_total_.data(), kappa_prev_.data(),
-      dgamma_.data(), dkappa_.data());
+      dgamma_.data(), dkappa_.data(), flag);
   check_launch(pass_, "residual_kernel");
-  const MeanAcc mean = device_reduce(n_, ResidualGen<Real>{dgamma_.data(), kind_.data()}, MeanOp{},
-                                     MeanAcc{0.0, 0.0}, reduce_scratch_, pass_);
-  return mean.n > 0 ? mean.sum / mean.n : 0.0;
+  const MeanAcc* mean =
+      device_reduce_async(n_, ResidualGen<Real>{dgamma_.data(), kind_.data()}, MeanOp{},
+                          MeanAcc{0.0, 0.0}, reduce_scratch_, pass_, &flag->done);
+  converge_kernel<<<1, 1>>>(mean, iteration, scale, tolerance, s.min_iterations, s.max_iterations,
+                            flag);
+  check_launch(pass_, "converge_kernel");
 }
 
 // The Jacobi iterations of backend_cpu/dfsph.cpp (the reference and its reasons are there):
@@ -318,8 +350,10 @@ SolveInfo CudaBackend<Real>::jacobi_solve(DeviceArray<Real>& kap, Real dt, bool 
   const bool bounded = s.warm_start_mode == WarmStart::Bounded;
   const bool warm = s.warm_start && density;
   const Real beta = static_cast<Real>(s.warm_start_factor);
-  solve_pack_kernel<<<blocks_for(n_, 256), 256>>>(particles(), solve_xa_.data(), solve_vb_.data());
+  solve_pack_kernel<<<blocks_for(n_, 256), 256>>>(particles(), solve_xa_.data(), solve_vb_.data(),
+                                                  solve_bc_.data());
   check_launch(pass_, "solve_pack_kernel");
+  solve_flag_.zero(pass_, "solve convergence");
   if (warm && bounded) {
     Real* m = dkappa_.data();  // free until the first residual
     warm_start_minimum_kernel<<<blocks_for(n_, 256), 256>>>(particles(), kap.data(),
@@ -340,15 +374,24 @@ SolveInfo CudaBackend<Real>::jacobi_solve(DeviceArray<Real>& kap, Real dt, bool 
     kappa_prev_.zero(pass_, "solver totals");
     kap.zero(pass_, "stiffness");
   }
-  SolveInfo info;
+  // The reference's loop, decided on the device (converge_kernel) and read once a batch.
+  const double scale = density ? 1.0 : static_cast<double>(dt);
+  const int max_iterations = std::max(0, s.max_iterations);  // at least one residual, as the CPU
+  SolveFlag f{0.0, 0, 0};
   double w = 1.0;
-  for (int it = 0;; ++it) {
-    w = chebyshev_weight(it, rho, w);
-    info.error = residual(dt, density, static_cast<Real>(w)) * (density ? 1.0 : dt);
-    info.iterations = it;
-    if ((it >= s.min_iterations && info.error <= tolerance) || it >= s.max_iterations) break;
-    apply_pressure_velocity(dkappa_.data(), kap.data(), dkappa_total_.data(), dt);
+  for (int it = 0; !f.done;) {
+    for (int k = 0; k < kSolveBatch && it <= max_iterations; ++k, ++it) {
+      w = chebyshev_weight(it, rho, w);
+      residual(dt, density, static_cast<Real>(w), it, scale, tolerance);
+      if (it < max_iterations)
+        apply_pressure_velocity(dkappa_.data(), kap.data(), dkappa_total_.data(), dt);
+    }
+    check(cudaMemcpy(&f, solve_flag_.data(), sizeof f, cudaMemcpyDeviceToHost), pass_,
+          "solve convergence");
   }
+  SolveInfo info;
+  info.error = f.error;
+  info.iterations = f.iterations;
   // The next step starts from this step's total (bounded warm start, or the projected
   // scheme's last total) or from its increments (kap: the clamped scheme's last increments).
   if (projected || (density && bounded))
@@ -377,7 +420,7 @@ SolveInfo CudaBackend<Real>::density_solve(double dt) {
 #define PEC_INSTANTIATE(R)                                                    \
   template void CudaBackend<R>::compute_density();                            \
   template void CudaBackend<R>::apply_pressure_velocity(const R*, R*, R*, R); \
-  template double CudaBackend<R>::residual(R, bool, R);                       \
+  template void CudaBackend<R>::residual(R, bool, R, int, double, double);    \
   template SolveInfo CudaBackend<R>::jacobi_solve(DeviceArray<R>&, R, bool);  \
   template SolveInfo CudaBackend<R>::divergence_solve(double);                \
   template SolveInfo CudaBackend<R>::density_solve(double);
