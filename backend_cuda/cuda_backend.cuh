@@ -91,7 +91,7 @@ struct alignas(2 * sizeof(Real)) Real2 {
 };
 
 // A Jacobi solve's convergence, decided on the device after each residual (dfsph.cu,
-// converge_kernel) and read by the host once per batch of iterations.
+// ConvergeTest) and read by the host once per batch of iterations.
 struct SolveFlag {
   double error;
   int iterations;
@@ -209,7 +209,9 @@ class CudaBackend final : public Backend {
   void sync_phase_velocities();  // backend_cuda/mixture.cu
   void resize_scratch(std::size_t kept);
   void set_boundary_kinematics(Real t);
-  void apply_pressure_velocity(const Real* kappa, Real* kappa_acc, Real* total_acc, Real dt);
+  // packed: the residual kernel wrote kappa into the solve's (B, c) pack already.
+  void apply_pressure_velocity(const Real* kappa, Real* kappa_acc, Real* total_acc, Real dt,
+                               bool packed = false);
   void residual(Real dt, bool density, Real cheb, int iteration, double scale, double tolerance);
   SolveInfo jacobi_solve(DeviceArray<Real>& kappa, Real dt, bool density);
 

@@ -1,7 +1,7 @@
 // Volume-based DFSPH on the device: the same passes as backend_cpu/dfsph.cpp, with the
 // formulas of core/physics/dfsph.hpp. Each Jacobi iteration is two kernels (residual with
 // the stiffness increment, then the pressure velocity update), one device reduction of the
-// residual and the convergence test on the device (converge_kernel); the host reads the
+// residual with the convergence test in its final block (ConvergeTest); the host reads the
 // test's flag once per kSolveBatch iterations. The neighbour loops read a neighbour through
 // two packed loads (solve_pack_kernel, stiffness_pack_kernel).
 
@@ -84,12 +84,13 @@ __global__ void residual_kernel(Particles<Real> p, Neighbors<Real> nb, const Rea
                                 const Real4<Real>* vb, Real h, Real dt, bool density,
                                 int free_surface_threshold, bool projected, Real omega, Real cheb,
                                 const Real* total, const Real* previous, Real* dgamma, Real* dkappa,
-                                const SolveFlag* flag) {
+                                Real2<Real>* bc, const SolveFlag* flag) {
   const std::int64_t i = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
   if (i >= p.n || flag->done) return;
   if (!p.fluid(i)) {
     dgamma[i] = 0;
     dkappa[i] = 0;
+    bc[i].y = 0;
     return;
   }
   const CubicSpline<Real> k(h);
@@ -103,8 +104,10 @@ __global__ void residual_kernel(Particles<Real> p, Neighbors<Real> nb, const Rea
   }
   if (density) {
     const Real e = p.gamma[i] + dt * rate - Real(1);
-    dkappa[i] = density_stiffness_increment(density_kappa(e, p.alpha[i], dt), total[i], previous[i],
-                                            omega, cheb, projected);
+    const Real dk = density_stiffness_increment(density_kappa(e, p.alpha[i], dt), total[i],
+                                                previous[i], omega, cheb, projected);
+    dkappa[i] = dk;
+    bc[i].y = dk;
     dgamma[i] = density_residual(e, total[i], projected);
   } else {  // a free-surface particle's expansion is physical: its divergence is not corrected
     // (x < 0 ? 0 : x) is std::max(x, 0) of the reference, NaN passing through alike.
@@ -113,21 +116,24 @@ __global__ void residual_kernel(Particles<Real> p, Neighbors<Real> nb, const Rea
     const Real e =
         count < Real(free_surface_threshold) ? Real(0) : (rate < Real(0) ? Real(0) : rate);
     dgamma[i] = e;
-    dkappa[i] = divergence_kappa(e, p.alpha[i], dt);
+    const Real dk = divergence_kappa(e, p.alpha[i], dt);
+    dkappa[i] = dk;
+    bc[i].y = dk;
   }
 }
 
 // The neighbour term c of every pair into bc.y: kap, but a wall's extrapolated stiffness
 // when the walls extrapolate (CpuBackend::extrapolate_wall_stiffness), so that the
-// pressure-velocity kernel reads a neighbour as xa and bc, two aligned loads.
+// pressure-velocity kernel reads a neighbour as xa and bc, two aligned loads. With `copy`
+// false bc.y already holds kap (the residual kernel wrote it) and only walls are visited.
 template <typename Real>
 __global__ void stiffness_pack_kernel(Particles<Real> p, Neighbors<Real> nb, Real h,
-                                      bool extrapolate, const Real* kap, Real2<Real>* bc,
+                                      bool extrapolate, bool copy, const Real* kap, Real2<Real>* bc,
                                       const SolveFlag* flag) {
   const std::int64_t b = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
   if (b >= p.n || flag->done) return;
   if (!extrapolate || p.kind[b] != static_cast<std::uint8_t>(Kind::Boundary)) {
-    bc[b].y = kap[b];
+    if (copy) bc[b].y = kap[b];
     return;
   }
   const CubicSpline<Real> k(h);
@@ -272,17 +278,23 @@ struct ResidualGen {
   }
 };
 
-// After each residual: the mean (the host's formula, in double, so both decide alike), the
-// iteration it belongs to, and whether the solve stops there (jacobi_solve's test).
-__global__ void converge_kernel(const MeanAcc* mean, int iteration, double scale, double tolerance,
-                                int min_iterations, int max_iterations, SolveFlag* f) {
-  if (f->done) return;
-  const double error = (mean->n > 0 ? mean->sum / mean->n : 0.0) * scale;
-  f->error = error;
-  f->iterations = iteration;
-  if ((iteration >= min_iterations && error <= tolerance) || iteration >= max_iterations)
-    f->done = 1;
-}
+// After each residual, in the reduction's final block: the mean (the host's formula, in
+// double, so both decide alike), the iteration it belongs to, and whether the solve stops
+// there (jacobi_solve's test).
+struct ConvergeTest {
+  int iteration;
+  double scale, tolerance;
+  int min_iterations, max_iterations;
+  SolveFlag* f;
+  __device__ void operator()(unsigned, const MeanAcc& mean) const {
+    if (f->done) return;
+    const double error = (mean.n > 0 ? mean.sum / mean.n : 0.0) * scale;
+    f->error = error;
+    f->iterations = iteration;
+    if ((iteration >= min_iterations && error <= tolerance) || iteration >= max_iterations)
+      f->done = 1;
+  }
+};
 
 constexpr unsigned kThreads = 128;
 // Iterations launched before the host reads the flag: each read is a round trip that leaves
@@ -302,11 +314,14 @@ void CudaBackend<Real>::compute_density() {
 
 template <typename Real>
 void CudaBackend<Real>::apply_pressure_velocity(const Real* kap, Real* kap_acc, Real* total_acc,
-                                                Real dt) {
-  stiffness_pack_kernel<<<blocks_for(n_, kThreads), kThreads>>>(
-      particles(), neighbors(), h_, params_.solver.wall_pressure == WallPressure::Extrapolated, kap,
-      solve_bc_.data(), solve_flag_.data());
-  check_launch(pass_, "stiffness_pack_kernel");
+                                                Real dt, bool packed) {
+  const bool extrapolate = params_.solver.wall_pressure == WallPressure::Extrapolated;
+  if (extrapolate || !packed) {
+    stiffness_pack_kernel<<<blocks_for(n_, kThreads), kThreads>>>(
+        particles(), neighbors(), h_, extrapolate, !packed, kap, solve_bc_.data(),
+        solve_flag_.data());
+    check_launch(pass_, "stiffness_pack_kernel");
+  }
   pressure_velocity_kernel<<<blocks_for(n_, kThreads), kThreads>>>(
       particles(), neighbors(), solve_xa_.data(), solve_vb_.data(), solve_bc_.data(), h_, dt, kap,
       kap_acc, total_acc, kappa_prev_.data(), solve_flag_.data());
@@ -329,14 +344,12 @@ void CudaBackend<Real>::residual(Real dt, bool density, Real cheb, int iteration
   residual_kernel<<<blocks_for(n_, kThreads), kThreads>>>(
       particles(), neighbors(), solve_xa_.data(), solve_vb_.data(), h_, dt, density,
       free_surface_threshold_, projected, omega, cheb, dkappa_total_.data(), kappa_prev_.data(),
-      dgamma_.data(), dkappa_.data(), flag);
+      dgamma_.data(), dkappa_.data(), solve_bc_.data(), flag);
   check_launch(pass_, "residual_kernel");
-  const MeanAcc* mean =
-      device_reduce_async(n_, ResidualGen<Real>{dgamma_.data(), kind_.data()}, MeanOp{},
-                          MeanAcc{0.0, 0.0}, reduce_scratch_, pass_, &flag->done);
-  converge_kernel<<<1, 1>>>(mean, iteration, scale, tolerance, s.min_iterations, s.max_iterations,
-                            flag);
-  check_launch(pass_, "converge_kernel");
+  device_reduce_then(
+      n_, ResidualGen<Real>{dgamma_.data(), kind_.data()}, MeanOp{}, MeanAcc{0.0, 0.0},
+      ConvergeTest{iteration, scale, tolerance, s.min_iterations, s.max_iterations, flag},
+      reduce_scratch_, pass_, &flag->done);
 }
 
 // The Jacobi iterations of backend_cpu/dfsph.cpp (the reference and its reasons are there):
@@ -374,7 +387,7 @@ SolveInfo CudaBackend<Real>::jacobi_solve(DeviceArray<Real>& kap, Real dt, bool 
     kappa_prev_.zero(pass_, "solver totals");
     kap.zero(pass_, "stiffness");
   }
-  // The reference's loop, decided on the device (converge_kernel) and read once a batch.
+  // The reference's loop, decided on the device (ConvergeTest) and read once a batch.
   const double scale = density ? 1.0 : static_cast<double>(dt);
   const int max_iterations = std::max(0, s.max_iterations);  // at least one residual, as the CPU
   SolveFlag f{0.0, 0, 0};
@@ -384,7 +397,7 @@ SolveInfo CudaBackend<Real>::jacobi_solve(DeviceArray<Real>& kap, Real dt, bool 
       w = chebyshev_weight(it, rho, w);
       residual(dt, density, static_cast<Real>(w), it, scale, tolerance);
       if (it < max_iterations)
-        apply_pressure_velocity(dkappa_.data(), kap.data(), dkappa_total_.data(), dt);
+        apply_pressure_velocity(dkappa_.data(), kap.data(), dkappa_total_.data(), dt, true);
     }
     check(cudaMemcpy(&f, solve_flag_.data(), sizeof f, cudaMemcpyDeviceToHost), pass_,
           "solve convergence");
@@ -417,12 +430,12 @@ SolveInfo CudaBackend<Real>::density_solve(double dt) {
   return info;
 }
 
-#define PEC_INSTANTIATE(R)                                                    \
-  template void CudaBackend<R>::compute_density();                            \
-  template void CudaBackend<R>::apply_pressure_velocity(const R*, R*, R*, R); \
-  template void CudaBackend<R>::residual(R, bool, R, int, double, double);    \
-  template SolveInfo CudaBackend<R>::jacobi_solve(DeviceArray<R>&, R, bool);  \
-  template SolveInfo CudaBackend<R>::divergence_solve(double);                \
+#define PEC_INSTANTIATE(R)                                                          \
+  template void CudaBackend<R>::compute_density();                                  \
+  template void CudaBackend<R>::apply_pressure_velocity(const R*, R*, R*, R, bool); \
+  template void CudaBackend<R>::residual(R, bool, R, int, double, double);          \
+  template SolveInfo CudaBackend<R>::jacobi_solve(DeviceArray<R>&, R, bool);        \
+  template SolveInfo CudaBackend<R>::divergence_solve(double);                      \
   template SolveInfo CudaBackend<R>::density_solve(double);
 PEC_INSTANTIATE(float)
 PEC_INSTANTIATE(double)

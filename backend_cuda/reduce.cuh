@@ -1,8 +1,9 @@
 #pragma once
 // Deterministic two-stage reduction on the device: a fixed grid of blocks reduces
 // gen(i) for i in [0, n) with op into one partial per block, one block reduces the
-// partials, the result comes back to the host. The same n gives the same order of
-// operations on every run (no atomics).
+// partials, the result comes back to the host (device_reduce) or goes to a consumer on the
+// device (device_reduce_then). The same n gives the same order of operations on every run
+// (no atomics).
 //
 // An op combines in place, op(acc, x) with acc <- acc (+) x, rather than returning a new
 // value: with `acc = op(acc, x)` and a struct-valued op that aggregate-initialised its
@@ -23,10 +24,17 @@ namespace pec::cuda {
 constexpr unsigned kReduceThreads = 256;
 constexpr unsigned kReduceMaxBlocks = 1024;
 
+// Where a block's result goes: partial[b] of the first stage, or the final result.
+template <typename T>
+struct StoreAt {
+  T* at;
+  __device__ void operator()(unsigned b, const T& value) const { at[b] = value; }
+};
+
 // `skip`, when given and set, makes the launch a no-op (the same for every thread of a block,
-// so none waits at a barrier the others left).
-template <typename T, typename Gen, typename Op>
-__global__ void reduce_blocks(std::int64_t n, Gen gen, Op op, T identity, T* partial,
+// so none waits at a barrier the others left). Thread 0 hands the block's result to finish.
+template <typename T, typename Gen, typename Op, typename Finish>
+__global__ void reduce_blocks(std::int64_t n, Gen gen, Op op, T identity, Finish finish,
                               const int* skip = nullptr) {
   if (skip && *skip) return;
   __shared__ T s[kReduceThreads];
@@ -40,7 +48,7 @@ __global__ void reduce_blocks(std::int64_t n, Gen gen, Op op, T identity, T* par
     if (threadIdx.x < w) op(s[threadIdx.x], s[threadIdx.x + w]);
     __syncthreads();
   }
-  if (threadIdx.x == 0) partial[blockIdx.x] = s[0];
+  if (threadIdx.x == 0) finish(blockIdx.x, s[0]);
 }
 
 template <typename T>
@@ -49,30 +57,33 @@ struct PartialsGen {
   __device__ T operator()(std::int64_t i) const { return p[i]; }
 };
 
-// The reduction left on the device at the returned pointer (valid until `scratch` is next
-// resized), without a wait; with `skip` set on the device by the time it runs, nothing is
-// written. `scratch` is resized to hold the partials.
-template <typename T, typename Gen, typename Op>
-T* device_reduce_async(std::int64_t n, Gen gen, Op op, T identity,
-                       DeviceArray<unsigned char>& scratch, const char* pass,
-                       const int* skip = nullptr) {
+// The reduction, without a wait, handed on the device to finish(0, result) by the final
+// block (a consumer of the result saves its own launch that way); with `skip` set on the
+// device by the time it runs, nothing is written. `scratch` is resized to hold the partials.
+template <typename T, typename Gen, typename Op, typename Finish>
+void device_reduce_then(std::int64_t n, Gen gen, Op op, T identity, Finish finish,
+                        DeviceArray<unsigned char>& scratch, const char* pass,
+                        const int* skip = nullptr) {
   const unsigned blocks =
       std::max(1u, std::min<unsigned>(kReduceMaxBlocks, blocks_for(n, kReduceThreads)));
   scratch.resize((blocks + 1) * sizeof(T), pass, "reduction partials");
   T* partial = reinterpret_cast<T*>(scratch.data());
-  reduce_blocks<<<blocks, kReduceThreads>>>(n, gen, op, identity, partial, skip);
+  reduce_blocks<<<blocks, kReduceThreads>>>(n, gen, op, identity, StoreAt<T>{partial}, skip);
   check_launch(pass, "reduce_blocks");
   reduce_blocks<<<1, kReduceThreads>>>(std::int64_t(blocks), PartialsGen<T>{partial}, op, identity,
-                                       partial + blocks, skip);
+                                       finish, skip);
   check_launch(pass, "reduce_blocks (final)");
-  return partial + blocks;
 }
 
 template <typename T, typename Gen, typename Op>
 T device_reduce(std::int64_t n, Gen gen, Op op, T identity, DeviceArray<unsigned char>& scratch,
                 const char* pass) {
   if (n <= 0) return identity;
-  const T* result = device_reduce_async(n, gen, op, identity, scratch, pass);
+  // The result after the partials: device_reduce_then resizes scratch to this size again.
+  const unsigned blocks = std::min<unsigned>(kReduceMaxBlocks, blocks_for(n, kReduceThreads));
+  scratch.resize((blocks + 1) * sizeof(T), pass, "reduction partials");
+  T* result = reinterpret_cast<T*>(scratch.data()) + blocks;
+  device_reduce_then(n, gen, op, identity, StoreAt<T>{result}, scratch, pass);
   T out;
   check(cudaMemcpy(&out, result, sizeof(T), cudaMemcpyDeviceToHost), pass, "reduction result");
   return out;

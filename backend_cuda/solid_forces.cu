@@ -175,20 +175,13 @@ __global__ void solid_velocity_kernel(Particles<Real> p, BondsView<Real> b, Mate
   acc[i] = ai;
 }
 
-// After every acceleration is known (the damping reads the partners' velocities).
+// After every acceleration is known (the damping reads the partners' velocities): the kick
+// of CpuBackend::solid_velocity_update, then solid_position_update from the particle's own
+// new velocity; one kernel, since neither reads another particle.
 template <typename Real>
-__global__ void solid_kick_kernel(Particles<Real> p, const std::uint32_t* solids, std::int64_t ns,
-                                  const Vec3<Real>* acc, Real h) {
-  const std::int64_t a = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
-  if (a >= ns) return;
-  const std::uint32_t i = solids[a];
-  if (p.handle[i] < 0) p.v[i] += h * acc[i];
-}
-
-template <typename Real>
-__global__ void solid_position_kernel(Particles<Real> p, Materials<Real> m,
-                                      const std::uint32_t* solids, std::int64_t ns, Real h,
-                                      Real t_end) {
+__global__ void solid_kick_position_kernel(Particles<Real> p, Materials<Real> m,
+                                           const std::uint32_t* solids, std::int64_t ns,
+                                           const Vec3<Real>* acc, Real h, Real t_end) {
   const std::int64_t a = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
   if (a >= ns) return;
   const std::uint32_t i = solids[a];
@@ -197,7 +190,9 @@ __global__ void solid_position_kernel(Particles<Real> p, Materials<Real> m,
     rigid_motion_pose(m.handle_motion[k], p.x_rest[i], t_end, p.x[i], p.v[i]);
     p.u[i] = p.x[i] - p.x_rest[i];
   } else {
-    p.u[i] += h * p.v[i];
+    const Vec3<Real> v = p.v[i] + h * acc[i];
+    p.v[i] = v;
+    p.u[i] += h * v;
     p.x[i] = p.x_rest[i] + p.u[i];
   }
 }
@@ -221,7 +216,7 @@ void CudaBackend<Real>::index_bond_partners() {
   check_launch(pass_, "partner_index_kernel");
 }
 
-// The substeps of CpuBackend::solid_forces, each four kernels.
+// The substeps of CpuBackend::solid_forces, each three kernels.
 template <typename Real>
 void CudaBackend<Real>::solid_forces(double t, double dt) {
   pass_ = "solid_forces";
@@ -238,11 +233,10 @@ void CudaBackend<Real>::solid_forces(double t, double dt) {
         particles(), bonds(), materials(), neighbors(), solids_.data(), n_solid_, g, reach, h,
         wall_normal_.size() ? wall_normal_.data() : nullptr, acc_.data());
     check_launch(pass_, "solid_velocity_kernel");
-    solid_kick_kernel<<<blocks, kThreads>>>(particles(), solids_.data(), n_solid_, acc_.data(), h);
-    check_launch(pass_, "solid_kick_kernel");
-    solid_position_kernel<<<blocks, kThreads>>>(particles(), materials(), solids_.data(), n_solid_,
-                                                h, static_cast<Real>(t + (k + 1) * (dt / n)));
-    check_launch(pass_, "solid_position_kernel");
+    solid_kick_position_kernel<<<blocks, kThreads>>>(particles(), materials(), solids_.data(),
+                                                     n_solid_, acc_.data(), h,
+                                                     static_cast<Real>(t + (k + 1) * (dt / n)));
+    check_launch(pass_, "solid_kick_position_kernel");
   }
   solid_dilation();  // the dilation written out belongs to the final positions
 }
