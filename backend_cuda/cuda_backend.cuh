@@ -84,7 +84,7 @@ struct alignas(4 * sizeof(Real)) Real4 {
 };
 
 // Two reals in one aligned load: the pressure-velocity kernel's per-iteration view of a
-// neighbour (dfsph.cu, stiffness_pack_kernel).
+// neighbour, (B, c) (dfsph.cu, residual_kernel and stiffness_pack_kernel).
 template <typename Real>
 struct alignas(2 * sizeof(Real)) Real2 {
   Real x, y;
@@ -211,7 +211,7 @@ class CudaBackend final : public Backend {
   void set_boundary_kinematics(Real t);
   // packed: the residual kernel wrote kappa into the solve's (B, c) pack already.
   void apply_pressure_velocity(const Real* kappa, Real* kappa_acc, Real* total_acc, Real dt,
-                               bool packed = false);
+                               bool packed);
   void residual(Real dt, bool density, Real cheb, int iteration, double scale, double tolerance);
   SolveInfo jacobi_solve(DeviceArray<Real>& kappa, Real dt, bool density);
 
@@ -281,7 +281,7 @@ class CudaBackend final : public Backend {
   // solver scratch
   DeviceArray<Real> dgamma_, dkappa_, dkappa_total_, kappa_prev_;
   // The solve's packed neighbour data, (x, A) and (v, B) (dfsph.cu, solve_pack_kernel), and
-  // each iteration's (B, c) (stiffness_pack_kernel)
+  // each iteration's (B, c) (residual_kernel, stiffness_pack_kernel)
   DeviceArray<Real4<Real>> solve_xa_, solve_vb_;
   DeviceArray<Real2<Real>> solve_bc_;
   DeviceArray<SolveFlag> solve_flag_;

@@ -3,12 +3,14 @@
 // the stiffness increment, then the pressure velocity update), one device reduction of the
 // residual with the convergence test in its final block (ConvergeTest); the host reads the
 // test's flag once per kSolveBatch iterations. The neighbour loops read a neighbour through
-// two packed loads (solve_pack_kernel, stiffness_pack_kernel).
+// two packed loads (solve_pack_kernel once a solve; the residual kernel, and for extrapolated
+// walls stiffness_pack_kernel, each iteration).
 
 #include <algorithm>
 
 #include "backend_cuda/cuda_backend.cuh"
 #include "backend_cuda/reduce.cuh"
+#include "backend_cuda/warp.cuh"
 #include "core/kernels.hpp"
 #include "core/physics/dfsph.hpp"
 #include "core/physics/porous.hpp"
@@ -51,7 +53,8 @@ __global__ void density_kernel(Particles<Real> p, Neighbors<Real> nb, Materials<
 // residual volumes do not change within it) so that a neighbour costs two aligned loads:
 // xa = (x, A), vb = (v, B), with pair_share(f, j) V_j = A_j + B_j r_f for every pair: V
 // times matrix_terms(phi) for a porous j, A = V, B = 0 else (phi 0). B goes into bc.x too
-// (stiffness_pack_kernel fills bc.y each iteration).
+// (the residual kernel fills bc.y each iteration, stiffness_pack_kernel for extrapolated
+// walls and the warm start).
 template <typename Real>
 __global__ void solve_pack_kernel(Particles<Real> p, Real4<Real>* xa, Real4<Real>* vb,
                                   Real2<Real>* bc) {
@@ -122,10 +125,10 @@ __global__ void residual_kernel(Particles<Real> p, Neighbors<Real> nb, const Rea
   }
 }
 
-// The neighbour term c of every pair into bc.y: kap, but a wall's extrapolated stiffness
-// when the walls extrapolate (CpuBackend::extrapolate_wall_stiffness), so that the
-// pressure-velocity kernel reads a neighbour as xa and bc, two aligned loads. With `copy`
-// false bc.y already holds kap (the residual kernel wrote it) and only walls are visited.
+// The neighbour term c of every pair in bc.y: kap (copied with `copy`; else the residual
+// kernel wrote it), but a wall's extrapolated stiffness when the walls extrapolate
+// (CpuBackend::extrapolate_wall_stiffness), so that the pressure-velocity kernel reads a
+// neighbour as xa and bc, two aligned loads.
 template <typename Real>
 __global__ void stiffness_pack_kernel(Particles<Real> p, Neighbors<Real> nb, Real h,
                                       bool extrapolate, bool copy, const Real* kap, Real2<Real>* bc,
@@ -182,24 +185,27 @@ __global__ void pressure_velocity_kernel(Particles<Real> p, Neighbors<Real> nb,
 }
 
 // The free solid particles' reaction to the push of stiffness kap (Eq. 17b), in the same
-// update (CpuBackend::solid_pressure_reaction says why).
+// update (CpuBackend::solid_pressure_reaction says why). A warp per solid (warp.cuh): the
+// few solids, each with a long list, would leave most of the card idle a thread apiece.
 template <typename Real>
 __global__ void solid_reaction_kernel(Particles<Real> p, Neighbors<Real> nb, Real4<Real>* vb,
                                       const std::uint32_t* solids, std::int64_t ns, Real h, Real dt,
                                       const Real* kap, const SolveFlag* flag) {
-  const std::int64_t a = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
-  if (a >= ns || flag->done) return;
+  unsigned lane;
+  const std::int64_t a = warp_item(lane);
+  if (a >= ns || flag->done) return;  // uniform over the warp
   const std::uint32_t s = solids[a];
   if (p.handle[s] >= 0) return;
   const CubicSpline<Real> k(h);
   const Vec3<Real> xs = p.x[s];
   Vec3<Real> impulse;
-  for (std::uint64_t c = nb.offset[s]; c < nb.offset[s + 1]; ++c) {
+  for (std::uint64_t c = nb.offset[s] + lane; c < nb.offset[s + 1]; c += kLanes) {
     const std::uint32_t j = nb.index[c];
     if (!p.fluid(j)) continue;
     impulse += (p.pair_share(j, s) * p.volume[j] * kap[j]) * k.gradW(p.x[j] - xs);
   }
-  add_solve_velocity(p, vb, s, (dt * p.volume[s] / p.mass[s]) * impulse);
+  impulse = warp_sum(impulse);
+  if (lane == 0) add_solve_velocity(p, vb, s, (dt * p.volume[s] / p.mass[s]) * impulse);
 }
 
 // The warm start "last": beta times what kap holds (the clamped scheme's last increments,
@@ -327,7 +333,7 @@ void CudaBackend<Real>::apply_pressure_velocity(const Real* kap, Real* kap_acc, 
       kap_acc, total_acc, kappa_prev_.data(), solve_flag_.data());
   check_launch(pass_, "pressure_velocity_kernel");
   if (n_solid_ > 0) {
-    solid_reaction_kernel<<<blocks_for(n_solid_, kThreads), kThreads>>>(
+    solid_reaction_kernel<<<blocks_for(n_solid_ * kLanes, kThreads), kThreads>>>(
         particles(), neighbors(), solve_vb_.data(), solids_.data(), n_solid_, h_, dt, kap,
         solve_flag_.data());
     check_launch(pass_, "solid_reaction_kernel");
@@ -376,12 +382,12 @@ SolveInfo CudaBackend<Real>::jacobi_solve(DeviceArray<Real>& kap, Real dt, bool 
         particles(), neighbors(), h_, beta, m, kap.data(), dkappa_total_.data(),
         kappa_prev_.data());
     check_launch(pass_, "bounded_warm_start_kernel");
-    apply_pressure_velocity(dkappa_total_.data(), nullptr, nullptr, dt);
+    apply_pressure_velocity(dkappa_total_.data(), nullptr, nullptr, dt, false);
   } else if (warm) {
     warm_start_kernel<<<blocks_for(n_, 256), 256>>>(particles(), beta, kap.data(),
                                                     dkappa_total_.data(), kappa_prev_.data());
     check_launch(pass_, "warm_start_kernel");
-    apply_pressure_velocity(dkappa_total_.data(), nullptr, nullptr, dt);
+    apply_pressure_velocity(dkappa_total_.data(), nullptr, nullptr, dt, false);
   } else {
     dkappa_total_.zero(pass_, "solver totals");
     kappa_prev_.zero(pass_, "solver totals");

@@ -32,7 +32,8 @@ struct StoreAt {
 };
 
 // `skip`, when given and set, makes the launch a no-op (the same for every thread of a block,
-// so none waits at a barrier the others left). Thread 0 hands the block's result to finish.
+// so none waits at a barrier the others left). Thread 0 hands the block's result to finish
+// after the last barrier, so a finish of the one-block final stage may set *skip itself.
 template <typename T, typename Gen, typename Op, typename Finish>
 __global__ void reduce_blocks(std::int64_t n, Gen gen, Op op, T identity, Finish finish,
                               const int* skip = nullptr) {
@@ -60,12 +61,16 @@ struct PartialsGen {
 // The reduction, without a wait, handed on the device to finish(0, result) by the final
 // block (a consumer of the result saves its own launch that way); with `skip` set on the
 // device by the time it runs, nothing is written. `scratch` is resized to hold the partials.
+// The first stage's grid for n items (at least one block, so that n = 0 gives the identity).
+inline unsigned reduce_grid(std::int64_t n) {
+  return std::max(1u, std::min<unsigned>(kReduceMaxBlocks, blocks_for(n, kReduceThreads)));
+}
+
 template <typename T, typename Gen, typename Op, typename Finish>
 void device_reduce_then(std::int64_t n, Gen gen, Op op, T identity, Finish finish,
                         DeviceArray<unsigned char>& scratch, const char* pass,
                         const int* skip = nullptr) {
-  const unsigned blocks =
-      std::max(1u, std::min<unsigned>(kReduceMaxBlocks, blocks_for(n, kReduceThreads)));
+  const unsigned blocks = reduce_grid(n);
   scratch.resize((blocks + 1) * sizeof(T), pass, "reduction partials");
   T* partial = reinterpret_cast<T*>(scratch.data());
   reduce_blocks<<<blocks, kReduceThreads>>>(n, gen, op, identity, StoreAt<T>{partial}, skip);
@@ -80,7 +85,7 @@ T device_reduce(std::int64_t n, Gen gen, Op op, T identity, DeviceArray<unsigned
                 const char* pass) {
   if (n <= 0) return identity;
   // The result after the partials: device_reduce_then resizes scratch to this size again.
-  const unsigned blocks = std::min<unsigned>(kReduceMaxBlocks, blocks_for(n, kReduceThreads));
+  const unsigned blocks = reduce_grid(n);
   scratch.resize((blocks + 1) * sizeof(T), pass, "reduction partials");
   T* result = reinterpret_cast<T*>(scratch.data()) + blocks;
   device_reduce_then(n, gen, op, identity, StoreAt<T>{result}, scratch, pass);

@@ -13,6 +13,7 @@
 #include <cmath>
 
 #include "backend_cuda/cuda_backend.cuh"
+#include "backend_cuda/warp.cuh"
 #include "core/kernels.hpp"
 #include "core/physics/contact.hpp"
 #include "core/physics/peridynamics.hpp"
@@ -22,26 +23,6 @@ namespace pec::cuda {
 namespace {
 
 constexpr unsigned kThreads = 128;
-constexpr unsigned kLanes = 32;  // a warp per solid particle
-
-// The sum over the warp's lanes, in every lane.
-template <typename T>
-__device__ T warp_sum(T v) {
-  for (unsigned o = kLanes / 2; o > 0; o /= 2) v += __shfl_xor_sync(0xffffffffu, v, o);
-  return v;
-}
-
-template <typename Real>
-__device__ Vec3<Real> warp_sum(Vec3<Real> v) {
-  return {warp_sum(v.x), warp_sum(v.y), warp_sum(v.z)};
-}
-
-// The solid particle of this thread's warp (a < ns uniform over the warp) and its lane.
-__device__ inline std::int64_t warp_item(unsigned& lane) {
-  lane = threadIdx.x % kLanes;
-  return (blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x) / kLanes;
-}
-
 // End i of a bond whose packed data (BondsView::w) is w.
 template <typename Real>
 __device__ PdBondEnd<Real> bond_end(const Particles<Real>& p, const BondsView<Real>& b,
