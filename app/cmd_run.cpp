@@ -62,6 +62,9 @@ nlohmann::json summary_json(const Scene& scene, const Backend& b, const MemoryEs
   for (const PassTimer& t : pipe.timers()) pass_total += t.total_s;
   j["steps_per_s"] = tot.wall_s > 0 ? double(tot.run_steps) / tot.wall_s : 0.0;  // this run's
   j["particle_steps_per_s"] = pass_total > 0 ? tot.particle_steps / pass_total : 0.0;
+  // What a user waits for: an adaptive step (time.solver_limited) can raise particle-steps
+  // per second by taking more, cheaper steps for the same simulated time.
+  j["simulated_s_per_s"] = pass_total > 0 ? tot.run_sim_time / pass_total : 0.0;
   if (b.allocated_bytes() > 0) {
     // What the run held on the device against `pec check`'s count of the same arrays (for the
     // state the run started from: an emitter's growth is not in the estimate).

@@ -213,6 +213,7 @@ RunTotals Simulation::run(const RunOptions& opt, const FrameCallback& on_frame,
       const StepInfo info = pipeline_.step(t, dt);
       t = n_sub <= 1 ? t_frame : t + dt;
       tot.sim_time = t;
+      tot.run_sim_time = t - t_start;
       tot.wall_s = wall();
       ++tot.steps;
       ++tot.run_steps;
@@ -252,6 +253,7 @@ RunTotals Simulation::run(const RunOptions& opt, const FrameCallback& on_frame,
     }
   }
   tot.sim_time = t;
+  tot.run_sim_time = t - t_start;
   tot.wall_s = wall();
   return tot;
 }

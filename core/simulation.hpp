@@ -43,6 +43,7 @@ struct RunTotals {
   std::int64_t run_steps = 0;  // taken by this run
   int frames = 0;
   double sim_time = 0;
+  double run_sim_time = 0;  // simulated by this run (a resumed run from its checkpoint on)
   double wall_s = 0;
   // Sum over this run's steps of the particles each step moved (emitters add some): the
   // numerator of particle-steps per second, also for a resumed run or a growing scene.

@@ -104,6 +104,9 @@ TEST(Checkpoint, AResumedRunCountsItsOwnStepsAndParticleSteps) {
   EXPECT_EQ(rest.run_steps, 35);
   EXPECT_GT(whole.particle_steps, 60.0 * double(initial.size()));  // the emitter adds
   EXPECT_EQ(rest.particle_steps, whole.particle_steps - first.particle_steps);
+  EXPECT_GT(first.run_sim_time, 0.0);
+  EXPECT_EQ(first.run_sim_time, first.sim_time);  // from t = 0
+  EXPECT_DOUBLE_EQ(rest.run_sim_time, whole.sim_time - first.sim_time);
 }
 
 // A checkpoint resumed with a scene edited since (same name, a wall body fewer) is a clear

@@ -112,6 +112,7 @@ TEST_F(BadInput, RunawaySpeedStopsTheRunAndKeepsGoodFrames) {
   EXPECT_NE(summary.at("status").get<std::string>().find("stopped after pass"), std::string::npos);
   EXPECT_GE(summary.at("frames").get<int>(), 2);  // the totals of a stopped run are kept
   EXPECT_GT(summary.at("simulated_time_s").get<double>(), 0.0);
+  EXPECT_GT(summary.at("simulated_s_per_s").get<double>(), 0.0);
   EXPECT_GT(summary.at("steps").get<int>(), 0);
 }
 
