@@ -304,8 +304,8 @@ struct ConvergeTest {
 
 constexpr unsigned kThreads = 128;
 // Iterations launched before the host reads the flag: each read is a round trip that leaves
-// the device idle (~0.1 ms a read on the device machine, docs/performance.md); the iterations
-// launched past convergence return at once.
+// the device idle (reading once per 4 saved ~7 us an iteration on an H100, docs/performance.md);
+// the iterations launched past convergence return at once.
 constexpr int kSolveBatch = 4;
 
 }  // namespace

@@ -58,14 +58,14 @@ struct PartialsGen {
   __device__ T operator()(std::int64_t i) const { return p[i]; }
 };
 
-// The reduction, without a wait, handed on the device to finish(0, result) by the final
-// block (a consumer of the result saves its own launch that way); with `skip` set on the
-// device by the time it runs, nothing is written. `scratch` is resized to hold the partials.
 // The first stage's grid for n items (at least one block, so that n = 0 gives the identity).
 inline unsigned reduce_grid(std::int64_t n) {
   return std::max(1u, std::min<unsigned>(kReduceMaxBlocks, blocks_for(n, kReduceThreads)));
 }
 
+// The reduction, without a wait, handed on the device to finish(0, result) by the final
+// block (a consumer of the result saves its own launch that way); with `skip` set on the
+// device by the time it runs, nothing is written. `scratch` is resized to hold the partials.
 template <typename T, typename Gen, typename Op, typename Finish>
 void device_reduce_then(std::int64_t n, Gen gen, Op op, T identity, Finish finish,
                         DeviceArray<unsigned char>& scratch, const char* pass,
