@@ -247,10 +247,25 @@ struct BadFieldGen {
   }
 };
 
+// The same check, naming the particle by id (CudaBackend::end_pass: a later pass may reorder).
+template <typename Real>
+struct BadIdGen {
+  BadFieldGen<Real> field;
+  __device__ std::int64_t operator()(std::int64_t i) const {
+    const std::int64_t f = field(i);
+    return f == INT64_MAX ? f : field.p.id[i] * 16 + f % 16;
+  }
+};
+
 }  // namespace
 
 template <typename Real>
 CudaBackend<Real>::CudaBackend() : device_(device_summary()) {}
+
+template <typename Real>
+CudaBackend<Real>::~CudaBackend() {
+  for (cudaEvent_t e : step_events_) cudaEventDestroy(e);
+}
 
 template <typename Real>
 Precision CudaBackend<Real>::precision() const {
@@ -728,6 +743,67 @@ Reductions CudaBackend<Real>::reduce() {
   r.avg_compression_outside = s.nf > s.n_in ? s.comp_out / (s.nf - s.n_in) : 0.0;
   if (phases_ > 1) r.phase_volume.assign(s.pv, s.pv + phases_);
   return r;
+}
+
+template <typename Real>
+void CudaBackend<Real>::begin_step(std::size_t passes) {
+  pass_ = "begin_step";
+  while (step_events_.size() < 2 * passes + 1) {
+    cudaEvent_t e;
+    check(cudaEventCreate(&e), pass_, "pass timer");
+    step_events_.push_back(e);
+  }
+  step_checks_.resize(passes, pass_, "state checks");
+  step_checked_.assign(passes, 0);
+  step_passes_ = 0;
+  check(cudaEventRecord(step_events_[0]), pass_, "pass timer");
+}
+
+// The pass's end and its check are queued behind it: the host goes on to the next pass.
+template <typename Real>
+bool CudaBackend<Real>::end_pass(std::size_t k, bool check_state) {
+  const char* pass = pass_;
+  check(cudaEventRecord(step_events_.at(2 * k + 1)), pass, "pass timer");
+  if (check_state) {
+    pass_ = "find_non_finite";
+    const Real vmax2 = static_cast<Real>(params_.max_speed * params_.max_speed);
+    device_reduce_then(n_, BadIdGen<Real>{{particles(), vmax2}}, MinOp{}, std::int64_t(INT64_MAX),
+                       StoreAt<std::int64_t>{step_checks_.data() + k}, reduce_scratch_, pass_);
+    step_checked_[k] = 1;
+    pass_ = pass;
+  }
+  check(cudaEventRecord(step_events_[2 * k + 2]), pass, "pass timer");
+  step_passes_ = k + 1;
+  return true;
+}
+
+template <typename Real>
+StepMarks CudaBackend<Real>::end_step() {
+  pass_ = "end_step";
+  StepMarks m;
+  if (step_passes_ == 0) return m;
+  check(cudaEventSynchronize(step_events_[2 * step_passes_]), pass_, "pass timer");
+  std::vector<std::int64_t> first(step_passes_);
+  check(cudaMemcpy(first.data(), step_checks_.data(), step_passes_ * sizeof(std::int64_t),
+                   cudaMemcpyDeviceToHost),
+        pass_, "state checks");
+  for (std::size_t k = 0; k < step_passes_; ++k) {
+    float ms = 0;
+    check(cudaEventElapsedTime(&ms, step_events_[2 * k], step_events_[2 * k + 1]), pass_,
+          "pass timer");
+    m.seconds.push_back(1e-3 * ms);
+    if (step_checked_[k]) {
+      check(cudaEventElapsedTime(&ms, step_events_[2 * k + 1], step_events_[2 * k + 2]), pass_,
+            "pass timer");
+      m.check_seconds += 1e-3 * ms;
+    }
+    if (m.bad_pass < 0 && step_checked_[k] && first[k] != INT64_MAX) {
+      m.bad_pass = static_cast<int>(k);
+      m.bad.field = bad_field_name(static_cast<int>(first[k] % 16));
+      m.bad.id = first[k] / 16;
+    }
+  }
+  return m;
 }
 
 template <typename Real>

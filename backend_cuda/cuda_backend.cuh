@@ -138,6 +138,7 @@ class CudaBackend final : public Backend {
   using V3 = Vec3<Real>;
 
   CudaBackend();
+  ~CudaBackend() override;
   std::string name() const override { return "cuda"; }
   Precision precision() const override;
   std::string device() const override { return device_; }
@@ -149,6 +150,9 @@ class CudaBackend final : public Backend {
   void upload(const ParticleState& s, const SimParams& p, double time) override;
   void download(ParticleState& s) override;
   void synchronize() override;
+  void begin_step(std::size_t passes) override;
+  bool end_pass(std::size_t k, bool check) override;
+  StepMarks end_step() override;
 
   void build_neighbors() override;
   void compute_density() override;
@@ -216,6 +220,13 @@ class CudaBackend final : public Backend {
   SolveInfo jacobi_solve(DeviceArray<Real>& kappa, Real dt, bool density);
 
   const char* pass_ = "upload";  // the pass running now, for error messages
+  // Pipeline::step's bookkeeping on the device: an event before the step and two after each
+  // pass (its end, its check's end), each check's first bad particle (id * 16 + field code),
+  // read once, in end_step.
+  std::vector<cudaEvent_t> step_events_;
+  std::vector<char> step_checked_;
+  std::size_t step_passes_ = 0;
+  DeviceArray<std::int64_t> step_checks_;
   std::string device_;
   SimParams params_;
   GridIndex grid_;

@@ -1,10 +1,10 @@
 // Volume-based DFSPH on the device: the same passes as backend_cpu/dfsph.cpp, with the
-// formulas of core/physics/dfsph.hpp. Each Jacobi iteration is two kernels (residual with
-// the stiffness increment, then the pressure velocity update), one device reduction of the
-// residual with the convergence test in its final block (ConvergeTest); the host reads the
-// test's flag once per kSolveBatch iterations. The neighbour loops read a neighbour through
-// two packed loads (solve_pack_kernel once a solve; the residual kernel, and for extrapolated
-// walls stiffness_pack_kernel, each iteration).
+// formulas of core/physics/dfsph.hpp. Each Jacobi iteration is three launches: the residual
+// with the stiffness increment; its mean, tested for convergence (ConvergeTest) by the
+// reduction's last block; the pressure velocity update of fluid and solids (with
+// extrapolated walls, stiffness_pack_kernel before it). The host reads the test's flag once
+// per kSolveBatch iterations. The neighbour loops read a neighbour through two packed loads
+// (solve_pack_kernel once a solve; the residual kernel each iteration).
 
 #include <algorithm>
 
@@ -41,7 +41,7 @@ __global__ void density_kernel(Particles<Real> p, Neighbors<Real> nb, Materials<
     sum_grad += vj * gw;
     if (p.fluid(j))
       sum2 += vi * p.volume[j] / p.rho_solve[j] * norm2(gw);
-    else if (p.solid(j) && p.handle[j] < 0)  // it yields too (solid_reaction_kernel)
+    else if (p.solid(j) && p.handle[j] < 0)  // it yields too (solid_pressure_reaction)
       sum2 += vi * wj * wj * p.volume[j] * p.volume[j] / p.mass[j] * norm2(gw);
   }
   p.gamma[i] = gamma;
@@ -80,22 +80,45 @@ __device__ inline void add_solve_velocity(Particles<Real> p, Real4<Real>* vb, st
   vb[i].z = v.z;
 }
 
-// Residual of the density (density = true) or divergence solve into dgamma, and the Jacobi
-// stiffness increment it asks for into dkappa (core/physics/dfsph.hpp).
-template <typename Real>
-__global__ void residual_kernel(Particles<Real> p, Neighbors<Real> nb, const Real4<Real>* xa,
-                                const Real4<Real>* vb, Real h, Real dt, bool density,
-                                int free_surface_threshold, bool projected, Real omega, Real cheb,
-                                const Real* total, const Real* previous, Real* dgamma, Real* dkappa,
-                                Real2<Real>* bc, const SolveFlag* flag) {
-  const std::int64_t i = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
-  if (i >= p.n || flag->done) return;
-  if (!p.fluid(i)) {
-    dgamma[i] = 0;
-    dkappa[i] = 0;
-    bc[i].y = 0;
-    return;
+// The solves' mean residual over the particles that are fluid now (fluid that left the
+// domain is Removed), summed and counted in one reduction, as the CPU's Mean.
+struct MeanAcc {
+  double sum, n;
+};
+struct MeanOp {
+  __device__ void operator()(MeanAcc& acc, const MeanAcc& x) const {
+    acc.sum += x.sum;
+    acc.n += x.n;
   }
+};
+
+// After each residual, in the reduction's last block: the mean (the host's formula, in
+// double, so both decide alike), the iteration it belongs to, and whether the solve stops
+// there (jacobi_solve's test).
+struct ConvergeTest {
+  int iteration;
+  double scale, tolerance;
+  int min_iterations, max_iterations;
+  SolveFlag* f;
+  __device__ void operator()(unsigned, const MeanAcc& mean) const {
+    const double error = (mean.n > 0 ? mean.sum / mean.n : 0.0) * scale;
+    f->error = error;
+    f->iterations = iteration;
+    if ((iteration >= min_iterations && error <= tolerance) || iteration >= max_iterations)
+      f->done = 1;
+  }
+};
+
+constexpr unsigned kThreads = 128;
+
+// Residual of the density (density = true) or divergence solve of fluid particle i, and the
+// Jacobi stiffness increment it asks for into dkappa (core/physics/dfsph.hpp).
+template <typename Real>
+__device__ Real particle_residual(Particles<Real> p, Neighbors<Real> nb, const Real4<Real>* xa,
+                                  const Real4<Real>* vb, Real h, Real dt, bool density,
+                                  int free_surface_threshold, bool projected, Real omega, Real cheb,
+                                  const Real* total, const Real* previous, Real* dkappa,
+                                  Real2<Real>* bc, std::int64_t i) {
   const CubicSpline<Real> k(h);
   const Vec3<Real> xi = xa[i].xyz(), vi = vb[i].xyz();
   const Real ri = p.porous ? p.residual[i] : Real(1);
@@ -111,19 +134,51 @@ __global__ void residual_kernel(Particles<Real> p, Neighbors<Real> nb, const Rea
                                                 previous[i], omega, cheb, projected);
     dkappa[i] = dk;
     bc[i].y = dk;
-    dgamma[i] = density_residual(e, total[i], projected);
-  } else {  // a free-surface particle's expansion is physical: its divergence is not corrected
-    // (x < 0 ? 0 : x) is std::max(x, 0) of the reference, NaN passing through alike.
-    // Absorbed fluid is held up by its fluid neighbours only (Eq. 17).
-    const Real count = p.porous ? p.support_count[i] : static_cast<Real>(p.neighbor_count[i]);
-    const Real e =
-        count < Real(free_surface_threshold) ? Real(0) : (rate < Real(0) ? Real(0) : rate);
-    dgamma[i] = e;
-    const Real dk = divergence_kappa(e, p.alpha[i], dt);
-    dkappa[i] = dk;
-    bc[i].y = dk;
+    return density_residual(e, total[i], projected);
   }
+  // A free-surface particle's expansion is physical: its divergence is not corrected
+  // ((x < 0 ? 0 : x) is std::max(x, 0) of the reference, NaN passing through alike).
+  // Absorbed fluid is held up by its fluid neighbours only (Eq. 17).
+  const Real count = p.porous ? p.support_count[i] : static_cast<Real>(p.neighbor_count[i]);
+  const Real e = count < Real(free_surface_threshold) ? Real(0) : (rate < Real(0) ? Real(0) : rate);
+  const Real dk = divergence_kappa(e, p.alpha[i], dt);
+  dkappa[i] = dk;
+  bc[i].y = dk;
+  return e;
 }
+
+// Every particle's residual into dgamma and its increment into dkappa. (Reducing the mean in
+// this kernel's last block instead, with grid_reduce_then, made an iteration ~6 us slower on
+// an H100 than the separate reduction, most likely because the block's barrier holds warps
+// that finished early; docs/performance.md.)
+template <typename Real>
+__global__ void residual_kernel(Particles<Real> p, Neighbors<Real> nb, const Real4<Real>* xa,
+                                const Real4<Real>* vb, Real h, Real dt, bool density,
+                                int free_surface_threshold, bool projected, Real omega, Real cheb,
+                                const Real* total, const Real* previous, Real* dgamma, Real* dkappa,
+                                Real2<Real>* bc, const SolveFlag* flag) {
+  const std::int64_t i = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
+  if (i >= p.n || flag->done) return;
+  if (!p.fluid(i)) {
+    dgamma[i] = 0;
+    dkappa[i] = 0;
+    bc[i].y = 0;
+    return;
+  }
+  dgamma[i] = particle_residual(p, nb, xa, vb, h, dt, density, free_surface_threshold, projected,
+                                omega, cheb, total, previous, dkappa, bc, i);
+}
+
+template <typename Real>
+struct ResidualGen {
+  const Real* r;
+  const std::uint8_t* kind;
+  __device__ MeanAcc operator()(std::int64_t i) const {
+    return kind[i] == static_cast<std::uint8_t>(Kind::Fluid)
+               ? MeanAcc{static_cast<double>(r[i]), 1.0}
+               : MeanAcc{0.0, 0.0};
+  }
+};
 
 // The neighbour term c of every pair in bc.y: kap (copied with `copy`; else the residual
 // kernel wrote it), but a wall's extrapolated stiffness when the walls extrapolate
@@ -158,13 +213,11 @@ __global__ void stiffness_pack_kernel(Particles<Real> p, Neighbors<Real> nb, Rea
 // A_j = V_j). The increments are added to the stiffness accumulators (when given) in the
 // same pass, the total before them kept in previous.
 template <typename Real>
-__global__ void pressure_velocity_kernel(Particles<Real> p, Neighbors<Real> nb,
-                                         const Real4<Real>* xa, Real4<Real>* vb,
-                                         const Real2<Real>* bc, Real h, Real dt, const Real* kap,
-                                         Real* kap_acc, Real* total_acc, Real* previous,
-                                         const SolveFlag* flag) {
-  const std::int64_t i = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
-  if (i >= p.n || flag->done || !p.fluid(i)) return;
+__device__ void fluid_pressure_velocity(Particles<Real> p, Neighbors<Real> nb,
+                                        const Real4<Real>* xa, Real4<Real>* vb,
+                                        const Real2<Real>* bc, Real h, Real dt, const Real* kap,
+                                        Real* kap_acc, Real* total_acc, Real* previous,
+                                        std::int64_t i) {
   const CubicSpline<Real> k(h);
   const Vec3<Real> xi = xa[i].xyz();
   const Real ki = kap[i];
@@ -184,18 +237,15 @@ __global__ void pressure_velocity_kernel(Particles<Real> p, Neighbors<Real> nb,
   }
 }
 
-// The free solid particles' reaction to the push of stiffness kap (Eq. 17b), in the same
-// update (CpuBackend::solid_pressure_reaction says why). A warp per solid (warp.cuh): the
-// few solids, each with a long list, would leave most of the card idle a thread apiece.
+// The free solid particle s's reaction to the push of stiffness kap (Eq. 17b), in the same
+// update (CpuBackend::solid_pressure_reaction says why), by the lanes of one warp
+// (warp.cuh): the few solids, each with a long list, would leave most of the card idle a
+// thread apiece.
 template <typename Real>
-__global__ void solid_reaction_kernel(Particles<Real> p, Neighbors<Real> nb, Real4<Real>* vb,
-                                      const std::uint32_t* solids, std::int64_t ns, Real h, Real dt,
-                                      const Real* kap, const SolveFlag* flag) {
-  unsigned lane;
-  const std::int64_t a = warp_item(lane);
-  if (a >= ns || flag->done) return;  // uniform over the warp
-  const std::uint32_t s = solids[a];
-  if (p.handle[s] >= 0) return;
+__device__ void solid_pressure_reaction(Particles<Real> p, Neighbors<Real> nb, Real4<Real>* vb,
+                                        std::uint32_t s, unsigned lane, Real h, Real dt,
+                                        const Real* kap) {
+  if (p.handle[s] >= 0) return;  // uniform over the warp
   const CubicSpline<Real> k(h);
   const Vec3<Real> xs = p.x[s];
   Vec3<Real> impulse;
@@ -206,6 +256,31 @@ __global__ void solid_reaction_kernel(Particles<Real> p, Neighbors<Real> nb, Rea
   }
   impulse = warp_sum(impulse);
   if (lane == 0) add_solve_velocity(p, vb, s, (dt * p.volume[s] / p.mass[s]) * impulse);
+}
+
+// Both in one launch: the first fluid_blocks blocks take the fluid a thread each, the rest
+// the solids a warp each. Neither reads what the other writes (a fluid's velocity, a
+// solid's); the solids' warps fill the card in the fluid's tail instead of running alone
+// after it (the duck on an H100: 0.25 ms a step less than with the solids' blocks first,
+// 0.4 ms less than two launches; docs/performance.md).
+template <typename Real>
+__global__ void pressure_velocity_kernel(Particles<Real> p, Neighbors<Real> nb,
+                                         const Real4<Real>* xa, Real4<Real>* vb,
+                                         const Real2<Real>* bc, Real h, Real dt, const Real* kap,
+                                         Real* kap_acc, Real* total_acc, Real* previous,
+                                         const std::uint32_t* solids, std::int64_t ns,
+                                         unsigned fluid_blocks, const SolveFlag* flag) {
+  if (flag->done) return;
+  if (blockIdx.x >= fluid_blocks) {  // uniform over the block
+    const unsigned lane = threadIdx.x % kLanes;
+    const std::int64_t a =
+        ((blockIdx.x - fluid_blocks) * std::int64_t(blockDim.x) + threadIdx.x) / kLanes;
+    if (a < ns) solid_pressure_reaction(p, nb, vb, solids[a], lane, h, dt, kap);
+    return;
+  }
+  const std::int64_t i = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
+  if (i < p.n && p.fluid(i))
+    fluid_pressure_velocity(p, nb, xa, vb, bc, h, dt, kap, kap_acc, total_acc, previous, i);
 }
 
 // The warm start "last": beta times what kap holds (the clamped scheme's last increments,
@@ -261,48 +336,6 @@ __global__ void pressure_kernel(Particles<Real> p, const Real* total) {
   if (i < p.n) p.pressure[i] = p.fluid(i) ? total[i] * p.gamma[i] * p.gamma[i] : Real(0);
 }
 
-// The solves' mean residual over the particles that are fluid now (fluid that left the
-// domain is Removed), summed and counted in one reduction, as the CPU's Mean.
-struct MeanAcc {
-  double sum, n;
-};
-struct MeanOp {
-  __device__ void operator()(MeanAcc& acc, const MeanAcc& x) const {
-    acc.sum += x.sum;
-    acc.n += x.n;
-  }
-};
-
-template <typename Real>
-struct ResidualGen {
-  const Real* r;
-  const std::uint8_t* kind;
-  __device__ MeanAcc operator()(std::int64_t i) const {
-    return kind[i] == static_cast<std::uint8_t>(Kind::Fluid)
-               ? MeanAcc{static_cast<double>(r[i]), 1.0}
-               : MeanAcc{0.0, 0.0};
-  }
-};
-
-// After each residual, in the reduction's final block: the mean (the host's formula, in
-// double, so both decide alike), the iteration it belongs to, and whether the solve stops
-// there (jacobi_solve's test).
-struct ConvergeTest {
-  int iteration;
-  double scale, tolerance;
-  int min_iterations, max_iterations;
-  SolveFlag* f;
-  __device__ void operator()(unsigned, const MeanAcc& mean) const {
-    if (f->done) return;
-    const double error = (mean.n > 0 ? mean.sum / mean.n : 0.0) * scale;
-    f->error = error;
-    f->iterations = iteration;
-    if ((iteration >= min_iterations && error <= tolerance) || iteration >= max_iterations)
-      f->done = 1;
-  }
-};
-
-constexpr unsigned kThreads = 128;
 // Iterations launched before the host reads the flag: each read is a round trip that leaves
 // the device idle (reading once per 4 saved ~7 us an iteration on an H100, docs/performance.md);
 // the iterations launched past convergence return at once.
@@ -328,16 +361,12 @@ void CudaBackend<Real>::apply_pressure_velocity(const Real* kap, Real* kap_acc, 
         solve_flag_.data());
     check_launch(pass_, "stiffness_pack_kernel");
   }
-  pressure_velocity_kernel<<<blocks_for(n_, kThreads), kThreads>>>(
+  const unsigned fluid_blocks = blocks_for(n_, kThreads);
+  pressure_velocity_kernel<<<fluid_blocks + blocks_for(n_solid_ * kLanes, kThreads), kThreads>>>(
       particles(), neighbors(), solve_xa_.data(), solve_vb_.data(), solve_bc_.data(), h_, dt, kap,
-      kap_acc, total_acc, kappa_prev_.data(), solve_flag_.data());
+      kap_acc, total_acc, kappa_prev_.data(), solids_.data(), n_solid_, fluid_blocks,
+      solve_flag_.data());
   check_launch(pass_, "pressure_velocity_kernel");
-  if (n_solid_ > 0) {
-    solid_reaction_kernel<<<blocks_for(n_solid_ * kLanes, kThreads), kThreads>>>(
-        particles(), neighbors(), solve_vb_.data(), solids_.data(), n_solid_, h_, dt, kap,
-        solve_flag_.data());
-    check_launch(pass_, "solid_reaction_kernel");
-  }
 }
 
 template <typename Real>

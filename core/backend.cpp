@@ -9,6 +9,30 @@ namespace pec {
 
 const char* precision_name(Precision p) { return p == Precision::Float ? "float" : "double"; }
 
+void Backend::begin_step(std::size_t passes) {
+  marks_ = StepMarks{};
+  marks_.seconds.reserve(passes);
+  pass_start_ = std::chrono::steady_clock::now();
+}
+
+bool Backend::end_pass(std::size_t k, bool check) {
+  synchronize();
+  const auto now = std::chrono::steady_clock::now();
+  marks_.seconds.push_back(std::chrono::duration<double>(now - pass_start_).count());
+  if (check && marks_.bad_pass < 0) {
+    NonFinite bad = find_non_finite();
+    if (bad.index >= 0) {
+      marks_.bad_pass = static_cast<int>(k);
+      marks_.bad = std::move(bad);
+    }
+  }
+  pass_start_ = std::chrono::steady_clock::now();
+  marks_.check_seconds += std::chrono::duration<double>(pass_start_ - now).count();
+  return marks_.bad_pass < 0;
+}
+
+StepMarks Backend::end_step() { return std::move(marks_); }
+
 void Backend::solid_forces(double, double) {
   throw std::invalid_argument("the " + name() + " backend has no solid passes yet");
 }

@@ -3,6 +3,7 @@
 // The CPU backend (backend_cpu/) is the readable reference, the CUDA backend (backend_cuda/)
 // the production path; the Pipeline calls passes only through this interface.
 
+#include <chrono>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -91,8 +92,19 @@ struct Reductions {
 
 // The first particle with a non-finite field or a speed above SimParams::max_speed.
 struct NonFinite {
-  std::int64_t index = -1;  // position in the backend's current order; -1: none
+  std::int64_t index = -1;  // position in the backend's current order; -1: none, or see id
   std::string field;
+  // The particle's id where the check ran before the backend reordered its particles (the
+  // CUDA backend's per-pass checks, read at the step's end); then index is -1.
+  std::int64_t id = -1;
+};
+
+// What a step's passes took and what the state checks after them found (Backend::end_step).
+struct StepMarks {
+  std::vector<double> seconds;  // one per pass that ran, in order
+  double check_seconds = 0;     // the state checks after them, together
+  int bad_pass = -1;            // the first pass after which the check found `bad`; -1: none
+  NonFinite bad;
 };
 
 class Backend {
@@ -111,8 +123,19 @@ class Backend {
   void upload(const ParticleState& s, const SimParams& p) { upload(s, p, 0.0); }
   // Copies every field out, in the backend's current particle order (see ParticleState::id).
   virtual void download(ParticleState& s) = 0;
-  // Waits for queued work (a no-op on the CPU), so pass timers measure the pass.
+  // Waits for queued work (a no-op on the CPU).
   virtual void synchronize() {}
+
+  // The bookkeeping of one step (Pipeline::step): begin_step, end_pass after each pass (with
+  // the state check of find_non_finite when `check`), end_step for the passes' times and the
+  // first failed check. Here: host clocks after synchronize() and the check at once, so
+  // end_pass returns false as soon as a check fails and the step stops there. A backend with
+  // a queue may keep both on its device and wait once, in end_step (the CUDA backend: events
+  // and a check result per pass); its end_pass then returns true and the passes after a
+  // failed check run before end_step names it.
+  virtual void begin_step(std::size_t passes);
+  virtual bool end_pass(std::size_t k, bool check);
+  virtual StepMarks end_step();
 
   // Uniform grid with cell size h, counting sort by cell, neighbour lists; particles are
   // reordered by cell every few calls for locality.
@@ -177,6 +200,10 @@ class Backend {
 
   virtual Reductions reduce() = 0;
   virtual NonFinite find_non_finite() = 0;
+
+ private:
+  std::chrono::steady_clock::time_point pass_start_;  // the default step bookkeeping
+  StepMarks marks_;
 };
 
 // "cpu" or "cuda"; throws std::invalid_argument for an unknown or unavailable backend.

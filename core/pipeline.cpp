@@ -1,6 +1,6 @@
 #include "core/pipeline.hpp"
 
-#include <chrono>
+#include <algorithm>
 #include <sstream>
 
 namespace pec {
@@ -57,6 +57,7 @@ Pipeline::Pipeline(Backend& backend, const Scene& scene, std::int64_t first_new_
     passes_.push_back(
         {"phase_transport", [&b](double, double dt, StepInfo&) { b.phase_transport(dt); }});
   for (const Pass& p : passes_) timers_.push_back({p.name, 0.0, 0});
+  timers_.push_back({"state_check", 0.0, 0});
 }
 
 void Pipeline::add_porous_passes() {
@@ -76,12 +77,14 @@ std::vector<std::string> Pipeline::pass_names() const {
   return names;
 }
 
-void Pipeline::check(const std::string& pass) {
-  const NonFinite bad = backend_.find_non_finite();
-  if (bad.index < 0) return;
+void Pipeline::report(const std::string& pass, const NonFinite& bad) {
   ParticleState s;
   backend_.download(s);
-  const std::size_t i = static_cast<std::size_t>(bad.index);
+  const std::size_t i =
+      bad.index >= 0
+          ? static_cast<std::size_t>(bad.index)
+          : static_cast<std::size_t>(std::find(s.id.begin(), s.id.end(), bad.id) - s.id.begin());
+  if (i >= s.size()) throw std::logic_error("a failed state check names no particle");
   std::ostringstream m;
   m.precision(9);
   const char* kind = s.kind[i] == static_cast<std::uint8_t>(Kind::Fluid)     ? "fluid"
@@ -105,15 +108,22 @@ void Pipeline::check(const std::string& pass) {
 
 StepInfo Pipeline::step(double t, double dt) {
   StepInfo info;
+  backend_.begin_step(passes_.size());
   for (std::size_t k = 0; k < passes_.size(); ++k) {
-    const auto t0 = std::chrono::steady_clock::now();
     passes_[k].run(t, dt, info);
-    backend_.synchronize();
-    timers_[k].total_s +=
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    ++timers_[k].calls;
-    if (check_finite_) check(passes_[k].name);
+    if (!backend_.end_pass(k, check_finite_)) break;
   }
+  const StepMarks marks = backend_.end_step();
+  for (std::size_t k = 0; k < marks.seconds.size() && k < passes_.size(); ++k) {
+    timers_[k].total_s += marks.seconds[k];
+    ++timers_[k].calls;
+  }
+  if (check_finite_) {
+    timers_.back().total_s += marks.check_seconds;
+    ++timers_.back().calls;
+  }
+  if (marks.bad_pass >= 0)
+    report(passes_.at(static_cast<std::size_t>(marks.bad_pass)).name, marks.bad);
   return info;
 }
 

@@ -54,6 +54,8 @@ class Pipeline {
   std::vector<std::string> pass_names() const;
   const EmitterState& emitters() const { return emitters_; }
   EmitterState& emitters() { return emitters_; }
+  // One per pass, then "state_check": the checks after every pass of a step, one call a step
+  // (part of the time a step takes: summary.json's rates count it).
   const std::vector<PassTimer>& timers() const { return timers_; }
   // Check every pass's output for NaN/Inf and runaway speed (on by default).
   void set_check_finite(bool on) { check_finite_ = on; }
@@ -63,7 +65,10 @@ class Pipeline {
     std::string name;
     std::function<void(double t, double dt, StepInfo&)> run;
   };
-  void check(const std::string& pass);
+  // Throws NonFiniteError for the bad value a check after `pass` found, with the particle's
+  // state as the backend holds it now (on a backend that checks on its device, after the
+  // step's later passes).
+  [[noreturn]] void report(const std::string& pass, const NonFinite& bad);
   void add_porous_passes();
 
   Backend& backend_;

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -306,6 +307,72 @@ TEST(CudaBackend, PipelineStopsNamingThePassOnTheDevice) {
     FAIL() << "no NonFiniteError";
   } catch (const pec::NonFiniteError& e) {
     EXPECT_EQ(e.pass, "compute_density") << e.what();
+    EXPECT_EQ(e.particle_id, s.id[k]) << e.what();
+  }
+}
+
+// The device's checks are read at the step's end, after build_neighbors has reordered the
+// particles: the one named is still the one planted (by id), and the pass the first.
+TEST(CudaBackend, PipelineNamesTheParticleAcrossTheReorder) {
+  if (!have_gpu()) GTEST_SKIP() << pec::cuda::device_summary();
+  auto c = pec::validation::random_cross_state(2);
+  pec::ParticleState s = c.state;
+  std::size_t k = s.size() - 1;
+  while (s.kind[k] != static_cast<std::uint8_t>(pec::Kind::Fluid)) --k;
+  s.v[k].z = NAN;
+  auto test = pec::make_backend("cuda", Precision::Double);
+  test->upload(s, pec::SimParams::from_scene(c.scene));
+  pec::Pipeline pipe(*test, c.scene);
+  ASSERT_EQ(pipe.pass_names().front(), "build_neighbors");
+  try {
+    pipe.step(0.0, 1e-3);
+    FAIL() << "no NonFiniteError";
+  } catch (const pec::NonFiniteError& e) {
+    EXPECT_EQ(e.pass, "build_neighbors") << e.what();
+    EXPECT_EQ(e.particle_id, s.id[k]) << e.what();
+    EXPECT_NE(std::string(e.what()).find("velocity"), std::string::npos) << e.what();
+  }
+}
+
+// Pass times on the device come from events (no wait after each pass): every pass is timed
+// once a step, and together they fit inside the steps' wall time.
+TEST(CudaBackend, PipelineTimesEveryPassOnTheDevice) {
+  if (!have_gpu()) GTEST_SKIP() << pec::cuda::device_summary();
+  auto j = nlohmann::json::parse(*pec::builtin_scene_text("hydrostatic_tank"));
+  j["spacing"] = 0.04;
+  const pec::Scene scene = pec::load_scene(j, "test");
+  auto test = pec::make_backend("cuda", Precision::Double);
+  test->upload(pec::build_particles(scene), pec::SimParams::from_scene(scene));
+  pec::Pipeline pipe(*test, scene);
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int n = 0; n < 3; ++n) pipe.step(n * 1e-3, 1e-3);
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  double sum = 0;
+  for (const pec::PassTimer& t : pipe.timers()) {
+    EXPECT_EQ(t.calls, 3) << t.name;
+    EXPECT_GT(t.total_s, 0.0) << t.name;
+    sum += t.total_s;
+  }
+  EXPECT_LE(sum, wall);
+}
+
+// The one-launch reduction's arrival counter is back at zero after every launch, whatever
+// the type reduced last: the same state reduces to the same bits again and again.
+TEST(CudaBackend, ReductionsRepeatBitForBit) {
+  if (!have_gpu()) GTEST_SKIP() << pec::cuda::device_summary();
+  auto c = pec::validation::random_cross_state(2);
+  auto test = pec::make_backend("cuda", Precision::Double);
+  test->upload(c.state, pec::SimParams::from_scene(c.scene));
+  test->build_neighbors();
+  test->compute_density();
+  const pec::Reductions first = test->reduce();
+  for (int n = 0; n < 20; ++n) {
+    EXPECT_LT(test->find_non_finite().index, 0);
+    const pec::Reductions again = test->reduce();
+    EXPECT_EQ(again.fluid_mass, first.fluid_mass);
+    EXPECT_EQ(again.kinetic_energy, first.kinetic_energy);
+    EXPECT_EQ(again.avg_compression, first.avg_compression);
+    EXPECT_EQ(again.n_fluid, first.n_fluid);
   }
 }
 
