@@ -75,15 +75,17 @@ __global__ void index_of_id_kernel(Particles<Real> p, std::uint32_t* index_of_id
   solid_flag[i] = p.solid(i) ? 1u : 0u;
 }
 
-// The solid positions in ascending order and, with bonds, each solid's weighted volume at
-// its position (by_id is by id), read by a bond beside its partner's other fields.
+// The solid positions in ascending order and each solid's rest position and weighted volume
+// (by_id is by id; none without bonds) in its slot (SolidPack::rest).
 template <typename Real>
 __global__ void solid_list_kernel(Particles<Real> p, const std::uint32_t* slot,
-                                  std::uint32_t* solids, const Real* by_id, Real* at) {
+                                  std::uint32_t* solids, const Real* by_id, Real4<Real>* rest) {
   const std::int64_t i = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
   if (i >= p.n || !p.solid(i)) return;
-  solids[slot[i]] = static_cast<std::uint32_t>(i);
-  if (by_id) at[i] = by_id[p.id[i]];
+  const std::uint32_t a = slot[i];
+  solids[a] = static_cast<std::uint32_t>(i);
+  const Vec3<Real> x = p.x_rest[i];
+  rest[a] = {x.x, x.y, x.z, by_id ? by_id[p.id[i]] : Real(0)};
 }
 
 template <typename Real>
@@ -518,7 +520,6 @@ void CudaBackend<Real>::resize_scratch(std::size_t kept) {
   solve_vb_.resize(n, pass_, "solve velocities");
   solve_bc_.resize(n, pass_, "solve stiffness");
   solve_flag_.resize(1, pass_, "solve convergence");
-  keep(dev_moment_, n_solid_ > 0 ? n : 0, "deviatoric moments");  // solids only
   // Offsets: entry 0 is 0 after any build; the new particles' empty lists all start where
   // the kept particles' end.
   std::uint64_t last = 0;
@@ -668,7 +669,7 @@ void CudaBackend<Real>::download(ParticleState& s) {
 template <typename Real>
 void CudaBackend<Real>::index_solids() {
   if (n_solid_ == 0) {
-    bond_partner_index_.resize(0, pass_, "bond partner positions");
+    bond_partner_slot_.resize(0, pass_, "bond partner slots");
     return;
   }
   index_of_id_.resize(static_cast<std::size_t>(max_id_ + 1), pass_, "index of id");
@@ -687,10 +688,14 @@ void CudaBackend<Real>::index_solids() {
                                       n_),
         pass_, "solid scan");
   const bool bonds = bond_partner_.size() > 0;
-  weighted_volume_at_.resize(bonds ? n : 0, pass_, "weighted volumes");
+  const std::size_t ns = static_cast<std::size_t>(n_solid_);
+  solid_rest_.resize(ns, pass_, "solid pack");
+  solid_du_.resize(ns, pass_, "solid pack");
+  solid_vs_.resize(ns, pass_, "solid pack");
+  solid_td_.resize(ns, pass_, "solid pack");
   solid_list_kernel<<<blocks_for(n_, 256), 256>>>(particles(), solid_slot_.data(), solids_.data(),
                                                   bonds ? weighted_volume_.data() : nullptr,
-                                                  weighted_volume_at_.data());
+                                                  solid_rest_.data());
   check_launch(pass_, "solid_list_kernel");
   index_bond_partners();
 }

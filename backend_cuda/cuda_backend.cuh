@@ -107,9 +107,20 @@ struct BondsView {
   // one aligned load for the bond and one for its reverse end
   Real4<Real>* w;
   std::uint8_t* broken;
-  const Real* weighted_volume;  // m of each solid particle, by position (index_bond_partners)
-  Real* dev_moment;             // D_p of the last dilation kernel, by position
-  const std::uint32_t* partner_index;  // each bond's partner position (index_bond_partners)
+  const std::uint32_t* partner;  // each bond's partner's slot in the solid list
+};
+
+// What a bond reads of its two ends, by slot in the solid list (solids_), packed in four
+// aligned 4-vectors: by position the solids' fields sit among many more fluid particles'
+// (the cell order interleaves them), so a partner cost a cache line per field. rest and m
+// are set by index_solids, u, V, v, s, swell and material at the start of solid_forces, u
+// and v again by every kick, theta and D by every dilation (solid_forces.cu).
+template <typename Real>
+struct SolidPack {
+  Real4<Real>* rest;  // (x_rest, m)
+  Real4<Real>* du;    // (u, V)
+  Real4<Real>* vs;    // (v, softening s)
+  Real4<Real>* td;    // (theta, D, swelling strain, material index)
 };
 
 // CSR neighbour lists (fluid and solid particles) and the per-material tables.
@@ -186,15 +197,17 @@ class CudaBackend final : public Backend {
             solid_table_.data(),   porous_table_.data(), handle_motions_.data()};
   }
   BondsView<Real> bonds() {
-    return {bond_offset_.data(),       bond_reverse_.data(),       bond_w_.data(),
-            bond_broken_.data(),       weighted_volume_at_.data(), dev_moment_.data(),
-            bond_partner_index_.data()};
+    return {bond_offset_.data(), bond_reverse_.data(), bond_w_.data(), bond_broken_.data(),
+            bond_partner_slot_.data()};
+  }
+  SolidPack<Real> solid_pack() {
+    return {solid_rest_.data(), solid_du_.data(), solid_vs_.data(), solid_td_.data()};
   }
   bool porous() const { return porous_; }
   // Where each id sits and the positions of the solid particles, after every reorder.
   void index_solids();
   // The solid substeps (backend_cuda/solid_forces.cu): the dilation, with `update_bonds`
-  // fused with the substep's bond update; each bond's partner position after a reorder.
+  // fused with the substep's bond update; each bond's partner slot after a reorder.
   void solid_dilation(bool update_bonds = false);
   void index_bond_partners();
   // Softening and swelling (Eq. 13, 14) of every porous particle, with `with_porosity` its
@@ -263,12 +276,11 @@ class CudaBackend final : public Backend {
   Bonds host_bonds_;  // the bonds' constant part, for download
   DeviceArray<std::uint64_t> bond_offset_, bond_reverse_;
   DeviceArray<std::int64_t> bond_partner_;
-  DeviceArray<Real4<Real>> bond_w_;       // BondsView::w
-  DeviceArray<Real> weighted_volume_;     // by id, as uploaded
-  DeviceArray<Real> weighted_volume_at_;  // by position (BondsView::weighted_volume)
-  DeviceArray<Real> dev_moment_;
+  DeviceArray<Real4<Real>> bond_w_;                                       // BondsView::w
+  DeviceArray<Real> weighted_volume_;                                     // by id, as uploaded
+  DeviceArray<Real4<Real>> solid_rest_, solid_du_, solid_vs_, solid_td_;  // SolidPack, by slot
   DeviceArray<std::uint8_t> bond_broken_;
-  DeviceArray<std::uint32_t> index_of_id_, solids_, solid_flag_, solid_slot_, bond_partner_index_;
+  DeviceArray<std::uint32_t> index_of_id_, solids_, solid_flag_, solid_slot_, bond_partner_slot_;
   std::int64_t n_solid_ = 0, max_id_ = -1;
   DeviceArray<SolidTable<Real>> solid_table_;
   DeviceArray<PorousTable<Real>> porous_table_;

@@ -48,10 +48,11 @@ double backend_bytes(const ParticleState& s, const Scene& scene, double R, bool 
   const double bonds = static_cast<double>(s.bonds.size());
   const double ids = s.bonds.offset.empty() ? 0 : static_cast<double>(s.bonds.offset.size());
   // per bond: partner, reverse, broken, rest length, plastic extension and the two weights
-  // (CUDA: the partner's position too); per id: offset, index, m; per particle the solid's
-  // moment D (sized like the state; CUDA: m by position too)
+  // (CUDA: the partner's slot too); per id: offset, index, m; the CPU's moment D per particle
+  // (sized like the state), CUDA's four 4-vectors per solid (SolidPack)
+  const double solids = static_cast<double>(s.count(Kind::Solid));
   total += bonds * (17 + 4 * R + (cuda ? 4 : 0)) + ids * (12 + R) +
-           (s.bonds.offset.empty() ? 0.0 : n * R * (cuda ? 2 : 1));
+           (cuda ? 16 * R * solids : (s.bonds.offset.empty() ? 0.0 : n * R));
   // Wall face normals at rest and turned, by id (walls are sampled last: ids up to n), when
   // solids can touch them (wall_face_normals_by_id).
   if (s.count(Kind::Solid) > 0 && s.count(Kind::Boundary) > 0) total += 2 * 3 * R * n;
