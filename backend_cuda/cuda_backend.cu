@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <cub/device/device_scan.cuh>
 #include <stdexcept>
 #include <string>
@@ -223,28 +224,28 @@ struct BadFieldGen {
       if (!isfinite(p.sat[i * p.phases + k])) return false;
     return true;
   }
+  // Every field is loaded before any is tested, and the tests run from the last of the CPU's
+  // order to the first, each overwriting the code: the first bad field's code, as with an
+  // early-out chain, but the loads are independent (one memory latency a particle, not one a
+  // field).
   __device__ std::int64_t operator()(std::int64_t i) const {
+    const Vec3<Real> x = p.x[i], v = p.v[i];
+    const bool fluid = p.fluid(i);
+    const Real gamma = p.gamma[i], alpha = p.alpha[i], kappa = p.kappa[i], kappa_v = p.kappa_v[i];
+    const bool saturation_ok = !p.porous || saturation_finite(i);
+    const bool phases_ok = p.phases <= 1 || phases_finite(i);
     int code = kNone;
-    if (!is_finite(p.x[i]))
-      code = kPosition;
-    else if (!is_finite(p.v[i]))
-      code = kVelocity;
-    else if (p.fluid(i)) {
-      if (!isfinite(p.gamma[i]))
-        code = kDensity;
-      else if (!isfinite(p.alpha[i]))
-        code = kFactor;
-      else if (!isfinite(p.kappa[i]))
-        code = kKappa;
-      else if (!isfinite(p.kappa_v[i]))
-        code = kKappaV;
-      else if (p.porous && !saturation_finite(i))
-        code = kSaturation;
-      else if (p.phases > 1 && !phases_finite(i))
-        code = kPhase;
-      else if (norm2(p.v[i]) > vmax2)
-        code = kSpeed;
+    if (fluid) {
+      if (norm2(v) > vmax2) code = kSpeed;
+      if (!phases_ok) code = kPhase;
+      if (!saturation_ok) code = kSaturation;
+      if (!isfinite(kappa_v)) code = kKappaV;
+      if (!isfinite(kappa)) code = kKappa;
+      if (!isfinite(alpha)) code = kFactor;
+      if (!isfinite(gamma)) code = kDensity;
     }
+    if (!is_finite(v)) code = kVelocity;
+    if (!is_finite(x)) code = kPosition;
     return code == kNone ? INT64_MAX : i * 16 + code;
   }
 };
@@ -663,9 +664,9 @@ void CudaBackend<Real>::download(ParticleState& s) {
   download_as(soft_, s.stiffness, "stiffness");
 }
 
-// index_of_id and each bond's partner position for the bonds, and the solid positions in
-// ascending order (a scan of the solid flags gives each its slot), so solid kernels run over
-// the solids alone.
+// index_of_id and each bond's partner slot, and the solid positions in ascending order (a
+// scan of the solid flags gives each its slot) with each slot's rest position and weighted
+// volume (SolidPack::rest), so solid kernels run over the solids alone.
 template <typename Real>
 void CudaBackend<Real>::index_solids() {
   if (n_solid_ == 0) {
@@ -764,11 +765,15 @@ void CudaBackend<Real>::begin_step(std::size_t passes) {
   check(cudaEventRecord(step_events_[0]), pass_, "pass timer");
 }
 
-// The pass's end and its check are queued behind it: the host goes on to the next pass.
+// The pass's end and its check are queued behind it: the host goes on to the next pass
+// (with PEC_CUDA_SYNC_PASSES set it waits, so that a kernel's fault names its pass).
 template <typename Real>
 bool CudaBackend<Real>::end_pass(std::size_t k, bool check_state) {
   const char* pass = pass_;
-  check(cudaEventRecord(step_events_.at(2 * k + 1)), pass, "pass timer");
+  if (k >= step_checked_.size()) throw std::logic_error("end_pass: no such pass in this step");
+  static const bool sync_passes = std::getenv("PEC_CUDA_SYNC_PASSES") != nullptr;
+  if (sync_passes) check(cudaDeviceSynchronize(), pass, "kernel execution");
+  check(cudaEventRecord(step_events_[2 * k + 1]), pass, "pass timer");
   if (check_state) {
     pass_ = "find_non_finite";
     const Real vmax2 = static_cast<Real>(params_.max_speed * params_.max_speed);

@@ -1,11 +1,12 @@
 #pragma once
 // Deterministic reduction on the device in one launch: each block reduces its threads'
 // values in a fixed tree and writes a partial; the last block to arrive reduces the partials
-// in block order and hands the result on (grid_reduce_then). Which block comes last varies,
-// the order of operations does not: the same grid gives the same sum on every run (the
-// arrival counter is the only atomic). device_reduce_then and device_reduce run gen(i) for
-// i in [0, n) through it. (A kernel could call grid_reduce_then at its end on values it
-// computes; the solver's residual kernel did, and was slower for it: dfsph.cu.)
+// (each thread a fixed stride of them, then the same tree) and hands the result on
+// (grid_reduce_then). Which block comes last varies, the order of operations does not: the
+// same grid gives the same sum on every run (the arrival counter is the only atomic).
+// device_reduce_then and device_reduce run gen(i) for i in [0, n) through it. (A kernel could call
+// grid_reduce_then at its end on values it computes; the solver's residual kernel did, and was
+// slower for it: dfsph.cu.)
 //
 // An op combines in place, op(acc, x) with acc <- acc (+) x, rather than returning a new
 // value: with `acc = op(acc, x)` and a struct-valued op that aggregate-initialised its
@@ -48,6 +49,7 @@ __device__ T load_partial(const T* p) {
 // A value of another lane, moved in 4-byte words (any trivially copyable T).
 template <typename T>
 __device__ T shuffle_down(const T& v, unsigned delta) {
+  static_assert(sizeof(T) % 4 == 0 && alignof(T) >= 4, "values move in 4-byte words");
   T o;
   const unsigned* s = reinterpret_cast<const unsigned*>(&v);
   unsigned* d = reinterpret_cast<unsigned*>(&o);
@@ -94,10 +96,12 @@ __device__ void grid_reduce_then(T value, Op op, T identity, T* partial, unsigne
                  : "l"(arrivals)
                  : "memory");
     last = before == gridDim.x - 1;
+    // The last arrival acquires every released partial (once a launch); the barrier below
+    // orders the block's reads after it.
+    if (last) asm volatile("fence.acq_rel.gpu;" ::: "memory");
   }
   __syncthreads();
   if (!last) return;
-  __threadfence();  // the last block acquires every released partial (once a launch)
   T acc = identity;
   unsigned b = threadIdx.x;
   // Four loads in flight a thread: the last block's walk over the partials is on the path.
@@ -119,8 +123,8 @@ __device__ void grid_reduce_then(T value, Op op, T identity, T* partial, unsigne
   }
 }
 
-// `skip`, when given and set, makes the launch a no-op (read by every block before any
-// arrives, so the same for all).
+// `skip`, when given and set, makes the launch a no-op (each block reads it before its own
+// arrival, so every read comes before the last block's finish: the same for all).
 template <typename T, typename Gen, typename Op, typename Finish>
 __global__ void reduce_blocks(std::int64_t n, Gen gen, Op op, T identity, T* partial,
                               unsigned* arrivals, Finish finish, const int* skip = nullptr) {
@@ -132,7 +136,7 @@ __global__ void reduce_blocks(std::int64_t n, Gen gen, Op op, T identity, T* par
   grid_reduce_then<kReduceThreads>(acc, op, identity, partial, arrivals, finish);
 }
 
-// The first stage's grid for n items (at least one block, so that n = 0 gives the identity).
+// The grid for n items (at least one block, so that n = 0 gives the identity).
 inline unsigned reduce_grid(std::int64_t n) {
   return std::max(1u, std::min<unsigned>(kReduceMaxBlocks, blocks_for(n, kReduceThreads)));
 }
@@ -149,6 +153,7 @@ constexpr std::size_t kArrivalBytes = 16;  // keeps the partials 16-byte aligned
 template <typename T>
 ReduceScratch<T> reduce_scratch(DeviceArray<unsigned char>& scratch, unsigned partials,
                                 const char* pass) {
+  static_assert(alignof(T) <= kArrivalBytes, "the partials start kArrivalBytes in");
   const std::size_t bytes = kArrivalBytes + (partials + std::size_t(1)) * sizeof(T);
   if (bytes > scratch.size()) {
     scratch.resize(bytes, pass, "reduction partials");

@@ -1,6 +1,7 @@
 #include "core/pipeline.hpp"
 
 #include <algorithm>
+#include <exception>
 #include <sstream>
 
 namespace pec {
@@ -110,7 +111,22 @@ StepInfo Pipeline::step(double t, double dt) {
   StepInfo info;
   backend_.begin_step(passes_.size());
   for (std::size_t k = 0; k < passes_.size(); ++k) {
-    passes_[k].run(t, dt, info);
+    try {
+      passes_[k].run(t, dt, info);
+    } catch (...) {
+      // A pass that throws after an earlier one's failed check (a backend that reads its
+      // checks at the step's end ran it on the bad values): the earlier failure is the news.
+      const std::exception_ptr failure = std::current_exception();
+      StepMarks marks;
+      try {
+        marks = backend_.end_step();
+      } catch (...) {
+        std::rethrow_exception(failure);  // the backend cannot say more
+      }
+      if (marks.bad_pass >= 0 && static_cast<std::size_t>(marks.bad_pass) < k)
+        report(passes_[static_cast<std::size_t>(marks.bad_pass)].name, marks.bad);
+      std::rethrow_exception(failure);
+    }
     if (!backend_.end_pass(k, check_finite_)) break;
   }
   const StepMarks marks = backend_.end_step();

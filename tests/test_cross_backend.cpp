@@ -311,9 +311,9 @@ TEST(CudaBackend, PipelineStopsNamingThePassOnTheDevice) {
   }
 }
 
-// The device's checks are read at the step's end, after build_neighbors has reordered the
-// particles: the one named is still the one planted (by id), and the pass the first.
-TEST(CudaBackend, PipelineNamesTheParticleAcrossTheReorder) {
+// The device's checks are read at the step's end: the check after the first pass names it
+// and the planted particle.
+TEST(CudaBackend, PipelineNamesTheFirstPassAndItsParticle) {
   if (!have_gpu()) GTEST_SKIP() << pec::cuda::device_summary();
   auto c = pec::validation::random_cross_state(2);
   pec::ParticleState s = c.state;
@@ -332,6 +332,32 @@ TEST(CudaBackend, PipelineNamesTheParticleAcrossTheReorder) {
     EXPECT_EQ(e.particle_id, s.id[k]) << e.what();
     EXPECT_NE(std::string(e.what()).find("velocity"), std::string::npos) << e.what();
   }
+}
+
+// A check that runs before a reorder is read after it (the check after `emit`, then
+// build_neighbors): it names the particle by id, not by a position that has moved.
+TEST(CudaBackend, StepChecksNameTheParticleByIdAcrossAReorder) {
+  if (!have_gpu()) GTEST_SKIP() << pec::cuda::device_summary();
+  auto c = pec::validation::random_cross_state(2);
+  pec::ParticleState s = c.state;
+  std::size_t k = s.size() - 1;
+  while (s.kind[k] != static_cast<std::uint8_t>(pec::Kind::Fluid)) --k;
+  s.v[k].z = NAN;
+  auto test = pec::make_backend("cuda", Precision::Double);
+  test->upload(s, pec::SimParams::from_scene(c.scene));
+  test->begin_step(2);
+  test->end_pass(0, true);
+  test->build_neighbors();
+  test->end_pass(1, false);
+  const pec::StepMarks m = test->end_step();
+  pec::ParticleState after;
+  test->download(after);
+  ASSERT_NE(after.id[k], s.id[k]) << "the reorder left the particle where it was";
+  EXPECT_EQ(m.bad_pass, 0);
+  EXPECT_EQ(m.bad.index, -1);
+  EXPECT_EQ(m.bad.id, s.id[k]);
+  EXPECT_EQ(m.bad.field, "velocity");
+  ASSERT_EQ(m.seconds.size(), 2u);
 }
 
 // Pass times on the device come from events (no wait after each pass): every pass is timed

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <random>
+#include <stdexcept>
 #include <string>
 
 #include "backend_cpu/cpu_backend.hpp"
@@ -365,6 +366,69 @@ TEST(Pipeline, StopsOnNonFiniteNamingPassAndParticle) {
     EXPECT_EQ(e.particle_id, 5);
     EXPECT_NE(std::string(e.what()).find("velocity"), std::string::npos) << e.what();
   }
+}
+
+// A backend that reads its checks at the step's end (as the CUDA backend does) over the CPU
+// reference, whose fluid_non_pressure then fails: the failed check of an earlier pass is what
+// the step reports, not the later pass's error.
+class DeferredChecksOverCpu : public pec::Backend {
+ public:
+  using pec::Backend::upload;
+  std::string name() const override { return "deferred"; }
+  pec::Precision precision() const override { return cpu_.precision(); }
+  std::string device() const override { return cpu_.device(); }
+  void upload(const pec::ParticleState& s, const pec::SimParams& p, double t) override {
+    cpu_.upload(s, p, t);
+  }
+  void download(pec::ParticleState& s) override { cpu_.download(s); }
+  void begin_step(std::size_t passes) override { cpu_.begin_step(passes); }
+  bool end_pass(std::size_t k, bool check) override {
+    cpu_.end_pass(k, check);
+    return true;  // known only at end_step
+  }
+  pec::StepMarks end_step() override { return cpu_.end_step(); }
+  void build_neighbors() override { cpu_.build_neighbors(); }
+  void compute_density() override { cpu_.compute_density(); }
+  pec::SolveInfo divergence_solve(double dt) override { return cpu_.divergence_solve(dt); }
+  void fluid_non_pressure(double) override { throw std::runtime_error("a later pass failed"); }
+  pec::SolveInfo density_solve(double dt) override { return cpu_.density_solve(dt); }
+  void integrate(double dt, double t) override { cpu_.integrate(dt, t); }
+  std::vector<std::uint8_t> occupied(const std::vector<Vec3d>& p, const std::vector<Vec3d>& v,
+                                     double horizon, double clearance) override {
+    return cpu_.occupied(p, v, horizon, clearance);
+  }
+  pec::Reductions reduce() override { return cpu_.reduce(); }
+  pec::NonFinite find_non_finite() override { return cpu_.find_non_finite(); }
+
+ private:
+  pec::cpu::CpuBackend<double> cpu_;
+};
+
+TEST(Pipeline, AFailedCheckOutranksALaterPassesError) {
+  auto j = nlohmann::json::parse(*pec::builtin_scene_text("hydrostatic_tank"));
+  j["spacing"] = 0.04;
+  const pec::Scene scene = pec::load_scene(j, "test");
+  auto state = pec::build_particles(scene);
+  state.v[5] = Vec3d(std::nan(""), 0, 0);
+  DeferredChecksOverCpu b;
+  b.upload(state, pec::SimParams::from_scene(scene));
+  pec::Pipeline pipe(b, scene);
+  try {
+    pipe.step(0.0, 1e-3);
+    FAIL() << "no error";
+  } catch (const pec::NonFiniteError& e) {
+    EXPECT_EQ(e.pass, "build_neighbors") << e.what();
+    EXPECT_EQ(e.particle_id, 5);
+  } catch (const std::exception& e) {
+    FAIL() << "the later pass's error came out: " << e.what();
+  }
+  // Without a failed check the pass's own error comes out.
+  b.upload(pec::build_particles(scene), pec::SimParams::from_scene(scene));
+  EXPECT_THROW(
+      try { pipe.step(0.0, 1e-3); } catch (const pec::NonFiniteError&) {
+        FAIL() << "no bad value";
+      },
+      std::runtime_error);
 }
 
 TEST(Precision, FloatBackendFollowsDoubleOverOneStep) {
