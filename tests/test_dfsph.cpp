@@ -349,14 +349,21 @@ TEST(Pipeline, SkipsDivergenceSolveWhenDisabledAndTimesEveryPass) {
   for (const auto& t : pipe.timers()) EXPECT_EQ(t.calls, 1) << t.name;
 }
 
-TEST(Pipeline, StopsOnNonFiniteNamingPassAndParticle) {
+// The tank at 4 cm, and its particles with a NaN velocity at particle 5.
+pec::Scene coarse_tank() {
   auto j = nlohmann::json::parse(*pec::builtin_scene_text("hydrostatic_tank"));
   j["spacing"] = 0.04;
-  const pec::Scene scene = pec::load_scene(j, "test");
-  auto state = pec::build_particles(scene);
-  state.v[5] = Vec3d(std::nan(""), 0, 0);
+  return pec::load_scene(j, "test");
+}
+pec::ParticleState with_nan_velocity(pec::ParticleState s) {
+  s.v[5] = Vec3d(std::nan(""), 0, 0);
+  return s;
+}
+
+TEST(Pipeline, StopsOnNonFiniteNamingPassAndParticle) {
+  const pec::Scene scene = coarse_tank();
   pec::cpu::CpuBackend<double> b;
-  b.upload(state, pec::SimParams::from_scene(scene));
+  b.upload(with_nan_velocity(pec::build_particles(scene)), pec::SimParams::from_scene(scene));
   pec::Pipeline pipe(b, scene);
   try {
     pipe.step(0.0, 1e-3);
@@ -405,13 +412,9 @@ class DeferredChecksOverCpu : public pec::Backend {
 };
 
 TEST(Pipeline, AFailedCheckOutranksALaterPassesError) {
-  auto j = nlohmann::json::parse(*pec::builtin_scene_text("hydrostatic_tank"));
-  j["spacing"] = 0.04;
-  const pec::Scene scene = pec::load_scene(j, "test");
-  auto state = pec::build_particles(scene);
-  state.v[5] = Vec3d(std::nan(""), 0, 0);
+  const pec::Scene scene = coarse_tank();
   DeferredChecksOverCpu b;
-  b.upload(state, pec::SimParams::from_scene(scene));
+  b.upload(with_nan_velocity(pec::build_particles(scene)), pec::SimParams::from_scene(scene));
   pec::Pipeline pipe(b, scene);
   try {
     pipe.step(0.0, 1e-3);
