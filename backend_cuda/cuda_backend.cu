@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <cub/device/device_scan.cuh>
 #include <stdexcept>
 #include <string>
@@ -75,15 +76,17 @@ __global__ void index_of_id_kernel(Particles<Real> p, std::uint32_t* index_of_id
   solid_flag[i] = p.solid(i) ? 1u : 0u;
 }
 
-// The solid positions in ascending order and, with bonds, each solid's weighted volume at
-// its position (by_id is by id), read by a bond beside its partner's other fields.
+// The solid positions in ascending order and each solid's rest position and weighted volume
+// (by_id is by id; none without bonds) in its slot (SolidPack::rest).
 template <typename Real>
 __global__ void solid_list_kernel(Particles<Real> p, const std::uint32_t* slot,
-                                  std::uint32_t* solids, const Real* by_id, Real* at) {
+                                  std::uint32_t* solids, const Real* by_id, Real4<Real>* rest) {
   const std::int64_t i = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
   if (i >= p.n || !p.solid(i)) return;
-  solids[slot[i]] = static_cast<std::uint32_t>(i);
-  if (by_id) at[i] = by_id[p.id[i]];
+  const std::uint32_t a = slot[i];
+  solids[a] = static_cast<std::uint32_t>(i);
+  const Vec3<Real> x = p.x_rest[i];
+  rest[a] = {x.x, x.y, x.z, by_id ? by_id[p.id[i]] : Real(0)};
 }
 
 template <typename Real>
@@ -221,29 +224,39 @@ struct BadFieldGen {
       if (!isfinite(p.sat[i * p.phases + k])) return false;
     return true;
   }
+  // Every field is loaded before any is tested, and the tests run from the last of the CPU's
+  // order to the first, each overwriting the code: the first bad field's code, as with an
+  // early-out chain, but the loads are independent (one memory latency a particle, not one a
+  // field).
   __device__ std::int64_t operator()(std::int64_t i) const {
+    const Vec3<Real> x = p.x[i], v = p.v[i];
+    const bool fluid = p.fluid(i);
+    const Real gamma = p.gamma[i], alpha = p.alpha[i], kappa = p.kappa[i], kappa_v = p.kappa_v[i];
+    const bool saturation_ok = !p.porous || saturation_finite(i);
+    const bool phases_ok = p.phases <= 1 || phases_finite(i);
     int code = kNone;
-    if (!is_finite(p.x[i]))
-      code = kPosition;
-    else if (!is_finite(p.v[i]))
-      code = kVelocity;
-    else if (p.fluid(i)) {
-      if (!isfinite(p.gamma[i]))
-        code = kDensity;
-      else if (!isfinite(p.alpha[i]))
-        code = kFactor;
-      else if (!isfinite(p.kappa[i]))
-        code = kKappa;
-      else if (!isfinite(p.kappa_v[i]))
-        code = kKappaV;
-      else if (p.porous && !saturation_finite(i))
-        code = kSaturation;
-      else if (p.phases > 1 && !phases_finite(i))
-        code = kPhase;
-      else if (norm2(p.v[i]) > vmax2)
-        code = kSpeed;
+    if (fluid) {
+      if (norm2(v) > vmax2) code = kSpeed;
+      if (!phases_ok) code = kPhase;
+      if (!saturation_ok) code = kSaturation;
+      if (!isfinite(kappa_v)) code = kKappaV;
+      if (!isfinite(kappa)) code = kKappa;
+      if (!isfinite(alpha)) code = kFactor;
+      if (!isfinite(gamma)) code = kDensity;
     }
+    if (!is_finite(v)) code = kVelocity;
+    if (!is_finite(x)) code = kPosition;
     return code == kNone ? INT64_MAX : i * 16 + code;
+  }
+};
+
+// The same check, naming the particle by id (CudaBackend::end_pass: a later pass may reorder).
+template <typename Real>
+struct BadIdGen {
+  BadFieldGen<Real> field;
+  __device__ std::int64_t operator()(std::int64_t i) const {
+    const std::int64_t f = field(i);
+    return f == INT64_MAX ? f : field.p.id[i] * 16 + f % 16;
   }
 };
 
@@ -251,6 +264,11 @@ struct BadFieldGen {
 
 template <typename Real>
 CudaBackend<Real>::CudaBackend() : device_(device_summary()) {}
+
+template <typename Real>
+CudaBackend<Real>::~CudaBackend() {
+  for (cudaEvent_t e : step_events_) cudaEventDestroy(e);
+}
 
 template <typename Real>
 Precision CudaBackend<Real>::precision() const {
@@ -503,7 +521,6 @@ void CudaBackend<Real>::resize_scratch(std::size_t kept) {
   solve_vb_.resize(n, pass_, "solve velocities");
   solve_bc_.resize(n, pass_, "solve stiffness");
   solve_flag_.resize(1, pass_, "solve convergence");
-  keep(dev_moment_, n_solid_ > 0 ? n : 0, "deviatoric moments");  // solids only
   // Offsets: entry 0 is 0 after any build; the new particles' empty lists all start where
   // the kept particles' end.
   std::uint64_t last = 0;
@@ -647,13 +664,13 @@ void CudaBackend<Real>::download(ParticleState& s) {
   download_as(soft_, s.stiffness, "stiffness");
 }
 
-// index_of_id and each bond's partner position for the bonds, and the solid positions in
-// ascending order (a scan of the solid flags gives each its slot), so solid kernels run over
-// the solids alone.
+// index_of_id and each bond's partner slot, and the solid positions in ascending order (a
+// scan of the solid flags gives each its slot) with each slot's rest position and weighted
+// volume (SolidPack::rest), so solid kernels run over the solids alone.
 template <typename Real>
 void CudaBackend<Real>::index_solids() {
   if (n_solid_ == 0) {
-    bond_partner_index_.resize(0, pass_, "bond partner positions");
+    bond_partner_slot_.resize(0, pass_, "bond partner slots");
     return;
   }
   index_of_id_.resize(static_cast<std::size_t>(max_id_ + 1), pass_, "index of id");
@@ -672,10 +689,14 @@ void CudaBackend<Real>::index_solids() {
                                       n_),
         pass_, "solid scan");
   const bool bonds = bond_partner_.size() > 0;
-  weighted_volume_at_.resize(bonds ? n : 0, pass_, "weighted volumes");
+  const std::size_t ns = static_cast<std::size_t>(n_solid_);
+  solid_rest_.resize(ns, pass_, "solid pack");
+  solid_du_.resize(ns, pass_, "solid pack");
+  solid_vs_.resize(ns, pass_, "solid pack");
+  solid_td_.resize(ns, pass_, "solid pack");
   solid_list_kernel<<<blocks_for(n_, 256), 256>>>(particles(), solid_slot_.data(), solids_.data(),
                                                   bonds ? weighted_volume_.data() : nullptr,
-                                                  weighted_volume_at_.data());
+                                                  solid_rest_.data());
   check_launch(pass_, "solid_list_kernel");
   index_bond_partners();
 }
@@ -728,6 +749,71 @@ Reductions CudaBackend<Real>::reduce() {
   r.avg_compression_outside = s.nf > s.n_in ? s.comp_out / (s.nf - s.n_in) : 0.0;
   if (phases_ > 1) r.phase_volume.assign(s.pv, s.pv + phases_);
   return r;
+}
+
+template <typename Real>
+void CudaBackend<Real>::begin_step(std::size_t passes) {
+  pass_ = "begin_step";
+  while (step_events_.size() < 2 * passes + 1) {
+    cudaEvent_t e;
+    check(cudaEventCreate(&e), pass_, "pass timer");
+    step_events_.push_back(e);
+  }
+  step_checks_.resize(passes, pass_, "state checks");
+  step_checked_.assign(passes, 0);
+  step_passes_ = 0;
+  check(cudaEventRecord(step_events_[0]), pass_, "pass timer");
+}
+
+// The pass's end and its check are queued behind it: the host goes on to the next pass
+// (with PEC_CUDA_SYNC_PASSES set it waits, so that a kernel's fault names its pass).
+template <typename Real>
+bool CudaBackend<Real>::end_pass(std::size_t k, bool check_state) {
+  const char* pass = pass_;
+  if (k >= step_checked_.size()) throw std::logic_error("end_pass: no such pass in this step");
+  static const bool sync_passes = std::getenv("PEC_CUDA_SYNC_PASSES") != nullptr;
+  if (sync_passes) check(cudaDeviceSynchronize(), pass, "kernel execution");
+  check(cudaEventRecord(step_events_[2 * k + 1]), pass, "pass timer");
+  if (check_state) {
+    pass_ = "find_non_finite";
+    const Real vmax2 = static_cast<Real>(params_.max_speed * params_.max_speed);
+    device_reduce_then(n_, BadIdGen<Real>{{particles(), vmax2}}, MinOp{}, std::int64_t(INT64_MAX),
+                       StoreAt<std::int64_t>{step_checks_.data() + k}, reduce_scratch_, pass_);
+    step_checked_[k] = 1;
+    pass_ = pass;
+  }
+  check(cudaEventRecord(step_events_[2 * k + 2]), pass, "pass timer");
+  step_passes_ = k + 1;
+  return true;
+}
+
+template <typename Real>
+StepMarks CudaBackend<Real>::end_step() {
+  pass_ = "end_step";
+  StepMarks m;
+  if (step_passes_ == 0) return m;
+  check(cudaEventSynchronize(step_events_[2 * step_passes_]), pass_, "pass timer");
+  std::vector<std::int64_t> first(step_passes_);
+  check(cudaMemcpy(first.data(), step_checks_.data(), step_passes_ * sizeof(std::int64_t),
+                   cudaMemcpyDeviceToHost),
+        pass_, "state checks");
+  for (std::size_t k = 0; k < step_passes_; ++k) {
+    float ms = 0;
+    check(cudaEventElapsedTime(&ms, step_events_[2 * k], step_events_[2 * k + 1]), pass_,
+          "pass timer");
+    m.seconds.push_back(1e-3 * ms);
+    if (step_checked_[k]) {
+      check(cudaEventElapsedTime(&ms, step_events_[2 * k + 1], step_events_[2 * k + 2]), pass_,
+            "pass timer");
+      m.check_seconds += 1e-3 * ms;
+    }
+    if (m.bad_pass < 0 && step_checked_[k] && first[k] != INT64_MAX) {
+      m.bad_pass = static_cast<int>(k);
+      m.bad.field = bad_field_name(static_cast<int>(first[k] % 16));
+      m.bad.id = first[k] / 16;
+    }
+  }
+  return m;
 }
 
 template <typename Real>
