@@ -53,6 +53,13 @@ int bits_for(std::uint64_t max_value) {
   return b;
 }
 
+// The sort key is a cell's curve code above a particle's id, in 64 bits.
+void require_key_bits(int id_bits, int cell_bits) {
+  if (id_bits + cell_bits > 64)
+    throw std::runtime_error("CUDA neighbour search: cell and particle ids need " +
+                             std::to_string(id_bits + cell_bits) + " bits, more than 64");
+}
+
 template <typename Real>
 __global__ void boundary_kinematics_kernel(Particles<Real> p, const RigidMotion<Real>* motions,
                                            const std::uint8_t* moving, Real t,
@@ -315,10 +322,7 @@ void CudaBackend<Real>::upload(const ParticleState& s, const SimParams& p, doubl
   std::int64_t max_id = 0;
   for (const std::int64_t id : s.id) max_id = std::max(max_id, id);
   id_bits_ = bits_for(static_cast<std::uint64_t>(max_id));
-  cell_bits_ = grid_.curve_bits();
-  if (id_bits_ + cell_bits_ > 64)
-    throw std::runtime_error("CUDA neighbour search: cell and particle ids need " +
-                             std::to_string(id_bits_ + cell_bits_) + " bits, more than 64");
+  require_key_bits(id_bits_, grid_.curve_bits());
 
   std::vector<Real> rho0, mu, wmu, wfric;
   for (const auto& f : p.fluids) {
@@ -558,9 +562,7 @@ void CudaBackend<Real>::add_particles(const ParticleState& e) {
     throw std::runtime_error("the CUDA backend holds at most 2^32 - 2 particles, the scene has " +
                              std::to_string(n));
   const int id_bits = bits_for(static_cast<std::uint64_t>(max_id));
-  if (id_bits + cell_bits_ > 64)
-    throw std::runtime_error("CUDA neighbour search: cell and particle ids need " +
-                             std::to_string(id_bits + cell_bits_) + " bits, more than 64");
+  require_key_bits(id_bits, grid_.curve_bits());
   const HostFields d = host_fields(e);
   put_particle_fields(e, d,
                       [&](auto& a, const auto& h, const char* what) { a.append(h, pass_, what); });

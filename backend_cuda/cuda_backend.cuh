@@ -244,7 +244,6 @@ class CudaBackend final : public Backend {
   SimParams params_;
   GridIndex grid_;
   int id_bits_ = 1;
-  int cell_bits_ = 1;  // of a cell's curve code (GridIndex::curve_code)
   Real h_ = 0;
   int free_surface_threshold_ = 20;
   Real time_ = 0;

@@ -1,8 +1,8 @@
 // Volume-based DFSPH on the device: the same passes as backend_cpu/dfsph.cpp, with the
 // formulas of core/physics/dfsph.hpp. Each Jacobi iteration is three launches: the residual
-// with the stiffness increment; its mean, tested for convergence (ConvergeTest) by the
-// reduction's last block; the pressure velocity update of fluid and solids (with
-// extrapolated walls, stiffness_pack_kernel before it). The host reads the test's flag once
+// with the stiffness increment (two lanes a particle); its mean, tested for convergence
+// (ConvergeTest) by the reduction's last block; the pressure velocity update of fluid and solids
+// (with extrapolated walls, stiffness_pack_kernel before it). The host reads the test's flag once
 // per kSolveBatch iterations. The neighbour loops read a neighbour through two packed loads
 // (solve_pack_kernel once a solve; the residual kernel each iteration).
 
@@ -111,43 +111,16 @@ struct ConvergeTest {
 
 constexpr unsigned kThreads = 128;
 
-// Residual of the density (density = true) or divergence solve of fluid particle i, and the
-// Jacobi stiffness increment it asks for into dkappa (core/physics/dfsph.hpp).
-template <typename Real>
-__device__ Real particle_residual(Particles<Real> p, Neighbors<Real> nb, const Real4<Real>* xa,
-                                  const Real4<Real>* vb, Real h, Real dt, bool density,
-                                  int free_surface_threshold, bool projected, Real omega, Real cheb,
-                                  const Real* total, const Real* previous, Real* dkappa,
-                                  Real2<Real>* bc, std::int64_t i) {
-  const CubicSpline<Real> k(h);
-  const Vec3<Real> xi = xa[i].xyz(), vi = vb[i].xyz();
-  const Real ri = p.porous ? p.residual[i] : Real(1);
-  Real rate = 0;
-  for (std::uint64_t a = nb.offset[i]; a < nb.offset[i + 1]; ++a) {
-    const std::uint32_t j = nb.index[a];
-    const Real4<Real> xj = xa[j], vj = vb[j];
-    rate += (xj.w + vj.w * ri) * dot(vi - vj.xyz(), k.gradW(xi - xj.xyz()));
-  }
-  if (density) {
-    const Real e = p.gamma[i] + dt * rate - Real(1);
-    const Real dk = density_stiffness_increment(density_kappa(e, p.alpha[i], dt), total[i],
-                                                previous[i], omega, cheb, projected);
-    dkappa[i] = dk;
-    bc[i].y = dk;
-    return density_residual(e, total[i], projected);
-  }
-  // A free-surface particle's expansion is physical: its divergence is not corrected
-  // ((x < 0 ? 0 : x) is std::max(x, 0) of the reference, NaN passing through alike).
-  // Absorbed fluid is held up by its fluid neighbours only (Eq. 17).
-  const Real count = p.porous ? p.support_count[i] : static_cast<Real>(p.neighbor_count[i]);
-  const Real e = count < Real(free_surface_threshold) ? Real(0) : (rate < Real(0) ? Real(0) : rate);
-  const Real dk = divergence_kappa(e, p.alpha[i], dt);
-  dkappa[i] = dk;
-  bc[i].y = dk;
-  return e;
-}
+// A pair of lanes a particle in the residual kernel: lane l of i's pair takes neighbours l, l
+// + 2, ... One thread a particle runs each warp as long as its longest list and loads 32
+// lists' indices apart; two lanes cut the kernel on the duck late in its run (an H100, Nsight
+// Compute) from 150 to 120 us and its L2 traffic from 620 to 364 MB; four lanes 124 us, eight
+// 149 us. The pressure-velocity kernel keeps one thread a particle: two lanes made it 154 ->
+// 158 us, four 184 us (docs/performance.md).
+constexpr unsigned kResidualLanes = 2;
 
-// Every particle's residual into dgamma and its increment into dkappa. (Reducing the mean in
+// Every particle's residual into dgamma and the Jacobi stiffness increment it asks for into
+// dkappa (core/physics/dfsph.hpp), kResidualLanes threads a particle. (Reducing the mean in
 // this kernel's last block instead, with grid_reduce_then, made an iteration ~6 us slower on
 // an H100 than the separate reduction, most likely because the block's barrier holds warps
 // that finished early; docs/performance.md.)
@@ -157,16 +130,47 @@ __global__ void residual_kernel(Particles<Real> p, Neighbors<Real> nb, const Rea
                                 int free_surface_threshold, bool projected, Real omega, Real cheb,
                                 const Real* total, const Real* previous, Real* dgamma, Real* dkappa,
                                 Real2<Real>* bc, const SolveFlag* flag) {
-  const std::int64_t i = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
-  if (i >= p.n || flag->done) return;
+  constexpr unsigned L = kResidualLanes;
+  const std::int64_t t = blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x;
+  const std::int64_t i = t / L;
+  const unsigned lane = static_cast<unsigned>(t % L);
+  if (i >= p.n || flag->done) return;  // uniform over i's lanes
   if (!p.fluid(i)) {
-    dgamma[i] = 0;
-    dkappa[i] = 0;
-    bc[i].y = 0;
+    if (lane == 0) {
+      dgamma[i] = 0;
+      dkappa[i] = 0;
+      bc[i].y = 0;
+    }
     return;
   }
-  dgamma[i] = particle_residual(p, nb, xa, vb, h, dt, density, free_surface_threshold, projected,
-                                omega, cheb, total, previous, dkappa, bc, i);
+  const CubicSpline<Real> k(h);
+  const Vec3<Real> xi = xa[i].xyz(), vi = vb[i].xyz();
+  const Real ri = p.porous ? p.residual[i] : Real(1);
+  Real rate = 0;
+  for (std::uint64_t a = nb.offset[i] + lane; a < nb.offset[i + 1]; a += L) {
+    const std::uint32_t j = nb.index[a];
+    const Real4<Real> xj = xa[j], vj = vb[j];
+    rate += (xj.w + vj.w * ri) * dot(vi - vj.xyz(), k.gradW(xi - xj.xyz()));
+  }
+  rate = group_sum<L>(rate);
+  if (lane != 0) return;
+  Real dk, r;
+  if (density) {
+    const Real e = p.gamma[i] + dt * rate - Real(1);
+    dk = density_stiffness_increment(density_kappa(e, p.alpha[i], dt), total[i], previous[i], omega,
+                                     cheb, projected);
+    r = density_residual(e, total[i], projected);
+  } else {
+    // A free-surface particle's expansion is physical: its divergence is not corrected
+    // ((x < 0 ? 0 : x) is std::max(x, 0) of the reference, NaN passing through alike).
+    // Absorbed fluid is held up by its fluid neighbours only (Eq. 17).
+    const Real count = p.porous ? p.support_count[i] : static_cast<Real>(p.neighbor_count[i]);
+    r = count < Real(free_surface_threshold) ? Real(0) : (rate < Real(0) ? Real(0) : rate);
+    dk = divergence_kappa(r, p.alpha[i], dt);
+  }
+  dkappa[i] = dk;
+  bc[i].y = dk;
+  dgamma[i] = r;
 }
 
 template <typename Real>
@@ -376,7 +380,7 @@ void CudaBackend<Real>::residual(Real dt, bool density, Real cheb, int iteration
   const bool projected = density && s.density_scheme == DensityScheme::Projected;
   const Real omega = density ? static_cast<Real>(s.relaxation) : Real(1);
   SolveFlag* flag = solve_flag_.data();
-  residual_kernel<<<blocks_for(n_, kThreads), kThreads>>>(
+  residual_kernel<<<blocks_for(n_ * kResidualLanes, kThreads), kThreads>>>(
       particles(), neighbors(), solve_xa_.data(), solve_vb_.data(), h_, dt, density,
       free_surface_threshold_, projected, omega, cheb, dkappa_total_.data(), kappa_prev_.data(),
       dgamma_.data(), dkappa_.data(), solve_bc_.data(), flag);

@@ -121,7 +121,7 @@ void CudaBackend<Real>::reorder_by_cell() {
   cell_key_kernel<<<blocks_for(n_, 256), 256>>>(grid_, x_.data(), id_.data(), id_bits_, n_,
                                                 keys_.data(), order_in_.data());
   check_launch(pass_, "cell_key_kernel");
-  const int end_bit = id_bits_ + cell_bits_;
+  const int end_bit = id_bits_ + grid_.curve_bits();
   std::size_t bytes = 0;
   check(cub::DeviceRadixSort::SortPairs(nullptr, bytes, keys_.data(), keys_sorted_.data(),
                                         order_in_.data(), order_.data(), n_, 0, end_bit),

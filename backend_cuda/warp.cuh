@@ -30,4 +30,26 @@ __device__ inline std::int64_t warp_item(unsigned& lane) {
   return (blockIdx.x * std::int64_t(blockDim.x) + threadIdx.x) / kLanes;
 }
 
+// A group of L consecutive lanes per item (L a power of two dividing 32): the lanes of this
+// thread's group, for the shuffles of group_sum (groups leave their loops independently).
+template <unsigned L>
+__device__ inline unsigned group_mask() {
+  if constexpr (L == kLanes)
+    return 0xffffffffu;
+  else
+    return ((1u << L) - 1u) << ((threadIdx.x % kLanes) & ~(L - 1u));
+}
+
+// The sum over the L lanes of this thread's group, in every lane of it.
+template <unsigned L, typename T>
+__device__ T group_sum(T v) {
+  for (unsigned o = L / 2; o > 0; o /= 2) v += __shfl_xor_sync(group_mask<L>(), v, o, L);
+  return v;
+}
+
+template <unsigned L, typename Real>
+__device__ Vec3<Real> group_sum(Vec3<Real> v) {
+  return {group_sum<L>(v.x), group_sum<L>(v.y), group_sum<L>(v.z)};
+}
+
 }  // namespace pec::cuda

@@ -33,6 +33,20 @@ using pec::validation::FieldDiff;
 
 bool have_gpu() { return pec::cuda::built_with_cuda() && pec::cuda::device_count() > 0; }
 
+// The cross state of seed 2 with the z velocity of its last fluid particle (index k) NaN.
+struct NanVelocity {
+  pec::validation::CrossState cross;
+  std::size_t k;
+};
+NanVelocity plant_nan_velocity() {
+  NanVelocity p{pec::validation::random_cross_state(2), 0};
+  pec::ParticleState& s = p.cross.state;
+  p.k = s.size() - 1;
+  while (s.kind[p.k] != static_cast<std::uint8_t>(pec::Kind::Fluid)) --p.k;
+  s.v[p.k].z = NAN;
+  return p;
+}
+
 // Every (pass, field) within the limit, integer fields identical; returns the worst rel_l2.
 double expect_within(const std::vector<FieldDiff>& diffs, double limit, const std::string& what) {
   double worst = 0;
@@ -315,14 +329,12 @@ TEST(CudaBackend, PipelineStopsNamingThePassOnTheDevice) {
 // and the planted particle.
 TEST(CudaBackend, PipelineNamesTheFirstPassAndItsParticle) {
   if (!have_gpu()) GTEST_SKIP() << pec::cuda::device_summary();
-  auto c = pec::validation::random_cross_state(2);
-  pec::ParticleState s = c.state;
-  std::size_t k = s.size() - 1;
-  while (s.kind[k] != static_cast<std::uint8_t>(pec::Kind::Fluid)) --k;
-  s.v[k].z = NAN;
+  const NanVelocity planted = plant_nan_velocity();
+  const pec::ParticleState& s = planted.cross.state;
+  const std::size_t k = planted.k;
   auto test = pec::make_backend("cuda", Precision::Double);
-  test->upload(s, pec::SimParams::from_scene(c.scene));
-  pec::Pipeline pipe(*test, c.scene);
+  test->upload(s, pec::SimParams::from_scene(planted.cross.scene));
+  pec::Pipeline pipe(*test, planted.cross.scene);
   ASSERT_EQ(pipe.pass_names().front(), "build_neighbors");
   try {
     pipe.step(0.0, 1e-3);
@@ -338,13 +350,11 @@ TEST(CudaBackend, PipelineNamesTheFirstPassAndItsParticle) {
 // build_neighbors): it names the particle by id, not by a position that has moved.
 TEST(CudaBackend, StepChecksNameTheParticleByIdAcrossAReorder) {
   if (!have_gpu()) GTEST_SKIP() << pec::cuda::device_summary();
-  auto c = pec::validation::random_cross_state(2);
-  pec::ParticleState s = c.state;
-  std::size_t k = s.size() - 1;
-  while (s.kind[k] != static_cast<std::uint8_t>(pec::Kind::Fluid)) --k;
-  s.v[k].z = NAN;
+  const NanVelocity planted = plant_nan_velocity();
+  const pec::ParticleState& s = planted.cross.state;
+  const std::size_t k = planted.k;
   auto test = pec::make_backend("cuda", Precision::Double);
-  test->upload(s, pec::SimParams::from_scene(c.scene));
+  test->upload(s, pec::SimParams::from_scene(planted.cross.scene));
   test->begin_step(2);
   test->end_pass(0, true);
   test->build_neighbors();
