@@ -1,0 +1,195 @@
+// Google Benchmark of every pass and of the whole step, on each backend and precision this
+// machine has (CUDA ones register only with a device):
+//   PASS/KIND/BACKEND_PRECISION/SIZE  every pass of three states at ~100K and ~1M particles:
+//     fluid   the dam break (fluid and walls);
+//     porous  a porous block (porosity 0.8) half in a tank of water, its pores half full
+//             (initial_saturation 0.5), with bonds;
+//     solid   a dry peridynamic block with bonds resting on a tank's floor, no fluid;
+//   step/scene_NAME/BACKEND_PRECISION  the whole step of every built-in scene at its own size.
+// Reported as particles per second (items); solver passes run a fixed 5 iterations so
+// backends do the same work. bench/README.md says how to run it.
+
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+#include <map>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <utility>
+
+#include "backend_cuda/device_query.hpp"
+#include "core/pipeline.hpp"
+#include "core/scene/particles.hpp"
+#include "core/scene/scene_loader.hpp"
+#include "core/simulation.hpp"
+
+namespace {
+
+using nlohmann::json;
+
+struct Setup {
+  pec::Scene scene;
+  pec::ParticleState state;
+};
+
+json box(double x0, double y0, double z0, double x1, double y1, double z1) {
+  return {{"type", "box"}, {"min", {x0, y0, z0}}, {"max", {x1, y1, z1}}};
+}
+
+json tank(double height) {
+  return {{"name", "tank"},
+          {"layers", 2},
+          {"shape", {{"type", "box_container"}, {"min", {0, 0, 0}}, {"max", {0.3, height, 0.2}}}}};
+}
+
+// The benchmark states at their coarsest spacing (the size then scales them).
+json base_scene(const std::string& kind) {
+  if (kind == "fluid") return json::parse(*pec::builtin_scene_text("dam_break"));
+  json s = {{"name", "bench_" + kind},
+            {"spacing", 0.01},
+            {"gravity", {0, -9.81, 0}},
+            {"domain", {{"min", {-0.05, -0.05, -0.05}}, {"max", {0.35, 0.4, 0.25}}}},
+            {"time", {{"end", 1.0}, {"frame_dt", 0.05}, {"dt_max", 0.002}}},
+            {"boundaries", {tank(0.35)}}};
+  json solid = {{"name", "block"},
+                {"density", 500},
+                {"young", 1e5},
+                {"poisson", 0.25},
+                {"damping", 0.3},
+                {"critical_stretch", 0.5},
+                {"shape", box(0.06, 0.0, 0.04, 0.24, 0.2, 0.16)}};
+  if (kind == "porous") {
+    s["fluids"] = {{{"name", "water"},
+                    {"density", 1000},
+                    {"viscosity", 1e-3},
+                    {"shape", box(0, 0, 0, 0.3, 0.1, 0.2)}}};
+    solid["porous"] = {{"porosity", 0.8},  {"permeability", 1e-9}, {"capillary", 1.0},
+                       {"softening", 0.5}, {"swelling", 0.1},      {"initial_saturation", 0.5}};
+  }
+  s["solids"] = {solid};
+  return s;
+}
+
+std::size_t particles_at(const json& base, double resolution) {
+  json j = base;
+  pec::scale_resolution(j, resolution, "bench");
+  return pec::build_particles(pec::load_scene(j, "bench")).size();
+}
+
+// The state of `kind` at about `target` particles: n(r) = a r^3 + b r^2 (bodies and walls)
+// fitted to two coarse builds, solved for r.
+const Setup& setup(const std::string& kind, std::int64_t target) {
+  static std::map<std::pair<std::string, std::int64_t>, Setup> cache;
+  const auto key = std::make_pair(kind, target);
+  auto it = cache.find(key);
+  if (it != cache.end()) return it->second;
+  const json base = base_scene(kind);
+  const double n1 = double(particles_at(base, 1.0)), n2 = double(particles_at(base, 2.0));
+  const double a = (n2 - 4.0 * n1) / 4.0, b = n1 - a;
+  double r = std::cbrt(double(target) / std::max(a, 1.0));
+  for (int k = 0; k < 30; ++k)
+    r -= (a * r * r * r + b * r * r - double(target)) / (3.0 * a * r * r + 2.0 * b * r);
+  json j = base;
+  pec::scale_resolution(j, r, "bench");
+  j["solver"] = {{"min_iterations", 5}, {"max_iterations", 5}};
+  Setup s;
+  s.scene = pec::load_scene(j, "bench");
+  s.state = pec::build_particles(s.scene);
+  return cache.emplace(key, std::move(s)).first->second;
+}
+
+struct Target {
+  std::string backend;
+  pec::Precision precision;
+};
+
+std::string tag(const Target& t) { return t.backend + "_" + pec::precision_name(t.precision); }
+
+// Runs pass `pass` of the pipeline (or the whole step for pass = -1) repeatedly, after one
+// whole step so the state (densities, stiffness, neighbour lists) is the one of a run. A
+// whole step advances the time (emitters and handles move); particles counts what each
+// step held.
+void run(benchmark::State& st, Target t, const pec::Scene& scene, const pec::ParticleState& state,
+         int pass) {
+  std::unique_ptr<pec::Backend> b = pec::make_backend(t.backend, t.precision);
+  b->upload(state, pec::SimParams::from_scene(scene));
+  pec::Pipeline pipe(*b, scene, pec::first_free_id(state));
+  pipe.set_check_finite(false);
+  const double dt = 1e-4;
+  double time = 0;
+  std::size_t n = state.size() + pipe.step(time, dt).emitted;
+  time += dt;
+  std::int64_t items = 0;
+  pec::StepInfo info;
+  for (auto _ : st) {
+    if (pass < 0) {
+      n += pipe.step(time, dt).emitted;
+      time += dt;
+    } else {
+      pipe.run_pass(static_cast<std::size_t>(pass), time, dt, info);
+    }
+    b->synchronize();
+    items += static_cast<std::int64_t>(n);
+  }
+  st.counters["particles"] = double(n);
+  st.SetItemsProcessed(items);
+}
+
+std::vector<std::string> pass_names(const pec::Scene& scene) {
+  std::unique_ptr<pec::Backend> b = pec::make_backend("cpu", pec::Precision::Float);
+  return pec::Pipeline(*b, scene).pass_names();
+}
+
+void add(const std::string& name, std::function<void(benchmark::State&)> f) {
+  benchmark::RegisterBenchmark(name.c_str(), std::move(f))
+      ->Unit(benchmark::kMillisecond)
+      ->UseRealTime();
+}
+
+void register_all() {
+  std::vector<Target> targets = {{"cpu", pec::Precision::Float}};
+  if (pec::cuda::device_count() > 0) {
+    targets.push_back({"cuda", pec::Precision::Float});
+    targets.push_back({"cuda", pec::Precision::Double});
+  }
+  for (const std::string kind : {"fluid", "porous", "solid"}) {
+    // The pass names of the kind's pipeline, from its coarsest state.
+    const std::vector<std::string> passes = pass_names(pec::load_scene(base_scene(kind), "bench"));
+    for (const Target& t : targets)
+      for (const std::int64_t size : {100000, 1000000}) {
+        const std::string suffix =
+            "/" + kind + "/" + tag(t) + "/" + (size == 100000 ? "100K" : "1M");
+        for (int k = -1; k < static_cast<int>(passes.size()); ++k)
+          add((k < 0 ? std::string("step") : passes[k]) + suffix,
+              [t, kind, size, k](benchmark::State& st) {
+                const Setup& s = setup(kind, size);
+                run(st, t, s.scene, s.state, k);
+              });
+      }
+  }
+  for (const std::string& name : pec::builtin_scene_names())
+    for (const Target& t : targets)
+      add("step/scene_" + name + "/" + tag(t), [t, name](benchmark::State& st) {
+        static std::map<std::string, Setup> scenes;
+        auto it = scenes.find(name);
+        if (it == scenes.end()) {
+          Setup s;
+          s.scene = pec::resolve_scene(name);
+          s.state = pec::build_particles(s.scene);
+          it = scenes.emplace(name, std::move(s)).first;
+        }
+        run(st, t, it->second.scene, it->second.state, -1);
+      });
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  register_all();
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}
