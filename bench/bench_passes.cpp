@@ -99,6 +99,8 @@ const Setup& setup(const std::string& kind, std::int64_t target) {
   return cache.emplace(key, std::move(s)).first->second;
 }
 
+constexpr double kDt = 1e-4;  // [s]
+
 struct Target {
   std::string backend;
   pec::Precision precision;
@@ -106,33 +108,52 @@ struct Target {
 
 std::string tag(const Target& t) { return t.backend + "_" + pec::precision_name(t.precision); }
 
-// Runs pass `pass` of the pipeline (or the whole step for pass = -1) repeatedly, after one
-// whole step so the state (densities, stiffness, neighbour lists) is the one of a run. A
-// whole step advances the time (emitters and handles move); particles counts what each
-// step held.
-void run(benchmark::State& st, Target t, const pec::Scene& scene, const pec::ParticleState& state,
-         int pass) {
-  std::unique_ptr<pec::Backend> b = pec::make_backend(t.backend, t.precision);
-  b->upload(state, pec::SimParams::from_scene(scene));
-  pec::Pipeline pipe(*b, scene, pec::first_free_id(state));
-  pipe.set_check_finite(false);
-  const double dt = 1e-4;
+// A state uploaded and stepped once, shared by the benchmarks of one (state, backend) in a
+// row (registration order): each benchmark would otherwise pay the upload and the first step
+// again (seconds at 1M particles with bonds). The previous one is freed first.
+struct Live {
+  std::string key;
+  std::unique_ptr<pec::Backend> backend;
+  std::unique_ptr<pec::Pipeline> pipe;
   double time = 0;
-  std::size_t n = state.size() + pipe.step(time, dt).emitted;
-  time += dt;
+  std::size_t n = 0;
+};
+
+Live& live(const std::string& key, const Target& t, const pec::Scene& scene,
+           const pec::ParticleState& state) {
+  static Live l;
+  if (l.key == key) return l;
+  l = Live{};
+  l.backend = pec::make_backend(t.backend, t.precision);
+  l.backend->upload(state, pec::SimParams::from_scene(scene));
+  l.pipe = std::make_unique<pec::Pipeline>(*l.backend, scene, pec::first_free_id(state));
+  l.pipe->set_check_finite(false);
+  l.n = state.size() + l.pipe->step(0.0, kDt).emitted;
+  l.time = kDt;
+  l.key = key;
+  return l;
+}
+
+// Runs pass `pass` of the pipeline (or the whole step for pass = -1) repeatedly, from the
+// state after one whole step (and whatever the benchmarks before it on the same state ran),
+// so the densities, stiffness and neighbour lists are those of a run. A whole step advances
+// the time (emitters and handles move); particles counts what each step held.
+void run(benchmark::State& st, const std::string& key, Target t, const pec::Scene& scene,
+         const pec::ParticleState& state, int pass) {
+  Live& l = live(key, t, scene, state);
   std::int64_t items = 0;
   pec::StepInfo info;
   for (auto _ : st) {
     if (pass < 0) {
-      n += pipe.step(time, dt).emitted;
-      time += dt;
+      l.n += l.pipe->step(l.time, kDt).emitted;
+      l.time += kDt;
     } else {
-      pipe.run_pass(static_cast<std::size_t>(pass), time, dt, info);
+      l.pipe->run_pass(static_cast<std::size_t>(pass), l.time, kDt, info);
     }
-    b->synchronize();
-    items += static_cast<std::int64_t>(n);
+    l.backend->synchronize();
+    items += static_cast<std::int64_t>(l.n);
   }
-  st.counters["particles"] = double(n);
+  st.counters["particles"] = double(l.n);
   st.SetItemsProcessed(items);
 }
 
@@ -162,9 +183,9 @@ void register_all() {
             "/" + kind + "/" + tag(t) + "/" + (size == 100000 ? "100K" : "1M");
         for (int k = -1; k < static_cast<int>(passes.size()); ++k)
           add((k < 0 ? std::string("step") : passes[k]) + suffix,
-              [t, kind, size, k](benchmark::State& st) {
+              [t, kind, size, k, suffix](benchmark::State& st) {
                 const Setup& s = setup(kind, size);
-                run(st, t, s.scene, s.state, k);
+                run(st, suffix, t, s.scene, s.state, k);
               });
       }
   }
@@ -179,7 +200,7 @@ void register_all() {
           s.state = pec::build_particles(s.scene);
           it = scenes.emplace(name, std::move(s)).first;
         }
-        run(st, t, it->second.scene, it->second.state, -1);
+        run(st, "scene_" + name + tag(t), t, it->second.scene, it->second.state, -1);
       });
 }
 
