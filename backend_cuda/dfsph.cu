@@ -111,9 +111,9 @@ struct ConvergeTest {
 
 constexpr unsigned kThreads = 128;
 
-// A pair of lanes a particle in the residual kernel: lane l of i's pair takes neighbours l, l
-// + 2, ... One thread a particle runs each warp as long as its longest list and loads 32
-// lists' indices apart; two lanes cut the kernel on the duck late in its run (an H100, Nsight
+// Lanes a particle in the residual kernel: lane l of i's group takes neighbours l, l + L, ...
+// One thread a particle runs each warp as long as its longest list and loads 32 lists'
+// indices apart; two lanes cut the kernel on the duck late in its run (an H100, Nsight
 // Compute) from 150 to 120 us and its L2 traffic from 620 to 364 MB; four lanes 124 us, eight
 // 149 us. The pressure-velocity kernel keeps one thread a particle: two lanes made it 154 ->
 // 158 us, four 184 us (docs/performance.md).

@@ -34,6 +34,7 @@ __device__ inline std::int64_t warp_item(unsigned& lane) {
 // thread's group, for the shuffles of group_sum (groups leave their loops independently).
 template <unsigned L>
 __device__ inline unsigned group_mask() {
+  static_assert(L > 0 && (L & (L - 1)) == 0 && kLanes % L == 0, "L: a power of two <= 32");
   if constexpr (L == kLanes)
     return 0xffffffffu;
   else
@@ -45,11 +46,6 @@ template <unsigned L, typename T>
 __device__ T group_sum(T v) {
   for (unsigned o = L / 2; o > 0; o /= 2) v += __shfl_xor_sync(group_mask<L>(), v, o, L);
   return v;
-}
-
-template <unsigned L, typename Real>
-__device__ Vec3<Real> group_sum(Vec3<Real> v) {
-  return {group_sum<L>(v.x), group_sum<L>(v.y), group_sum<L>(v.z)};
 }
 
 }  // namespace pec::cuda

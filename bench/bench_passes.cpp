@@ -6,17 +6,21 @@
 //             (initial_saturation 0.5), with bonds;
 //     solid   a dry peridynamic block with bonds resting on a tank's floor, no fluid;
 //   step/scene_NAME/BACKEND_PRECISION  the whole step of every built-in scene at its own size.
-// Reported as particles per second (items); solver passes run a fixed 5 iterations so
-// backends do the same work. bench/README.md says how to run it.
+// Reported as particles per second (items); in the three states the solves run a fixed 5
+// iterations so backends do the same work (the built-in scenes keep their own solver
+// settings). bench/README.md says how to run it.
 
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <cmath>
+#include <functional>
 #include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include "backend_cuda/device_query.hpp"
 #include "core/pipeline.hpp"
@@ -92,6 +96,7 @@ const Setup& setup(const std::string& kind, std::int64_t target) {
     r -= (a * r * r * r + b * r * r - double(target)) / (3.0 * a * r * r + 2.0 * b * r);
   json j = base;
   pec::scale_resolution(j, r, "bench");
+  // Exactly 5 iterations: the tolerances (the dam break's own) no longer decide anything.
   j["solver"] = {{"min_iterations", 5}, {"max_iterations", 5}};
   Setup s;
   s.scene = pec::load_scene(j, "bench");
@@ -110,20 +115,34 @@ std::string tag(const Target& t) { return t.backend + "_" + pec::precision_name(
 
 // A state uploaded and stepped once, shared by the benchmarks of one (state, backend) in a
 // row (registration order): each benchmark would otherwise pay the upload and the first step
-// again (seconds at 1M particles with bonds). The previous one is freed first.
+// again (seconds at 1M particles with bonds). Its passes then run on the state the earlier
+// benchmarks left (thousands of calls of a cheap pass at dt = 0.1 ms move it on by a
+// fraction of a second); the whole step is registered last.
 struct Live {
   std::string key;
   std::unique_ptr<pec::Backend> backend;
   std::unique_ptr<pec::Pipeline> pipe;
   double time = 0;
   std::size_t n = 0;
+
+  // The pipeline holds the backend: it goes first.
+  void clear() {
+    pipe.reset();
+    backend.reset();
+    key.clear();
+  }
 };
+
+Live& live_state() {
+  static Live l;
+  return l;
+}
 
 Live& live(const std::string& key, const Target& t, const pec::Scene& scene,
            const pec::ParticleState& state) {
-  static Live l;
+  Live& l = live_state();
   if (l.key == key) return l;
-  l = Live{};
+  l.clear();
   l.backend = pec::make_backend(t.backend, t.precision);
   l.backend->upload(state, pec::SimParams::from_scene(scene));
   l.pipe = std::make_unique<pec::Pipeline>(*l.backend, scene, pec::first_free_id(state));
@@ -134,10 +153,11 @@ Live& live(const std::string& key, const Target& t, const pec::Scene& scene,
   return l;
 }
 
-// Runs pass `pass` of the pipeline (or the whole step for pass = -1) repeatedly, from the
-// state after one whole step (and whatever the benchmarks before it on the same state ran),
-// so the densities, stiffness and neighbour lists are those of a run. A whole step advances
-// the time (emitters and handles move); particles counts what each step held.
+// Runs pass `pass` of the pipeline (or the whole step for pass = -1) repeatedly on the live
+// state, so the densities, stiffness and neighbour lists are those of a run. A whole step
+// advances the time (emitters and handles move); particles counts what each step held. The
+// state is checked once at the end (the timed loop runs without the pipeline's checks): a
+// benchmark that left it non-finite reports an error, not a time.
 void run(benchmark::State& st, const std::string& key, Target t, const pec::Scene& scene,
          const pec::ParticleState& state, int pass) {
   Live& l = live(key, t, scene, state);
@@ -152,6 +172,11 @@ void run(benchmark::State& st, const std::string& key, Target t, const pec::Scen
     }
     l.backend->synchronize();
     items += static_cast<std::int64_t>(l.n);
+  }
+  const pec::NonFinite bad = l.backend->find_non_finite();
+  if (!bad.field.empty()) {
+    st.SkipWithError(("the state went non-finite: " + bad.field).c_str());
+    l.clear();  // the next benchmark starts again from the built state
   }
   st.counters["particles"] = double(l.n);
   st.SetItemsProcessed(items);
@@ -181,11 +206,12 @@ void register_all() {
       for (const std::int64_t size : {100000, 1000000}) {
         const std::string suffix =
             "/" + kind + "/" + tag(t) + "/" + (size == 100000 ? "100K" : "1M");
-        for (int k = -1; k < static_cast<int>(passes.size()); ++k)
-          add((k < 0 ? std::string("step") : passes[k]) + suffix,
-              [t, kind, size, k, suffix](benchmark::State& st) {
+        // The passes first, the whole step (k = passes.size() -> pass -1) last.
+        for (int k = 0; k <= static_cast<int>(passes.size()); ++k)
+          add((k == static_cast<int>(passes.size()) ? std::string("step") : passes[k]) + suffix,
+              [t, kind, size, k, suffix, passes](benchmark::State& st) {
                 const Setup& s = setup(kind, size);
-                run(st, suffix, t, s.scene, s.state, k);
+                run(st, suffix, t, s.scene, s.state, k == int(passes.size()) ? -1 : k);
               });
       }
   }
@@ -211,6 +237,7 @@ int main(int argc, char** argv) {
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   benchmark::RunSpecifiedBenchmarks();
+  live_state().clear();  // before the CUDA runtime and the statics it uses go
   benchmark::Shutdown();
   return 0;
 }

@@ -1,6 +1,6 @@
 #pragma once
 // Cubic spline kernel of Monaghan (1992) in the normalisation of Ihmsen et al. (2014),
-// written with the support radius h (W = 0 for r >= h), as the seed paper's Eq. (8) uses it.
+// written with the support radius h (W = 0 for r >= h), as the seed paper's Eq. (9) uses it.
 // Every SPH sum in pecsph uses these two functions.
 
 #include "core/math.hpp"
