@@ -42,3 +42,13 @@ foreach(c hydrostatic dam_break elastic_bar wave_speed solid_momentum fracture c
            COMMAND pec validate ${c} --out ${CMAKE_CURRENT_BINARY_DIR}/validate_${c}_full)
   set_tests_properties(validate_${c}_full PROPERTIES LABELS "validation;long" TIMEOUT 7200)
 endforeach()
+
+# The quick cases the default test command runs too (scripts/test: labels unit and ci): the
+# ones that pass with margin and take at most ~80 s each on one thread (together ~440 s, ~4
+# min on CI's 2 cores beside the unit tests; docs/validation.md lists the others and why).
+# A high cost starts them first, so they run beside the unit tests instead of after them.
+set(PEC_CI_CASES compression elastic_bar injection_energy swell_scene cracker_scene
+                 imbibition_scene wring_scene plug_scene porous_block_scene bunny_scene)
+foreach(c ${PEC_CI_CASES})
+  set_tests_properties(validate_${c}_quick PROPERTIES LABELS "validation;quick;ci" COST 1000)
+endforeach()
