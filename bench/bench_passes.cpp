@@ -113,72 +113,70 @@ struct Target {
 
 std::string tag(const Target& t) { return t.backend + "_" + pec::precision_name(t.precision); }
 
-// A state uploaded and stepped once, shared by the benchmarks of one (state, backend) in a
-// row (registration order): each benchmark would otherwise pay the upload and the first step
-// again (seconds at 1M particles with bonds). Its passes then run on the state the earlier
-// benchmarks left (thousands of calls of a cheap pass at dt = 0.1 ms move it on by a
-// fraction of a second); the whole step is registered last.
-struct Live {
+// The state of one (state, backend) after one whole step from the built state, downloaded
+// once and uploaded again for each of its benchmarks: a pass repeated thousands of times
+// moves the state on (fluid_non_pressure adds g dt to every velocity each call), so sharing
+// one live state would hand the next benchmark a state no run has (the whole step after
+// them went past max_speed). Stepping once per benchmark instead costs seconds at 1M
+// particles with bonds.
+struct Snapshot {
   std::string key;
-  std::unique_ptr<pec::Backend> backend;
-  std::unique_ptr<pec::Pipeline> pipe;
+  pec::ParticleState state;
   double time = 0;
-  std::size_t n = 0;
-
-  // The pipeline holds the backend: it goes first.
-  void clear() {
-    pipe.reset();
-    backend.reset();
-    key.clear();
-  }
 };
 
-Live& live_state() {
-  static Live l;
-  return l;
+const Snapshot& snapshot(const std::string& key, const Target& t, const pec::Scene& scene,
+                         const pec::ParticleState& built) {
+  static Snapshot s;
+  if (s.key == key) return s;
+  s = Snapshot{};
+  std::unique_ptr<pec::Backend> b = pec::make_backend(t.backend, t.precision);
+  b->upload(built, pec::SimParams::from_scene(scene));
+  {
+    pec::Pipeline pipe(*b, scene, pec::first_free_id(built));
+    pipe.set_check_finite(false);
+    pipe.step(0.0, kDt);
+  }
+  b->download(s.state);
+  s.time = kDt;
+  s.key = key;
+  return s;
 }
 
-Live& live(const std::string& key, const Target& t, const pec::Scene& scene,
-           const pec::ParticleState& state) {
-  Live& l = live_state();
-  if (l.key == key) return l;
-  l.clear();
-  l.backend = pec::make_backend(t.backend, t.precision);
-  l.backend->upload(state, pec::SimParams::from_scene(scene));
-  l.pipe = std::make_unique<pec::Pipeline>(*l.backend, scene, pec::first_free_id(state));
-  l.pipe->set_check_finite(false);
-  l.n = state.size() + l.pipe->step(0.0, kDt).emitted;
-  l.time = kDt;
-  l.key = key;
-  return l;
-}
-
-// Runs pass `pass` of the pipeline (or the whole step for pass = -1) repeatedly on the live
-// state, so the densities, stiffness and neighbour lists are those of a run. A whole step
-// advances the time (emitters and handles move); particles counts what each step held. The
-// state is checked once at the end (the timed loop runs without the pipeline's checks): a
-// benchmark that left it non-finite reports an error, not a time.
+// Runs pass `pass` of the pipeline (or the whole step for pass = -1) repeatedly from the
+// state after one whole step (its neighbour lists built again), so the densities,
+// stiffness and neighbour lists are those of a run. A whole step advances the time (emitters and
+// handles move); particles counts what each step held. The state is checked once at the end (the
+// timed loop runs without the pipeline's checks): a benchmark that left it non-finite reports an
+// error, not a time.
 void run(benchmark::State& st, const std::string& key, Target t, const pec::Scene& scene,
-         const pec::ParticleState& state, int pass) {
-  Live& l = live(key, t, scene, state);
+         const pec::ParticleState& built, int pass) {
+  const Snapshot& s = snapshot(key, t, scene, built);
+  std::unique_ptr<pec::Backend> b = pec::make_backend(t.backend, t.precision);
+  b->upload(s.state, pec::SimParams::from_scene(scene), s.time);
+  pec::Pipeline pipe(*b, scene, pec::first_free_id(s.state));
+  pipe.set_check_finite(false);
+  double time = s.time;
+  std::size_t n = s.state.size();
   std::int64_t items = 0;
   pec::StepInfo info;
+  // Neighbour lists are not part of the state: a pass alone needs them built first.
+  const std::vector<std::string> names = pipe.pass_names();
+  for (std::size_t k = 0; pass >= 0 && k < names.size(); ++k)
+    if (names[k] == "build_neighbors") pipe.run_pass(k, time, kDt, info);
   for (auto _ : st) {
     if (pass < 0) {
-      l.n += l.pipe->step(l.time, kDt).emitted;
-      l.time += kDt;
+      n += pipe.step(time, kDt).emitted;
+      time += kDt;
     } else {
-      l.pipe->run_pass(static_cast<std::size_t>(pass), l.time, kDt, info);
+      pipe.run_pass(static_cast<std::size_t>(pass), time, kDt, info);
     }
-    l.backend->synchronize();
-    items += static_cast<std::int64_t>(l.n);
+    b->synchronize();
+    items += static_cast<std::int64_t>(n);
   }
-  const pec::NonFinite bad = l.backend->find_non_finite();
-  if (!bad.field.empty()) {
-    st.SkipWithError(("the state went non-finite: " + bad.field).c_str());
-    l.clear();  // the next benchmark starts again from the built state
-  }
-  st.counters["particles"] = double(l.n);
+  const pec::NonFinite bad = b->find_non_finite();
+  if (!bad.field.empty()) st.SkipWithError(("the state went non-finite: " + bad.field).c_str());
+  st.counters["particles"] = double(n);
   st.SetItemsProcessed(items);
 }
 
@@ -206,7 +204,7 @@ void register_all() {
       for (const std::int64_t size : {100000, 1000000}) {
         const std::string suffix =
             "/" + kind + "/" + tag(t) + "/" + (size == 100000 ? "100K" : "1M");
-        // The passes first, the whole step (k = passes.size() -> pass -1) last.
+        // The passes, then the whole step (k = passes.size(): pass -1).
         for (int k = 0; k <= static_cast<int>(passes.size()); ++k)
           add((k == static_cast<int>(passes.size()) ? std::string("step") : passes[k]) + suffix,
               [t, kind, size, k, suffix, passes](benchmark::State& st) {
@@ -237,7 +235,6 @@ int main(int argc, char** argv) {
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   benchmark::RunSpecifiedBenchmarks();
-  live_state().clear();  // before the CUDA runtime and the statics it uses go
   benchmark::Shutdown();
   return 0;
 }
