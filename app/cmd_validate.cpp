@@ -11,16 +11,18 @@
 
 namespace pec::app {
 
-bool parse_solver_option(const std::string& text, const char* command, nlohmann::json& out) {
+bool parse_object_option(const std::string& text, const char* command, const char* flag,
+                         nlohmann::json& out) {
   if (text.empty()) return true;
   try {
     out = nlohmann::json::parse(text);
   } catch (const nlohmann::json::exception& e) {
-    std::cerr << "pec " << command << ": --solver is not JSON: " << e.what() << "\n";
+    std::cerr << "pec " << command << ": " << flag << " is not JSON: " << e.what() << "\n";
     return false;
   }
   if (!out.is_object()) {
-    std::cerr << "pec " << command << ": --solver must be a JSON object of solver keys\n";
+    std::cerr << "pec " << command << ": " << flag << " must be a JSON object of " << (flag + 2)
+              << " keys\n";
     return false;
   }
   return true;
@@ -35,7 +37,9 @@ int cmd_validate(const ValidateArgs& a) {
   opt.out_dir = a.out;
   opt.threads = a.threads;
   opt.dt = a.dt;
-  if (!parse_solver_option(a.solver, "validate", opt.solver)) return kExitBadInput;
+  if (!parse_object_option(a.solver, "validate", "--solver", opt.solver) ||
+      !parse_object_option(a.time, "validate", "--time", opt.time))
+    return kExitBadInput;
 
   std::vector<const validation::CaseInfo*> selected;
   // "stability": the stability suite, every stability_* case.

@@ -35,6 +35,7 @@ struct ValidateArgs {
   bool quick = false;
   int threads = 0;
   std::string solver;  // JSON object merged into every case's "solver"
+  std::string time;    // JSON object merged into every case's "time"
   double dt = 0;       // a fixed time step for every case [s]; 0: each case's own
   double spacing = 0;  // the particle spacing of every case [m]; 0: each case's own
 };
@@ -49,9 +50,11 @@ struct RenderArgs {
   int threads = 0;
 };
 
-// `--solver TEXT` of run and validate: a JSON object of solver keys; false (and a message
-// on stderr naming the command) when it is not one.
-bool parse_solver_option(const std::string& text, const char* command, nlohmann::json& out);
+// `--solver TEXT` of run and validate, `--time TEXT` of validate (flag): a JSON object of
+// the scene's solver or time keys; false (and a message on stderr naming the command and the
+// flag) when it is not one. The keys themselves are checked by the scene loader.
+bool parse_object_option(const std::string& text, const char* command, const char* flag,
+                         nlohmann::json& out);
 
 int cmd_run(const RunArgs& a);
 int cmd_render(const RenderArgs& a);

@@ -90,6 +90,8 @@ int main(int argc, char** argv) {
   c_val->add_option("--threads", val.threads, "OpenMP threads")->check(CLI::Range(1, 4096));
   c_val->add_option("--solver", val.solver,
                     "JSON object of solver keys for every case, e.g. '{\"chebyshev\": 0.9}'");
+  c_val->add_option("--time", val.time,
+                    "JSON object of time keys for every case, e.g. '{\"max_compression\": 0.01}'");
   c_val
       ->add_option("--dt", val.dt,
                    "a fixed time step [s] for every case, also those that fix their own "

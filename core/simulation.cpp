@@ -103,26 +103,34 @@ double choose_time_step(const Scene& scene, double max_speed, double solver_scal
   for (const Phase& ph : scene.phases) viscous(ph.viscosity, ph.density);
   // The factor scales the step the run would take, dt_max included: applied before that
   // clamp, the first shrinks of a step held at dt_max would change nothing.
-  const double scale = t.solver_limited ? solver_scale : 1.0;
+  const double scale = t.solver_limited || t.max_compression > 0 ? solver_scale : 1.0;
   return std::max(std::min(dt, t.dt_max) * scale, t.dt_min);
 }
 
 double next_solver_scale(double scale, int iterations, int previous_iterations, double unscaled_dt,
-                         const Scene& scene) {
-  if (!scene.time.solver_limited || scene.time.dt > 0) return 1.0;
+                         const Scene& scene, double compression) {
+  const TimeSettings& t = scene.time;
+  if (t.dt > 0) return 1.0;
   const SolverSettings& s = scene.solver;
   const double cap = s.max_iterations;
   // A solve made to iterate past half its cap says nothing about how hard it works.
-  if (s.min_iterations >= kSolverShrinkAbove * cap) return 1.0;
+  const bool by_solver = t.solver_limited && s.min_iterations < kSolverShrinkAbove * cap;
+  const bool by_compression = t.max_compression > 0;
+  if (!by_solver && !by_compression) return 1.0;
   const double load = std::max(iterations, previous_iterations);
   // Below dt_min / unscaled_dt a factor shortens nothing: it would only make the step wait
   // longer to grow back once the solve calms.
-  const double floor = std::max(kMinSolverScale, scene.time.dt_min / unscaled_dt);
-  if (load > kSolverShrinkAbove * cap) return std::max(floor, kSolverScaleShrink * scale);
+  const double floor = std::max(kMinSolverScale, t.dt_min / unscaled_dt);
+  if ((by_solver && load > kSolverShrinkAbove * cap) ||
+      (by_compression && compression > t.max_compression))
+    return std::max(floor, kSolverScaleShrink * scale);
   // Growing needs a load below a quarter of the cap, or at the solve's minimum where that
-  // is above a quarter.
-  if (load < std::max(kSolverGrowBelow * cap, s.min_iterations + 1.0))
-    return std::min(1.0, kSolverScaleGrowth * scale);
+  // is above a quarter, and a compression below half its bound.
+  const bool calm_solve =
+      !by_solver || load < std::max(kSolverGrowBelow * cap, s.min_iterations + 1.0);
+  const bool calm_fluid =
+      !by_compression || compression < kCompressionGrowBelow * t.max_compression;
+  if (calm_solve && calm_fluid) return std::min(1.0, kSolverScaleGrowth * scale);
   return scale;
 }
 
@@ -222,8 +230,9 @@ RunTotals Simulation::run(const RunOptions& opt, const FrameCallback& on_frame,
       ++steps_in_frame;
       iters_p += info.density.iterations;
       iters_v += info.divergence.iterations;
-      solver_scale_ = next_solver_scale(solver_scale_, info.density.iterations,
-                                        last_density_iterations_, unscaled, scene_);
+      solver_scale_ =
+          next_solver_scale(solver_scale_, info.density.iterations, last_density_iterations_,
+                            unscaled, scene_, red.max_density_error);
       last_density_iterations_ = info.density.iterations;
       f.dt = dt;
       f.step = tot.steps;

@@ -51,8 +51,8 @@ struct RunTotals {
 };
 
 // CFL step dt = cfl * spacing / v_max, at most 0.1 sqrt(spacing / |g|) and dt_max, times the
-// solver's scale (next_solver_scale; 1 unless time.solver_limited), at least dt_min; or the
-// scene's fixed dt.
+// solver's scale (next_solver_scale; 1 unless time.solver_limited or time.max_compression),
+// at least dt_min; or the scene's fixed dt.
 double choose_time_step(const Scene& scene, double max_speed, double solver_scale = 1.0);
 
 // The factor on the adaptive step after a step whose density solve took `iterations`, the
@@ -66,10 +66,17 @@ double choose_time_step(const Scene& scene, double max_speed, double solver_scal
 // Why: the Jacobi iterations a step needs grow faster than its length (an 80-layer column at 1 cm:
 // 55-83 a step at 1.5 ms, 22-46 at 1 ms), and at the CFL step that column went through its
 // floor while each solve still met its mean tolerance at 40-56 iterations.
-constexpr double kSolverShrinkAbove = 0.5, kSolverGrowBelow = 0.25;
+// With time.max_compression > 0 the same factor also shrinks when `compression`, the fluid's
+// largest gamma - 1 at the start of the step just taken (what the step before it left),
+// exceeds it, and grows only while it is below kCompressionGrowBelow of it, whether or not
+// time.solver_limited is on. Why: the peak compression of single particles grows steeply
+// with the step where a fluid front meets a wall or a body (the stability suite at 1 cm:
+// 0.07-0.28 at the CFL step, 0.09-0.17 at a fixed 1.5 ms, 0.02-0.05 at 1 ms, below 0.045 at
+// 0.5 ms, while the solve meets its mean tolerance at every step; docs/validation.md).
+constexpr double kSolverShrinkAbove = 0.5, kSolverGrowBelow = 0.25, kCompressionGrowBelow = 0.5;
 constexpr double kSolverScaleShrink = 0.8, kSolverScaleGrowth = 1.05, kMinSolverScale = 1.0 / 64;
 double next_solver_scale(double scale, int iterations, int previous_iterations, double unscaled_dt,
-                         const Scene& scene);
+                         const Scene& scene, double compression = 0);
 
 // Eq. (8)'s pore drag rate at rest porosity, lambda = psi_st + eta phi_0 / (rho k)
 // (pore_drag_rate at kappa = 1), the fastest over the scene's porous bodies and the fluids

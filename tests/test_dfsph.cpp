@@ -567,6 +567,32 @@ TEST(TimeStep, TheSolverLimitedStepShrinksAfterLongSolvesAndGrowsBack) {
   EXPECT_DOUBLE_EQ(pec::choose_time_step(scene, 2.0, 0.25), 1e-3);
 }
 
+// time.max_compression: the same factor also follows the fluid's largest compression, with
+// or without the solver-limited rule, growing only below half the bound.
+TEST(TimeStep, TheCompressionLimitedStepShrinksAboveTheBoundAndGrowsBelowHalf) {
+  pec::Scene scene;
+  scene.spacing = 0.01;
+  scene.gravity = {0, 0, 0};  // the step at rest is dt_max
+  scene.solver.max_iterations = 100;
+  auto after = [&](double scale, int iterations, double compression) {
+    return pec::next_solver_scale(scale, iterations, iterations, 1.0, scene, compression);
+  };
+  EXPECT_DOUBLE_EQ(after(1.0, 5, 0.2), 1.0);  // off by default: compression alone is ignored
+  scene.time.max_compression = 0.02;
+  EXPECT_DOUBLE_EQ(after(1.0, 5, 0.021), 0.8);    // above the bound, a calm solve
+  EXPECT_DOUBLE_EQ(after(0.5, 5, 0.015), 0.5);    // between half and the bound: kept
+  EXPECT_DOUBLE_EQ(after(0.5, 5, 0.009), 0.525);  // below half: grows back
+  EXPECT_DOUBLE_EQ(after(0.5, 60, 0.001), 0.4);   // the solver's rule still shrinks it
+  EXPECT_DOUBLE_EQ(after(0.5, 30, 0.001), 0.5);   // and still holds it
+  scene.time.solver_limited = false;              // the compression acts alone
+  EXPECT_DOUBLE_EQ(after(1.0, 90, 0.03), 0.8);
+  EXPECT_DOUBLE_EQ(after(0.5, 90, 0.001), 0.525);  // the iterations no longer count
+  EXPECT_DOUBLE_EQ(pec::choose_time_step(scene, 0.0, 0.5), 0.5 * scene.time.dt_max);
+  scene.time.max_compression = 0;
+  EXPECT_DOUBLE_EQ(pec::choose_time_step(scene, 0.0, 0.5), scene.time.dt_max);
+  EXPECT_DOUBLE_EQ(after(0.5, 90, 0.03), 1.0);
+}
+
 // Where dt_min holds the step, the factor stops at dt_min / (the unscaled step) instead of
 // winding down to 1/64 (from where growing back to 1 takes 85 calm steps).
 TEST(TimeStep, TheFactorStopsWhereDtMinHoldsTheStep) {

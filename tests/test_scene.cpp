@@ -138,6 +138,12 @@ TEST_F(BadInput, WrongType) {
   expect_rejected(run_json(j), "time.solver_limited", "expected true or false, got a number");
 }
 
+TEST_F(BadInput, MaxCompressionOutOfRange) {
+  json j = valid_scene();
+  j["time"]["max_compression"] = 0.7;
+  expect_rejected(run_json(j), "time.max_compression", "[0, 0.5]");
+}
+
 TEST_F(BadInput, DensityNotPositive) {
   json j = valid_scene();
   j["fluids"][1]["density"] = -5;

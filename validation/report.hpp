@@ -20,6 +20,7 @@ struct CaseOptions {
   std::string out_dir;  // per-case outputs (stats.csv) go to out_dir/NAME; empty: none
   int threads = 0;
   nlohmann::json solver;  // keys merged into every case scene's "solver" (validated alike)
+  nlohmann::json time;    // keys merged into every case scene's "time" (validated alike)
   // The convergence study's knobs (validation/convergence.cpp): > 0 overrides the case's
   // particle spacing, a fixed time step for every run of the case; cases that take part
   // read the spacing through case_spacing().

@@ -205,6 +205,10 @@ struct TimeSettings {
   // half of solver.max_iterations and grows back when both took less than a quarter
   // (next_solver_scale).
   bool solver_limited = true;
+  // Above 0, the adaptive step shrinks too while the fluid's largest compression (gamma - 1
+  // at a step's start) exceeds this, and grows back only below half of it
+  // (next_solver_scale); 0: off.
+  double max_compression = 0;
 };
 
 // How the density solve updates the stiffness (docs/physics.md, "Pressure solve").

@@ -435,8 +435,9 @@ Scene load_scene(const json& j, const std::string& source) {
 
   if (j.contains("time")) {
     const json& t = j.at("time");
-    expect_object(t, "time",
-                  {"end", "frame_dt", "dt", "cfl", "dt_min", "dt_max", "solver_limited"});
+    expect_object(
+        t, "time",
+        {"end", "frame_dt", "dt", "cfl", "dt_min", "dt_max", "solver_limited", "max_compression"});
     TimeSettings& ts = s.time;
     ts.end = number(t, "time", "end", ts.end, positive());
     ts.frame_dt = number(t, "time", "frame_dt", ts.frame_dt, positive());
@@ -445,6 +446,7 @@ Scene load_scene(const json& j, const std::string& source) {
     ts.dt_min = number(t, "time", "dt_min", ts.dt_min, positive());
     ts.dt_max = number(t, "time", "dt_max", ts.dt_max, positive());
     ts.solver_limited = boolean(t, "time", "solver_limited", ts.solver_limited);
+    ts.max_compression = number(t, "time", "max_compression", ts.max_compression, closed(0, 0.5));
     if (ts.dt_max < ts.dt_min)
       throw SceneError(t.contains("dt_max") ? "time.dt_max" : "time.dt_min",
                        "time.dt_min (" + std::to_string(ts.dt_min) +
