@@ -71,7 +71,7 @@ double choose_time_step(const Scene& scene, double max_speed, double solver_scal
 // exceeds it, and grows only while it is below kCompressionGrowBelow of it, whether or not
 // time.solver_limited is on. Why: the peak compression of single particles grows steeply
 // with the step where a fluid front meets a wall or a body (the stability suite at 1 cm:
-// 0.07-0.28 at the CFL step, 0.09-0.17 at a fixed 1.5 ms, 0.02-0.05 at 1 ms, below 0.045 at
+// 0.09-0.28 at the CFL step, 0.04-0.17 at a fixed 1.5 ms, 0.02-0.09 at 1 ms, under 0.045 at
 // 0.5 ms, while the solve meets its mean tolerance at every step; docs/validation.md).
 constexpr double kSolverShrinkAbove = 0.5, kSolverGrowBelow = 0.25, kCompressionGrowBelow = 0.5;
 constexpr double kSolverScaleShrink = 0.8, kSolverScaleGrowth = 1.05, kMinSolverScale = 1.0 / 64;
