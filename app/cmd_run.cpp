@@ -95,7 +95,7 @@ int cmd_run(const RunArgs& a) {
                                    ? fs::path(a.resume)
                                    : fs::path(a.resume) / "checkpoint.pec";
   nlohmann::json solver;
-  if (!parse_object_option(a.solver, "run", "--solver", solver)) return kExitBadInput;
+  if (!parse_object_option(a.solver, "run", "solver", solver)) return kExitBadInput;
   try {
     scene = resolve_scene(a.scene, a.resolution, solver);
     initial = build_particles(scene);

@@ -6,22 +6,23 @@
 
 #include "app/commands.hpp"
 #include "core/io/atomic_file.hpp"
+#include "core/scene/scene_loader.hpp"
 #include "validation/plot.hpp"
 #include "validation/report.hpp"
 
 namespace pec::app {
 
-bool parse_object_option(const std::string& text, const char* command, const char* flag,
+bool parse_object_option(const std::string& text, const char* command, const char* key,
                          nlohmann::json& out) {
   if (text.empty()) return true;
   try {
     out = nlohmann::json::parse(text);
   } catch (const nlohmann::json::exception& e) {
-    std::cerr << "pec " << command << ": " << flag << " is not JSON: " << e.what() << "\n";
+    std::cerr << "pec " << command << ": --" << key << " is not JSON: " << e.what() << "\n";
     return false;
   }
   if (!out.is_object()) {
-    std::cerr << "pec " << command << ": " << flag << " must be a JSON object of " << (flag + 2)
+    std::cerr << "pec " << command << ": --" << key << " must be a JSON object of " << key
               << " keys\n";
     return false;
   }
@@ -37,9 +38,21 @@ int cmd_validate(const ValidateArgs& a) {
   opt.out_dir = a.out;
   opt.threads = a.threads;
   opt.dt = a.dt;
-  if (!parse_object_option(a.solver, "validate", "--solver", opt.solver) ||
-      !parse_object_option(a.time, "validate", "--time", opt.time))
+  if (!parse_object_option(a.solver, "validate", "solver", opt.solver) ||
+      !parse_object_option(a.time, "validate", "time", opt.time))
     return kExitBadInput;
+  // The keys are checked before any case runs, on a built-in scene with them merged in, so
+  // that a wrong key or value is an input error (exit 2, its key path named), not a case
+  // that fails to load.
+  try {
+    nlohmann::json j = nlohmann::json::parse(*builtin_scene_text("hydrostatic_tank"));
+    for (const auto& [k, v] : opt.solver.items()) j["solver"][k] = v;
+    for (const auto& [k, v] : opt.time.items()) j["time"][k] = v;
+    load_scene(j, "validate");
+  } catch (const SceneError& e) {
+    std::cerr << "pec validate: --solver / --time: " << e.what() << "\n";
+    return kExitBadInput;
+  }
 
   std::vector<const validation::CaseInfo*> selected;
   // "stability": the stability suite, every stability_* case.

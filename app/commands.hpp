@@ -50,10 +50,10 @@ struct RenderArgs {
   int threads = 0;
 };
 
-// `--solver TEXT` of run and validate, `--time TEXT` of validate (flag): a JSON object of
-// the scene's solver or time keys; false (and a message on stderr naming the command and the
-// flag) when it is not one. The keys themselves are checked by the scene loader.
-bool parse_object_option(const std::string& text, const char* command, const char* flag,
+// `--solver TEXT` of run and validate, `--time TEXT` of validate: a JSON object of the
+// scene's `key` ("solver", "time") keys; false (and a message on stderr naming the command
+// and the option) when it is not one. The keys themselves are checked by the scene loader.
+bool parse_object_option(const std::string& text, const char* command, const char* key,
                          nlohmann::json& out);
 
 int cmd_run(const RunArgs& a);

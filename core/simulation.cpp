@@ -207,10 +207,13 @@ RunTotals Simulation::run(const RunOptions& opt, const FrameCallback& on_frame,
   };
 
   bool stop = false;
+  // The state's reductions, taken again after every step (nothing changes them before the
+  // next one): its speeds set the next step, and its compression (gamma from the start of
+  // the step just taken: compute_density is the only pass that writes it) the factor after it.
+  Reductions red = backend_.reduce();
   for (int frame = first_frame; frame < frames && !stop; ++frame) {
     const double t_frame = frame * frame_dt;
     while (t < t_frame - 1e-12 * frame_dt) {
-      const Reductions red = backend_.reduce();
       const double speed = std::max(red.max_speed, red.max_wall_speed);
       double dt = choose_dt(speed);
       const double unscaled = choose_time_step(scene_, speed, 1.0);
@@ -219,6 +222,7 @@ RunTotals Simulation::run(const RunOptions& opt, const FrameCallback& on_frame,
       const double n_sub = std::max(1.0, std::ceil(remaining / dt - 1e-9));
       dt = remaining / n_sub;
       const StepInfo info = pipeline_.step(t, dt);
+      red = backend_.reduce();
       t = n_sub <= 1 ? t_frame : t + dt;
       tot.sim_time = t;
       tot.run_sim_time = t - t_start;

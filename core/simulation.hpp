@@ -67,16 +67,18 @@ double choose_time_step(const Scene& scene, double max_speed, double solver_scal
 // 55-83 a step at 1.5 ms, 22-46 at 1 ms), and at the CFL step that column went through its
 // floor while each solve still met its mean tolerance at 40-56 iterations.
 // With time.max_compression > 0 the same factor also shrinks when `compression`, the fluid's
-// largest gamma - 1 at the start of the step just taken (what the step before it left),
-// exceeds it, and grows only while it is below kCompressionGrowBelow of it, whether or not
-// time.solver_limited is on. Why: the peak compression of single particles grows steeply
-// with the step where a fluid front meets a wall or a body (the stability suite at 1 cm:
-// 0.09-0.28 at the CFL step, 0.04-0.17 at a fixed 1.5 ms, 0.02-0.09 at 1 ms, under 0.045 at
-// 0.5 ms, while the solve meets its mean tolerance at every step; docs/validation.md).
+// largest gamma - 1 at the start of the step just taken (what the step before it left: the
+// density is computed at a step's start), exceeds it, and grows only while it is below
+// kCompressionGrowBelow of it, whether or not time.solver_limited is on. Why: the peak compression
+// of single particles grows steeply with the step where a fluid front meets a wall or a body (the
+// stability suite at 1 cm: where a front meets the block 0.09-0.28 at the CFL step, 0.04-0.17 at a
+// fixed 1.5 ms, 0.02-0.09 at 1 ms, under 0.045 at 0.5 ms, while the solve meets its mean tolerance
+// at every step; docs/validation.md). A feedback target, not a bound: the step shrinks after the
+// compression is seen (the suite's peaks at 0.01 reach 0.039 at its frames).
 constexpr double kSolverShrinkAbove = 0.5, kSolverGrowBelow = 0.25, kCompressionGrowBelow = 0.5;
 constexpr double kSolverScaleShrink = 0.8, kSolverScaleGrowth = 1.05, kMinSolverScale = 1.0 / 64;
 double next_solver_scale(double scale, int iterations, int previous_iterations, double unscaled_dt,
-                         const Scene& scene, double compression = 0);
+                         const Scene& scene, double compression);
 
 // Eq. (8)'s pore drag rate at rest porosity, lambda = psi_st + eta phi_0 / (rho k)
 // (pore_drag_rate at kappa = 1), the fastest over the scene's porous bodies and the fluids

@@ -534,7 +534,8 @@ TEST(TimeStep, TheSolverLimitedStepShrinksAfterLongSolvesAndGrowsBack) {
   scene.solver.max_iterations = 100;
   // The factor after a step of `iterations` that followed one of `previous`.
   auto after = [&](double scale, int iterations, int previous) {
-    return pec::next_solver_scale(scale, iterations, previous, 1.0, scene);  // dt_min: no floor
+    // dt_min: no floor; no compression bound in this scene
+    return pec::next_solver_scale(scale, iterations, previous, 1.0, scene, 0.0);
   };
   EXPECT_DOUBLE_EQ(after(1.0, 51, 51), 0.8);  // more than half of the cap
   EXPECT_DOUBLE_EQ(after(1.0, 20, 70), 0.8);  // either of the last two
@@ -588,7 +589,19 @@ TEST(TimeStep, TheCompressionLimitedStepShrinksAboveTheBoundAndGrowsBelowHalf) {
   EXPECT_DOUBLE_EQ(after(1.0, 90, 0.03), 0.8);
   EXPECT_DOUBLE_EQ(after(0.5, 90, 0.001), 0.525);  // the iterations no longer count
   EXPECT_DOUBLE_EQ(pec::choose_time_step(scene, 0.0, 0.5), 0.5 * scene.time.dt_max);
+  scene.time.solver_limited = true;
+  scene.solver.min_iterations = 60;  // the iterations say nothing: the compression still acts
+  EXPECT_DOUBLE_EQ(after(1.0, 60, 0.03), 0.8);
+  scene.solver.min_iterations = 0;
+  scene.time.dt_min = 0.25;  // the floor: dt_min / (the unscaled step 1)
+  EXPECT_DOUBLE_EQ(after(0.3, 5, 0.03), 0.25);
+  scene.time.dt_min = 1e-6;
+  scene.time.dt = 1e-3;  // a fixed step is not scaled
+  EXPECT_DOUBLE_EQ(after(0.5, 5, 0.03), 1.0);
+  scene.time.dt = 0;
   scene.time.max_compression = 0;
+  EXPECT_DOUBLE_EQ(pec::choose_time_step(scene, 0.0, 0.5), 0.5 * scene.time.dt_max);
+  scene.time.solver_limited = false;
   EXPECT_DOUBLE_EQ(pec::choose_time_step(scene, 0.0, 0.5), scene.time.dt_max);
   EXPECT_DOUBLE_EQ(after(0.5, 90, 0.03), 1.0);
 }

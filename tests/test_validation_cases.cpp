@@ -208,6 +208,34 @@ TEST(SaturationFront, OneLayerPerSlabAndTheFrontBetweenThem) {
 
 // `pec validate --spacing`: a case that takes a spacing runs at it (the report and the case's
 // own metric say so); one whose geometry fixes its own is refused, naming the option.
+// --time merges into every case's "time" like --solver into "solver": its keys are the
+// scene loader's to check, it must be an object, and the report records it.
+TEST(ValidateCommand, TimeKeysReachTheCasesAndTheReport) {
+  const auto dir = fresh_dir("pec_validate_time");
+  EXPECT_EQ(sh_stderr(pec_binary() + " validate darcy --quick --time '[1]' --out '" +
+                          (dir / "a").string() + "'",
+                      dir / "err_a"),
+            2);
+  std::ifstream err_a(dir / "err_a");
+  const std::string a((std::istreambuf_iterator<char>(err_a)), {});
+  EXPECT_NE(a.find("--time must be a JSON object of time keys"), std::string::npos) << a;
+  EXPECT_EQ(
+      sh_stderr(pec_binary() + " validate darcy --quick --time '{\"max_compression\": 2}' --out '" +
+                    (dir / "b").string() + "'",
+                dir / "err_b"),
+      2);
+  std::ifstream err_b(dir / "err_b");
+  const std::string b((std::istreambuf_iterator<char>(err_b)), {});
+  EXPECT_NE(b.find("time.max_compression"), std::string::npos) << b;
+  const int rc =
+      sh(pec_binary() + " validate darcy --quick --time '{\"max_compression\": 0.01}' --out '" +
+         (dir / "c").string() + "'");
+  EXPECT_EQ(rc, 0);
+  nlohmann::json report;
+  std::ifstream(dir / "c" / "report.json") >> report;
+  EXPECT_DOUBLE_EQ(report.at("time_overrides").at("max_compression").get<double>(), 0.01);
+}
+
 TEST(ValidateCommand, SpacingReachesTheCasesThatTakeOne) {
   const auto dir = fresh_dir("pec_validate_spacing");
   const int rc = sh(pec_binary() + " validate hydrostatic --spacing 0.02 --out '" +

@@ -173,8 +173,9 @@ nlohmann::json report_json(const std::vector<CaseResult>& results, const CaseOpt
   j["precision"] = precision_name(opt.precision);
   j["quick"] = opt.quick;
   if (opt.solver.is_object()) j["solver_overrides"] = opt.solver;
-  if (opt.dt > 0) j["fixed_dt"] = opt.dt;           // --dt: every case ran at this step
-  if (opt.spacing > 0) j["spacing"] = opt.spacing;  // --spacing: every case ran at it
+  if (opt.time.is_object()) j["time_overrides"] = opt.time;  // --time
+  if (opt.dt > 0) j["fixed_dt"] = opt.dt;                    // --dt: every case ran at this step
+  if (opt.spacing > 0) j["spacing"] = opt.spacing;           // --spacing: every case ran at it
   bool all = true;
   j["cases"] = nlohmann::json::array();
   for (const CaseResult& r : results) {
