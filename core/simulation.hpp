@@ -74,7 +74,7 @@ double choose_time_step(const Scene& scene, double max_speed, double solver_scal
 // stability suite at 1 cm: where a front meets the block 0.09-0.28 at the CFL step, 0.04-0.17 at a
 // fixed 1.5 ms, 0.02-0.09 at 1 ms, under 0.045 at 0.5 ms, while the solve meets its mean tolerance
 // at every step; docs/validation.md). A feedback target, not a bound: the step shrinks after the
-// compression is seen (the suite's peaks at 0.01 reach 0.039 at its frames).
+// compression is seen (the suite's peaks at 0.01 reach 0.028 at its frames).
 constexpr double kSolverShrinkAbove = 0.5, kSolverGrowBelow = 0.25, kCompressionGrowBelow = 0.5;
 constexpr double kSolverScaleShrink = 0.8, kSolverScaleGrowth = 1.05, kMinSolverScale = 1.0 / 64;
 double next_solver_scale(double scale, int iterations, int previous_iterations, double unscaled_dt,
