@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <nlohmann/json.hpp>
 #include <string>
 
@@ -53,4 +54,16 @@ inline int sh(const std::string& cmd) {
 inline int sh_stderr(const std::string& cmd, const std::filesystem::path& err) {
   const int st = std::system((cmd + " > /dev/null 2> '" + err.string() + "'").c_str());
   return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+
+// A command's exit code and its stderr (through the file `err`).
+struct ShellResult {
+  int code;
+  std::string err;
+};
+inline ShellResult sh_result(const std::string& cmd, const std::filesystem::path& err) {
+  ShellResult r{sh_stderr(cmd, err), {}};
+  std::ifstream in(err);
+  r.err.assign(std::istreambuf_iterator<char>(in), {});
+  return r;
 }

@@ -206,36 +206,28 @@ TEST(SaturationFront, OneLayerPerSlabAndTheFrontBetweenThem) {
   EXPECT_NEAR(f.front, 40 * dx, 1e-12);  // halfway between the last wet and first dry layer
 }
 
-// `pec validate --spacing`: a case that takes a spacing runs at it (the report and the case's
-// own metric say so); one whose geometry fixes its own is refused, naming the option.
 // --time merges into every case's "time" like --solver into "solver": its keys are the
-// scene loader's to check, it must be an object, and the report records it.
+// scene loader's to check before any case runs, it must be an object, and the report
+// records it.
 TEST(ValidateCommand, TimeKeysReachTheCasesAndTheReport) {
   const auto dir = fresh_dir("pec_validate_time");
-  EXPECT_EQ(sh_stderr(pec_binary() + " validate darcy --quick --time '[1]' --out '" +
-                          (dir / "a").string() + "'",
-                      dir / "err_a"),
-            2);
-  std::ifstream err_a(dir / "err_a");
-  const std::string a((std::istreambuf_iterator<char>(err_a)), {});
-  EXPECT_NE(a.find("--time must be a JSON object of time keys"), std::string::npos) << a;
-  EXPECT_EQ(
-      sh_stderr(pec_binary() + " validate darcy --quick --time '{\"max_compression\": 2}' --out '" +
-                    (dir / "b").string() + "'",
-                dir / "err_b"),
-      2);
-  std::ifstream err_b(dir / "err_b");
-  const std::string b((std::istreambuf_iterator<char>(err_b)), {});
-  EXPECT_NE(b.find("time.max_compression"), std::string::npos) << b;
-  const int rc =
-      sh(pec_binary() + " validate darcy --quick --time '{\"max_compression\": 0.01}' --out '" +
-         (dir / "c").string() + "'");
-  EXPECT_EQ(rc, 0);
+  const std::string darcy = pec_binary() + " validate darcy --quick --out '";
+  const ShellResult a = sh_result(darcy + (dir / "a").string() + "' --time '[1]'", dir / "err");
+  EXPECT_EQ(a.code, 2);
+  EXPECT_NE(a.err.find("--time must be a JSON object of time keys"), std::string::npos) << a.err;
+  const ShellResult b =
+      sh_result(darcy + (dir / "b").string() + "' --time '{\"max_compression\": 2}'", dir / "err");
+  EXPECT_EQ(b.code, 2);
+  EXPECT_NE(b.err.find("time.max_compression"), std::string::npos) << b.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "b" / "report.json"));
+  EXPECT_EQ(sh(darcy + (dir / "c").string() + "' --time '{\"max_compression\": 0.01}'"), 0);
   nlohmann::json report;
   std::ifstream(dir / "c" / "report.json") >> report;
   EXPECT_DOUBLE_EQ(report.at("time_overrides").at("max_compression").get<double>(), 0.01);
 }
 
+// `pec validate --spacing`: a case that takes a spacing runs at it (the report and the case's
+// own metric say so); one whose geometry fixes its own is refused, naming the option.
 TEST(ValidateCommand, SpacingReachesTheCasesThatTakeOne) {
   const auto dir = fresh_dir("pec_validate_spacing");
   const int rc = sh(pec_binary() + " validate hydrostatic --spacing 0.02 --out '" +
@@ -249,12 +241,11 @@ TEST(ValidateCommand, SpacingReachesTheCasesThatTakeOne) {
   // 10 layers of 2 cm hold the case's 0.2 m of water: the geometry stays, the lattice changes.
   EXPECT_NEAR(report.at("cases").at(0).at("metrics").at("fluid_height").get<double>(), 0.2, 1e-12);
 
-  EXPECT_EQ(sh_stderr(pec_binary() + " validate dam_break --spacing 0.02 --out '" +
-                          (dir / "d").string() + "'",
-                      dir / "err"),
-            2);
-  std::ifstream err(dir / "err");
-  const std::string text((std::istreambuf_iterator<char>(err)), {});
+  const ShellResult r = sh_result(
+      pec_binary() + " validate dam_break --spacing 0.02 --out '" + (dir / "d").string() + "'",
+      dir / "err");
+  EXPECT_EQ(r.code, 2);
+  const std::string& text = r.err;
   EXPECT_NE(text.find("--spacing applies only to"), std::string::npos) << text;
   EXPECT_NE(text.find("not to dam_break"), std::string::npos) << text;
   EXPECT_NE(text.find("plug_scene"), std::string::npos) << text;  // the cases that take one
