@@ -143,21 +143,23 @@ const Snapshot& snapshot(const std::string& key, const Target& t, const pec::Sce
   return s;
 }
 
-// Runs pass `pass` of the pipeline (or the whole step for pass = -1) repeatedly from the
-// state after one whole step (its neighbour lists built again), so the densities,
-// stiffness and neighbour lists are those of a run. A whole step advances the time (emitters and
-// handles move); particles counts what each step held. The state is checked once at the end (the
-// timed loop runs without the pipeline's checks): a benchmark that left it non-finite reports an
-// error, not a time.
+// Runs pass `pass` of the pipeline repeatedly from the state after one whole step (its
+// neighbour lists built again), so the densities, stiffness and neighbour lists are those of
+// a run; or, for pass = -1, whole steps from the built state at t = 0, as a run takes them
+// (a fresh pipeline on a stepped state would start its emitters over). A whole step advances
+// the time (emitters and handles move); particles counts what each step held. The state is checked
+// once at the end (the timed loop runs without the pipeline's checks): a benchmark that left it
+// non-finite reports an error, not a time.
 void run(benchmark::State& st, const std::string& key, Target t, const pec::Scene& scene,
          const pec::ParticleState& built, int pass) {
-  const Snapshot& s = snapshot(key, t, scene, built);
+  const Snapshot* stepped = pass < 0 ? nullptr : &snapshot(key, t, scene, built);
+  const pec::ParticleState& start = stepped ? stepped->state : built;
+  double time = stepped ? stepped->time : 0.0;
   std::unique_ptr<pec::Backend> b = pec::make_backend(t.backend, t.precision);
-  b->upload(s.state, pec::SimParams::from_scene(scene), s.time);
-  pec::Pipeline pipe(*b, scene, pec::first_free_id(s.state));
+  b->upload(start, pec::SimParams::from_scene(scene), time);
+  pec::Pipeline pipe(*b, scene, pec::first_free_id(start));
   pipe.set_check_finite(false);
-  double time = s.time;
-  std::size_t n = s.state.size();
+  std::size_t n = start.size();
   std::int64_t items = 0;
   pec::StepInfo info;
   // Neighbour lists are not part of the state: a pass alone needs them built first.
