@@ -46,8 +46,7 @@ int cmd_validate(const ValidateArgs& a) {
   // that fails to load.
   try {
     nlohmann::json j = nlohmann::json::parse(*builtin_scene_text("hydrostatic_tank"));
-    for (const auto& [k, v] : opt.solver.items()) j["solver"][k] = v;
-    for (const auto& [k, v] : opt.time.items()) j["time"][k] = v;
+    validation::merge_overrides(j, opt);
     load_scene(j, "validate");
   } catch (const SceneError& e) {
     std::cerr << "pec validate: --solver / --time: " << e.what() << "\n";

@@ -207,6 +207,13 @@ std::string number(double v) {
 }
 }  // namespace
 
+void merge_overrides(nlohmann::json& scene, const CaseOptions& opt) {
+  if (opt.solver.is_object())
+    for (const auto& [k, v] : opt.solver.items()) scene["solver"][k] = v;
+  if (opt.time.is_object())
+    for (const auto& [k, v] : opt.time.items()) scene["time"][k] = v;
+}
+
 std::string size_text(const CaseOptions& opt) {
   if (opt.spacing > 0)
     return "spacing " + number(opt.spacing) + " m" + (opt.quick ? ", quick" : "");

@@ -60,6 +60,10 @@ struct CaseInfo {
 
 const std::vector<CaseInfo>& cases();
 
+// --solver and --time: their keys merged into a case scene's "solver" and "time" (the loader
+// then checks them like the scene's own).
+void merge_overrides(nlohmann::json& scene, const CaseOptions& opt);
+
 nlohmann::json report_json(const std::vector<CaseResult>& results, const CaseOptions& opt);
 
 // The size the cases ran at: "quick sizes", "full sizes" or "spacing 0.001416 m" (with

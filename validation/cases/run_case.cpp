@@ -23,10 +23,7 @@ RunTotals run_case_scene(const nlohmann::json& scene_json, const std::string& na
                          const CaseOptions& opt, const Simulation::FrameCallback& on_frame,
                          const std::function<void(ParticleState&)>& prepare) {
   nlohmann::json j = scene_json;
-  if (opt.solver.is_object())
-    for (const auto& [k, v] : opt.solver.items()) j["solver"][k] = v;
-  if (opt.time.is_object())
-    for (const auto& [k, v] : opt.time.items()) j["time"][k] = v;
+  merge_overrides(j, opt);
   if (opt.dt > 0) j["time"]["dt"] = opt.dt;
   const Scene scene = load_scene(j, "validation:" + name);
   ParticleState initial = build_particles(scene);
