@@ -33,17 +33,21 @@ using pec::validation::FieldDiff;
 
 bool have_gpu() { return pec::cuda::built_with_cuda() && pec::cuda::device_count() > 0; }
 
-// The cross state of seed 2 with the z velocity of its last fluid particle (index k) NaN.
+// The cross state of seed 2 with the z velocity of its last fluid particle (index k) NaN,
+// uploaded to a CUDA backend in double.
 struct NanVelocity {
   pec::validation::CrossState cross;
   std::size_t k;
+  std::unique_ptr<pec::Backend> cuda;
 };
 NanVelocity plant_nan_velocity() {
-  NanVelocity p{pec::validation::random_cross_state(2), 0};
+  NanVelocity p{pec::validation::random_cross_state(2), 0, nullptr};
   pec::ParticleState& s = p.cross.state;
   p.k = s.size() - 1;
   while (s.kind[p.k] != static_cast<std::uint8_t>(pec::Kind::Fluid)) --p.k;
   s.v[p.k].z = NAN;
+  p.cuda = pec::make_backend("cuda", Precision::Double);
+  p.cuda->upload(s, pec::SimParams::from_scene(p.cross.scene));
   return p;
 }
 
@@ -332,8 +336,7 @@ TEST(CudaBackend, PipelineNamesTheFirstPassAndItsParticle) {
   const NanVelocity planted = plant_nan_velocity();
   const pec::ParticleState& s = planted.cross.state;
   const std::size_t k = planted.k;
-  auto test = pec::make_backend("cuda", Precision::Double);
-  test->upload(s, pec::SimParams::from_scene(planted.cross.scene));
+  pec::Backend* test = planted.cuda.get();
   pec::Pipeline pipe(*test, planted.cross.scene);
   ASSERT_EQ(pipe.pass_names().front(), "build_neighbors");
   try {
@@ -353,8 +356,7 @@ TEST(CudaBackend, StepChecksNameTheParticleByIdAcrossAReorder) {
   const NanVelocity planted = plant_nan_velocity();
   const pec::ParticleState& s = planted.cross.state;
   const std::size_t k = planted.k;
-  auto test = pec::make_backend("cuda", Precision::Double);
-  test->upload(s, pec::SimParams::from_scene(planted.cross.scene));
+  pec::Backend* test = planted.cuda.get();
   test->begin_step(2);
   test->end_pass(0, true);
   test->build_neighbors();
