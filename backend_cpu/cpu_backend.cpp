@@ -256,6 +256,7 @@ void CpuBackend<Real>::reorder_by_cell() {
   permute_blocks(frac_, order, phases_);
   permute_blocks(phase_v_, order, phases_);
   permute_blocks(sat_, order, phases_);
+  permute_blocks(absorption_rate_, order, phases_);
   permute(porosity_, order);
   permute(pore_p_, order);
   permute(soft_, order);

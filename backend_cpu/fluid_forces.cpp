@@ -27,20 +27,16 @@ void CpuBackend<Real>::fluid_non_pressure(double dt_d) {
     const Real mu_i = mu_[i];
     const Real vol_i = volume_[i] / gamma_[i];
     const Real free_i = xsph_free_share(residual, i);
-    V3 force, smooth;
-    Real rate = 0, rest_rate = 0;  // sum_j c_ij with V^0 / gamma and with V^0 (viscous_limit)
+    V3 smooth;
+    ViscousSum<Real> viscous;
     for_each_neighbor(i, [&](std::uint32_t j) {
       const V3 r = x_[i] - x_[j];
       const V3 gw = k.gradW(r);
       const Real w = k.W(norm(r));
       if (is_fluid(j)) {
         const Real vol_j = volume_[j] / gamma_[j];
-        const Real mu = Real(0.5) * (mu_i + mu_[j]);
-        if (mu > 0) {
-          force += viscous_pair_force(mu, vol_i, vol_j, r, v_[i] - v_[j], gw, h_);
-          rate += viscous_pair_rate(mu, vol_i, vol_j, r, gw, h_);
-          rest_rate += viscous_pair_rate(mu, volume_[i], volume_[j], r, gw, h_);
-        }
+        viscous.add(Real(0.5) * (mu_i + mu_[j]), vol_i, vol_j, volume_[i], volume_[j], r,
+                    v_[i] - v_[j], gw, h_);
         smooth += xsph_pair_term(mass_[i], mass_[j], Real(0.5) * (vol_i + vol_j), v_[j] - v_[i], w);
       } else if (kind_[j] == static_cast<std::uint8_t>(Kind::Solid)) {
         // A solid particle smooths i's free part like a fluid one, and takes the reaction
@@ -48,17 +44,12 @@ void CpuBackend<Real>::fluid_non_pressure(double dt_d) {
         smooth += free_i * xsph_pair_term(mass_[i], mass_[j], Real(0.5) * (vol_i + volume_[j]),
                                           v_[j] - v_[i], w);
       } else {
-        const Real mu = wall_mu_[material_[j]];
-        if (mu > 0) {
-          force += viscous_pair_force(mu, vol_i, volume_[j], r, v_[i] - v_[j], gw, h_);
-          rate += viscous_pair_rate(mu, vol_i, volume_[j], r, gw, h_);
-          rest_rate += viscous_pair_rate(mu, volume_[i], volume_[j], r, gw, h_);
-        }
+        viscous.add(wall_mu_[material_[j]], vol_i, volume_[j], volume_[i], volume_[j], r,
+                    v_[i] - v_[j], gw, h_);
         smooth += free_i * xsph_wall_term(volume_[j], v_[j] - v_[i], w);
       }
     });
-    const Real share = viscous_limit(rate, rest_rate, mass_[i], dt);
-    acc_[i] = (g + share * force / mass_[i]) * dt + eps * smooth;
+    acc_[i] = (g + viscous.acceleration(mass_[i], dt)) * dt + eps * smooth;
   }
   // The solid's side of the fluid-solid XSPH pairs: the same pair term with the roles
   // swapped, so m_f dv_f = -m_s dv_s for every pair (handles follow their script instead).

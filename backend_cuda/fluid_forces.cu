@@ -23,8 +23,8 @@ __global__ void non_pressure_kernel(Particles<Real> p, Neighbors<Real> nb, Mater
   const Real mass_i = p.mass[i];
   const Real vol_i = p.volume[i] / p.gamma[i];
   const Real free_i = xsph_free_share(p.porous ? p.residual : nullptr, i);
-  Vec3<Real> force, smooth;
-  Real rate = 0, rest_rate = 0;  // sum_j c_ij with V^0 / gamma and with V^0 (viscous_limit)
+  Vec3<Real> smooth;
+  ViscousSum<Real> viscous;
   for (std::uint64_t a = nb.offset[i]; a < nb.offset[i + 1]; ++a) {
     const std::uint32_t j = nb.index[a];
     const Vec3<Real> r = xi - p.x[j];
@@ -33,28 +33,19 @@ __global__ void non_pressure_kernel(Particles<Real> p, Neighbors<Real> nb, Mater
     const Vec3<Real> vj = p.v[j];
     if (p.fluid(j)) {
       const Real vol_j = p.volume[j] / p.gamma[j];
-      const Real mu = Real(0.5) * (mu_i + p.mu[j]);
-      if (mu > 0) {
-        force += viscous_pair_force(mu, vol_i, vol_j, r, vi - vj, gw, h);
-        rate += viscous_pair_rate(mu, vol_i, vol_j, r, gw, h);
-        rest_rate += viscous_pair_rate(mu, p.volume[i], p.volume[j], r, gw, h);
-      }
+      viscous.add(Real(0.5) * (mu_i + p.mu[j]), vol_i, vol_j, p.volume[i], p.volume[j], r, vi - vj,
+                  gw, h);
       smooth += xsph_pair_term(mass_i, p.mass[j], Real(0.5) * (vol_i + vol_j), vj - vi, w);
     } else if (p.solid(j)) {  // smooths like fluid and takes the reaction (solid_xsph_kernel)
       smooth +=
           free_i * xsph_pair_term(mass_i, p.mass[j], Real(0.5) * (vol_i + p.volume[j]), vj - vi, w);
     } else {
-      const Real mu = m.wall_mu[p.material[j]];
-      if (mu > 0) {
-        force += viscous_pair_force(mu, vol_i, p.volume[j], r, vi - vj, gw, h);
-        rate += viscous_pair_rate(mu, vol_i, p.volume[j], r, gw, h);
-        rest_rate += viscous_pair_rate(mu, p.volume[i], p.volume[j], r, gw, h);
-      }
+      viscous.add(m.wall_mu[p.material[j]], vol_i, p.volume[j], p.volume[i], p.volume[j], r,
+                  vi - vj, gw, h);
       smooth += free_i * xsph_wall_term(p.volume[j], vj - vi, w);
     }
   }
-  const Real share = viscous_limit(rate, rest_rate, mass_i, dt);
-  acc[i] = (g + share * force / mass_i) * dt + eps * smooth;
+  acc[i] = (g + viscous.acceleration(mass_i, dt)) * dt + eps * smooth;
 }
 
 // The solid's side of the fluid-solid XSPH pairs, m_f dv_f = -m_s dv_s (handles follow their

@@ -156,6 +156,7 @@ void CudaBackend<Real>::reorder_by_cell() {
   permute(handle_, spare_i32_, order_, n_, pass_);
   if (porous_) {
     permute_blocks(sat_, spare_sat_, order_, n_, phases_, pass_);
+    permute_blocks(absorption_rate_, spare_sat_, order_, n_, phases_, pass_);
     for (DeviceArray<Real>* a :
          {&porosity_, &pore_p_, &soft_, &swell_, &residual_, &support_count_})
       permute(*a, spare_real_, order_, n_, pass_);

@@ -86,6 +86,42 @@ TEST(CrossCompare, UpdateSaturationBeforeAnyDarcyFluxChangesNothing) {
     }
 }
 
+// The rates darcy_flux leaves for update_saturation belong to particles, not to slots: a
+// neighbour build that reorders the particles between the two passes changes nothing.
+TEST(CrossCompare, AReorderBetweenDarcyFluxAndUpdateSaturationChangesNothing) {
+  const auto c = pec::validation::random_porous_state(1, true);
+  std::vector<std::string> names = {"cpu"};
+  if (have_gpu()) names.push_back("cuda");
+  for (const std::string& name : names)
+    for (const Precision p : {Precision::Double, Precision::Float}) {
+      pec::ParticleState result[2], moved;
+      for (int reorder = 0; reorder < 2; ++reorder) {
+        const auto b = pec::make_backend(name, p);
+        if (auto* cpu = dynamic_cast<pec::cpu::CpuBackend<double>*>(b.get()))
+          cpu->set_reorder_interval(1);
+        if (auto* cpu = dynamic_cast<pec::cpu::CpuBackend<float>*>(b.get()))
+          cpu->set_reorder_interval(1);
+        b->upload(c.state, pec::SimParams::from_scene(c.scene));
+        b->build_neighbors();
+        b->pore_pressure();
+        b->darcy_flux(1e-3);
+        b->integrate(0.5, 0.5);  // moves the particles across cells
+        if (reorder) {
+          b->download(moved);
+          b->build_neighbors();
+        }
+        b->update_saturation(1e-3);
+        b->synchronize();
+        b->download(result[reorder]);
+      }
+      ASSERT_NE(moved.id, result[1].id) << name << ": the build did not reorder";
+      for (const FieldDiff& d : pec::validation::compare_states("p", result[0], result[1]))
+        if (d.field == "saturation") EXPECT_EQ(d.max_abs, 0.0) << name;
+      for (const FieldDiff& d : pec::validation::compare_states("p", c.state, result[0]))
+        if (d.field == "saturation") EXPECT_GT(d.max_abs, 0.0) << name << ": nothing absorbed";
+    }
+}
+
 TEST(CompareStates, MatchesParticlesByIdAndMeasuresTheDifference) {
   pec::ParticleState a;
   for (int i = 0; i < 4; ++i)

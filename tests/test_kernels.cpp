@@ -98,6 +98,13 @@ TEST(Viscosity, AnIsolatedPairDecaysWithoutOvershootAtTheStepBound) {
   EXPECT_NEAR(after(V0, true), 1 - 0.287, 1e-3);  // nothing to limit
   EXPECT_NEAR(after(V0 / gamma, false), 1 - 0.287 / (gamma * gamma), 1e-3);
   EXPECT_NEAR(after(V0 / gamma, true), 0.0, 1e-12);
+  // The backends' accumulator: the same pair, the same limited change; a zero viscosity adds
+  // nothing (an inviscid fluid beside a viscous wall).
+  pec::ViscousSum<double> sum;
+  sum.add(mu, V0 / gamma, V0 / gamma, V0, V0, x_ij, u, gw, h);
+  sum.add(0.0, V0 / gamma, V0 / gamma, V0, V0, x_ij, u, gw, h);
+  EXPECT_NEAR(1 + 2 * sum.acceleration(m, dt).x * dt, 0.0, 1e-12);
+  EXPECT_DOUBLE_EQ(sum.rest_rate, rest);
 }
 
 // In the bulk the step bound is what keeps explicit viscosity stable (the lattice's fastest

@@ -32,8 +32,8 @@ PEC_HD inline T viscous_pair_rate(T mu_ij, T vol_i, T vol_j, const Vec3<T>& x_ij
 
 // The share of its explicit viscous change a particle takes, from its pairs' rate sum
 // `rate` = sum_j c_ij with the volumes V^0 / gamma and the same sum `rest_rate` with the rest
-// volumes V^0 (the operator of a lattice at rest, which choose_time_step's dt <= 0.125
-// (h / 2)^2 rho / mu keeps stable: its largest dt lambda is ~1.8 of the 2 allowed): 1 unless
+// volumes V^0 (the operator of a lattice at rest, which choose_time_step's dt <= 0.0625
+// (h / 2)^2 rho / mu keeps stable: its largest dt lambda is ~0.9 of the 2 allowed): 1 unless
 // `rate` exceeds both `rest_rate` and m_i / (2 dt); then what brings it to the larger of the
 // two. Why: a splash's particle reads gamma << 1 from its truncated kernel and V^0 / gamma
 // makes its pairs' rates grow as 1 / gamma^2, beyond anything the step bound saw: at the
@@ -49,6 +49,26 @@ PEC_HD inline T viscous_limit(T rate, T rest_rate, T mass, T dt) {
   const T cap = rest_rate > half ? rest_rate : half;
   return rate > cap ? cap / rate : T(1);
 }
+
+// A fluid particle's viscous sum over its fluid and wall pairs: the force and the two rate
+// sums viscous_limit reads, so that every backend site adds a pair the same way. vol_* are the
+// current volumes V^0 / gamma (a wall's its own volume), rest_* the rest volumes V^0.
+template <typename T>
+struct ViscousSum {
+  Vec3<T> force;
+  T rate = 0, rest_rate = 0;
+  PEC_HD void add(T mu_ij, T vol_i, T vol_j, T rest_i, T rest_j, const Vec3<T>& x_ij,
+                  const Vec3<T>& v_ij, const Vec3<T>& gradW_ij, T h) {
+    if (!(mu_ij > T(0))) return;
+    force += viscous_pair_force(mu_ij, vol_i, vol_j, x_ij, v_ij, gradW_ij, h);
+    rate += viscous_pair_rate(mu_ij, vol_i, vol_j, x_ij, gradW_ij, h);
+    rest_rate += viscous_pair_rate(mu_ij, rest_i, rest_j, x_ij, gradW_ij, h);
+  }
+  // The acceleration of a particle of mass m stepping dt, viscous_limit applied.
+  PEC_HD Vec3<T> acceleration(T mass, T dt) const {
+    return viscous_limit(rate, rest_rate, mass, dt) * force / mass;
+  }
+};
 
 // XSPH (Schechter & Bridson 2012, Eq. 8): v_i += eps sum_j V_ij (v_j - v_i) W_ij, a filter that
 // removes particle-scale velocity noise inviscid SPH cannot dissipate. Written with the pair
