@@ -75,20 +75,16 @@ void CpuBackend<Real>::predict_phase_transport(Real dt) {
       if (!is_fluid(j) || transport_flag_[j]) return;
       const V3 r = x_[i] - x_[j];
       const V3 gw = kern.gradW(r);
+      const std::size_t i0 = std::size_t(i) * np, j0 = std::size_t(j) * np;
+      Real d[kMaxPhases];
+      pair_fraction_changes(dt, diffusion, drift_on, volume_[j], &frac_[i0], &phase_v_[i0], v_[i],
+                            &frac_[j0], &phase_v_[j0], v_[j], r, gw, h_, np, d);
       for (int k = 0; k < np; ++k) {
-        const std::size_t ik = i * np + k, jk = std::size_t(j) * np + k;
-        Real d = 0;
-        if (drift_on)
-          d = drift_fraction_change(dt, volume_[j], frac_[ik] * (phase_v_[ik] - v_[i]),
-                                    frac_[jk] * (phase_v_[jk] - v_[j]), gw);
-        if (diffusion > 0)
-          d +=
-              diffusion_fraction_change(dt, diffusion, volume_[j], frac_[ik], frac_[jk], r, gw, h_);
-        if (d < 0) {
-          out[k] += d;
+        if (d[k] < 0) {
+          out[k] += d[k];
         } else {
-          in[k] += d;
-          inflow[k] += d * phase_v_[jk];
+          in[k] += d[k];
+          inflow[k] += d[k] * phase_v_[j0 + k];
         }
       }
     });

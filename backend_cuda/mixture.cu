@@ -43,20 +43,16 @@ __global__ void predict_kernel(Particles<Real> p, Neighbors<Real> nb, Real h, Re
     if (!p.fluid(j) || flag[j]) continue;
     const Vec3<Real> r = xi - p.x[j];
     const Vec3<Real> gw = kern.gradW(r);
+    const std::int64_t i0 = i * np, j0 = std::int64_t(j) * np;
+    Real d[kMaxPhases];
+    pair_fraction_changes(dt, diffusion, drift_on, p.volume[j], p.frac + i0, p.phase_v + i0, vi,
+                          p.frac + j0, p.phase_v + j0, p.v[j], r, gw, h, np, d);
     for (int k = 0; k < np; ++k) {
-      const std::int64_t ik = i * np + k, jk = std::int64_t(j) * np + k;
-      Real d = 0;
-      if (drift_on)
-        d = drift_fraction_change(dt, p.volume[j], p.frac[ik] * (p.phase_v[ik] - vi),
-                                  p.frac[jk] * (p.phase_v[jk] - p.v[j]), gw);
-      if (diffusion > 0)
-        d +=
-            diffusion_fraction_change(dt, diffusion, p.volume[j], p.frac[ik], p.frac[jk], r, gw, h);
-      if (d < 0) {
-        o[k] += d;
+      if (d[k] < 0) {
+        o[k] += d[k];
       } else {
-        n_in[k] += d;
-        f[k] += d * p.phase_v[jk];
+        n_in[k] += d[k];
+        f[k] += d[k] * p.phase_v[j0 + k];
       }
     }
   }

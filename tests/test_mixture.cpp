@@ -62,6 +62,34 @@ TEST(MixtureFormulas, PairFluxesAreAntisymmetricInVolume) {
   EXPECT_DOUBLE_EQ(vi * gij, -vj * gji);
 }
 
+// A pair's changes over three phases: the dominant phase (the most volume in the pair) closes
+// the sum, so the changes sum to zero as the additions round, each phase keeps the pair's
+// antisymmetry in V alpha, and the closing phase's change is its own formula's (exact
+// arithmetic; here in double to rounding). The mixtures' velocities are the volume averages.
+TEST(MixtureFormulas, ThePairsDominantPhaseClosesTheSum) {
+  const Vec3d xi(0.001, 0.002, -0.003), xj(0.011, -0.004, 0.002);
+  const pec::CubicSpline<double> kern(0.02);
+  const double Vi = 1e-6, Vj = 2e-6, dt = 1e-3, D = 1e-4, h = 0.02;
+  const double ai[3] = {0.1, 0.7, 0.2}, aj[3] = {0.3, 0.5, 0.2};  // phase 1 dominates
+  const Vec3d ui[3] = {{0.4, -0.1, 0.2}, {0.1, 0.05, -0.3}, {-0.2, 0.3, 0.1}};
+  const Vec3d uj[3] = {{-0.1, 0.2, 0.0}, {0.3, -0.2, 0.1}, {0.05, 0.1, -0.4}};
+  Vec3d vi, vj;
+  for (int k = 0; k < 3; ++k) vi += ai[k] * ui[k], vj += aj[k] * uj[k];
+  double dij[3], dji[3];
+  pec::pair_fraction_changes(dt, D, true, Vj, ai, ui, vi, aj, uj, vj, xi - xj, kern.gradW(xi - xj),
+                             h, 3, dij);
+  pec::pair_fraction_changes(dt, D, true, Vi, aj, uj, vj, ai, ui, vi, xj - xi, kern.gradW(xj - xi),
+                             h, 3, dji);
+  EXPECT_EQ(dij[1], -(dij[0] + dij[2]));
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(Vi * dij[k], -Vj * dji[k], 1e-18) << k;
+  const double own =
+      pec::drift_fraction_change(dt, Vj, ai[1] * (ui[1] - vi), aj[1] * (uj[1] - vj),
+                                 kern.gradW(xi - xj)) +
+      pec::diffusion_fraction_change(dt, D, Vj, ai[1], aj[1], xi - xj, kern.gradW(xi - xj), h);
+  EXPECT_NEAR(dij[1], own, 1e-12 * std::abs(own));
+  EXPECT_NE(own, 0.0);
+}
+
 TEST(MixtureFormulas, DragKeepsMomentumAndRelaxesLightPhasesFaster) {
   const double a[2] = {0.5, 0.5}, rho[2] = {1000, 3000};
   Vec3d vk[2] = {Vec3d(1, 0, 0), Vec3d(-1, 0.5, 0)};

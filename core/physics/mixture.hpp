@@ -66,6 +66,40 @@ PEC_HD inline T diffusion_fraction_change(T dt, T diffusion, T vol_j, T alpha_i,
          (norm2(x_ij) + T(0.01) * h * h);
 }
 
+// One pair's fraction changes d_k of every phase of particle i from neighbour j (drift and
+// diffusion, Eq. 5's transport), one phase closing the sum: d_c = -sum_(k != c) d_k, c the
+// phase with the most volume in the pair (the largest alpha_ik + alpha_jk, the same for the
+// pair seen from j, so each pair keeps its antisymmetry in V alpha). In exact arithmetic d_c
+// is its own value (sum_k alpha_k (v_k - v) = 0 with v the volume average, sum_k (alpha_ik -
+// alpha_jk) = 0). In float the drift terms' sum is otherwise the cancellation of sum_k alpha_k
+// (v_k - v) at the scale of |v|, which took sum_k alpha_k 4.9e-5 (820 roundoffs) off 1 in
+// `phase_bounds` at its full size; closing with the dominant phase puts the rounding where it
+// is smallest relative to the fraction (closing with a trace phase gave an air particle's few
+// ppm of water a noisy velocity). `u_*` are the phases' velocities v_k, `v_*` the mixtures'.
+template <typename T>
+PEC_HD inline void pair_fraction_changes(T dt, T diffusion, bool drift, T vol_j, const T* alpha_i,
+                                         const Vec3<T>* u_i, const Vec3<T>& v_i, const T* alpha_j,
+                                         const Vec3<T>* u_j, const Vec3<T>& v_j,
+                                         const Vec3<T>& x_ij, const Vec3<T>& grad_w, T h,
+                                         int phases, T* d) {
+  int closing = 0;
+  for (int k = 1; k < phases; ++k)
+    if (alpha_i[k] + alpha_j[k] > alpha_i[closing] + alpha_j[closing]) closing = k;
+  T sum = 0;
+  for (int k = 0; k < phases; ++k) {
+    if (k == closing) continue;
+    T c = 0;
+    if (drift)
+      c = drift_fraction_change(dt, vol_j, alpha_i[k] * (u_i[k] - v_i), alpha_j[k] * (u_j[k] - v_j),
+                                grad_w);
+    if (diffusion > T(0))
+      c += diffusion_fraction_change(dt, diffusion, vol_j, alpha_i[k], alpha_j[k], x_ij, grad_w, h);
+    d[k] = c;
+    sum += c;
+  }
+  d[closing] = -sum;
+}
+
 // Interphase drag (M^I of Eq. 7): M_k = -c alpha_k (v_k - v), c = rho_m / tau, v the
 // mixture (volume-averaged) velocity. sum_k M_k = 0 because sum_k alpha_k (v_k - v) = 0, so
 // it moves no momentum; a phase of density rho_k relaxes at the rate c / rho_k, so light
