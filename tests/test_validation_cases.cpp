@@ -14,6 +14,8 @@
 
 #include "tests/cli_helpers.hpp"
 #include "validation/cases/cases.hpp"
+#include "validation/cases/green_ampt.hpp"
+#include "validation/cases/richards.hpp"
 #include "validation/cases/saturation_front.hpp"
 #include "validation/convergence.hpp"
 #include "validation/plot.hpp"
@@ -228,6 +230,37 @@ TEST(SaturationFront, OneLayerPerSlabAndTheFrontBetweenThem) {
 // --time merges into every case's "time" like --solver into "solver": its keys are the
 // scene loader's to check before any case runs, it must be an object, and the report
 // records it.
+// The model's continuum column (jurin's reference) against two closed forms: without gravity
+// the similarity solution of dS/dt = D d(S dS/dz)/dz with S = 1 at the inlet (D = m psi_c),
+// whose half point moves as 0.925 sqrt(D t) (docs/physics.md, "Moving fronts"); with gravity
+// the rest state, the retention line S = 1 - g z / psi_c, half full at z_eq = psi_c / (2 g).
+TEST(RichardsColumn, FollowsTheSimilaritySolutionAndSettlesOnTheRetentionLine) {
+  const double m = 0.02, psi_c = 0.981, g = 9.81, z_eq = psi_c / (2 * g);
+  pec::validation::RichardsColumn flat(m, psi_c, 0.0, 1.0, 0.2, 400);
+  for (const double t : {0.1, 0.4}) {
+    flat.advance(t);
+    EXPECT_NEAR(flat.half_point() / std::sqrt(m * psi_c * t), 0.925, 0.01) << t;
+  }
+  pec::validation::RichardsColumn column(m, psi_c, g, 1.0, 3 * z_eq, 150);
+  column.advance(4.0);
+  EXPECT_NEAR(column.half_point() / z_eq, 1.0, 0.02);
+  const auto& s = column.saturation();
+  const double z = 0.5 * z_eq;  // a cell centre: 37.5 of the 150 cells
+  EXPECT_NEAR(s[static_cast<std::size_t>(z / column.spacing())], 1 - g * z / psi_c, 0.02);
+  // Green-Ampt (P_c = rho psi_c / 2) is its sharp-front approximation: from 5 % of jurin's run
+  // the half point trails it by 4.3 % of z_eq at most (measured; bounded here at 6 %).
+  pec::validation::RichardsColumn rise(m, psi_c, g, 1.0, 3 * z_eq, 150);
+  const double a = m * g / z_eq;
+  double worst = 0;
+  for (double t = 0.125; t <= 2.5; t += 0.025) {
+    rise.advance(t);
+    worst =
+        std::max(worst, std::abs(rise.half_point() - pec::validation::green_ampt_rise(t, a, z_eq)));
+  }
+  EXPECT_LT(worst / z_eq, 0.06);
+  EXPECT_GT(worst / z_eq, 0.02);  // the diffuse front is not the sharp one
+}
+
 TEST(ValidateCommand, TimeKeysReachTheCasesAndTheReport) {
   const auto dir = fresh_dir("pec_validate_time");
   const std::string darcy = pec_binary() + " validate darcy --quick --out '";

@@ -89,6 +89,9 @@ std::vector<std::pair<std::string, Figure>> case_figures(const CaseResult& r) {
         {"volume-equivalent sharp front", "lines", pairs(d["series"], "t", "volume_rise")});
     f.curves.push_back(
         {"Green-Ampt, P_c = rho psi_c / 2", "lines", pairs(d["series"], "t", "green_ampt_rise")});
+    if (d["series"].size() > 0 && d["series"][0].contains("continuum_rise"))
+      f.curves.push_back({"the model's continuum (Richards, half point)", "lines",
+                          pairs(d["series"], "t", "continuum_rise")});
     figs.push_back({"rise", f});
   }
   if (d.contains("final_profile")) {

@@ -7,6 +7,9 @@
 // (Jurin's height). Integrated: a t = -zeta - ln(1 - zeta), zeta = z / z_eq,
 // a = k rho g / (eta phi z_eq). The front is where the column's saturation S_p falls to half
 // its value in the submerged part; h(t) follows from the free water left in the tank.
+// Green-Ampt's front is sharp, the model's is not: the model's own continuum (RichardsColumn,
+// the same P_c) is run beside it, so that the report tells what the model implies from what
+// the particles resolve (`continuum_history_error`, `history_error_vs_continuum`).
 
 #include <algorithm>
 #include <cmath>
@@ -14,6 +17,7 @@
 #include "validation/cases/cases.hpp"
 #include "validation/cases/fit.hpp"
 #include "validation/cases/green_ampt.hpp"
+#include "validation/cases/richards.hpp"
 #include "validation/cases/saturation_front.hpp"
 
 namespace pec::validation {
@@ -63,6 +67,9 @@ CaseResult run_jurin(const CaseOptions& opt) {
   double water_volume = -1;
   nlohmann::json series = nlohmann::json::array();
   double worst_history = 0, rise = NAN, head = NAN, volume_rise = NAN, slope = NAN;
+  // The continuum column: mobility rho k / (eta phi), inlet full, 3 z_eq tall, z_eq / 50 cells.
+  RichardsColumn continuum(rho * k / (eta * phi), psi_c, g, 1.0, 3 * z_eq, 150);
+  double worst_continuum = 0, worst_vs_continuum = 0;
   run_case_scene(scene, r.name, opt, [&](const ParticleState& s, const FrameInfo& f) {
     if (water_volume < 0) {
       water_volume = 0;
@@ -96,11 +103,18 @@ CaseResult run_jurin(const CaseOptions& opt) {
     }
     // The history is compared once the front has left the submerged part (t >= 5 % of the
     // run): before that the front is inside the tank's water, not rising against gravity.
-    if (f.time >= 0.05 * end) worst_history = std::max(worst_history, std::abs(rise - law) / z_eq);
+    continuum.advance(f.time);
+    const double model = continuum.half_point();
+    if (f.time >= 0.05 * end) {
+      worst_history = std::max(worst_history, std::abs(rise - law) / z_eq);
+      worst_continuum = std::max(worst_continuum, std::abs(model - law) / z_eq);
+      worst_vs_continuum = std::max(worst_vs_continuum, std::abs(rise - model) / z_eq);
+    }
     series.push_back({{"t", f.time},
                       {"rise", rise},
                       {"volume_rise", volume_rise},
                       {"green_ampt_rise", law},
+                      {"continuum_rise", model},
                       {"head", head},
                       {"plateau_saturation", sf.plateau},
                       {"absorbed_volume", f.red.absorbed_volume}});
@@ -109,6 +123,10 @@ CaseResult run_jurin(const CaseOptions& opt) {
   r.bound("history_error", worst_history, 0.10);
   // The retention law the model implies: dS_p/dz = -g / psi_c in the wetted column.
   r.bound("retention_slope_error", std::abs(-slope * psi_c / g - 1), 0.10);
+  // Reported, not bounded: Green-Ampt against the model's continuum, and the particles
+  // against that continuum (the discretisation's share of history_error).
+  r.metrics["continuum_history_error"] = worst_continuum;
+  r.metrics["history_error_vs_continuum"] = worst_vs_continuum;
   r.metrics["retention_slope"] = slope;
   r.metrics["rise"] = rise;
   r.metrics["jurin_height"] = z_eq;
