@@ -101,7 +101,18 @@ int cmd_validate(const ValidateArgs& a) {
     opt.spacing = a.spacing;
   }
 
+  // The report is rewritten after every case (atomically), so that a long run stopped part
+  // way keeps what it measured: `complete` is false until the last case is in.
   std::vector<validation::CaseResult> results;
+  auto write_report = [&](bool complete) {
+    std::filesystem::create_directories(a.out);
+    nlohmann::json j = validation::report_json(results, opt);
+    j["complete"] = complete;
+    j["cases_planned"] = selected.size();
+    write_file_atomic(std::filesystem::path(a.out) / "report.json", j.dump(2) + "\n");
+    write_file_atomic(std::filesystem::path(a.out) / "report.md",
+                      validation::report_markdown(results, opt));
+  };
   for (const auto* c : selected) {
     std::fprintf(stderr, "pec validate: %s (%s)...\n", c->name.c_str(),
                  validation::size_text(opt).c_str());
@@ -134,15 +145,18 @@ int cmd_validate(const ValidateArgs& a) {
           std::printf("    %-24s %-12.5g\n", k.c_str(), v);
       }
     results.push_back(r);
+    if (results.size() == selected.size()) continue;
+    try {
+      write_report(false);
+    } catch (const std::exception& e) {
+      std::cerr << "pec validate: " << e.what() << "\n";
+      return kExitRunError;
+    }
   }
   bool all = true;
   for (const auto& r : results) all = all && r.passed;
   try {
-    std::filesystem::create_directories(a.out);
-    write_file_atomic(std::filesystem::path(a.out) / "report.json",
-                      validation::report_json(results, opt).dump(2) + "\n");
-    write_file_atomic(std::filesystem::path(a.out) / "report.md",
-                      validation::report_markdown(results, opt));
+    write_report(true);
     for (const std::string& why : validation::draw_case_figures(results, a.out))
       std::fprintf(stderr, "pec validate: no plot %s\n", why.c_str());
   } catch (const std::exception& e) {

@@ -278,6 +278,35 @@ TEST(ValidateCommand, TimeKeysReachTheCasesAndTheReport) {
   EXPECT_DOUBLE_EQ(report.at("time_overrides").at("max_compression").get<double>(), 0.01);
 }
 
+// `pec validate` rewrites its report after every case: a run stopped part way (here the
+// 14-case stability suite, killed after 20 s) leaves a valid report of the cases it finished,
+// marked incomplete; a finished run's report is marked complete.
+TEST(ValidateCommand, AStoppedRunKeepsTheReportOfItsFinishedCases) {
+  const auto dir = fresh_dir("pec_validate_partial");
+  sh("timeout -s KILL 20 " + pec_binary() + " validate stability --quick --threads 1 --out '" +
+     (dir / "s").string() + "' > /dev/null 2>&1");
+  nlohmann::json report;
+  if (!std::filesystem::exists(dir / "s" / "report.json"))
+    GTEST_SKIP() << "no stability case finished within 20 s here";
+  std::ifstream(dir / "s" / "report.json") >> report;
+  const std::size_t planned = report.at("cases_planned").get<std::size_t>();
+  const std::size_t done = report.at("cases").size();
+  EXPECT_EQ(planned, 14u);
+  EXPECT_GE(done, 1u);
+  if (report.at("complete").get<bool>())
+    EXPECT_EQ(done, planned);  // a fast machine finished the suite
+  else
+    EXPECT_LT(done, planned);
+  for (const auto& c : report.at("cases")) EXPECT_TRUE(c.contains("passed")) << c.dump();
+
+  EXPECT_EQ(sh(pec_binary() + " validate darcy --quick --out '" + (dir / "d").string() +
+               "' > /dev/null 2>&1"),
+            0);
+  std::ifstream(dir / "d" / "report.json") >> report;
+  EXPECT_TRUE(report.at("complete").get<bool>());
+  EXPECT_EQ(report.at("cases_planned").get<std::size_t>(), 1u);
+}
+
 // `pec validate --spacing`: a case that takes a spacing runs at it (the report and the case's
 // own metric say so); one whose geometry fixes its own is refused, naming the option.
 TEST(ValidateCommand, SpacingReachesTheCasesThatTakeOne) {
