@@ -97,13 +97,14 @@ __global__ void gather_blocks_kernel(const T* in, const std::uint32_t* order, st
   if (e < n * k) out[e] = in[std::int64_t(order[e / k]) * k + e % k];
 }
 
-// An array of k consecutive elements per particle (the phase fields; empty for one phase).
+// An array of k consecutive elements per particle (the phase and porous per-phase fields;
+// empty when the scene has none).
 template <typename T>
 void permute_blocks(DeviceArray<T>& a, DeviceArray<T>& spare,
                     const DeviceArray<std::uint32_t>& order, std::int64_t n, int k,
                     const char* pass) {
   if (a.size() == 0) return;
-  spare.resize(a.size(), pass, "phase field spare");
+  spare.resize(a.size(), pass, "per-phase field spare");
   gather_blocks_kernel<<<blocks_for(n * k, 256), 256>>>(a.data(), order.data(), n, k, spare.data());
   check_launch(pass, "gather_blocks_kernel");
   a.swap(spare);

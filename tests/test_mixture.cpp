@@ -70,7 +70,8 @@ TEST(MixtureFormulas, ThePairsDominantPhaseClosesTheSum) {
   const Vec3d xi(0.001, 0.002, -0.003), xj(0.011, -0.004, 0.002);
   const pec::CubicSpline<double> kern(0.02);
   const double Vi = 1e-6, Vj = 2e-6, dt = 1e-3, D = 1e-4, h = 0.02;
-  const double ai[3] = {0.1, 0.7, 0.2}, aj[3] = {0.3, 0.5, 0.2};  // phase 1 dominates
+  // Phase 1 has the pair's largest sum (1.05), though j's own largest fraction is phase 0's.
+  const double ai[3] = {0.1, 0.7, 0.2}, aj[3] = {0.45, 0.35, 0.2};
   const Vec3d ui[3] = {{0.4, -0.1, 0.2}, {0.1, 0.05, -0.3}, {-0.2, 0.3, 0.1}};
   const Vec3d uj[3] = {{-0.1, 0.2, 0.0}, {0.3, -0.2, 0.1}, {0.05, 0.1, -0.4}};
   Vec3d vi, vj;

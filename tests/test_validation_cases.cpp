@@ -227,9 +227,6 @@ TEST(SaturationFront, OneLayerPerSlabAndTheFrontBetweenThem) {
   EXPECT_NEAR(f.front, 40 * dx, 1e-12);  // halfway between the last wet and first dry layer
 }
 
-// --time merges into every case's "time" like --solver into "solver": its keys are the
-// scene loader's to check before any case runs, it must be an object, and the report
-// records it.
 // The model's continuum column (jurin's reference) against two closed forms: without gravity
 // the similarity solution of dS/dt = D d(S dS/dz)/dz with S = 1 at the inlet (D = m psi_c),
 // whose half point moves as 0.925 sqrt(D t) (docs/physics.md, "Moving fronts"); with gravity
@@ -245,10 +242,11 @@ TEST(RichardsColumn, FollowsTheSimilaritySolutionAndSettlesOnTheRetentionLine) {
   column.advance(4.0);
   EXPECT_NEAR(column.half_point() / z_eq, 1.0, 0.02);
   const auto& s = column.saturation();
-  const double z = 0.5 * z_eq;  // a cell centre: 37.5 of the 150 cells
-  EXPECT_NEAR(s[static_cast<std::size_t>(z / column.spacing())], 1 - g * z / psi_c, 0.02);
+  const std::size_t cell = 25;  // its centre at 25.5 dz = 0.51 z_eq
+  EXPECT_NEAR(s[cell], 1 - g * (cell + 0.5) * column.spacing() / psi_c, 0.005);
   // Green-Ampt (P_c = rho psi_c / 2) is its sharp-front approximation: from 5 % of jurin's run
-  // the half point trails it by 4.3 % of z_eq at most (measured; bounded here at 6 %).
+  // the half point trails it by 4.3 % of z_eq at most, sampled every 25 ms (4.2 % at jurin's
+  // 50 ms frames; bounded here at 6 %).
   pec::validation::RichardsColumn rise(m, psi_c, g, 1.0, 3 * z_eq, 150);
   const double a = m * g / z_eq;
   double worst = 0;
@@ -261,6 +259,9 @@ TEST(RichardsColumn, FollowsTheSimilaritySolutionAndSettlesOnTheRetentionLine) {
   EXPECT_GT(worst / z_eq, 0.02);  // the diffuse front is not the sharp one
 }
 
+// --time merges into every case's "time" like --solver into "solver": its keys are the
+// scene loader's to check before any case runs, it must be an object, and the report
+// records it.
 TEST(ValidateCommand, TimeKeysReachTheCasesAndTheReport) {
   const auto dir = fresh_dir("pec_validate_time");
   const std::string darcy = pec_binary() + " validate darcy --quick --out '";

@@ -37,7 +37,7 @@ PEC_HD inline T viscous_pair_rate(T mu_ij, T vol_i, T vol_j, const Vec3<T>& x_ij
 // `rate` exceeds both `rest_rate` and m_i / (2 dt); then what brings it to the larger of the
 // two. Why: a splash's particle reads gamma << 1 from its truncated kernel and V^0 / gamma
 // makes its pairs' rates grow as 1 / gamma^2, beyond anything the step bound saw: at the
-// bound an isolated pair (gamma 0.4) would reverse its relative velocity 2.6-fold each step
+// bound an isolated pair (gamma 0.4) would reverse its relative velocity (to -0.81 u) each step
 // (the stability suite's viscosity_100 threw 97 particles out of its tank). At m_i / (2 dt) a
 // lone pair at most reaches its mean velocity, the limit of an implicit step. A particle in
 // the bulk (rate ~ rest_rate) and every particle whose step is far from the viscous bound

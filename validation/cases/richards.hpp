@@ -26,7 +26,10 @@ class RichardsColumn {
         dz_(height / cells),
         s_(cells, 0.0),
         flux_(cells + 1, 0.0) {
-    // The diffusivity m psi_c S is largest at the inlet; 0.2 of the explicit bound.
+    // The diffusivity m psi_c S is largest at the inlet: dt = 0.2 dz^2 / D is 0.4 of the
+    // interior cells' explicit bound dz^2 / (2 D) and 0.6 of the inlet cell's dz^2 / (3 D)
+    // (its face value half a cell away); the gravity term's CFL number is kept at 0.5 apart
+    // (at z_eq / 50 cells it is 0.002 of the diffusive one's).
     dt_ = 0.2 * dz_ * dz_ / (m_ * psi_ * std::max(inlet_, 1e-12));
     if (g_ > 0) dt_ = std::min(dt_, 0.5 * dz_ / (m_ * g_));
   }
