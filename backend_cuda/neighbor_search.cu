@@ -104,7 +104,7 @@ void permute_blocks(DeviceArray<T>& a, DeviceArray<T>& spare,
                     const DeviceArray<std::uint32_t>& order, std::int64_t n, int k,
                     const char* pass) {
   if (a.size() == 0) return;
-  spare.resize(a.size(), pass, "per-phase field spare");
+  spare.resize(a.size(), pass, "phase field spare");
   gather_blocks_kernel<<<blocks_for(n * k, 256), 256>>>(a.data(), order.data(), n, k, spare.data());
   check_launch(pass, "gather_blocks_kernel");
   a.swap(spare);
