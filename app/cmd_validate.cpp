@@ -34,6 +34,7 @@ int cmd_validate(const ValidateArgs& a) {
   validation::CaseOptions opt;
   opt.backend = a.backend;
   opt.precision = a.precision == "float" ? Precision::Float : Precision::Double;
+  opt.one_precision = a.precision_given;
   opt.quick = a.quick;
   opt.out_dir = a.out;
   opt.threads = a.threads;

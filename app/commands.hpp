@@ -31,6 +31,7 @@ struct ValidateArgs {
   std::string name;
   std::string backend = "cpu";
   std::string precision = "double";
+  bool precision_given = false;  // --precision on the command line (the study's full ladder)
   std::string out = "out/validate";
   bool quick = false;
   int threads = 0;

@@ -83,8 +83,8 @@ int main(int argc, char** argv) {
   auto* c_val = app.add_subcommand("validate", "run validation cases and write report.json");
   c_val->add_option("case", val.name, "a case name or all")->required();
   c_val->add_option("--backend", val.backend, "cpu or cuda")->check(CLI::IsMember({"cpu", "cuda"}));
-  c_val->add_option("--precision", val.precision, "double or float")
-      ->check(CLI::IsMember({"double", "float"}));
+  auto* val_precision = c_val->add_option("--precision", val.precision, "double or float")
+                            ->check(CLI::IsMember({"double", "float"}));
   c_val->add_option("--out", val.out, "output directory (default out/validate)");
   c_val->add_flag("--quick", val.quick, "the CI-sized version of each case");
   c_val->add_option("--threads", val.threads, "OpenMP threads")->check(CLI::Range(1, 4096));
@@ -138,7 +138,10 @@ int main(int argc, char** argv) {
     }
     if (*c_run) return cmd_run(run);
     if (*c_check) return cmd_check(check_scene, check_resolution);
-    if (*c_val) return cmd_validate(val);
+    if (*c_val) {
+      val.precision_given = val_precision->count() > 0;
+      return cmd_validate(val);
+    }
     if (*c_ren) return cmd_render(ren);
     if (*c_scenes) return cmd_scenes();
   } catch (const std::exception& e) {

@@ -160,6 +160,31 @@ TEST(Convergence, ObservedOrderIsTheLogLogSlope) {
   EXPECT_TRUE(std::isnan(observed_order({0.01, 0.01}, {0.1, 0.2})));  // no spread in x
 }
 
+// The full ladder runs both precisions of every backend there is, or the one --precision
+// names (so that one precision's ladder fits a device call); quick runs the chosen pair.
+TEST(Convergence, TheFullLadderRunsThePrecisionNamedOrBoth) {
+  using pec::Precision;
+  pec::validation::CaseOptions o;
+  auto names = [](const std::vector<pec::validation::StudyCombo>& c) {
+    std::string s;
+    for (const auto& x : c)
+      s += x.backend + (x.precision == Precision::Float ? "/float " : "/double ");
+    return s;
+  };
+  EXPECT_EQ(names(pec::validation::study_combos(o, false)), "cpu/double cpu/float ");
+  EXPECT_EQ(names(pec::validation::study_combos(o, true)),
+            "cpu/double cpu/float cuda/double cuda/float ");
+  o.backend = "cuda";
+  EXPECT_EQ(names(pec::validation::study_combos(o, true)), "cuda/double cuda/float ");
+  o.one_precision = true;
+  o.precision = Precision::Float;
+  EXPECT_EQ(names(pec::validation::study_combos(o, true)), "cuda/float ");
+  o.backend = "cpu";
+  EXPECT_EQ(names(pec::validation::study_combos(o, true)), "cpu/float cuda/float ");
+  o.quick = true;
+  EXPECT_EQ(names(pec::validation::study_combos(o, true)), "cpu/float ");
+}
+
 TEST(Convergence, CsvHoldsTheIssueColumns) {
   pec::validation::ConvergenceRow r;
   r.name = "darcy";

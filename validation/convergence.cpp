@@ -40,22 +40,29 @@ const std::vector<StudyCase>& study() {
   return s;
 }
 
-struct Combo {
-  std::string backend;
-  Precision precision;
-};
+}  // namespace
 
 // Quick: the chosen backend and precision. Full: both precisions of every backend there is
-// (--backend cuda: of CUDA only, the CPU's full ladder being hours on a laptop).
-std::vector<Combo> combos(const CaseOptions& opt) {
+// (--backend cuda: of CUDA only, the CPU's full ladder being hours on a laptop), or the one
+// --precision named.
+std::vector<StudyCombo> study_combos(const CaseOptions& opt, bool have_gpu) {
   if (opt.quick) return {{opt.backend, opt.precision}};
-  std::vector<Combo> c;
-  if (opt.backend != "cuda") c = {{"cpu", Precision::Double}, {"cpu", Precision::Float}};
-  if (cuda::built_with_cuda() && cuda::device_count() > 0) {
-    c.push_back({"cuda", Precision::Double});
-    c.push_back({"cuda", Precision::Float});
+  std::vector<Precision> precisions = {Precision::Double, Precision::Float};
+  if (opt.one_precision) precisions = {opt.precision};
+  std::vector<StudyCombo> c;
+  for (const char* backend : {"cpu", "cuda"}) {
+    if (std::string(backend) == "cpu" ? opt.backend == "cuda" : !have_gpu) continue;
+    for (const Precision p : precisions) c.push_back({backend, p});
   }
   return c;
+}
+
+namespace {
+
+using Combo = StudyCombo;
+
+std::vector<Combo> combos(const CaseOptions& opt) {
+  return study_combos(opt, cuda::built_with_cuda() && cuda::device_count() > 0);
 }
 
 ConvergenceRow run_one(const StudyCase& sc, const Combo& combo, const CaseOptions& base,

@@ -24,6 +24,15 @@ double observed_order(const std::vector<double>& x, const std::vector<double>& e
 
 std::string convergence_csv(const std::vector<ConvergenceRow>& rows);
 
+// The (backend, precision) pairs the study runs: quick, the chosen one; full, both precisions
+// of every backend there is (the CPU unless --backend cuda; CUDA where a device is), or only
+// the precision --precision named (opt.one_precision).
+struct StudyCombo {
+  std::string backend;
+  Precision precision;
+};
+std::vector<StudyCombo> study_combos(const CaseOptions& opt, bool have_gpu);
+
 CaseResult run_convergence(const CaseOptions& opt);
 
 }  // namespace pec::validation

@@ -16,6 +16,9 @@ namespace pec::validation {
 struct CaseOptions {
   std::string backend = "cpu";
   Precision precision = Precision::Double;
+  // --precision was given: the convergence study's full ladder runs that precision only (by
+  // default it runs both of every backend, more than one device call holds).
+  bool one_precision = false;
   bool quick = false;
   std::string out_dir;  // per-case outputs (stats.csv) go to out_dir/NAME; empty: none
   int threads = 0;
