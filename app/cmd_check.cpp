@@ -129,6 +129,25 @@ int cmd_check(const std::string& arg, double resolution) {
           kPoreDragStep, key, kPoreDragStep / drag.rate);
   }
 
+  if (scene.solver.xsph > 0 && (nf > 0 || !scene.emitters.empty())) {
+    const bool fixed = scene.time.dt > 0;
+    const double dt = fixed ? scene.time.dt : scene.time.dt_max;
+    const char* key = fixed ? "dt" : "dt_max";
+    const XsphViscosity xv = xsph_viscosity(scene, dt);
+    std::printf("  XSPH (solver.xsph %g) as a viscosity: %.3g m^2/s at %s %g s%s",
+                scene.solver.xsph, xv.nu, key, dt, fixed ? "" : " (more at a smaller CFL step)");
+    if (xv.fluid_nu > 0)
+      std::printf("; %.0f x that of %s (%.3g m^2/s)\n", xv.nu / xv.fluid_nu, xv.fluid.c_str(),
+                  xv.fluid_nu);
+    else
+      std::printf("; %s is inviscid\n", xv.fluid.c_str());
+    if (xv.nu > 10 * xv.fluid_nu)
+      std::printf(
+          "           warning: XSPH, not the fluid's viscosity, sets the damping here (bodies sink "
+          "slower, flows calm sooner: docs/physics.md, XSPH); solver.xsph 0 leaves the fluid's "
+          "own\n");
+  }
+
   auto backend = make_backend("cpu", Precision::Double);
   Pipeline pipe(*backend, scene);
   std::printf("  passes:");

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <stdexcept>
 
+#include "core/kernels.hpp"
 #include "core/physics/porous.hpp"
 
 namespace pec {
@@ -55,6 +56,39 @@ std::int64_t first_free_id(const ParticleState& s) {
   std::int64_t m = -1;
   for (const std::int64_t id : s.id) m = std::max(m, id);
   return m + 1;
+}
+
+double xsph_second_moment(double spacing, double h) {
+  const CubicSpline<double> k(h);
+  const int reach = static_cast<int>(std::ceil(h / spacing));
+  double m2 = 0;
+  for (int a = -reach; a <= reach; ++a)
+    for (int b = -reach; b <= reach; ++b)
+      for (int c = -reach; c <= reach; ++c) {
+        const double r2 = (a * a + b * b + c * c) * spacing * spacing;
+        m2 += spacing * spacing * spacing * k.W(std::sqrt(r2)) * r2;
+      }
+  return m2;
+}
+
+XsphViscosity xsph_viscosity(const Scene& scene, double dt) {
+  XsphViscosity out;
+  if (!(dt > 0)) return out;
+  out.nu =
+      scene.solver.xsph * xsph_second_moment(scene.spacing, scene.support_radius()) / (6.0 * dt);
+  bool first = true;
+  const auto consider = [&](const std::string& name, double mu, double rho) {
+    const double nu = rho > 0 ? mu / rho : 0;
+    if (first || nu < out.fluid_nu) out.fluid_nu = nu, out.fluid = name;
+    first = false;
+  };
+  if (scene.phase_count() > 1)
+    for (const Phase& ph : scene.phases) consider(ph.name, ph.viscosity, ph.density);
+  else {
+    for (const FluidBody& f : scene.fluids) consider(f.name, f.viscosity, f.density);
+    for (const Emitter& e : scene.emitters) consider(e.name, e.viscosity, e.density);
+  }
+  return out;
 }
 
 PoreDrag fastest_pore_drag(const Scene& scene) {

@@ -97,6 +97,19 @@ struct PoreDrag {
 };
 PoreDrag fastest_pore_drag(const Scene& scene);
 
+// XSPH (solver.xsph = eps, applied once a step) as a viscosity: v_i += eps sum_j V_j W_ij
+// (v_j - v_i) ~ eps (M2 / 6) lap v with M2 = sum_j V_j W_ij r_ij^2 over a particle's lattice
+// neighbours, so nu = eps M2 / (6 dt) (0.2245 h^2 at h = 2 dx; docs/physics.md, "XSPH").
+// `fluid_nu` is the smallest kinematic viscosity mu / rho of the scene's fluids and phases,
+// where XSPH weighs most; `pec check` reports both and warns above 10 times.
+struct XsphViscosity {
+  double nu = 0;        // [m^2/s]
+  double fluid_nu = 0;  // [m^2/s]; 0 without fluid or with an inviscid one
+  std::string fluid;    // the fluid body or phase it belongs to
+};
+double xsph_second_moment(double spacing, double h);
+XsphViscosity xsph_viscosity(const Scene& scene, double dt);
+
 // One past the largest particle id of s (emitted particles get ids from there on).
 std::int64_t first_free_id(const ParticleState& s);
 

@@ -173,6 +173,24 @@ TEST(PorousScene, FastestPoreDragRateByHand) {
   EXPECT_EQ(pec::fastest_pore_drag(pec::load_scene(j, "test")).rate, 0.0);
 }
 
+// XSPH's size as a viscosity (xsph_viscosity, reported by `pec check`): the lattice's second
+// moment sum_j V_j W_ij r_ij^2 = 0.2245 h^2 at h = 2 dx, so eps 0.05 at 1 cm and 1 ms is
+// 7.48e-4 m^2/s against water's 1e-6; it doubles at half the step; the smallest mu / rho of
+// the scene's phases is the fluid's.
+TEST(PorousScene, XsphViscosityByHand) {
+  EXPECT_NEAR(pec::xsph_second_moment(0.01, 0.02) / (0.02 * 0.02), 0.2245, 1e-4);
+  json j = porous_scene();
+  j["spacing"] = 0.01;
+  j["solver"]["xsph"] = 0.05;
+  const pec::Scene s = pec::load_scene(j, "test");
+  const pec::XsphViscosity v = pec::xsph_viscosity(s, 1e-3);
+  EXPECT_NEAR(v.nu, 0.05 * 0.2245 * 0.02 * 0.02 / 6e-3, 1e-7);
+  EXPECT_NEAR(pec::xsph_viscosity(s, 5e-4).nu, 2 * v.nu, 1e-12);
+  const pec::Phase& water = s.phases[0];
+  EXPECT_EQ(v.fluid, water.name);
+  EXPECT_NEAR(v.fluid_nu, water.viscosity / water.density, 1e-15);
+}
+
 TEST(PorousScene, KeysAndPerPhaseValues) {
   const pec::Scene s = pec::load_scene(porous_scene(), "test");
   ASSERT_TRUE(s.has_porous());
