@@ -137,11 +137,11 @@ int cmd_check(const std::string& arg, double resolution) {
     std::printf("  XSPH (solver.xsph %g) as a viscosity: %.3g m^2/s at %s %g s%s",
                 scene.solver.xsph, xv.nu, key, dt, fixed ? "" : " (more at a smaller CFL step)");
     if (xv.fluid_nu > 0)
-      std::printf("; %.0f x that of %s (%.3g m^2/s)\n", xv.nu / xv.fluid_nu, xv.fluid.c_str(),
+      std::printf("; %.3g x that of %s (%.3g m^2/s)\n", xv.nu / xv.fluid_nu, xv.fluid.c_str(),
                   xv.fluid_nu);
     else
-      std::printf("; %s is inviscid\n", xv.fluid.c_str());
-    if (xv.nu > 10 * xv.fluid_nu)
+      std::printf("; %s is inviscid: XSPH is its only damping\n", xv.fluid.c_str());
+    if (xv.fluid_nu > 0 && xv.nu > 10 * xv.fluid_nu)
       std::printf(
           "           warning: XSPH, not the fluid's viscosity, sets the damping here (bodies sink "
           "slower, flows calm sooner: docs/physics.md, XSPH); solver.xsph 0 leaves the fluid's "

@@ -105,14 +105,19 @@ int cmd_validate(const ValidateArgs& a) {
   // The report is rewritten after every case (atomically), so that a long run stopped part
   // way keeps what it measured: `complete` is false until the last case is in.
   std::vector<validation::CaseResult> results;
+  // A partial report does not pass: `passed` means every planned case ran and passed.
   auto write_report = [&](bool complete) {
     std::filesystem::create_directories(a.out);
     nlohmann::json j = validation::report_json(results, opt);
     j["complete"] = complete;
     j["cases_planned"] = selected.size();
+    if (!complete) j["passed"] = false;
+    std::string md = validation::report_markdown(results, opt);
+    if (!complete)
+      md = "**Incomplete: " + std::to_string(results.size()) + " of " +
+           std::to_string(selected.size()) + " cases run so far.**\n\n" + md;
     write_file_atomic(std::filesystem::path(a.out) / "report.json", j.dump(2) + "\n");
-    write_file_atomic(std::filesystem::path(a.out) / "report.md",
-                      validation::report_markdown(results, opt));
+    write_file_atomic(std::filesystem::path(a.out) / "report.md", md);
   };
   for (const auto* c : selected) {
     std::fprintf(stderr, "pec validate: %s (%s)...\n", c->name.c_str(),
@@ -149,9 +154,9 @@ int cmd_validate(const ValidateArgs& a) {
     if (results.size() == selected.size()) continue;
     try {
       write_report(false);
-    } catch (const std::exception& e) {
-      std::cerr << "pec validate: " << e.what() << "\n";
-      return kExitRunError;
+    } catch (const std::exception& e) {  // the final write decides; the run goes on
+      std::cerr << "pec validate: the report after " << r.name << " was not written: " << e.what()
+                << "\n";
     }
   }
   bool all = true;

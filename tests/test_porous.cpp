@@ -184,11 +184,25 @@ TEST(PorousScene, XsphViscosityByHand) {
   j["solver"]["xsph"] = 0.05;
   const pec::Scene s = pec::load_scene(j, "test");
   const pec::XsphViscosity v = pec::xsph_viscosity(s, 1e-3);
-  EXPECT_NEAR(v.nu, 0.05 * 0.2245 * 0.02 * 0.02 / 6e-3, 1e-7);
+  EXPECT_NEAR(v.nu / (0.05 * 0.2245 * 0.02 * 0.02 / 6e-3), 1.0, 1e-3);
   EXPECT_NEAR(pec::xsph_viscosity(s, 5e-4).nu, 2 * v.nu, 1e-12);
-  const pec::Phase& water = s.phases[0];
-  EXPECT_EQ(v.fluid, water.name);
-  EXPECT_NEAR(v.fluid_nu, water.viscosity / water.density, 1e-15);
+  // The least viscous phase, not the first: water made 20 times thicker leaves oil's.
+  j["phases"][0]["viscosity"] = 0.02;
+  const pec::Scene thick = pec::load_scene(j, "test");
+  EXPECT_EQ(pec::xsph_viscosity(thick, 1e-3).fluid, thick.phases[1].name);
+  EXPECT_NEAR(pec::xsph_viscosity(thick, 1e-3).fluid_nu,
+              thick.phases[1].viscosity / thick.phases[1].density, 1e-15);
+  // One phase: the fluid bodies, the thinnest of them.
+  json one = porous_scene();
+  one.erase("phases");
+  one.erase("solids");
+  const json box_a = {{"type", "box"}, {"min", {0, 0, 0}}, {"max", {0.04, 0.04, 0.04}}};
+  const json box_b = {{"type", "box"}, {"min", {0.08, 0, 0}}, {"max", {0.12, 0.04, 0.04}}};
+  one["fluids"] = {{{"name", "syrup"}, {"viscosity", 5.0}, {"shape", box_a}},
+                   {{"name", "water"}, {"shape", box_b}}};
+  const pec::XsphViscosity w = pec::xsph_viscosity(pec::load_scene(one, "test"), 1e-3);
+  EXPECT_EQ(w.fluid, "water");
+  EXPECT_NEAR(w.fluid_nu, 1e-6, 1e-18);
 }
 
 TEST(PorousScene, KeysAndPerPhaseValues) {

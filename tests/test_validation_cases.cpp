@@ -319,15 +319,20 @@ TEST(ValidateCommand, AStoppedRunKeepsTheReportOfItsFinishedCases) {
   const std::size_t done = report.at("cases").size();
   EXPECT_EQ(planned, 14u);
   EXPECT_GE(done, 1u);
-  if (report.at("complete").get<bool>())
+  if (report.at("complete").get<bool>()) {
     EXPECT_EQ(done, planned);  // a fast machine finished the suite
-  else
+  } else {
     EXPECT_LT(done, planned);
+    EXPECT_FALSE(report.at("passed").get<bool>());  // a partial report never passes
+    std::ifstream md(dir / "s" / "report.md");
+    const std::string text((std::istreambuf_iterator<char>(md)), {});
+    EXPECT_EQ(text.rfind("**Incomplete: ", 0), 0u) << text.substr(0, 80);
+  }
   for (const auto& c : report.at("cases")) EXPECT_TRUE(c.contains("passed")) << c.dump();
 
-  EXPECT_EQ(sh(pec_binary() + " validate darcy --quick --out '" + (dir / "d").string() +
-               "' > /dev/null 2>&1"),
-            0);
+  const int rc = sh(pec_binary() + " validate darcy --quick --out '" + (dir / "d").string() +
+                    "' > /dev/null 2>&1");
+  EXPECT_TRUE(rc == 0 || rc == 1) << rc;  // 1: the case over a limit, not this test's subject
   std::ifstream(dir / "d" / "report.json") >> report;
   EXPECT_TRUE(report.at("complete").get<bool>());
   EXPECT_EQ(report.at("cases_planned").get<std::size_t>(), 1u);
