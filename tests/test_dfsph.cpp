@@ -272,6 +272,43 @@ TEST(FluidNonPressure, GravityOnlyForAFluidAtRest) {
   }
 }
 
+// XSPH is a viscosity: on a lattice at rest density a shear wave v_x = A sin(k y) changes in
+// one fluid_non_pressure step (no viscosity, no gravity) by eps sum_j V_j W_ij (v_j - v_i),
+// which is -eps (M2 / 6) k^2 v_x to second order in k h, M2 = sum_j V_j W_ij r_ij^2 =
+// xsph_second_moment (0.2245 h^2): a kinematic viscosity eps M2 / (6 dt) for a step dt
+// (docs/physics.md, "XSPH"; `pec check` reports it).
+TEST(FluidNonPressure, XsphDampsAShearWaveAsTheViscosityPecCheckReports) {
+  const double dx = 0.01, h = 2 * dx, eps = 0.05, A = 0.01, k = 2 * M_PI / (40 * dx);
+  pec::ParticleState s;
+  const double v0 = dx * dx * dx;
+  for (int i = 0; i < 8; ++i)
+    for (int j = 0; j < 24; ++j)
+      for (int l = 0; l < 8; ++l)
+        s.push_back(Vec3d(i, j, l) * dx, Vec3d(A * std::sin(k * j * dx), 0, 0), 1000.0 * v0, v0,
+                    pec::Kind::Fluid, 0);
+  auto p = params_for(dx, Vec3d(-0.1, -0.1, -0.1), Vec3d(0.2, 0.4, 0.2));
+  p.solver.xsph = eps;
+  pec::cpu::CpuBackend<double> b;
+  b.upload(s, p);
+  b.build_neighbors();
+  b.compute_density();
+  b.fluid_non_pressure(1e-3);
+  pec::ParticleState out;
+  b.download(out);
+  const double m2 = pec::xsph_second_moment(dx, h), rate = eps * m2 / 6 * k * k;
+  EXPECT_NEAR(m2 / (h * h), 0.2245, 1e-4);
+  int checked = 0;
+  for (std::size_t n = 0; n < out.size(); ++n) {
+    const Vec3d x = out.x[n] / dx;
+    const bool inner = x.x > 1.5 && x.x < 5.5 && x.z > 1.5 && x.z < 5.5 && x.y > 1.5 && x.y < 21.5;
+    const double before = A * std::sin(k * out.x[n].y);
+    if (!inner || std::abs(before) < 0.5 * A) continue;
+    EXPECT_NEAR((out.v[n].x - before) / before, -rate, 0.01 * rate) << n;  // within 0.3 % measured
+    ++checked;
+  }
+  EXPECT_GT(checked, 100);
+}
+
 TEST(KinematicMotion, TranslationAndRotationByHand) {
   pec::RigidMotion<double> m{
       Vec3d(1, 0, 0), Vec3d(0, 0, 1), Vec3d(0, 0, 0), M_PI / 2, 1.0, 3.0, 0.0};
