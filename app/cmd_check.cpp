@@ -115,10 +115,12 @@ int cmd_check(const std::string& arg, double resolution) {
   std::printf("  time: end %g s, frame every %g s, dt %s\n", scene.time.end, scene.time.frame_dt,
               scene.time.dt > 0 ? std::to_string(scene.time.dt).c_str() : "CFL-adaptive");
 
+  // The step the rate checks below are judged at: the fixed dt, else dt_max (the largest the
+  // CFL rule may take).
+  const bool fixed = scene.time.dt > 0;
+  const double dt = fixed ? scene.time.dt : scene.time.dt_max;
+  const char* key = fixed ? "dt" : "dt_max";
   if (const PoreDrag drag = fastest_pore_drag(scene); drag.rate > 0) {
-    const bool fixed = scene.time.dt > 0;
-    const double dt = fixed ? scene.time.dt : scene.time.dt_max;
-    const char* key = fixed ? "dt" : "dt_max";
     std::printf("  pore drag (Eq. 8): lambda %.3g /s (solid %s), lambda %s %.2f (%s %g s%s)\n",
                 drag.rate, scene.solids[drag.solid].name.c_str(), key, drag.rate * dt, key, dt,
                 fixed ? "" : "; the CFL step may be smaller");
@@ -130,9 +132,6 @@ int cmd_check(const std::string& arg, double resolution) {
   }
 
   if (scene.solver.xsph > 0 && (nf > 0 || !scene.emitters.empty())) {
-    const bool fixed = scene.time.dt > 0;
-    const double dt = fixed ? scene.time.dt : scene.time.dt_max;
-    const char* key = fixed ? "dt" : "dt_max";
     const XsphViscosity xv = xsph_viscosity(scene, dt);
     std::printf("  XSPH (solver.xsph %g) as a viscosity: %.3g m^2/s at %s %g s%s",
                 scene.solver.xsph, xv.nu, key, dt, fixed ? "" : " (more at a smaller CFL step)");

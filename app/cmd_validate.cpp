@@ -103,9 +103,9 @@ int cmd_validate(const ValidateArgs& a) {
   }
 
   // The report is rewritten after every case (atomically), so that a long run stopped part
-  // way keeps what it measured: `complete` is false until the last case is in.
+  // way keeps what it measured: `complete` is false until the last case is in, and a partial
+  // report does not pass (`passed`: every planned case ran and passed).
   std::vector<validation::CaseResult> results;
-  // A partial report does not pass: `passed` means every planned case ran and passed.
   auto write_report = [&](bool complete) {
     std::filesystem::create_directories(a.out);
     nlohmann::json j = validation::report_json(results, opt);

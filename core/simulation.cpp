@@ -58,6 +58,22 @@ std::int64_t first_free_id(const ParticleState& s) {
   return m + 1;
 }
 
+namespace {
+// Every fluid material of the scene as f(name, phase, mu, rho): its phases where it has more
+// than one (a body's mu / rho is then a mean of theirs weighted by alpha_k rho_k, so the
+// phases bound it), else every fluid body and emitter (phase 0).
+template <typename F>
+void for_each_fluid_material(const Scene& scene, F&& f) {
+  if (scene.phase_count() > 1) {
+    for (std::size_t k = 0; k < scene.phases.size(); ++k)
+      f(scene.phases[k].name, k, scene.phases[k].viscosity, scene.phases[k].density);
+    return;
+  }
+  for (const FluidBody& b : scene.fluids) f(b.name, std::size_t(0), b.viscosity, b.density);
+  for (const Emitter& e : scene.emitters) f(e.name, std::size_t(0), e.viscosity, e.density);
+}
+}  // namespace
+
 double xsph_second_moment(double spacing, double h) {
   const CubicSpline<double> k(h);
   const int reach = static_cast<int>(std::ceil(h / spacing));
@@ -77,17 +93,11 @@ XsphViscosity xsph_viscosity(const Scene& scene, double dt) {
   out.nu =
       scene.solver.xsph * xsph_second_moment(scene.spacing, scene.support_radius()) / (6.0 * dt);
   bool first = true;
-  const auto consider = [&](const std::string& name, double mu, double rho) {
+  for_each_fluid_material(scene, [&](const std::string& name, std::size_t, double mu, double rho) {
     const double nu = rho > 0 ? mu / rho : 0;
     if (first || nu < out.fluid_nu) out.fluid_nu = nu, out.fluid = name;
     first = false;
-  };
-  if (scene.phase_count() > 1)
-    for (const Phase& ph : scene.phases) consider(ph.name, ph.viscosity, ph.density);
-  else {
-    for (const FluidBody& f : scene.fluids) consider(f.name, f.viscosity, f.density);
-    for (const Emitter& e : scene.emitters) consider(e.name, e.viscosity, e.density);
-  }
+  });
   return out;
 }
 
@@ -96,18 +106,11 @@ PoreDrag fastest_pore_drag(const Scene& scene) {
   for (std::size_t b = 0; b < scene.solids.size(); ++b) {
     const PorousMaterial& m = scene.solids[b].porous;
     if (!m.active) continue;
-    const auto consider = [&](std::size_t k, double eta, double rho) {
+    for_each_fluid_material(scene, [&](const std::string&, std::size_t k, double eta, double rho) {
       if (k >= m.permeability.size() || !(m.permeability[k] > 0)) return;
       const double rate = pore_drag_rate(m.pore_drag, eta, m.porosity, rho, m.permeability[k], 1.0);
       if (rate > out.rate) out = {rate, b};
-    };
-    if (scene.phase_count() > 1) {
-      for (std::size_t k = 0; k < scene.phases.size(); ++k)
-        consider(k, scene.phases[k].viscosity, scene.phases[k].density);
-    } else {
-      for (const FluidBody& f : scene.fluids) consider(0, f.viscosity, f.density);
-      for (const Emitter& e : scene.emitters) consider(0, e.viscosity, e.density);
-    }
+    });
   }
   return out;
 }
@@ -134,11 +137,9 @@ double adaptive_step(const Scene& scene, double max_speed, double solver_scale) 
   // disorder went past it (the stability suite's viscosity_100: ~700 particles over 0.5 m/s
   // at 0.2 s, energy growth 0.18); at 0.0625 the lattice reads 0.89 and the probe passes.
   // Water of 100 Pa s at h = 2 cm needs 6.25e-5 s; water at 1e-3 Pa s never sees it.
-  auto viscous = [&](double mu, double rho) {
+  for_each_fluid_material(scene, [&](const std::string&, std::size_t, double mu, double rho) {
     if (mu > 0 && rho > 0) dt = std::min(dt, 0.0625 * 0.25 * h * h * rho / mu);
-  };
-  for (const FluidBody& f : scene.fluids) viscous(f.viscosity, f.density);
-  for (const Phase& ph : scene.phases) viscous(ph.viscosity, ph.density);
+  });
   // The factor scales the step the run would take, dt_max included: applied before that
   // clamp, the first shrinks of a step held at dt_max would change nothing.
   const double scale = t.solver_limited || t.max_compression > 0 ? solver_scale : 1.0;

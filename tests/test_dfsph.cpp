@@ -641,6 +641,30 @@ TEST(TimeStep, TheViscousBoundHoldsTheLatticesFastestViscousMode) {
   EXPECT_LT(dt * lambda, 1.0);
 }
 
+// The viscous bound reads every fluid material: an emitter's fluid as a body's (a scene whose
+// only fluid comes from a viscous tap had no bound before), and with several phases each
+// phase's, which bound the bodies' mixtures.
+TEST(TimeStep, TheViscousBoundReadsEmittersAndPhases) {
+  pec::Scene scene;
+  scene.spacing = 0.01;
+  scene.gravity = {0, 0, 0};
+  scene.time.dt_max = 1.0;
+  scene.time.max_compression = 0;
+  pec::Emitter e;
+  e.density = 1000;
+  e.viscosity = 100;
+  scene.emitters.push_back(e);
+  const double h = scene.support_radius(), bound = 0.0625 * 0.25 * h * h * 1000 / 100;
+  EXPECT_NEAR(pec::choose_time_step(scene, 0.0), bound, 1e-15);
+  scene.emitters.clear();
+  pec::Phase thin, thick;
+  thin.name = "thin";
+  thick.name = "thick";
+  thick.viscosity = 100;
+  scene.phases = {thin, thick};
+  EXPECT_NEAR(pec::choose_time_step(scene, 0.0), bound, 1e-15);
+}
+
 // time.max_compression: the same factor also follows the fluid's largest compression, with
 // or without the solver-limited rule, growing only below half the bound.
 TEST(TimeStep, TheCompressionLimitedStepShrinksAboveTheBoundAndGrowsBelowHalf) {

@@ -59,13 +59,11 @@ std::vector<StudyCombo> study_combos(const CaseOptions& opt, bool have_gpu) {
 
 namespace {
 
-using Combo = StudyCombo;
-
-std::vector<Combo> combos(const CaseOptions& opt) {
+std::vector<StudyCombo> combos(const CaseOptions& opt) {
   return study_combos(opt, cuda::built_with_cuda() && cuda::device_count() > 0);
 }
 
-ConvergenceRow run_one(const StudyCase& sc, const Combo& combo, const CaseOptions& base,
+ConvergenceRow run_one(const StudyCase& sc, const StudyCombo& combo, const CaseOptions& base,
                        double spacing, double dt) {
   CaseOptions o = base;
   o.backend = combo.backend;
@@ -143,7 +141,7 @@ CaseResult run_convergence(const CaseOptions& opt) {
               sc.error_metric};
     wp.logx = wp.logy = true;
     const int levels = opt.quick ? sc.quick_levels : 4;
-    for (const Combo& combo : combos(opt)) {
+    for (const StudyCombo& combo : combos(opt)) {
       const std::string tag = sc.name + "_" + combo.backend + "_" + precision_name(combo.precision);
       std::vector<double> dx, ex, dts, et;
       Curve curve{combo.backend + " " + precision_name(combo.precision), "linespoints", {}};
