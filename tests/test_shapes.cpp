@@ -633,6 +633,46 @@ TEST(ShapesBoundary, SolidBoxShell) {
   EXPECT_EQ(shell.size(), static_cast<std::size_t>(n * n * n - inner * inner * inner));
 }
 
+// A wall box whose sides are no whole number of spacings (the cookie's divider, 12 x 90 x 80
+// mm at 1.47 mm: 8.16 x 61.2 x 54.4) meets every face half a row inside, as the water filling
+// a box does, so that it seals against the walls it abuts; its rows are never sparser than the
+// spacing, `layers` rows deep, and its cells the rows' steps.
+TEST(ShapesBoundary, SolidBoxShellMeetsItsFacesOffTheLattice) {
+  const double dx = 0.003 / 2.04;
+  const Vec3d lo{0.2, 0, 0}, hi{0.212, 0.09, 0.08};
+  for (const int layers : {1, 2, 3}) {
+    const BoundaryFill fill = sample_boundary_cells(make_box(lo, hi), dx, layers);
+    ASSERT_FALSE(fill.points.empty());
+    ASSERT_EQ(fill.cells.size(), fill.points.size());
+    double cell = 1;
+    std::array<std::set<double>, 3> rows;
+    for (const Vec3d& p : fill.points)
+      for (int a = 0; a < 3; ++a) rows[static_cast<std::size_t>(a)].insert(p[a]);
+    for (int a = 0; a < 3; ++a) {
+      const std::set<double>& r = rows[static_cast<std::size_t>(a)];
+      const double n = std::ceil((hi[a] - lo[a]) / dx), step = (hi[a] - lo[a]) / n;
+      EXPECT_EQ(r.size(), static_cast<std::size_t>(n)) << "axis " << a;
+      EXPECT_LE(step, dx);
+      EXPECT_NEAR(*r.begin() - lo[a], 0.5 * step, 1e-12) << "axis " << a;
+      EXPECT_NEAR(hi[a] - *r.rbegin(), 0.5 * step, 1e-12) << "axis " << a;
+      cell *= step;
+    }
+    for (double c : fill.cells) EXPECT_NEAR(c, cell, 1e-12 * cell);
+    // The shell: every point within `layers` rows of a face, and all of those.
+    std::size_t expected = 1, inner = 1;
+    for (int a = 0; a < 3; ++a) {
+      const std::size_t n = rows[static_cast<std::size_t>(a)].size();
+      expected *= n;
+      inner *=
+          n > 2u * static_cast<std::size_t>(layers) ? n - 2u * static_cast<std::size_t>(layers) : 0;
+    }
+    EXPECT_EQ(fill.points.size(), expected - inner) << "layers " << layers;
+    EXPECT_EQ(sample_boundary(make_box(lo, hi), dx, layers).size(), fill.points.size());
+  }
+  // Thinner than a spacing along one axis: no particle, as a solid box.
+  EXPECT_TRUE(sample_boundary(make_box({0, 0, 0}, {0.5 * kH, 4 * kH, 4 * kH}), kH, 2).empty());
+}
+
 }  // namespace
 }  // namespace pec
 

@@ -491,11 +491,83 @@ void shape_bounds(const Shape& s, double spacing, int layers, Vec3d& lo, Vec3d& 
   hi += margin;
 }
 
+namespace {
+// A box wall's rows along one axis: n = ceil(W / spacing) rows W / n apart, the first and
+// last half a row inside the faces. A box on the spacing's lattice leaves up to a spacing of
+// slack at its max faces; where such a face abuts another wall (the cookie's divider against
+// its dish's back wall, 0.08 m at 1.47 mm: 1.4 spacings between the two) water seeps into the
+// seam and is shot out of it (179 m/s within 0.06 s). Never sparser than the spacing.
+std::vector<double> box_wall_rows(double mn, double mx, double spacing) {
+  const double n = std::max(1.0, std::ceil((mx - mn) / spacing - kRelTol));
+  std::vector<double> r;
+  for (long long i = 0; i < static_cast<long long>(n); ++i)
+    r.push_back(mn + (static_cast<double>(i) + 0.5) * (mx - mn) / n);
+  return r;
+}
+
+// The wall particles of a solid box (sample_boundary): the rows of box_wall_rows within
+// `layers` rows of a face and, when `cells` is given, each one's cell (the product of its
+// three steps). A box a whole number of spacings wide along every axis keeps the lattice of
+// sample_box_volume it always had.
+std::vector<Vec3d> box_wall_points(const Shape& s, double spacing, int layers,
+                                   std::vector<double>* cells) {
+  bool whole = true;
+  for (int i = 0; i < 3; ++i) {
+    const double w = (s.max[i] - s.min[i]) / spacing;
+    if (!std::isfinite(w))
+      throw std::invalid_argument("shape sampling: the box has non-finite coordinates");
+    if (w < 1 - kRelTol) return {};  // thinner than a spacing: no particle, as a solid box
+    whole = whole && std::abs(w - std::round(w)) < kRelTol;
+  }
+  if (whole) {
+    std::vector<Vec3d> pts = sample_box_volume(s, spacing);
+    const double tol = kRelTol * spacing, thickness = layers * spacing;
+    pts.erase(
+        std::remove_if(pts.begin(), pts.end(),
+                       [&](const Vec3d& p) { return !(signed_distance(s, p) > -thickness + tol); }),
+        pts.end());
+    if (cells) cells->assign(pts.size(), spacing * spacing * spacing);
+    return pts;
+  }
+  double lattice = 1;
+  for (int i = 0; i < 3; ++i) lattice *= std::ceil((s.max[i] - s.min[i]) / spacing) + 1;
+  if (lattice > kMaxLatticeCells)
+    throw std::invalid_argument("shape sampling: spacing " + std::to_string(spacing) +
+                                " is too small for the shape (more than 2^31 lattice cells)");
+  const std::vector<double> rx = box_wall_rows(s.min.x, s.max.x, spacing),
+                            ry = box_wall_rows(s.min.y, s.max.y, spacing),
+                            rz = box_wall_rows(s.min.z, s.max.z, spacing);
+  const auto near_face = [&](std::size_t i, std::size_t n) {
+    return i < static_cast<std::size_t>(layers) || i + static_cast<std::size_t>(layers) >= n;
+  };
+  const auto step = [](const std::vector<double>& r, double mn, double mx) {
+    return (mx - mn) / static_cast<double>(r.size());
+  };
+  const double cell =
+      step(rx, s.min.x, s.max.x) * step(ry, s.min.y, s.max.y) * step(rz, s.min.z, s.max.z);
+  const Vec3d c = box_center(s), a = unit_or_up(s.turn_axis);
+  std::vector<Vec3d> pts;
+  for (std::size_t k = 0; k < rz.size(); ++k)
+    for (std::size_t j = 0; j < ry.size(); ++j)
+      for (std::size_t i = 0; i < rx.size(); ++i) {
+        if (!(near_face(i, rx.size()) || near_face(j, ry.size()) || near_face(k, rz.size())))
+          continue;
+        const Vec3d p{rx[i], ry[j], rz[k]};
+        pts.push_back(s.angle != 0 ? c + rotate(p - c, a, s.angle) : p);
+        if (cells) cells->push_back(cell);
+      }
+  return pts;
+}
+}  // namespace
+
 BoundaryFill sample_boundary_cells(const Shape& s, double spacing, int layers) {
   BoundaryFill fill;
   if (s.type == ShapeType::BoxContainer && layers > 0) {
     check_spacing(spacing);
     fill.points = box_container_points(s, spacing, layers, &fill.cells);
+  } else if (s.type == ShapeType::Box && layers > 0) {
+    check_spacing(spacing);
+    fill.points = box_wall_points(s, spacing, layers, &fill.cells);
   } else {
     fill.points = sample_boundary(s, spacing, layers);
     fill.cells.assign(fill.points.size(), spacing * spacing * spacing);
@@ -558,6 +630,7 @@ std::vector<Vec3d> sample_boundary(const Shape& s, double spacing, int layers) {
   const double tol = kRelTol * spacing;
   const double thickness = layers * spacing;
 
+  if (s.type == ShapeType::Box) return box_wall_points(s, spacing, layers, nullptr);
   if (!is_container(s.type)) {
     std::vector<Vec3d> pts = sample_volume(s, spacing);
     pts.erase(
