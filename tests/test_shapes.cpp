@@ -633,44 +633,72 @@ TEST(ShapesBoundary, SolidBoxShell) {
   EXPECT_EQ(shell.size(), static_cast<std::size_t>(n * n * n - inner * inner * inner));
 }
 
-// A wall box whose sides are no whole number of spacings (the cookie's divider, 12 x 90 x 80
-// mm at 1.47 mm: 8.16 x 61.2 x 54.4) meets every face half a row inside, as the water filling
-// a box does, so that it seals against the walls it abuts; its rows are never sparser than the
-// spacing, `layers` rows deep, and its cells the rows' steps.
-TEST(ShapesBoundary, SolidBoxShellMeetsItsFacesOffTheLattice) {
-  const double dx = 0.003 / 2.04;
-  const Vec3d lo{0.2, 0, 0}, hi{0.212, 0.09, 0.08};
-  for (const int layers : {1, 2, 3}) {
-    const BoundaryFill fill = sample_boundary_cells(make_box(lo, hi), dx, layers);
-    ASSERT_FALSE(fill.points.empty());
-    ASSERT_EQ(fill.cells.size(), fill.points.size());
-    double cell = 1;
-    std::array<std::set<double>, 3> rows;
-    for (const Vec3d& p : fill.points)
-      for (int a = 0; a < 3; ++a) rows[static_cast<std::size_t>(a)].insert(p[a]);
-    for (int a = 0; a < 3; ++a) {
-      const std::set<double>& r = rows[static_cast<std::size_t>(a)];
-      const double n = std::ceil((hi[a] - lo[a]) / dx), step = (hi[a] - lo[a]) / n;
-      EXPECT_EQ(r.size(), static_cast<std::size_t>(n)) << "axis " << a;
-      EXPECT_LE(step, dx);
-      EXPECT_NEAR(*r.begin() - lo[a], 0.5 * step, 1e-12) << "axis " << a;
-      EXPECT_NEAR(hi[a] - *r.rbegin(), 0.5 * step, 1e-12) << "axis " << a;
-      cell *= step;
-    }
-    for (double c : fill.cells) EXPECT_NEAR(c, cell, 1e-12 * cell);
-    // The shell: every point within `layers` rows of a face, and all of those.
-    std::size_t expected = 1, inner = 1;
-    for (int a = 0; a < 3; ++a) {
-      const std::size_t n = rows[static_cast<std::size_t>(a)].size();
-      expected *= n;
-      inner *=
-          n > 2u * static_cast<std::size_t>(layers) ? n - 2u * static_cast<std::size_t>(layers) : 0;
-    }
-    EXPECT_EQ(fill.points.size(), expected - inner) << "layers " << layers;
-    EXPECT_EQ(sample_boundary(make_box(lo, hi), dx, layers).size(), fill.points.size());
+// A wall box whose sides are no whole number of spacings meets every face half a row inside,
+// so that it seals against the walls it abuts: along each axis n = ceil(W / spacing) rows W /
+// n apart (never sparser than the spacing), the `layers` rows nearest each face kept, each
+// particle's cell the product of its steps. Checked point by point on the cookie's divider (12
+// x 90 x 80 mm at 1.47 mm: 8.16 x 61.2 x 54.4 spacings), on a box with one axis off the
+// lattice and a side of 1.3 spacings (2 rows), and turned.
+void check_box_wall_off_lattice(const Vec3d& lo, const Vec3d& hi, double dx, int layers) {
+  const BoundaryFill fill = sample_boundary_cells(make_box(lo, hi), dx, layers);
+  ASSERT_FALSE(fill.points.empty());
+  ASSERT_EQ(fill.cells.size(), fill.points.size());
+  std::array<double, 3> step{};
+  std::array<long long, 3> rows{};
+  double cell = 1;
+  for (int a = 0; a < 3; ++a) {
+    const double w = hi[a] - lo[a];
+    rows[a] = static_cast<long long>(std::ceil(w / dx - 1e-9));
+    step[a] = w / static_cast<double>(rows[a]);
+    EXPECT_LE(step[a], dx * (1 + 1e-12));
+    cell *= step[a];
   }
-  // Thinner than a spacing along one axis: no particle, as a solid box.
-  EXPECT_TRUE(sample_boundary(make_box({0, 0, 0}, {0.5 * kH, 4 * kH, 4 * kH}), kH, 2).empty());
+  std::set<std::array<long long, 3>> seen;
+  for (std::size_t q = 0; q < fill.points.size(); ++q) {
+    std::array<long long, 3> idx{};
+    bool near_face = false;
+    for (int a = 0; a < 3; ++a) {
+      const double r = (fill.points[q][a] - lo[a]) / step[a] - 0.5;
+      idx[a] = std::llround(r);
+      EXPECT_NEAR(r, static_cast<double>(idx[a]), 1e-6) << "a point off its rows, axis " << a;
+      EXPECT_GE(idx[a], 0);
+      EXPECT_LT(idx[a], rows[a]);
+      near_face = near_face || idx[a] < layers || idx[a] >= rows[a] - layers;
+    }
+    EXPECT_TRUE(near_face) << "a point deeper than " << layers << " rows";
+    EXPECT_TRUE(seen.insert(idx).second) << "a point twice";
+    EXPECT_NEAR(fill.cells[q], cell, 1e-12 * cell);
+  }
+  // All of the shell's points: the lattice less its core.
+  long long all = 1, core = 1;
+  for (int a = 0; a < 3; ++a) {
+    all *= rows[a];
+    core *= std::max(0LL, rows[a] - 2LL * layers);
+  }
+  EXPECT_EQ(static_cast<long long>(fill.points.size()), all - core);
+  const std::vector<Vec3d> plain = sample_boundary(make_box(lo, hi), dx, layers);
+  ASSERT_EQ(plain.size(), fill.points.size());
+  for (std::size_t q = 0; q < plain.size(); ++q) EXPECT_EQ(norm(plain[q] - fill.points[q]), 0.0);
+}
+
+TEST(ShapesBoundary, SolidBoxShellMeetsItsFacesOffTheLattice) {
+  for (const int layers : {1, 2, 3}) {
+    check_box_wall_off_lattice({0.2, 0, 0}, {0.212, 0.09, 0.08}, 0.003 / 2.04, layers);
+    check_box_wall_off_lattice({0, 0, 0}, {1.3 * kH, 4 * kH, 5 * kH}, kH, layers);
+  }
+  // Turned: the unturned box's points, turned about its centre.
+  Shape b = make_box({0.1, 0.2, 0.3}, {0.1 + 3.4 * kH, 0.2 + 2 * kH, 0.3 + 4.6 * kH});
+  const std::vector<Vec3d> flat = sample_boundary(b, kH, 2);
+  b.turn_axis = {0, 0, 1};
+  b.angle = 30 * kPi / 180;
+  const std::vector<Vec3d> turned = sample_boundary(b, kH, 2);
+  ASSERT_EQ(turned.size(), flat.size());
+  const Vec3d c = 0.5 * (b.min + b.max);
+  for (std::size_t i = 0; i < turned.size(); ++i) {
+    const Vec3d expect = c + rotate(flat[i] - c, Vec3d{0, 0, 1}, b.angle);
+    EXPECT_NEAR(norm(turned[i] - expect), 0.0, 1e-12);
+    EXPECT_LT(signed_distance(b, turned[i]), 0.0);
+  }
 }
 
 }  // namespace
