@@ -388,6 +388,102 @@ TEST(SolidWallContact, AFloorPushesTheSameEverywhereAlongIt) {
   EXPECT_EQ(norm(push(Vec3d(0.1, y + 1.01 * depth, 0.1), Vec3d())), 0.0);  // out of reach
 }
 
+// A box wall's edges and corners are rounded (wall_face_normals_by_id marks them with a normal
+// of length 2; WallContactSums::add_rounded): a solid particle resting on the top face one row
+// in from the edge, on the edge's 45-degree plane, a spacing deep in it, feels no push, nor one
+// straight above the edge; one diagonally off the edge is pushed along its distance to it. The
+// middle of the top face keeps unit normals.
+TEST(SolidWallContact, AWallsEdgesAreRounded) {
+  const double dx = 0.003, omega = 1e4;
+  const nlohmann::json j = {
+      {"spacing", dx},
+      {"domain", {{"min", {-0.05, -0.05, -0.05}}, {"max", {0.1, 0.1, 0.08}}}},
+      {"boundaries",
+       {{{"layers", 2},
+         {"shape", {{"type", "box"}, {"min", {0, 0, 0}}, {"max", {0.03, 0.03, 0.03}}}}}}},
+      {"solids",
+       {{{"young", 1e6},
+         {"shape",
+          {{"type", "box"}, {"min", {0.012, 0.033, 0.012}}, {"max", {0.018, 0.039, 0.018}}}}}}}};
+  const pec::Scene scene = pec::load_scene(j, "test");
+  const pec::ParticleState s = pec::build_particles(scene);
+  const auto normal = pec::wall_face_normals_by_id(s, scene.support_radius());
+  int edges = 0, mid_unit = 0;
+  Vec3d edge_x;
+  for (std::size_t k = 0; k < s.size(); ++k) {
+    if (s.kind[k] != static_cast<std::uint8_t>(pec::Kind::Boundary)) continue;
+    const Vec3d x = s.x[k], n = normal[static_cast<std::size_t>(s.id[k])];
+    const bool top_edge = std::abs(x.y - 0.0285) < 1e-9 && std::abs(x.x - 0.0285) < 1e-9 &&
+                          std::abs(x.z - 0.0135) < 1e-9;
+    if (top_edge) {
+      EXPECT_NEAR(norm(n), 2.0, 1e-12);
+      edge_x = x;
+    }
+    edges += norm(n) > 1.5 ? 1 : 0;
+    if (std::abs(x.y - 0.0285) < 1e-9 && std::abs(x.x - 0.015) < 0.004 &&
+        std::abs(x.z - 0.015) < 0.004) {
+      EXPECT_NEAR(norm(n), 1.0, 1e-12);
+      mid_unit += n.y > 0.99 ? 1 : 0;
+    }
+  }
+  EXPECT_GT(edges, 0);
+  EXPECT_GT(mid_unit, 0);
+  const auto push = [&](const Vec3d& xi) {
+    pec::WallContactSums<double> sums;
+    for (std::size_t k = 0; k < s.size(); ++k)
+      if (s.kind[k] == static_cast<std::uint8_t>(pec::Kind::Boundary) &&
+          norm(xi - s.x[k]) < scene.support_radius())
+        sums.add(xi - s.x[k], Vec3d(), normal[static_cast<std::size_t>(s.id[k])], Vec3d(), 0.0, dx,
+                 omega);
+    return sums.contact();
+  };
+  // Resting on the top face (a spacing above its particles), one row in from the edge and
+  // straight above it: no push (the 45-degree plane put the first a spacing deep: omega^2 dx).
+  const double full = omega * omega * dx;  // a spacing deep
+  EXPECT_LT(norm(push(edge_x + Vec3d(-dx, dx, 0))), 1e-12 * full);
+  EXPECT_LT(norm(push(edge_x + Vec3d(0, dx, 0))), 1e-12 * full);
+  // Off the edge diagonally, 0.8 spacings from it: pushed away from it, omega^2 times the depth.
+  const Vec3d off = edge_x + (0.8 * dx / std::sqrt(2.0)) * Vec3d(1, 1, 0);
+  const Vec3d a = push(off);
+  EXPECT_GT(a.x, 0.0);
+  EXPECT_GT(a.y, 0.0);
+  EXPECT_LT(norm(a), omega * omega * 0.2 * dx * 1.0001);
+}
+
+// A crumb resting on a wall's top flush with its edge (seed Fig. 10's debris on the cookie's
+// divider) settles where it was dropped: before the edges were rounded it was thrown off
+// diagonally at 2.4 m/s from a drop of 1.5 mm (0.17 m/s).
+TEST(SolidWallContact, ACrumbAtAWallsEdgeIsNotThrown) {
+  const double dx = 0.003;
+  const nlohmann::json scene = {
+      {"spacing", dx},
+      {"gravity", {0, -9.81, 0}},
+      {"domain", {{"min", {-0.05, -0.05, -0.05}}, {"max", {0.1, 0.1, 0.08}}}},
+      {"time", {{"end", 0.1}, {"frame_dt", 0.01}, {"dt_max", 0.001}}},
+      {"boundaries",
+       {{{"layers", 2},
+         {"shape", {{"type", "box"}, {"min", {0, 0, 0}}, {"max", {0.03, 0.03, 0.03}}}}}}},
+      {"solids",
+       {{{"density", 400},
+         {"young", 1e6},
+         {"damping", 0.3},
+         {"critical_stretch", 0.02},
+         {"shape",
+          {{"type", "box"}, {"min", {0.018, 0.0315, 0.009}}, {"max", {0.03, 0.0435, 0.021}}}}}}}};
+  double fastest = 0, lowest = 1;
+  pec::validation::CaseOptions opt;
+  pec::validation::run_case_scene(
+      scene, "crumb", opt, [&](const pec::ParticleState& s, const pec::FrameInfo&) {
+        for (std::size_t i = 0; i < s.size(); ++i)
+          if (s.kind[i] == static_cast<std::uint8_t>(pec::Kind::Solid)) {
+            fastest = std::max(fastest, norm(s.v[i]));
+            lowest = std::min(lowest, s.x[i].y);
+          }
+      });
+  EXPECT_LT(fastest, 0.3);   // the drop's 0.17 m/s and its settling
+  EXPECT_GT(lowest, 0.031);  // still on the wall's top (its faces at y = 0.0285 + dx / 2)
+}
+
 // A block sliding on a floor with friction mu stops after v0^2 / (2 mu g), as Coulomb's law
 // says for the whole body (the bottom layer carries the block's weight, so its friction
 // budget is mu times the weight); without friction it keeps its speed.

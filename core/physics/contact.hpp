@@ -3,11 +3,12 @@
 //
 // Each wall particle j carries the normal n_j of its wall's face (wall_face_normals_by_id,
 // core/scene/particles.hpp; zero inside a thick wall, in a one-layer sheet, where no side
-// is a face, and where another wall covers the face). A solid particle i is pushed by the faces it
-// touches: every j with 0 < s_j = (x_i - x_j) . n_j < reach (one spacing) and a lateral offset l_j
-// below 1.5 spacings contributes a spring of the solid's own frequency omega = c_p / spacing on its
-// depth reach - s_j, critically damped along n_j and never pulling. The push is the mean of
-// those springs with weights w_j = (1 - l_j^2 / (1.5 reach)^2)^3 (reach - s_j): smooth in
+// is a face, and where another wall covers the face; of length 2 at an edge or corner, whose
+// spring acts on the distance to it instead: add_rounded). A solid particle i is pushed by the
+// faces it touches: every j with 0 < s_j = (x_i - x_j) . n_j < reach (one spacing) and a lateral
+// offset l_j below 1.5 spacings contributes a spring of the solid's own frequency omega = c_p /
+// spacing on its depth reach - s_j, critically damped along n_j and never pulling. The push is the
+// mean of those springs with weights w_j = (1 - l_j^2 / (1.5 reach)^2)^3 (reach - s_j): smooth in
 // the particle's position, and zero for a face not touched, so a wall beside a particle
 // resting on a floor does not dilute the floor's push, nor a body not touched the friction
 // coefficient or wall velocity. On a flat wall of lattice particles every face reads the
@@ -32,6 +33,10 @@ struct WallContactSums {
   // r = x_i - x_j, v_rel = v_i - v_j, n = n_j, mu_j the wall body's Coulomb coefficient.
   PEC_HD void add(const Vec3<T>& r, const Vec3<T>& v_rel, const Vec3<T>& n, const Vec3<T>& v_j,
                   T mu_j, T reach, T omega) {
+    if (dot(n, n) > T(2)) {
+      add_rounded(r, v_rel, v_j, mu_j, reach, omega);
+      return;
+    }
     const T s = dot(r, n);
     if (!(s > T(0))) return;  // behind the face, or no face (n = 0)
     const T lateral2 = T(2.25) * reach * reach;
@@ -42,6 +47,24 @@ struct WallContactSums {
     const T w = q * q * q * (reach - s);
     const T a = omega * omega * (reach - s) - T(2) * omega * dot(v_rel, n);
     if (a > T(0)) push += (w * a) * n;
+    wall_v += w * v_j;
+    weight += w;
+    mu += w * mu_j;
+  }
+  // An edge or corner particle (|n| = 2, wall_face_normals_by_id): the spring on the distance
+  // to it, along r. Its face's plane would cut across the faces beside it: a particle resting
+  // on a box's top one row in from the edge lies on the edge's 45-degree plane, a spacing deep,
+  // and was thrown off at ~0.37 omega reach (18 m/s for the cookie's crumbs at 3 mm) once the
+  // never-pulling clamp cut the damper's braking.
+  PEC_HD void add_rounded(const Vec3<T>& r, const Vec3<T>& v_rel, const Vec3<T>& v_j, T mu_j,
+                          T reach, T omega) {
+    const T d2 = dot(r, r);
+    if (!(d2 < reach * reach) || !(d2 > T(0))) return;
+    const T d = norm(r);
+    const Vec3<T> e = r / d;
+    const T w = reach - d;
+    const T a = omega * omega * (reach - d) - T(2) * omega * dot(v_rel, e);
+    if (a > T(0)) push += (w * a) * e;
     wall_v += w * v_j;
     weight += w;
     mu += w * mu_j;

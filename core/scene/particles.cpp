@@ -162,31 +162,50 @@ std::vector<Vec3d> wall_face_normals_by_id(const ParticleState& s, double suppor
   const std::vector<Vec3d>& wall = walls.x;
   const std::vector<std::size_t>& index = walls.index;
   if (wall.empty()) return {};
-  std::vector<Vec3d> normal(static_cast<std::size_t>(walls.max_id + 1));
   const CubicSpline<double> kernel(support_radius);
   const SetupGrid grid(wall, support_radius);
+  std::vector<Vec3d> face(wall.size());
+  std::vector<double> spacing(wall.size(), support_radius);  // to the nearest of its body
 #pragma omp parallel for schedule(static)
   for (std::int64_t a = 0; a < static_cast<std::int64_t>(wall.size()); ++a) {
     const std::size_t i = index[a];
     Vec3d sum;
-    double magnitude = 0, spacing = support_radius;  // to the nearest particle of its body
+    double magnitude = 0;
     grid.for_each_near(wall[a], support_radius, [&](std::size_t b) {
       if (s.material[index[b]] != s.material[i]) return;
       const Vec3d g = kernel.gradW(wall[a] - wall[b]);
       sum -= g;
       magnitude += norm(g);
-      if (b != static_cast<std::size_t>(a)) spacing = std::min(spacing, norm(wall[a] - wall[b]));
+      if (b != static_cast<std::size_t>(a))
+        spacing[a] = std::min(spacing[a], norm(wall[a] - wall[b]));
     });
     const double n = norm(sum);
     if (!(n > 0.1 * magnitude && n > 0)) continue;
-    const Vec3d face = sum / n;
+    const Vec3d f = sum / n;
     // Covered: another wall's particle near where a solid particle resting on this face would
     // sit, a spacing ahead along the normal.
     bool covered = false;
-    grid.for_each_near(wall[a] + spacing * face, 0.9 * spacing, [&](std::size_t b) {
+    grid.for_each_near(wall[a] + spacing[a] * f, 0.9 * spacing[a], [&](std::size_t b) {
       covered = covered || s.material[index[b]] != s.material[i];
     });
-    if (!covered) normal[static_cast<std::size_t>(s.id[i])] = face;
+    if (!covered) face[a] = f;
+  }
+  // An edge or a corner: a neighbour of the same side (normals less than 120 degrees apart,
+  // so not the far side of a thin wall) whose face turns by more than 30 degrees. Its normal
+  // is given length 2, which WallContactSums::add reads as a rounded feature (contact.hpp).
+  const double turn = std::cos(kPi / 6), far_side = -0.5;
+  std::vector<Vec3d> normal(static_cast<std::size_t>(walls.max_id + 1));
+#pragma omp parallel for schedule(static)
+  for (std::int64_t a = 0; a < static_cast<std::int64_t>(wall.size()); ++a) {
+    if (!(norm2(face[a]) > 0)) continue;
+    const std::size_t i = index[a];
+    bool edge = false;
+    grid.for_each_near(wall[a], 1.5 * spacing[a], [&](std::size_t b) {
+      if (s.material[index[b]] != s.material[i] || !(norm2(face[b]) > 0)) return;
+      const double c = dot(face[a], face[b]);
+      edge = edge || (c < turn && c > far_side);
+    });
+    normal[static_cast<std::size_t>(s.id[i])] = edge ? 2.0 * face[a] : face[a];
   }
   return normal;
 }
