@@ -389,10 +389,11 @@ TEST(SolidWallContact, AFloorPushesTheSameEverywhereAlongIt) {
 }
 
 // A box wall's edges and corners are rounded (wall_face_normals_by_id marks them with a normal
-// of length 2; WallContactSums::add_rounded): a solid particle resting on the top face one row
-// in from the edge, on the edge's 45-degree plane, a spacing deep in it, feels no push, nor one
-// straight above the edge; one diagonally off the edge is pushed along its distance to it. The
-// middle of the top face keeps unit normals.
+// of length 2; WallContactSums::add_rounded), and only they: the top row one in from the edge
+// keeps its unit normal. A solid particle resting on the top face near the edge, which the
+// edge's 45-degree plane put 0.66 spacings deep (a push of 0.66 omega^2 dx), feels only the
+// top face's push; one straight above the edge none; one diagonally off the edge is pushed
+// along its distance to it. The middle of the top face keeps unit normals.
 TEST(SolidWallContact, AWallsEdgesAreRounded) {
   const double dx = 0.003, omega = 1e4;
   const nlohmann::json j = {
@@ -419,6 +420,9 @@ TEST(SolidWallContact, AWallsEdgesAreRounded) {
       EXPECT_NEAR(norm(n), 2.0, 1e-12);
       edge_x = x;
     }
+    if (std::abs(x.y - 0.0285) < 1e-9 && std::abs(x.x - 0.0255) < 1e-9 &&
+        std::abs(x.z - 0.0135) < 1e-9)
+      EXPECT_NEAR(norm(n), 1.0, 1e-12);  // one row in: a flat face
     edges += norm(n) > 1.5 ? 1 : 0;
     if (std::abs(x.y - 0.0285) < 1e-9 && std::abs(x.x - 0.015) < 0.004 &&
         std::abs(x.z - 0.015) < 0.004) {
@@ -437,9 +441,13 @@ TEST(SolidWallContact, AWallsEdgesAreRounded) {
                  omega);
     return sums.contact();
   };
-  // Resting on the top face (a spacing above its particles), one row in from the edge and
-  // straight above it: no push (the 45-degree plane put the first a spacing deep: omega^2 dx).
   const double full = omega * omega * dx;  // a spacing deep
+  // Half a row in from the edge, 0.02 spacings into the top face: the top face's 0.02 full,
+  // straight up (the 45-degree plane read 0.66 spacings deep there).
+  const Vec3d near_edge = push(edge_x + Vec3d(-0.5 * dx, 0.98 * dx, 0));
+  EXPECT_NEAR(near_edge.y, 0.02 * full, 1e-9 * full);
+  EXPECT_LT(std::abs(near_edge.x), 1e-9 * full);
+  // A spacing above the top face, one row in from the edge and straight above it: no push.
   EXPECT_LT(norm(push(edge_x + Vec3d(-dx, dx, 0))), 1e-12 * full);
   EXPECT_LT(norm(push(edge_x + Vec3d(0, dx, 0))), 1e-12 * full);
   // Off the edge diagonally, 0.8 spacings from it: pushed away from it, omega^2 times the depth.

@@ -190,20 +190,27 @@ std::vector<Vec3d> wall_face_normals_by_id(const ParticleState& s, double suppor
     });
     if (!covered) face[a] = f;
   }
-  // An edge or a corner: a neighbour of the same side (normals less than 120 degrees apart,
-  // so not the far side of a thin wall) whose face turns by more than 30 degrees. Its normal
-  // is given length 2, which WallContactSums::add reads as a rounded feature (contact.hpp).
-  const double turn = std::cos(kPi / 6), far_side = -0.5;
+  // An edge or a corner: a face whose plane cuts into the seat of a neighbour's face (where a
+  // solid particle resting on that face sits, a spacing ahead along its normal), a quarter
+  // spacing deep or more, within its lateral reach; neighbours of the same side only (normals
+  // less than 120 degrees apart, not the far side of a thin wall). On a flat face every
+  // neighbour's seat lies exactly a spacing ahead; the 45-degree face of a box's edge takes
+  // the seat one row in at depth one spacing. Its normal is given length 2, which
+  // WallContactSums::add reads as a rounded feature (contact.hpp).
   std::vector<Vec3d> normal(static_cast<std::size_t>(walls.max_id + 1));
 #pragma omp parallel for schedule(static)
   for (std::int64_t a = 0; a < static_cast<std::int64_t>(wall.size()); ++a) {
     if (!(norm2(face[a]) > 0)) continue;
     const std::size_t i = index[a];
+    const double h = spacing[a], lateral2 = 2.25 * h * h;
     bool edge = false;
-    grid.for_each_near(wall[a], 1.5 * spacing[a], [&](std::size_t b) {
-      if (s.material[index[b]] != s.material[i] || !(norm2(face[b]) > 0)) return;
-      const double c = dot(face[a], face[b]);
-      edge = edge || (c < turn && c > far_side);
+    grid.for_each_near(wall[a], 1.5 * h, [&](std::size_t b) {
+      if (edge || s.material[index[b]] != s.material[i] || !(norm2(face[b]) > 0) ||
+          !(dot(face[a], face[b]) > -0.5))
+        return;
+      const Vec3d seat = wall[b] + spacing[b] * face[b] - wall[a];
+      const double depth = dot(seat, face[a]);
+      edge = depth > -0.25 * h && depth < 0.75 * h && norm2(seat) - depth * depth < lateral2;
     });
     normal[static_cast<std::size_t>(s.id[i])] = edge ? 2.0 * face[a] : face[a];
   }

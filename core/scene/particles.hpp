@@ -42,7 +42,9 @@ void build_bonds(ParticleState& s, const std::vector<double>& horizon);
 void compute_boundary_volumes(ParticleState& s, double support_radius, double spacing);
 
 // The face normal of every wall particle, by particle id (core/physics/contact.hpp): the
-// unit vector of -sum_k gradW_jk over the particles k of j's own wall body at rest, which
+// unit vector (of length 2 at an edge or corner, where the face's plane cuts into a
+// neighbouring face's seat: contact.hpp's add_rounded) of -sum_k gradW_jk over the
+// particles k of j's own wall body at rest, which
 // points out of the wall's material; zero where that sum is below a tenth of sum_k |gradW_jk|
 // (inside a wall three or more layers thick, or in a one-layer sheet: no side is a face
 // there). Also zero where another wall covers the face at rest: a particle of another body
