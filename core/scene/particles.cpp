@@ -192,11 +192,13 @@ std::vector<Vec3d> wall_face_normals_by_id(const ParticleState& s, double suppor
   }
   // An edge or a corner: a face whose plane cuts into the seat of a neighbour's face (where a
   // solid particle resting on that face sits, a spacing ahead along its normal), a quarter
-  // spacing deep or more, within its lateral reach; neighbours of the same side only (normals
-  // less than 120 degrees apart, not the far side of a thin wall). On a flat face every
-  // neighbour's seat lies exactly a spacing ahead; the 45-degree face of a box's edge takes
-  // the seat one row in at depth one spacing. Its normal is given length 2, which
+  // spacing deep or more, within its lateral reach, the neighbour's face turned by 30 to 120
+  // degrees from it (120 and more: the far side of a thin wall; under 30: the steps of a
+  // curved wall sampled on the lattice, whose rounding caught the plug in its funnel). On a flat
+  // face every neighbour's seat lies exactly a spacing ahead; the 45-degree face of a box's edge
+  // takes the seat one row in at depth one spacing. Its normal is given length 2, which
   // WallContactSums::add reads as a rounded feature (contact.hpp).
+  const double kEdgeTurn = std::cos(kPi / 6);
   std::vector<Vec3d> normal(static_cast<std::size_t>(walls.max_id + 1));
 #pragma omp parallel for schedule(static)
   for (std::int64_t a = 0; a < static_cast<std::int64_t>(wall.size()); ++a) {
@@ -205,8 +207,9 @@ std::vector<Vec3d> wall_face_normals_by_id(const ParticleState& s, double suppor
     const double h = spacing[a], lateral2 = 2.25 * h * h;
     bool edge = false;
     grid.for_each_near(wall[a], 1.5 * h, [&](std::size_t b) {
+      const double turn = dot(face[a], face[b]);
       if (edge || s.material[index[b]] != s.material[i] || !(norm2(face[b]) > 0) ||
-          !(dot(face[a], face[b]) > -0.5))
+          !(turn > -0.5 && turn < kEdgeTurn))
         return;
       const Vec3d seat = wall[b] + spacing[b] * face[b] - wall[a];
       const double depth = dot(seat, face[a]);
