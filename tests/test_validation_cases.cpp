@@ -188,7 +188,8 @@ TEST(Convergence, TheFullLadderRunsThePrecisionNamedOrBoth) {
 }
 
 // The breaking scenes' wall check: a particle past a side wall below the rim, or under the
-// floor, got through; one whose flight from its last frame inside clears the rim went over.
+// floor, got through; one whose flight from its last frame inside, or back from its first
+// frame outside, clears the rim went over.
 TEST(SolidEscapes, ThroughAWallOrOverTheRim) {
   const nlohmann::json box = {{"min", {0, 0, 0}}, {"max", {1, 0.5, 1}}};
   pec::ParticleState s;
@@ -202,18 +203,20 @@ TEST(SolidEscapes, ThroughAWallOrOverTheRim) {
   put(1, {0.9, 0.1, 0.5}, {20, 0, 0});    // straight through the side wall
   put(2, {0.5, 0.02, 0.5}, {0, -20, 0});  // through the floor
   put(3, {0.5, 0.2, 0.5}, {0, 0, 0});     // stays
+  put(4, {0.9, 0.1, 0.5}, {0, 0, 0});     // at rest by the wall, then thrown over the rim
   pec::validation::SolidEscapes e;
   e.update(box, s, 0.01);
   EXPECT_TRUE(e.through.empty());
-  s.x = {{1.1, 0.45, 0.5}, {1.1, 0.1, 0.5}, {0.5, -0.05, 0.5}, {0.5, 0.2, 0.5}};
+  s.x = {{1.1, 0.45, 0.5}, {1.1, 0.1, 0.5}, {0.5, -0.05, 0.5}, {0.5, 0.2, 0.5}, {1.3, 0.9, 0.5}};
+  s.v[4] = {12, 13, 0};  // back along its flight it crossed x = 1 at y = 0.57, above the rim
   e.update(box, s, 0.01);
-  EXPECT_EQ(e.over_rim, (std::set<std::int64_t>{0}));
+  EXPECT_EQ(e.over_rim, (std::set<std::int64_t>{0, 4}));
   EXPECT_EQ(e.through, (std::set<std::int64_t>{1, 2}));
   // Counted once and kept: later frames do not move a particle between the two.
   s.x[1] = {1.5, 0.9, 0.5};
   e.update(box, s, 0.01);
   EXPECT_EQ(e.through, (std::set<std::int64_t>{1, 2}));
-  EXPECT_EQ(e.over_rim.size(), 1u);
+  EXPECT_EQ(e.over_rim.size(), 2u);
   EXPECT_EQ(e.where.size(), 2u);
 }
 

@@ -33,9 +33,12 @@ inline double escaped_from(const nlohmann::json& box, const ParticleState& s, do
 
 // Solid particles that got through a box container's walls, over the whole run: more than a
 // spacing under its floor, or past a side wall at a height below the rim (debris thrown over
-// the rim is counted apart, in over_rim). A particle first seen past a side wall is judged
-// by where it was in the frame before, inside: above the rim then, or still above it where
-// its flight from there (ballistic, gravity g down y) crosses the wall's plane, it went over.
+// the rim is counted apart, in over_rim). A particle first seen past a side wall went over
+// when it was above the rim in the frame before, inside, or where either flight crosses the
+// wall's plane above the rim (ballistic, gravity g down y): forward from that frame, or back
+// from this one (outside the walls nothing but gravity acts on it). The second catches a
+// crumb thrown between two frames: the cookie's, lying near the divider, was at 12-23 m/s
+// one frame later, and the forward flight from rest said "through".
 struct SolidEscapes {
   std::set<std::int64_t> over_rim, through;        // ids
   nlohmann::json where = nlohmann::json::array();  // the first 20 through: id, x, v
@@ -58,12 +61,16 @@ struct SolidEscapes {
       if (side >= 0) {
         const auto last = inside_.find(id);
         bool over = last == inside_.end() ? s.x[i].y >= rim : last->second.first.y >= rim;
-        if (!over && last != inside_.end()) {
-          const auto& [x0, v0] = last->second;
-          const double vn = v0[side];
+        // The height where a flight from (x0, v0) crosses the wall's plane, dir = +1 forward
+        // in time, -1 back; below the rim where it does not cross.
+        const auto crossing = [&](const Vec3d& x0, const Vec3d& v0, double dir) {
+          const double vn = dir * v0[side];
           const double t = std::abs(vn) > 0 ? (plane - x0[side]) / vn : -1;
-          over = t >= 0 && x0.y + v0.y * t - 0.5 * g * t * t >= rim;
-        }
+          return t >= 0 ? x0.y + dir * v0.y * t - 0.5 * g * t * t : rim - 1;
+        };
+        if (!over && last != inside_.end())
+          over = crossing(last->second.first, last->second.second, 1) >= rim;
+        over = over || crossing(s.x[i], s.v[i], -1) >= rim;
         (over ? over_rim : through).insert(id);
         out = !over;
       } else if (!(s.x[i].y >= floor - dx)) {
