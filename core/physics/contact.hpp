@@ -44,12 +44,7 @@ struct WallContactSums {
     if (!(l2 < lateral2)) return;
     if (!(s < reach)) return;  // not touching: no push, and no say in the means
     const T q = T(1) - l2 / lateral2;
-    const T w = q * q * q * (reach - s);
-    const T a = omega * omega * (reach - s) - T(2) * omega * dot(v_rel, n);
-    if (a > T(0)) push += (w * a) * n;
-    wall_v += w * v_j;
-    weight += w;
-    mu += w * mu_j;
+    spring(q * q * q * (reach - s), reach - s, n, v_rel, v_j, mu_j, omega);
   }
   // An edge or corner particle (|n| = 2, wall_face_normals_by_id): the spring on the distance
   // to it, along r. Its face's plane would cut across the faces beside it: a particle resting
@@ -61,9 +56,13 @@ struct WallContactSums {
     const T d2 = dot(r, r);
     if (!(d2 < reach * reach) || !(d2 > T(0))) return;
     const T d = norm(r);
-    const Vec3<T> e = r / d;
-    const T w = reach - d;
-    const T a = omega * omega * (reach - d) - T(2) * omega * dot(v_rel, e);
+    spring(reach - d, reach - d, r / d, v_rel, v_j, mu_j, omega);
+  }
+  // One touched face's spring of depth `depth` along the unit `e`, critically damped, never
+  // pulling, and its say w in the means.
+  PEC_HD void spring(T w, T depth, const Vec3<T>& e, const Vec3<T>& v_rel, const Vec3<T>& v_j,
+                     T mu_j, T omega) {
+    const T a = omega * omega * depth - T(2) * omega * dot(v_rel, e);
     if (a > T(0)) push += (w * a) * e;
     wall_v += w * v_j;
     weight += w;

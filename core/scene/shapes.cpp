@@ -498,37 +498,31 @@ namespace {
 // its dish's back wall, 0.08 m at 1.47 mm: 1.4 spacings between the two) water seeps into the
 // seam and is shot out of it (179 m/s within 0.06 s). Never sparser than the spacing.
 std::vector<double> box_wall_rows(double mn, double mx, double spacing) {
-  const double n = std::max(1.0, std::ceil((mx - mn) / spacing - kRelTol));
+  const double n = std::ceil((mx - mn) / spacing - kRelTol);  // >= 1: box_wall_off_lattice
   std::vector<double> r;
   for (long long i = 0; i < static_cast<long long>(n); ++i)
     r.push_back(mn + (static_cast<double>(i) + 0.5) * (mx - mn) / n);
   return r;
 }
 
-// The wall particles of a solid box (sample_boundary): the rows of box_wall_rows within
-// `layers` rows of a face and, when `cells` is given, each one's cell (the product of its
-// three steps). A box a whole number of spacings wide along every axis keeps the lattice of
-// sample_box_volume it always had.
-std::vector<Vec3d> box_wall_points(const Shape& s, double spacing, int layers,
-                                   std::vector<double>* cells) {
-  bool whole = true;
+// A box that is no whole number of spacings wide along some axis: its wall takes the rows of
+// box_wall_rows (the spacing's lattice leaves a seam at its max faces). False for a box too thin
+// to sample (under a spacing), which sample_box_volume refuses as it always did.
+bool box_wall_off_lattice(const Shape& s, double spacing) {
+  bool off = false;
   for (int i = 0; i < 3; ++i) {
     const double w = (s.max[i] - s.min[i]) / spacing;
-    if (!std::isfinite(w))
-      throw std::invalid_argument("shape sampling: the box has non-finite coordinates");
-    if (w < 1 - kRelTol) return {};  // thinner than a spacing: no particle, as a solid box
-    whole = whole && std::abs(w - std::round(w)) < kRelTol;
+    if (!(w >= 1 - kRelTol)) return false;  // too thin, or not finite: the plain path says so
+    off = off || std::abs(w - std::round(w)) >= kRelTol;
   }
-  if (whole) {
-    std::vector<Vec3d> pts = sample_box_volume(s, spacing);
-    const double tol = kRelTol * spacing, thickness = layers * spacing;
-    pts.erase(
-        std::remove_if(pts.begin(), pts.end(),
-                       [&](const Vec3d& p) { return !(signed_distance(s, p) > -thickness + tol); }),
-        pts.end());
-    if (cells) cells->assign(pts.size(), spacing * spacing * spacing);
-    return pts;
-  }
+  return off;
+}
+
+// The wall particles of a box off the lattice (box_wall_off_lattice): the rows of box_wall_rows
+// within `layers` rows of a face and, when `cells` is given, each one's cell (the product of
+// its three steps).
+std::vector<Vec3d> box_wall_points(const Shape& s, double spacing, int layers,
+                                   std::vector<double>* cells) {
   double lattice = 1;
   for (int i = 0; i < 3; ++i) lattice *= std::ceil((s.max[i] - s.min[i]) / spacing) + 1;
   if (lattice > kMaxLatticeCells)
@@ -565,7 +559,7 @@ BoundaryFill sample_boundary_cells(const Shape& s, double spacing, int layers) {
   if (s.type == ShapeType::BoxContainer && layers > 0) {
     check_spacing(spacing);
     fill.points = box_container_points(s, spacing, layers, &fill.cells);
-  } else if (s.type == ShapeType::Box && layers > 0) {
+  } else if (s.type == ShapeType::Box && layers > 0 && box_wall_off_lattice(s, spacing)) {
     check_spacing(spacing);
     fill.points = box_wall_points(s, spacing, layers, &fill.cells);
   } else {
@@ -630,7 +624,8 @@ std::vector<Vec3d> sample_boundary(const Shape& s, double spacing, int layers) {
   const double tol = kRelTol * spacing;
   const double thickness = layers * spacing;
 
-  if (s.type == ShapeType::Box) return box_wall_points(s, spacing, layers, nullptr);
+  if (s.type == ShapeType::Box && box_wall_off_lattice(s, spacing))
+    return box_wall_points(s, spacing, layers, nullptr);
   if (!is_container(s.type)) {
     std::vector<Vec3d> pts = sample_volume(s, spacing);
     pts.erase(
